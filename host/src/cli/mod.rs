@@ -1,0 +1,56 @@
+//! The `rph` command line: argument parsing and one module per subcommand.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod config_cmd;
+
+/// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
+/// holograms for a phase-only SLM, and simulates what a viewer sees.
+///
+/// Units at this interface: millimetres for distances, micrometres for pitch, nanometres for wavelengths.
+/// The optical set-up comes from a TOML file (`--config`, see `rph config --help`) or the built-in defaults
+/// (1280 x 800 at 10.8 um, 660/520/450 nm, 21 layers over 0-6 D at 95-100 mm from the SLM).
+#[derive(Parser, Debug)]
+#[command(name = "rph", version, about, long_about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Show the resolved optics configuration: the layer table and derived figures.
+    ///
+    /// Reads the TOML file given with --config (every field optional; unknown keys are errors) or uses the
+    /// defaults, validates it and prints each layer's index, diopter, distance from the SLM and the gap
+    /// before it, then the diffraction half-angle and the long-hop padding per colour. Writes nothing.
+    Config(config_cmd::ConfigArgs),
+}
+
+/// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Config(a) => config_cmd::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rph: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `--config FILE`, shared by the subcommands that read the optics.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ConfigOpt {
+    /// Optics configuration (TOML); defaults to the built-in display when omitted.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}

@@ -1,0 +1,210 @@
+//! The optics configuration file (TOML), in user units, mapped onto [`rph_core::optics::OpticsParams`].
+//!
+//! Every field is optional and defaults to the paper's display; unknown keys are rejected so that a typo
+//! (`pitch_mm`) cannot silently leave a default in place. See `docs/CONFIG.md` for the full reference.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use rph_core::optics::{EyepieceModel, Optics, OpticsParams};
+use serde::{Deserialize, Serialize};
+
+/// The whole file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConfigFile {
+    /// The spatial light modulator.
+    pub slm: SlmSection,
+    /// The lasers.
+    pub light: LightSection,
+    /// The MPI volume and the eyepiece.
+    pub volume: VolumeSection,
+}
+
+/// `[slm]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlmSection {
+    /// Phase pixels per row.
+    pub width: u32,
+    /// Phase pixel rows.
+    pub height: u32,
+    /// Pixel pitch, micrometres.
+    pub pitch_um: f64,
+}
+
+/// `[light]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightSection {
+    /// Wavelengths of red, green and blue, nanometres.
+    pub wavelengths_nm: [f64; 3],
+}
+
+/// `[volume]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VolumeSection {
+    /// Diopter of layer 0 (0 = optical infinity).
+    pub diopter_min: f64,
+    /// Diopter of the last layer.
+    pub diopter_max: f64,
+    /// Largest layer spacing, diopters; fixes the layer count unless `layers` is set.
+    pub max_diopter_step: f64,
+    /// Explicit layer count (overrides `max_diopter_step`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layers: Option<u32>,
+    /// `"telecentric"` (eye at the back focal plane, uniform gaps) or `"thin-lens"` (eye at the lens).
+    pub eyepiece: EyepieceName,
+    /// Distance from the SLM to layer 0 (diopter_min), millimetres.
+    pub far_layer_mm: f64,
+    /// Distance from the SLM to the last layer (diopter_max), millimetres.
+    pub near_layer_mm: f64,
+}
+
+/// The eyepiece model as written in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EyepieceName {
+    /// [`EyepieceModel::Telecentric`].
+    Telecentric,
+    /// [`EyepieceModel::ThinLens`].
+    ThinLens,
+}
+
+impl Default for ConfigFile {
+    fn default() -> Self {
+        ConfigFile::from_params(&OpticsParams::default())
+    }
+}
+impl Default for SlmSection {
+    fn default() -> Self {
+        ConfigFile::default().slm
+    }
+}
+impl Default for LightSection {
+    fn default() -> Self {
+        ConfigFile::default().light
+    }
+}
+impl Default for VolumeSection {
+    fn default() -> Self {
+        ConfigFile::default().volume
+    }
+}
+
+impl ConfigFile {
+    /// The file that describes `p` (SI -> user units).
+    pub fn from_params(p: &OpticsParams) -> Self {
+        ConfigFile {
+            slm: SlmSection { width: p.width, height: p.height, pitch_um: p.pitch_m * 1e6 },
+            light: LightSection { wavelengths_nm: p.wavelengths_m.map(|l| l * 1e9) },
+            volume: VolumeSection {
+                diopter_min: p.diopter_min,
+                diopter_max: p.diopter_max,
+                max_diopter_step: p.max_diopter_step,
+                layers: p.layers,
+                eyepiece: match p.eyepiece {
+                    EyepieceModel::Telecentric => EyepieceName::Telecentric,
+                    EyepieceModel::ThinLens => EyepieceName::ThinLens,
+                },
+                far_layer_mm: p.far_layer_m * 1e3,
+                near_layer_mm: p.near_layer_m * 1e3,
+            },
+        }
+    }
+
+    /// The unvalidated parameters (user units -> SI; dividing, so that 10.8 um is exactly `10.8e-6`).
+    pub fn to_params(&self) -> OpticsParams {
+        OpticsParams {
+            width: self.slm.width,
+            height: self.slm.height,
+            pitch_m: self.slm.pitch_um / 1e6,
+            wavelengths_m: self.light.wavelengths_nm.map(|l| l / 1e9),
+            diopter_min: self.volume.diopter_min,
+            diopter_max: self.volume.diopter_max,
+            max_diopter_step: self.volume.max_diopter_step,
+            layers: self.volume.layers,
+            eyepiece: match self.volume.eyepiece {
+                EyepieceName::Telecentric => EyepieceModel::Telecentric,
+                EyepieceName::ThinLens => EyepieceModel::ThinLens,
+            },
+            far_layer_m: self.volume.far_layer_mm / 1e3,
+            near_layer_m: self.volume.near_layer_mm / 1e3,
+        }
+    }
+
+    /// Parses TOML text; `origin` names the source in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self> {
+        toml::from_str(text).with_context(|| format!("{origin}: not a valid rph optics configuration"))
+    }
+
+    /// The file as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// Parses and validates configuration text; errors name `origin`, the field, the value and the bound.
+pub fn optics_from_str(text: &str, origin: &str) -> Result<Optics> {
+    let file = ConfigFile::parse(text, origin)?;
+    file.to_params().validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))
+}
+
+/// Loads the optics from `path`, or the defaults when `path` is `None`.
+pub fn load_optics(path: Option<&Path>) -> Result<Optics> {
+    match path {
+        None => OpticsParams::default().validate().map_err(|e| anyhow::anyhow!("built-in defaults: {e}")),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+            optics_from_str(&text, &p.display().to_string())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_default_display() {
+        let o = optics_from_str("", "empty").unwrap();
+        assert_eq!(o, Optics::default());
+        assert_eq!(o.layer_count(), 21);
+    }
+
+    #[test]
+    fn partial_sections_keep_other_defaults_and_convert_units() {
+        let o = optics_from_str("[slm]\npitch_um = 8.0\n[volume]\neyepiece = \"thin-lens\"\n", "t").unwrap();
+        assert_eq!(o.pitch(), 8.0e-6);
+        assert_eq!(o.width(), 1280);
+        assert_eq!(o.eyepiece(), EyepieceModel::ThinLens);
+        assert!((o.long_hop_distance() - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_their_name() {
+        let e = optics_from_str("[slm]\npitch_mm = 0.0108\n", "cfg.toml").unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("cfg.toml") && msg.contains("pitch_mm"), "{msg}");
+        assert!(optics_from_str("[lens]\nf = 1\n", "x").is_err());
+    }
+
+    #[test]
+    fn validation_errors_name_file_field_value_and_bound() {
+        let e = optics_from_str("[slm]\npitch_um = 0\n", "cfg.toml").unwrap_err();
+        assert_eq!(e.to_string(), "cfg.toml: slm.pitch_um = 0: expected > 0 (pixels have a positive size)");
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let mut p = OpticsParams::default();
+        p.layers = Some(11);
+        p.eyepiece = EyepieceModel::ThinLens;
+        let text = ConfigFile::from_params(&p).to_toml();
+        let back = ConfigFile::parse(&text, "rt").unwrap().to_params();
+        assert_eq!(back.layers, Some(11));
+        assert_eq!(back.eyepiece, EyepieceModel::ThinLens);
+        assert!((back.pitch_m - p.pitch_m).abs() < 1e-18);
+    }
+}

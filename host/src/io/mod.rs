@@ -1,0 +1,1 @@
+//! File formats: `.npy` arrays, PNG images and phase patterns, MPI directories.

@@ -1,0 +1,15 @@
+//! # rph-host: the host side of rph
+//!
+//! Everything that needs `std`: MPI files and generated scenes, the float64 reference optics every fast
+//! path is measured against, the simulation of what a viewer sees, image metrics, and the `rph` CLI.
+//! The optical set-up always comes from one validated [`rph_core::optics::Optics`]; [`config`] reads it
+//! from TOML.
+
+pub mod cli;
+pub mod config;
+pub mod grid;
+pub mod io;
+pub mod metrics;
+pub mod mpi;
+pub mod reference;
+pub mod scene;

@@ -1,0 +1,5 @@
+//! The `rph` command-line tool.
+
+fn main() -> std::process::ExitCode {
+    rph_host::cli::main()
+}

@@ -1,0 +1,1 @@
+//! Image and field metrics: PSNR, SSIM, speckle contrast, relative L2, wrapped phase error.

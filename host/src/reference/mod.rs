@@ -1,0 +1,1 @@
+//! Float64 reference optics: the yardstick every fast path is measured against.

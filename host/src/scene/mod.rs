@@ -1,0 +1,1 @@
+//! Deterministic test scenes, generated as MPIs from a seed.
