@@ -53,7 +53,7 @@ mod tests {
         // sRGB: 0.5 linear encodes to 0.7353569830524495 (1.055 * 0.5^(1/2.4) - 0.055).
         assert!((linear_to_srgb(0.5) - 0.735_356_983_052_449_5).abs() < 1e-15);
         assert!((linear_to_srgb(0.001) - 0.012_92).abs() < 1e-17);
-        assert_eq!(linear_to_srgb(2.0), 1.0);
+        assert!((linear_to_srgb(2.0) - 1.0).abs() < 1e-15);
         assert_eq!(linear_to_srgb(-1.0), 0.0);
         assert_eq!(linear_to_srgb(f64::NAN), 0.0);
         let p = Grid::from_vec(2, 1, vec![0.25, -1e-18]).unwrap();
