@@ -22,7 +22,8 @@ pub fn relative_l2(a: &Field, b: &Field) -> Result<f64, MetricError> {
     if let Some(index) = a.data().iter().chain(b.data()).position(|z| !(z.re.is_finite() && z.im.is_finite())) {
         return Err(MetricError::NonFinite { what: WHAT, index: index % a.len() });
     }
-    let (d2, r2) = a.data().iter().zip(b.data()).fold((0.0, 0.0), |(d, r), (p, q)| (d + (p - q).norm_sqr(), r + q.norm_sqr()));
+    let (d2, r2) =
+        a.data().iter().zip(b.data()).fold((0.0, 0.0), |(d, r), (p, q)| (d + (p - q).norm_sqr(), r + q.norm_sqr()));
     Ok(ratio(d2, r2))
 }
 
@@ -63,7 +64,10 @@ mod tests {
         assert_eq!(relative_l2(&z, &z).unwrap(), 0.0);
         assert_eq!(relative_l2(&o, &z).unwrap(), f64::INFINITY);
         assert_eq!(relative_l2(&z, &o).unwrap(), 1.0);
-        assert!(matches!(relative_l2(&z, &Grid::new(4, 1, Complex64::new(0.0, 0.0))), Err(MetricError::ShapeMismatch { .. })));
+        assert!(matches!(
+            relative_l2(&z, &Grid::new(4, 1, Complex64::new(0.0, 0.0))),
+            Err(MetricError::ShapeMismatch { .. })
+        ));
         let mut n = o.clone();
         n[(1, 1)] = Complex64::new(0.0, f64::NAN);
         assert!(matches!(relative_l2(&o, &n), Err(MetricError::NonFinite { index: 3, .. })));

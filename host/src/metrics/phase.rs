@@ -163,6 +163,9 @@ mod tests {
         assert_eq!(uniform.unwrap(), PhaseError { rms_rad: 0.0, offset_rad: 0.0 });
         let amp = PhaseErrorOptions { remove_offset: true, weighting: PhaseWeighting::Amplitude };
         assert!(matches!(field_phase_error(&z, &z, &amp), Err(MetricError::ZeroDenominator { .. })));
-        assert!(matches!(phase_map_error(&Grid::new(0, 0, 0.0), &Grid::new(0, 0, 0.0), false), Err(MetricError::Empty { .. })));
+        assert!(matches!(
+            phase_map_error(&Grid::new(0, 0, 0.0), &Grid::new(0, 0, 0.0), false),
+            Err(MetricError::Empty { .. })
+        ));
     }
 }

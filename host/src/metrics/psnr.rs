@@ -149,6 +149,9 @@ mod tests {
         assert!(matches!(psnr(&a, &a, f64::NAN), Err(MetricError::Parameter { .. })));
         let e: Plane = Grid::new(0, 0, 0.0);
         assert!(matches!(psnr_mean_ratio(&e, &e, 1.0), Err(MetricError::Empty { .. })));
-        assert!(matches!(psnr_least_squares(&a, &Grid::new(2, 2, f64::INFINITY), 1.0), Err(MetricError::NonFinite { .. })));
+        assert!(matches!(
+            psnr_least_squares(&a, &Grid::new(2, 2, f64::INFINITY), 1.0),
+            Err(MetricError::NonFinite { .. })
+        ));
     }
 }

@@ -42,7 +42,12 @@ impl SsimParams {
         check_positive(what, "sigma", self.sigma)?;
         // Beyond this the window is larger than any image we accept anyway.
         if self.sigma > 1e6 {
-            return Err(MetricError::Parameter { what, name: "sigma", value: self.sigma, reason: "must be at most 1e6" });
+            return Err(MetricError::Parameter {
+                what,
+                name: "sigma",
+                value: self.sigma,
+                reason: "must be at most 1e6",
+            });
         }
         for (name, k) in [("k1", self.k1), ("k2", self.k2)] {
             if !(k.is_finite() && k >= 0.0) {
