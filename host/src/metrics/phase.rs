@@ -48,7 +48,7 @@ pub struct PhaseError {
 /// Weighted RMS of wrapped differences, with optional circular-mean removal.
 fn rms(what: &'static str, diffs: &[(f64, f64)], remove_offset: bool) -> Result<PhaseError, MetricError> {
     let wsum: f64 = diffs.iter().map(|&(_, w)| w).sum();
-    if !(wsum > 0.0) {
+    if wsum.is_nan() || wsum <= 0.0 {
         return Err(MetricError::ZeroDenominator { what, quantity: "the sum of pixel weights", value: wsum });
     }
     let offset = if remove_offset {

@@ -108,7 +108,7 @@ pub fn speckle_contrast(recon: &Plane, target: &Plane, region: &FlatRegion) -> R
     const WHAT: &str = "speckle_contrast";
     check_pair(WHAT, recon, target)?;
     check_finite(WHAT, recon.data())?;
-    if !(region.min_mean > 0.0) {
+    if region.min_mean.is_nan() || region.min_mean <= 0.0 {
         return Err(MetricError::Parameter {
             what: WHAT,
             name: "min_mean",

@@ -609,13 +609,13 @@ mod tests {
     #[test]
     fn in_focus_single_layer_is_colour_times_alpha() {
         let o = optics(1);
-        let l = layer(40, 32, |c, x, y| hash01(c, x, y), |x, y| hash01(9, x, y));
+        let l = layer(40, 32, hash01, |x, y| hash01(9, x, y));
         let m = mpi(vec![l.clone()]);
         let z = o.layer(0).unwrap().distance_m;
         let got = target_plane(&m, &o, z, 1.0).unwrap();
-        for c in 0..3 {
+        for (c, g) in got.iter().enumerate() {
             let want = Grid::from_fn(40, 32, |x, y| l.colour[c][(x, y)] as f64 * l.alpha[(x, y)] as f64);
-            assert_eq!(got[c], want, "colour {c}");
+            assert_eq!(*g, want, "colour {c}");
         }
     }
 
@@ -645,15 +645,15 @@ mod tests {
         let front = layer(40, 32, |c, x, y| hash01(20 + c, x, y), |_, _| 1.0);
         let m = mpi(vec![back(0), back(10), front.clone()]);
         let got = target_plane(&m, &o, o.layer(2).unwrap().distance_m, 1.0).unwrap();
-        for c in 0..3 {
-            assert_eq!(got[c], front.colour[c].map(|&v| v as f64), "colour {c}");
+        for (g, f) in got.iter().zip(&front.colour) {
+            assert_eq!(*g, f.map(|&v| v as f64));
         }
     }
 
     #[test]
     fn transparent_layers_change_nothing() {
         let o = optics(3);
-        let a = layer(40, 32, |c, x, y| hash01(c, x, y), |x, y| hash01(5, x, y));
+        let a = layer(40, 32, hash01, |x, y| hash01(5, x, y));
         let b = layer(40, 32, |c, x, y| hash01(c + 30, x, y), |_, y| if y > 10 { 1.0 } else { 0.0 });
         // Colour under zero alpha is invisible.
         let ghost = layer(40, 32, |_, _, _| 1.0, |_, _| 0.0);
