@@ -6,8 +6,8 @@
 //! (DESIGN section 6).
 //!
 //! - [`basic`]: MSE, closed-form least-squares scale, means per colour.
-//! - [`psnr`]: PSNR after the least-squares scale or the paper's mean-ratio scale.
-//! - [`ssim`]: SSIM as scikit-image computes it (Gaussian window, explicit data range).
+//! - [`psnr`](mod@psnr): PSNR after the least-squares scale or the paper's mean-ratio scale.
+//! - [`ssim`](mod@ssim): SSIM as scikit-image computes it (Gaussian window, explicit data range).
 //! - [`speckle`]: speckle contrast std/mean over flat regions of the target.
 //! - [`field`]: relative L2 of complex fields and planes.
 //! - [`phase`]: RMS wrapped phase difference, with optional offset removal and amplitude weighting.
