@@ -1,1 +1,14 @@
-//! File formats: `.npy` arrays, PNG images and phase patterns, MPI directories.
+//! File formats: everything rph reads from or writes to disk.
+//!
+//! Every reader takes untrusted bytes and returns an error (naming the file) instead of panicking;
+//! every writer goes through [`atomic`], so a crash or a full disk never leaves a half-written file.
+//!
+//! - [`atomic`]: write-then-rename for files and whole directories.
+//! - [`npy`]: NumPy `.npy` arrays (fields and planes for exchange with Python).
+//! - [`image`]: PNG images, sRGB transfer functions, phase patterns as 8-bit grey PNGs.
+//! - [`mpi_dir`]: the MPI directory (`mpi.toml` + one RGBA PNG per layer).
+
+pub mod atomic;
+pub mod image;
+pub mod mpi_dir;
+pub mod npy;

@@ -1,0 +1,323 @@
+//! The MPI directory: `mpi.toml` plus one RGBA PNG per layer, loaded all-or-nothing.
+//!
+//! ```text
+//! scene/
+//!   mpi.toml       manifest (below)
+//!   layer_00.png   layer 0: the lowest diopter (0 D = optical infinity, nearest the SLM)
+//!   layer_01.png
+//!   ...            layer_NN.png, two digits at least (layer_100.png past 99), one per diopter
+//! ```
+//!
+//! Each layer PNG is RGBA (grey + alpha is accepted too and read as R = G = B), 8 or 16 bits, all
+//! layers the same depth and the size given in the manifest. Colour is straight (not premultiplied);
+//! alpha is coverage. A PNG without an alpha channel (RGB, grey, palette) is refused: coverage decides
+//! occlusion, and silently treating a layer as opaque would hide every layer behind it.
+//!
+//! `mpi.toml` keys (all required except `colour_encoding`; unknown keys are errors):
+//! - `version` (integer): format version, `1`.
+//! - `width`, `height` (integers, 1..=32768): the size of every layer PNG, pixels.
+//! - `diopters` (array of floats): one per layer, layer 0 first, finite, >= 0, strictly increasing.
+//! - `bit_depth` (integer, 8 or 16): the bit depth of every layer PNG.
+//! - `colour_encoding` (`"srgb"`, default, or `"linear"`): how the PNG colour samples encode linear
+//!   intensity; `"linear"` is for data that is already linear (no transfer function is applied).
+//!   Alpha is always linear coverage.
+//!
+//! Other files in the directory are ignored, except names `layer_*.png` that are not part of the
+//! layer sequence: those are errors (a stray layer is more likely a mistake than a note).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use rayon::prelude::*;
+use rph_core::optics::{MAX_LAYERS, MAX_SIDE, Optics};
+use serde::{Deserialize, Serialize};
+
+use crate::grid::Grid;
+use crate::io::atomic::{self, AtomicDir, Existing};
+use crate::io::image::{self, Depth, PngColour, PngLimits, linear_to_srgb, srgb_to_linear};
+use crate::mpi::{Mpi, MpiLayer};
+
+/// The manifest's file name.
+pub const MANIFEST: &str = "mpi.toml";
+/// The manifest format version this code reads and writes.
+pub const VERSION: u32 = 1;
+
+/// How colour samples in the layer PNGs relate to linear intensity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColourEncoding {
+    /// sRGB transfer function (IEC 61966-2-1), as image tools write.
+    #[default]
+    Srgb,
+    /// Samples are linear intensity already.
+    Linear,
+}
+
+/// The parsed `mpi.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// Format version ([`VERSION`]).
+    pub version: u32,
+    /// Layer width, pixels.
+    pub width: u32,
+    /// Layer height, pixels.
+    pub height: u32,
+    /// Bits per sample of every layer PNG: 8 or 16.
+    pub bit_depth: u8,
+    /// Colour transfer function of the PNGs.
+    #[serde(default)]
+    pub colour_encoding: ColourEncoding,
+    /// Diopter of each layer, layer 0 first.
+    pub diopters: Vec<f64>,
+}
+
+/// Why an MPI directory could not be loaded or saved; names the offending file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}: {problem}")]
+pub struct MpiDirError {
+    /// The file or directory at fault.
+    pub origin: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+fn err<T>(origin: impl AsRef<Path>, problem: impl std::fmt::Display) -> Result<T, MpiDirError> {
+    Err(MpiDirError { origin: origin.as_ref().display().to_string(), problem: problem.to_string() })
+}
+
+/// The file name of layer `index`: `layer_00.png`, ..., `layer_99.png`, `layer_100.png`.
+pub fn layer_file_name(index: usize) -> String {
+    format!("layer_{index:02}.png")
+}
+
+impl Manifest {
+    /// Checks the values serde cannot: version, sizes, bit depth, diopter order.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.version != VERSION {
+            return Err(format!("version = {}: this rph reads version {VERSION}", self.version));
+        }
+        for (key, v) in [("width", self.width), ("height", self.height)] {
+            if v == 0 || v > MAX_SIDE {
+                return Err(format!("{key} = {v}: expected 1..={MAX_SIDE}"));
+            }
+        }
+        if self.bit_depth != 8 && self.bit_depth != 16 {
+            return Err(format!("bit_depth = {}: expected 8 or 16", self.bit_depth));
+        }
+        let n = self.diopters.len();
+        if n == 0 || n > MAX_LAYERS as usize {
+            return Err(format!("diopters has {n} entries: expected 1..={MAX_LAYERS}"));
+        }
+        for (i, &d) in self.diopters.iter().enumerate() {
+            if !d.is_finite() || d < 0.0 {
+                return Err(format!("diopters[{i}] = {d}: expected a finite value >= 0"));
+            }
+            if i > 0 && d <= self.diopters[i - 1] {
+                return Err(format!(
+                    "diopters[{i}] = {d}: must be greater than diopters[{}] = {} (layer 0 is the lowest diopter)",
+                    i - 1,
+                    self.diopters[i - 1]
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The manifest as TOML text, with a comment line saying what it is.
+    pub fn to_toml(&self) -> String {
+        let body = toml::to_string(self).unwrap_or_default();
+        format!("# rph MPI directory: layer_NN.png per diopter, layer 00 = lowest diopter\n{body}")
+    }
+}
+
+/// Parses and validates `mpi.toml` text; `origin` names it in errors. Never panics.
+pub fn parse_manifest(text: &str, origin: &str) -> Result<Manifest, MpiDirError> {
+    let m: Manifest = match toml::from_str(text) {
+        Ok(m) => m,
+        Err(e) => return err(origin, format!("not a valid MPI manifest: {e}")),
+    };
+    m.validate().or_else(|p| err(origin, p))?;
+    Ok(m)
+}
+
+/// 65536-entry decoding table: 16-bit code -> linear intensity.
+fn srgb_table() -> Vec<f32> {
+    (0..=65535u32).map(|c| srgb_to_linear(c as f32 / 65535.0)).collect()
+}
+
+/// Loads and validates a whole MPI directory: a complete [`Mpi`] or an error naming the file.
+pub fn load_mpi(dir: &Path) -> Result<Mpi, MpiDirError> {
+    let manifest_path = dir.join(MANIFEST);
+    let text = match std::fs::read(&manifest_path) {
+        Ok(b) => match String::from_utf8(b) {
+            Ok(t) => t,
+            Err(_) => return err(&manifest_path, "not UTF-8 text"),
+        },
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && dir.is_dir() => {
+            return err(&manifest_path, "missing: not an MPI directory");
+        }
+        Err(e) => return err(&manifest_path, format!("cannot read: {e}")),
+    };
+    let m = parse_manifest(&text, &manifest_path.display().to_string())?;
+    let n = m.diopters.len();
+
+    // The layer files present must be exactly layer_00.png .. layer_{n-1}.png.
+    let entries = std::fs::read_dir(dir).or_else(|e| err(dir, format!("cannot list: {e}")))?;
+    let mut found = BTreeSet::new();
+    for entry in entries {
+        let entry = entry.or_else(|e| err(dir, format!("cannot list: {e}")))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with("layer_") && name.ends_with(".png") {
+            found.insert(name);
+        }
+    }
+    let expected: Vec<String> = (0..n).map(layer_file_name).collect();
+    if let Some(missing) = expected.iter().find(|e| !found.contains(*e)) {
+        return err(dir.join(missing), format!("missing: {MANIFEST} lists {n} diopters"));
+    }
+    let wanted: BTreeSet<&String> = expected.iter().collect();
+    if let Some(extra) = found.iter().find(|f| !wanted.contains(f)) {
+        return err(dir.join(extra), format!("unexpected layer file: {MANIFEST} lists {n} diopters"));
+    }
+
+    let (w, h) = (m.width as usize, m.height as usize);
+    let limits = PngLimits { max_side: m.width.max(m.height), max_pixels: m.width as u64 * m.height as u64 };
+    let table = (m.colour_encoding == ColourEncoding::Srgb).then(srgb_table);
+    let layers: Result<Vec<MpiLayer>, MpiDirError> = expected
+        .par_iter()
+        .map(|name| {
+            let path = dir.join(name);
+            let bytes = std::fs::read(&path).or_else(|e| err(&path, format!("cannot read: {e}")))?;
+            let img = image::decode_png_with(&bytes, &path.display().to_string(), limits)
+                .or_else(|e| err(&path, e.problem))?;
+            if img.rgba.shape() != (w, h) {
+                let (gw, gh) = img.rgba.shape();
+                return err(&path, format!("is {gw} x {gh}, {MANIFEST} says {w} x {h}"));
+            }
+            if img.bit_depth != m.bit_depth {
+                return err(&path, format!("is {}-bit, {MANIFEST} says bit_depth = {}", img.bit_depth, m.bit_depth));
+            }
+            if !img.colour.has_alpha() {
+                return err(
+                    &path,
+                    format!(
+                        "is {} without an alpha channel; MPI layers need alpha (coverage): save as RGBA",
+                        img.colour.name()
+                    ),
+                );
+            }
+            debug_assert!(matches!(img.colour, PngColour::Rgba | PngColour::GreyAlpha));
+            let decode = |v: f32| match &table {
+                Some(t) => t.get((v * 65535.0).round() as usize).copied().unwrap_or(1.0),
+                None => v,
+            };
+            let plane = |c: usize| -> Grid<f32> { img.rgba.map(|p| if c == 3 { p[3] } else { decode(p[c]) }) };
+            Ok(MpiLayer { colour: [plane(0), plane(1), plane(2)], alpha: plane(3) })
+        })
+        .collect();
+    Mpi::new(m.diopters, layers?).or_else(|e| err(dir, e))
+}
+
+/// How [`save_mpi`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SaveOptions {
+    /// Bits per PNG sample (default 16).
+    pub depth: Depth,
+    /// Colour transfer function of the files (default sRGB).
+    pub encoding: ColourEncoding,
+    /// What to do with an existing, non-empty target directory (default: refuse).
+    pub existing: Existing,
+}
+
+/// Encodes one layer as RGBA PNG bytes.
+pub fn encode_layer(layer: &MpiLayer, options: &SaveOptions) -> Result<Vec<u8>, String> {
+    let (w, h) = layer.alpha.shape();
+    let enc = |v: f32| match options.encoding {
+        ColourEncoding::Srgb => linear_to_srgb(v),
+        ColourEncoding::Linear => v,
+    };
+    let mut s = Vec::with_capacity(w * h * 4);
+    for i in 0..w * h {
+        let [r, g, b] = &layer.colour;
+        s.extend([enc(r.data()[i]), enc(g.data()[i]), enc(b.data()[i]), layer.alpha.data()[i]]);
+    }
+    image::encode_png(w, h, 4, options.depth, &s)
+}
+
+/// Writes `mpi` as a directory at `dir`, atomically: the whole directory appears at once or not at all.
+pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiDirError> {
+    let manifest = Manifest {
+        version: VERSION,
+        width: u32::try_from(mpi.width()).unwrap_or(u32::MAX),
+        height: u32::try_from(mpi.height()).unwrap_or(u32::MAX),
+        bit_depth: options.depth.bits(),
+        colour_encoding: options.encoding,
+        diopters: mpi.diopters().to_vec(),
+    };
+    manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
+    let out = AtomicDir::create(dir, options.existing).or_else(|e| err(dir, e))?;
+    mpi.layers().par_iter().enumerate().try_for_each(|(i, layer)| {
+        let path = out.join(&layer_file_name(i));
+        let bytes = encode_layer(layer, options).or_else(|e| err(dir.join(layer_file_name(i)), e))?;
+        atomic::write_file(&path, &bytes).or_else(|e| err(dir.join(layer_file_name(i)), e))
+    })?;
+    atomic::write_file(&out.join(MANIFEST), manifest.to_toml().as_bytes()).or_else(|e| err(dir.join(MANIFEST), e))?;
+    out.commit().or_else(|e| err(dir, e))?;
+    Ok(())
+}
+
+/// How an MPI disagrees with the optics it is to be shown on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OpticsMismatch {
+    /// Different layer counts.
+    #[error("the MPI has {mpi} layers, the optics {optics}")]
+    LayerCount {
+        /// Layers in the MPI.
+        mpi: usize,
+        /// Layers in the optics.
+        optics: usize,
+    },
+    /// A layer's diopter differs by more than [`DIOPTER_TOLERANCE`].
+    #[error("layer {index} is at {mpi} D in the MPI but {optics} D in the optics")]
+    Diopter {
+        /// Layer index.
+        index: usize,
+        /// The MPI's diopter.
+        mpi: f64,
+        /// The optics' diopter.
+        optics: f64,
+    },
+    /// Different resolutions.
+    #[error("the MPI is {}x{}, the SLM {}x{} (width x height)", mpi.0, mpi.1, optics.0, optics.1)]
+    Resolution {
+        /// The MPI's (width, height).
+        mpi: (usize, usize),
+        /// The SLM's (width, height).
+        optics: (usize, usize),
+    },
+}
+
+/// Largest diopter difference accepted as "the same layer".
+pub const DIOPTER_TOLERANCE: f64 = 1e-9;
+
+/// Checks that `mpi` has the optics' layers (count and diopters within [`DIOPTER_TOLERANCE`]) and resolution.
+pub fn check_against_optics(mpi: &Mpi, optics: &Optics) -> Result<(), OpticsMismatch> {
+    let n = optics.layer_count() as usize;
+    if mpi.layer_count() != n {
+        return Err(OpticsMismatch::LayerCount { mpi: mpi.layer_count(), optics: n });
+    }
+    for (layer, &d) in optics.layers().zip(mpi.diopters()) {
+        if (layer.diopter - d).abs() > DIOPTER_TOLERANCE || d.is_nan() {
+            return Err(OpticsMismatch::Diopter { index: layer.index as usize, mpi: d, optics: layer.diopter });
+        }
+    }
+    let slm = (optics.width() as usize, optics.height() as usize);
+    if (mpi.width(), mpi.height()) != slm {
+        return Err(OpticsMismatch::Resolution { mpi: (mpi.width(), mpi.height()), optics: slm });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;
