@@ -198,9 +198,7 @@ mod tests {
 
     #[test]
     fn round_trips_through_toml() {
-        let mut p = OpticsParams::default();
-        p.layers = Some(11);
-        p.eyepiece = EyepieceModel::ThinLens;
+        let p = OpticsParams { layers: Some(11), eyepiece: EyepieceModel::ThinLens, ..OpticsParams::default() };
         let text = ConfigFile::from_params(&p).to_toml();
         let back = ConfigFile::parse(&text, "rt").unwrap().to_params();
         assert_eq!(back.layers, Some(11));

@@ -125,9 +125,8 @@ impl Canvas {
                 let c = colour(p);
                 let below = self.alpha[i] * (1.0 - a);
                 let out = a + below;
-                for k in 0..3 {
-                    let v = (c[k].clamp(0.0, 1.0) * a + self.colour[k][i] * below) / out;
-                    self.colour[k][i] = v.clamp(0.0, 1.0);
+                for (plane, ck) in self.colour.iter_mut().zip(c) {
+                    plane[i] = ((ck.clamp(0.0, 1.0) * a + plane[i] * below) / out).clamp(0.0, 1.0);
                 }
                 self.alpha[i] = out.clamp(0.0, 1.0);
             }

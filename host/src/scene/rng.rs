@@ -37,9 +37,9 @@ impl SplitMix64 {
         lo + (hi - lo) * self.next_f64()
     }
 
-    /// Uniform integer in [0, n); 0 when n is 0 (multiply-shift, bias below 2^-32 for small n).
+    /// Uniform integer in [0, n); 0 when n is 0 (Lemire's multiply-shift, bias below n / 2^64).
     pub fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() >> 32) * n as u64 >> 32) as usize
+        ((self.next_u64() as u128 * n as u128) >> 64) as usize
     }
 
     /// True with probability `p`.
