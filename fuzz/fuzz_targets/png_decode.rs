@@ -7,6 +7,6 @@ fuzz_target!(|data: &[u8]| {
     let limits = image::PngLimits { max_side: 4096, max_pixels: 1 << 20 };
     if let Ok(img) = image::decode_png_with(data, "fuzz", limits) {
         assert!(img.rgba.data().iter().flatten().all(|v| (0.0..=1.0).contains(v)));
+        assert!(img.rgba.width() <= 4096 && img.rgba.len() <= 1 << 20);
     }
-    let _ = image::decode_phase_png(data, "fuzz");
 });
