@@ -130,8 +130,27 @@ pub fn decode_png(bytes: &[u8], origin: &str) -> Result<DecodedPng, ImageError> 
     decode_png_with(bytes, origin, PngLimits::default())
 }
 
+/// Checks the chunks the `png` crate (0.18.1) trusts: a `PLTE` whose length is not a multiple of 3
+/// (or holds more than 256 entries) makes its palette expansion panic, so such files are refused here.
+/// Stops quietly at truncation; the decoder reports that.
+fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+    let mut at = 8usize;
+    while let Some(head) = bytes.get(at..at.saturating_add(8)) {
+        let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
+        if &head[4..8] == b"PLTE" && (len % 3 != 0 || len == 0 || len > 768) {
+            return Err(format!("PLTE chunk of {len} bytes (a palette is 1 to 256 RGB triples)"));
+        }
+        if &head[4..8] == b"IDAT" || &head[4..8] == b"IEND" {
+            break;
+        }
+        at = at.saturating_add(12).saturating_add(len);
+    }
+    Ok(())
+}
+
 /// Decodes a PNG held in memory; never panics.
 pub fn decode_png_with(bytes: &[u8], origin: &str, limits: PngLimits) -> Result<DecodedPng, ImageError> {
+    check_chunks(bytes).map_err(|e| error(origin, format!("not a valid PNG: {e}")))?;
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     decoder.set_ignore_text_chunk(true);

@@ -133,6 +133,21 @@ fn writer_errors_name_the_file() {
 }
 
 #[test]
+fn palette_of_partial_triples_is_refused() {
+    // Found by the png_decode fuzz target: png 0.18.1 panics expanding a 14-byte PLTE.
+    let g = golden!("pal8_2x1.png");
+    let mut v = g[..33].to_vec();
+    let plte = [10u8, 20, 30, 40, 50, 60, 70, 80];
+    v.extend_from_slice(&(plte.len() as u32).to_be_bytes());
+    v.extend_from_slice(b"PLTE");
+    v.extend_from_slice(&plte);
+    v.extend_from_slice(&[0; 4]);
+    v.extend_from_slice(&g[33 + 18..]);
+    let e = decode_png(&v, "p.png").unwrap_err().to_string();
+    assert!(e.contains("p.png") && e.contains("PLTE chunk of 8 bytes"), "{e}");
+}
+
+#[test]
 fn bad_input_is_an_error_not_a_panic() {
     let e = decode_png(golden!("bomb_header.png"), "bomb.png").unwrap_err().to_string();
     assert!(e.contains("bomb.png") && e.contains("size limit"), "{e}");
@@ -149,4 +164,10 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(decode_png(&flipped, "t").is_err());
     let e = read_png(Path::new("definitely/missing.png")).unwrap_err().to_string();
     assert!(e.contains("missing.png"), "{e}");
+}
+
+#[test]
+fn fuzz_regressions() {
+    // Crash input of the png_decode target (PLTE of 14 bytes), kept as found.
+    assert!(decode_png(golden!("fuzz_png_plte14.png"), "t").is_err());
 }
