@@ -137,7 +137,7 @@ fn check_chunks(bytes: &[u8]) -> Result<(), String> {
     let mut at = 8usize;
     while let Some(head) = bytes.get(at..at.saturating_add(8)) {
         let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
-        if &head[4..8] == b"PLTE" && (len % 3 != 0 || len == 0 || len > 768) {
+        if &head[4..8] == b"PLTE" && (!len.is_multiple_of(3) || len == 0 || len > 768) {
             return Err(format!("PLTE chunk of {len} bytes (a palette is 1 to 256 RGB triples)"));
         }
         if &head[4..8] == b"IDAT" || &head[4..8] == b"IEND" {
