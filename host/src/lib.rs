@@ -12,4 +12,6 @@ pub mod io;
 pub mod metrics;
 pub mod mpi;
 pub mod reference;
+pub mod rng;
 pub mod scene;
+pub mod srgb;

@@ -94,14 +94,12 @@ fn error(origin: &str, problem: impl std::fmt::Display) -> ImageError {
 
 /// sRGB-encoded value -> linear intensity, IEC 61966-2-1 (inputs clamped to [0, 1], NaN -> 0).
 pub fn srgb_to_linear(v: f32) -> f32 {
-    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) as f64 };
-    (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
+    crate::srgb::decode(v as f64) as f32
 }
 
 /// Linear intensity -> sRGB-encoded value, IEC 61966-2-1 (inputs clamped to [0, 1], NaN -> 0).
 pub fn linear_to_srgb(l: f32) -> f32 {
-    let l = if l.is_nan() { 0.0 } else { l.clamp(0.0, 1.0) as f64 };
-    (if l <= 0.0031308 { 12.92 * l } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 }) as f32
+    crate::srgb::encode(l as f64) as f32
 }
 
 /// A value in [0, 1] (clamped; NaN -> 0) as the nearest of `max + 1` integer levels.

@@ -26,13 +26,10 @@ pub mod speckle;
 pub mod ssim;
 
 pub use basic::{least_squares_scale, mean, mean_per_colour, mse};
-pub use domain::{Domain, linear_to_srgb, to_domain};
+pub use domain::{Domain, to_domain};
 pub use error::MetricError;
 pub use field::{relative_l2, relative_l2_plane};
 pub use phase::{PhaseError, PhaseErrorOptions, PhaseWeighting, field_phase_error, phase_map_error, wrap_phase};
 pub use psnr::{DEFAULT_PEAK, Psnr, psnr, psnr_least_squares, psnr_mean_ratio};
 pub use speckle::{FlatRegion, SpeckleContrast, flat_mask, speckle_contrast, speckle_contrast_masked};
 pub use ssim::{SsimParams, ssim, ssim_colour};
-
-#[cfg(test)]
-mod test_rng;

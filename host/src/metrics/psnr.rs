@@ -69,7 +69,7 @@ pub fn psnr_mean_ratio(recon: &Plane, target: &Plane, peak: f64) -> Result<Psnr,
 mod tests {
     use super::*;
     use crate::grid::Grid;
-    use crate::metrics::test_rng::SplitMix64;
+    use crate::rng::SplitMix64;
 
     #[test]
     fn exact_and_scaled_copies_are_infinite() {

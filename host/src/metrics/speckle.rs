@@ -124,7 +124,7 @@ pub fn speckle_contrast(recon: &Plane, target: &Plane, region: &FlatRegion) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::test_rng::SplitMix64;
+    use crate::rng::SplitMix64;
 
     /// Intensity of a circular complex Gaussian field: exponentially distributed, contrast 1.
     fn speckle(w: usize, h: usize, level: &Plane, seed: u64) -> Plane {

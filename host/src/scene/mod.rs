@@ -1,7 +1,7 @@
 //! Deterministic test scenes, generated as MPIs from a seed.
 //!
 //! Every generator is a pure function of [`SceneParams`] and the [`Optics`] (whose layers give the
-//! diopters), using its own PRNG ([`rng::SplitMix64`]), so a seed names the same scene forever.
+//! diopters), using its own PRNG ([`crate::rng::SplitMix64`]), so a seed names the same scene forever.
 //! Sizes are relative to the MPI size, so a scene at reduced resolution looks the same.
 //!
 //! - [`pillars`]: 3 x 3 pillars at nine depths before a textured wall: occlusion and parallax.
@@ -14,7 +14,6 @@ pub mod paint;
 pub mod pillars;
 pub mod planes;
 pub mod random;
-pub mod rng;
 
 use std::fmt;
 use std::str::FromStr;

@@ -10,9 +10,9 @@
 use rph_core::optics::Optics;
 
 use super::paint::{Shape, hue, shade, texture};
-use super::rng::SplitMix64;
 use super::{Layers, SceneParams, spread};
 use crate::mpi::{Mpi, MpiError};
+use crate::rng::SplitMix64;
 
 /// Where pillar `k` (row `k / 3`, 0 = back; column `k % 3`) stands: its rectangle, in pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]

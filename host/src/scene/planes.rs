@@ -8,9 +8,9 @@
 use rph_core::optics::Optics;
 
 use super::paint::{Rgb, Shape, shade, texture};
-use super::rng::SplitMix64;
 use super::{Layers, SceneParams, spread};
 use crate::mpi::{Mpi, MpiError};
+use crate::rng::SplitMix64;
 
 /// The textures, in their unshuffled order.
 const TEXTURES: usize = 4;

@@ -8,9 +8,9 @@
 use rph_core::optics::Optics;
 
 use super::paint::{Rgb, Shape, shade, texture};
-use super::rng::SplitMix64;
 use super::{Layers, SceneParams};
 use crate::mpi::{Mpi, MpiError};
+use crate::rng::SplitMix64;
 
 /// The random scene.
 pub fn random(params: &SceneParams, optics: &Optics) -> Result<Mpi, MpiError> {

@@ -1,5 +1,5 @@
-//! SplitMix64: the scenes' own PRNG, so that a seed gives the same scene forever (no dependency
-//! upgrade can change the stream). Sebastiano Vigna's public-domain reference algorithm.
+//! SplitMix64: rph's own PRNG, so that a seed gives the same scene, phase set or test noise forever (no
+//! dependency upgrade can change the stream). Sebastiano Vigna's public-domain reference algorithm.
 
 /// A SplitMix64 generator.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -45,6 +45,17 @@ impl SplitMix64 {
     /// True with probability `p`.
     pub fn chance(&mut self, p: f64) -> bool {
         self.next_f64() < p
+    }
+
+    /// Uniform in (0, 1]: never 0, so `ln` is safe.
+    pub fn next_f64_open(&mut self) -> f64 {
+        ((self.next_u64() >> 11) + 1) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal deviate (Box-Muller).
+    pub fn normal(&mut self) -> f64 {
+        let (u, v) = (self.next_f64_open(), self.next_f64());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }
 }
 
