@@ -357,7 +357,9 @@ impl Optics {
             if i + 1 == self.layers {
                 self.params.diopter_max
             } else {
-                self.params.diopter_min + i as f64 * self.diopter_step()
+                // One rounding, so that 3 x 0.3 D is 0.9 D and not 0.8999999999999999 D.
+                let p = &self.params;
+                p.diopter_min + (p.diopter_max - p.diopter_min) * i as f64 / (self.layers - 1) as f64
             }
         };
         let diopter = diopter_of(index);

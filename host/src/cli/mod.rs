@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod config_cmd;
+pub mod progress;
+mod scene_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
 /// holograms for a phase-only SLM, and simulates what a viewer sees.
@@ -30,6 +32,12 @@ pub enum Command {
     /// defaults, validates it and prints each layer's index, diopter, distance from the SLM and the gap
     /// before it, then the diffraction half-angle and the long-hop padding per colour. Writes nothing.
     Config(config_cmd::ConfigArgs),
+    /// Generate a test scene as an MPI directory (layer_NN.png + mpi.toml).
+    ///
+    /// Scenes are deterministic from --seed and laid on the optics' layers (diopters from --config or the
+    /// defaults). The directory is written whole or not at all; an existing non-empty one is refused
+    /// unless --force.
+    Scene(scene_cmd::SceneArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
@@ -37,6 +45,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(a) => config_cmd::run(&a),
+        Command::Scene(a) => scene_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -53,4 +62,12 @@ pub struct ConfigOpt {
     /// Optics configuration (TOML); defaults to the built-in display when omitted.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+}
+
+/// `--force`, shared by the subcommands that write an output directory or file.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct OutputOpt {
+    /// Replace an existing output instead of refusing to touch it.
+    #[arg(long)]
+    pub force: bool,
 }

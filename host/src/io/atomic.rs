@@ -104,7 +104,7 @@ fn check_target(target: &Path, existing: Existing) -> io::Result<()> {
             if entries.next().is_some() && existing == Existing::Refuse {
                 Err(io::Error::new(
                     io::ErrorKind::AlreadyExists,
-                    format!("{}: directory exists and is not empty (ask to replace it)", target.display()),
+                    format!("{}: directory exists and is not empty (pass --force to replace it)", target.display()),
                 ))
             } else {
                 Ok(())

@@ -256,14 +256,16 @@ pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiD
         diopters: mpi.diopters().to_vec(),
     };
     manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
-    let out = AtomicDir::create(dir, options.existing).or_else(|e| err(dir, e))?;
+    // AtomicDir's errors already name the path.
+    let whole = |e: std::io::Error| MpiDirError { origin: "MPI directory".into(), problem: e.to_string() };
+    let out = AtomicDir::create(dir, options.existing).map_err(whole)?;
     mpi.layers().par_iter().enumerate().try_for_each(|(i, layer)| {
         let path = out.join(&layer_file_name(i));
         let bytes = encode_layer(layer, options).or_else(|e| err(dir.join(layer_file_name(i)), e))?;
         atomic::write_file(&path, &bytes).or_else(|e| err(dir.join(layer_file_name(i)), e))
     })?;
     atomic::write_file(&out.join(MANIFEST), manifest.to_toml().as_bytes()).or_else(|e| err(dir.join(MANIFEST), e))?;
-    out.commit().or_else(|e| err(dir, e))?;
+    out.commit().map_err(whole)?;
     Ok(())
 }
 
