@@ -7,8 +7,10 @@
 //! - [`npy`]: NumPy `.npy` arrays (fields and planes for exchange with Python).
 //! - [`image`]: PNG images, sRGB transfer functions, phase patterns as 8-bit grey PNGs.
 //! - [`mpi_dir`]: the MPI directory (`mpi.toml` + one RGBA PNG per layer).
+//! - [`holo_dir`]: the hologram directory (`holo.toml` + one phase pattern per colour and frame).
 
 pub mod atomic;
+pub mod holo_dir;
 pub mod image;
 pub mod mpi_dir;
 pub mod npy;
