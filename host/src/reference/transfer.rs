@@ -1,0 +1,184 @@
+//! The band-limited angular-spectrum transfer function on the exact FFT grid.
+//!
+//! `H(fx, fy) = exp(i 2 pi z / lambda * sqrt(1 - (lambda fx)^2 - (lambda fy)^2))` inside the propagating
+//! circle, 0 outside (evanescent waves are dropped), times
+//! - the Matsushima & Shimobaba (2009) band limit `|f| <= 1 / (lambda sqrt((2 z / L)^2 + 1))` per axis, `L` the
+//!   padded physical side: beyond it the sampled chirp of H aliases on the padded grid. It binds only when it
+//!   falls below Nyquist `1 / (2 p)` (at 10.8 um and 100 mm with spread padding it never does);
+//! - an optional raised-cosine taper over the outer fraction `taper` of the band (per axis, towards the
+//!   nearer of Nyquist and the band limit, and radially towards the propagating circle), which shortens the
+//!   impulse response's tails (DESIGN section 3: 10 % removes 12 % of white-spectrum energy).
+//!
+//! The phase is evaluated as `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`, free of the cancellation in
+//! `sqrt(1 - s^2) - 1`, and odd in `z`, so `H(z) H(-z) = 1` to rounding inside the band.
+
+use std::f64::consts::{PI, TAU};
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::error::{ReferenceError, check};
+use super::fft::fftfreq;
+use crate::grid::Field;
+
+/// Matsushima & Shimobaba's band limit for a grid of physical side `length`: `1 / (lambda sqrt((2 z / L)^2 + 1))`,
+/// cycles per metre.
+pub fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
+    1.0 / (wavelength * ((2.0 * z / length).powi(2) + 1.0).sqrt())
+}
+
+/// Raised-cosine weight of a frequency magnitude `f` for a band edge `edge` and taper fraction `taper`:
+/// 1 up to `(1 - taper) edge`, falling to 0 at `edge`, 0 beyond.
+fn edge_weight(f: f64, edge: f64, taper: f64) -> f64 {
+    if f > edge {
+        0.0
+    } else if taper <= 0.0 || f <= (1.0 - taper) * edge {
+        1.0
+    } else {
+        let u = (f - (1.0 - taper) * edge) / (taper * edge);
+        0.5 * (1.0 + (PI * u).cos())
+    }
+}
+
+/// Checks the scalar inputs every transfer function needs.
+pub(crate) fn check_optics(pitch: f64, wavelength: f64, z: f64, taper: f64) -> Result<(), ReferenceError> {
+    check("pitch (m)", pitch, |p| p > 0.0, "finite and > 0")?;
+    check("wavelength (m)", wavelength, |l| l > 0.0 && l < 2.0 * pitch, "finite, > 0 and below 2 x pitch")?;
+    check("distance z (m)", z, |_| true, "finite")?;
+    check("taper fraction", taper, |t| (0.0..=1.0).contains(&t), "in [0, 1]")?;
+    Ok(())
+}
+
+/// The band-limited ASM transfer function of a `width` x `height` FFT grid of pitch `pitch`, in FFT order
+/// (sample (x, y) belongs to `fftfreq(width)[x]`, `fftfreq(height)[y]`); `taper` in [0, 1], 0 = hard edge.
+///
+/// Multiplying the FFT of a field on this grid by it and transforming back propagates the field by `z`
+/// (negative `z` propagates backwards). This is the kernel the core's compact kernels are compared with.
+pub fn transfer_function(
+    width: usize,
+    height: usize,
+    pitch: f64,
+    wavelength: f64,
+    z: f64,
+    taper: f64,
+) -> Result<Field, ReferenceError> {
+    check_optics(pitch, wavelength, z, taper)?;
+    Ok(transfer_function_on(&fftfreq(width, pitch), &fftfreq(height, pitch), pitch, wavelength, z, taper))
+}
+
+/// [`transfer_function`] on arbitrary frequency lists (FFT order); the grid's physical sides are
+/// `len * pitch`. Tests use it to build the half-bin-shifted grids of published code.
+pub(crate) fn transfer_function_on(
+    fx: &[f64],
+    fy: &[f64],
+    pitch: f64,
+    wavelength: f64,
+    z: f64,
+    taper: f64,
+) -> Field {
+    let (w, h) = (fx.len(), fy.len());
+    let nyquist = 1.0 / (2.0 * pitch);
+    let edge_x = nyquist.min(band_limit(wavelength, z, w as f64 * pitch));
+    let edge_y = nyquist.min(band_limit(wavelength, z, h as f64 * pitch));
+    let kz = TAU * z / wavelength;
+    let kz_mod = kz % TAU;
+    let mut data = vec![Complex64::new(0.0, 0.0); w * h];
+    if w == 0 {
+        return Field::new(0, h, Complex64::new(0.0, 0.0));
+    }
+    data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let wy = edge_weight(fy[y].abs(), edge_y, taper);
+        let sy = wavelength * fy[y];
+        for (x, out) in row.iter_mut().enumerate() {
+            let weight = wy * edge_weight(fx[x].abs(), edge_x, taper);
+            if weight == 0.0 {
+                continue;
+            }
+            let sx = wavelength * fx[x];
+            let s2 = sx * sx + sy * sy;
+            if s2 >= 1.0 {
+                continue; // evanescent
+            }
+            let weight = weight * edge_weight(s2.sqrt(), 1.0, taper);
+            let root = (1.0 - s2).sqrt();
+            let phase = kz_mod - kz * s2 / (1.0 + root);
+            *out = Complex64::from_polar(weight, phase);
+        }
+    });
+    // Shape is w * h by construction.
+    Field::from_vec(w, h, data).unwrap_or_else(|_| Field::new(w, h, Complex64::new(0.0, 0.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_modulus_inside_band_zero_outside() {
+        // 1 um pitch, 1.5 um light: lambda / 2p = 0.75, so the corners (s up to 1.06) are evanescent.
+        let h = transfer_function(16, 16, 1e-6, 1.5e-6, 3e-6, 0.0).unwrap();
+        let (fx, fy) = (fftfreq(16, 1e-6), fftfreq(16, 1e-6));
+        for y in 0..16 {
+            for x in 0..16 {
+                let s2 = (1.5e-6f64).powi(2) * (fx[x].powi(2) + fy[y].powi(2));
+                let m = h[(x, y)].norm();
+                if s2 < 1.0 {
+                    assert!((m - 1.0).abs() < 1e-15);
+                } else {
+                    assert_eq!(m, 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn phase_matches_the_naive_formula_and_is_odd_in_z() {
+        let (p, l, z) = (10.8e-6, 520e-9, 1e-3);
+        let h = transfer_function(8, 6, p, l, z, 0.0).unwrap();
+        let hm = transfer_function(8, 6, p, l, -z, 0.0).unwrap();
+        let (fx, fy) = (fftfreq(8, p), fftfreq(6, p));
+        for y in 0..6 {
+            for x in 0..8 {
+                let naive = TAU * z / l * (1.0 - (l * fx[x]).powi(2) - (l * fy[y]).powi(2)).sqrt();
+                // f64 naive phase ~1.2e4 rad carries ~2e-12 rad of rounding; the stable form agrees to that.
+                assert!((h[(x, y)] - Complex64::from_polar(1.0, naive)).norm() < 1e-10);
+                assert!((h[(x, y)] * hm[(x, y)] - 1.0).norm() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn band_limit_binds_only_at_long_distances() {
+        // 2x-padded 1280 px at 10.8 um (L = 27.6 mm): inactive at 100 mm, binding beyond ~0.57 m
+        // (holography-notes section 3).
+        let l = 2560.0 * 10.8e-6;
+        let nyquist = 1.0 / (2.0 * 10.8e-6);
+        assert!(band_limit(520e-9, 0.1, l) > nyquist);
+        assert!(band_limit(520e-9, 0.7, l) < nyquist);
+        // A binding limit zeroes the outer bins: 64 px, 10 mm.
+        let h = transfer_function(64, 1, 10.8e-6, 520e-9, 0.01, 0.0).unwrap();
+        let limit = band_limit(520e-9, 0.01, 64.0 * 10.8e-6);
+        for (x, f) in fftfreq(64, 10.8e-6).into_iter().enumerate() {
+            assert_eq!(h[(x, 0)].norm() == 0.0, f.abs() > limit, "bin {x}");
+        }
+    }
+
+    #[test]
+    fn ten_percent_taper_removes_twelve_percent_of_white_energy() {
+        // Per axis the taper keeps 0.9 + 0.1 * mean(w^2) = 0.9 + 0.1 * 3/8 = 0.9375 of a white spectrum;
+        // both axes: 0.9375^2 = 0.8789, i.e. 12.1 % removed (DESIGN section 3). The grid sampling of the
+        // taper region (100 of 1000 bins per axis) makes the discrete mean exact to ~1e-5.
+        let h = transfer_function(1000, 1000, 10.8e-6, 520e-9, 0.05, 0.1).unwrap();
+        let kept = h.data().iter().map(|v| v.norm_sqr()).sum::<f64>() / 1e6;
+        assert!((kept - 0.9375f64.powi(2)).abs() < 1e-3, "{kept}");
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        assert!(transfer_function(4, 4, 0.0, 520e-9, 0.1, 0.0).is_err());
+        assert!(transfer_function(4, 4, 1e-6, 2e-6, 0.1, 0.0).is_err());
+        assert!(transfer_function(4, 4, 1e-6, 0.5e-6, f64::NAN, 0.0).is_err());
+        assert!(transfer_function(4, 4, 1e-6, 0.5e-6, 0.1, 1.5).is_err());
+        assert_eq!(transfer_function(0, 3, 1e-6, 0.5e-6, 0.1, 0.0).unwrap().shape(), (0, 3));
+    }
+}
