@@ -49,7 +49,11 @@ impl CompositeOptions {
 fn check_inputs(mpi: &Mpi, optics: &Optics, frame: u32, lae: Option<&Lae>) -> Result<(), ReferenceError> {
     let n = optics.layer_count() as usize;
     if mpi.layer_count() != n {
-        return Err(ReferenceError::Count { what: "MPI layers (vs optics layers)", got: mpi.layer_count(), expected: n });
+        return Err(ReferenceError::Count {
+            what: "MPI layers (vs optics layers)",
+            got: mpi.layer_count(),
+            expected: n,
+        });
     }
     let shape = (optics.width() as usize, optics.height() as usize);
     check_shape(|| "MPI (vs optics width x height)".into(), (mpi.width(), mpi.height()), shape)?;
@@ -63,7 +67,11 @@ fn check_inputs(mpi: &Mpi, optics: &Optics, frame: u32, lae: Option<&Lae>) -> Re
             return Err(ReferenceError::Count { what: "LAE layers", got: lae.layers(), expected: n });
         }
         if frame as usize >= lae.frames() {
-            return Err(ReferenceError::Count { what: "frame index (LAE frames)", got: frame as usize, expected: lae.frames() });
+            return Err(ReferenceError::Count {
+                what: "frame index (LAE frames)",
+                got: frame as usize,
+                expected: lae.frames(),
+            });
         }
         check_shape(|| "LAE planes".into(), lae.shape(), shape)?;
     }

@@ -97,8 +97,10 @@ mod tests {
 
     #[test]
     fn design_spreads_at_100_mm() {
-        // DESIGN section 3: 193 / 223 / 283 px for 450 / 520 / 660 nm at 100 mm, 10.8 um.
-        for (lambda, px) in [(450e-9, 193), (520e-9, 223), (660e-9, 283)] {
+        // DESIGN section 3 quotes 193 / 223 / 283 px for 450 / 520 / 660 nm at 100 mm, 10.8 um: the
+        // spreads are 192.9 / 222.97 / 283.09 px, so rounded up (no wrap-around) the red one is 284, as
+        // `Optics::long_hop_padding_px` also gives.
+        for (lambda, px) in [(450e-9, 193), (520e-9, 223), (660e-9, 284)] {
             let pad = Padding::Spread.per_side(spread_px(10.8e-6, lambda, 0.1)).unwrap();
             assert_eq!(pad, px, "{lambda}");
         }

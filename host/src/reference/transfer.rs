@@ -68,14 +68,7 @@ pub fn transfer_function(
 
 /// [`transfer_function`] on arbitrary frequency lists (FFT order); the grid's physical sides are
 /// `len * pitch`. Tests use it to build the half-bin-shifted grids of published code.
-pub(crate) fn transfer_function_on(
-    fx: &[f64],
-    fy: &[f64],
-    pitch: f64,
-    wavelength: f64,
-    z: f64,
-    taper: f64,
-) -> Field {
+pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], pitch: f64, wavelength: f64, z: f64, taper: f64) -> Field {
     let (w, h) = (fx.len(), fy.len());
     let nyquist = 1.0 / (2.0 * pitch);
     let edge_x = nyquist.min(band_limit(wavelength, z, w as f64 * pitch));

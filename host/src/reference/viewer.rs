@@ -187,15 +187,18 @@ mod tests {
         // A periodic tilt on an exact bin (-14 bins of 1 / (64 p) = -20.25 c/mm) has one spectral line:
         // at 520 nm, f = 28.87 mm it lands at x_p = lambda f fx = -0.304 mm, inside the left pupil (centre
         // -0.3 mm, radius 0.25 mm), outside the centre and right ones. Those see rounding noise only
-        // (~eps^2 per sample); threshold 1e-20 of the left view's intensity.
+        // (~eps^2 per sample); threshold 1e-20 of the left view's intensity. Planes at 0 and 1 mm: periodic
+        // on this 0.69 mm window, the band limit (1 / (lambda sqrt((2z/L)^2 + 1)) = 0.66 / lambda z... ) would
+        // cut the 20 c/mm line beyond ~65 mm.
         let o = optics();
         let prop = AsmPropagator::new();
         let fx = fftfreq(64, o.pitch())[64 - 14];
         let slm = vec![Plane::from_fn(64, 32, |x, _| (TAU * fx * x as f64 * o.pitch()).rem_euclid(TAU))];
         let opts = AsmOptions::periodic();
-        for z in [0.0, 0.0975] {
-            let v = pupil_views(&prop, &slm, &o, Colour::Green, z, DEFAULT_PUPIL_RADIUS_M, DEFAULT_PUPIL_OFFSET_M, &opts)
-                .unwrap();
+        for z in [0.0, 1e-3] {
+            let v =
+                pupil_views(&prop, &slm, &o, Colour::Green, z, DEFAULT_PUPIL_RADIUS_M, DEFAULT_PUPIL_OFFSET_M, &opts)
+                    .unwrap();
             let mean = |p: &Plane| p.data().iter().sum::<f64>() / p.len() as f64;
             assert!((mean(&v.left) - 1.0).abs() < 1e-12, "left carries all the light: {}", mean(&v.left));
             assert!(mean(&v.right) < 1e-20, "right: {}", mean(&v.right));
@@ -222,8 +225,9 @@ mod tests {
         assert!(focal_stack(&prop, &[], &o, Colour::Red, None, &opts).is_err());
         let mixed = vec![Plane::new(4, 4, 0.0), Plane::new(4, 5, 0.0)];
         assert!(matches!(focal_stack(&prop, &mixed, &o, Colour::Red, None, &opts), Err(ReferenceError::Shape { .. })));
-        let single =
-            OpticsParams { layers: Some(1), diopter_max: 0.0, near_layer_m: 0.095, ..Default::default() }.validate().unwrap();
+        let single = OpticsParams { layers: Some(1), diopter_max: 0.0, near_layer_m: 0.095, ..Default::default() }
+            .validate()
+            .unwrap();
         let frame = vec![Plane::new(4, 4, 0.0)];
         let r = pupil_views(&prop, &frame, &single, Colour::Red, 0.0, 1e-4, 1e-4, &opts);
         assert!(matches!(r, Err(ReferenceError::NoFocalLength)));

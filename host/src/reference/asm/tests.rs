@@ -82,31 +82,34 @@ fn tilted_shift(kernel_for: impl Fn(&PaddedGrid) -> Field) -> (f64, f64) {
     (c1.0 - c0.0, c1.1 - c0.1)
 }
 
-/// The analytic shift for [`tilted_shift`]: z <tan(theta(f))> over the beam's spectrum. With
-/// g(s) = s / sqrt(1 - s^2), s = lambda f, and |U(f)|^2 Gaussian with variance 1 / (4 pi^2 w0^2):
-/// z (g(s0) + g''(s0) lambda^2 sigma^2 / 2), g'' = 3 s / (1 - s^2)^(5/2). The next term (fourth order) is
-/// ~1e-9 px.
+/// The analytic shift for [`tilted_shift`]: z <tan(theta_x)> over the beam's spectrum, where
+/// tan(theta_x) = sx / sqrt(1 - sx^2 - sy^2), s = lambda f. |U|^2 is Gaussian with variance
+/// 1 / (4 pi^2 w^2) per axis (w the 1/e amplitude radius), so to second order
+/// z (g(s0) + g''(s0) lambda^2 var_x / 2 + s0 (1 - s0^2)^(-3/2) lambda^2 var_y / 2), g(s) = s / sqrt(1 - s^2),
+/// g'' = 3 s / (1 - s^2)^(5/2). The y term (the ASM is not separable: a spread in fy tilts the x phase slope)
+/// is 2.7e-3 px here, the x term 7.5e-4 px; the fourth-order terms are ~1e-7 px.
 fn analytic_shift() -> f64 {
-    let (l, z, w0, s0): (f64, f64, f64, f64) = (0.5, 200.0, 20.0, 0.15); // micrometres, 1 px = 1 um
-    let var = 1.0 / (4.0 * PI * PI * w0 * w0);
-    let g = s0 / (1.0 - s0 * s0).sqrt();
-    let g2 = 3.0 * s0 / (1.0 - s0 * s0).powf(2.5);
-    z * (g + 0.5 * g2 * l * l * var)
+    let (l, z, wx, wy, s0): (f64, f64, f64, f64, f64) = (0.5, 200.0, 20.0, 6.0, 0.15); // micrometres, 1 px = 1 um
+    let var = |w: f64| 1.0 / (4.0 * PI * PI * w * w);
+    let c = 1.0 - s0 * s0;
+    let g = s0 / c.sqrt();
+    let g2 = 3.0 * s0 / c.powf(2.5);
+    let gy = s0 / c.powf(1.5);
+    z * (g + 0.5 * g2 * l * l * var(wx) + 0.5 * gy * l * l * var(wy))
 }
 
 #[test]
 fn tilted_beam_shifts_by_z_tan_theta_and_the_half_bin_grid_fails() {
-    // Tolerance 1e-3 px: the analytic shift above is exact for the continuous ASM up to ~1e-9 px; the
+    // Tolerance 1e-4 px: the analytic shift above is exact for the continuous ASM up to ~1e-7 px; the
     // sampled Gaussian (20 px waist, spectrum 25 sigma inside Nyquist) and its tails at the window edges
     // (>= 5 waists, e^-50) differ from the continuum by far less; rounding is ~1e-12 px. It separates the
     // exact grid from the two classic mistakes by two orders of magnitude: the paraxial shift z sin(theta)
     // is 0.34 px short, and a half-bin grid adds z g'(s0) lambda / (2 L) = 0.144 px (L = 360 px padded).
-    let tol = 1e-3;
+    // (Dropping the non-separable y term of the analytic shift, 2.7e-3 px, also fails it.)
+    let tol = 1e-4;
     let expected = analytic_shift();
     let (p, l, z) = (1e-6, 0.5e-6, 200e-6);
-    let exact = |g: &PaddedGrid| {
-        transfer_function_on(&fftfreq(g.width, p), &fftfreq(g.height, p), p, l, z, 0.0)
-    };
+    let exact = |g: &PaddedGrid| transfer_function_on(&fftfreq(g.width, p), &fftfreq(g.height, p), p, l, z, 0.0);
     let (dx, dy) = tilted_shift(exact);
     assert!((dx - expected).abs() < tol, "shift {dx} px, analytic {expected} px");
     assert!(dy.abs() < tol, "no vertical shift: {dy}");
@@ -193,21 +196,28 @@ fn agrees_with_a_brute_force_rayleigh_sommerfeld_sum() {
 
 #[test]
 fn default_padding_stops_wrap_around_and_periodic_does_not() {
-    // A beam near the left edge tilted further left (sin(theta) = -0.1, 1 um pitch, 0.5 um light) leaves
-    // the window by 20 px over 200 um. With the spread padding (52 px per side) it lands in the padding
-    // and is cropped away: what reaches the right half of the window is its tail, > 4.7 beam radii out,
-    // e^-44 of its energy. Periodic, it re-enters on the right. Thresholds: 1e-12 and 0.1.
-    let (p, l, z) = (1e-6, 0.5e-6, 200e-6);
-    let u = gaussian(64, 32, (10.0, 16.0), (4.0, 4.0), -0.2);
+    // 320 x 64 px at 1 um pitch, 0.5 um light. A beam at x = 44 px (waist 8 px) tilted left
+    // (0.25 cycles/px, sin(theta) = -0.125) leaves the window by 101 px over 800 um, to x = -57 with
+    // w = 17.8 px. With the spread padding (206 px per side) it lands in the padding and is cropped away:
+    // what reaches the right half (x >= 160) is its tail, > 12 beam radii out. Periodic, it re-enters at
+    // x = 263. Thresholds: 1e-12 and 0.5. The window is wide enough that even periodic the band limit
+    // (0.37 c/px in x, 0.08 c/px in y) passes the beam's spectrum (0.25 +- 0.02 c/px, 0 +- 0.02 c/px);
+    // on a 128 x 32 window it would remove the beam instead of wrapping it.
+    // The input must be clean for this to test padding alone: its edges are >= 4 waists from the beam
+    // (amplitude <= e^-16) and its spectrum at Nyquist is <= e^-39; a 4 px x waist 10 px from the edge
+    // instead puts 1e-8 .. 1e-4 of the energy everywhere whatever the padding (the window edge and the hard
+    // band edge both give slowly decaying tails).
+    let (p, l, z) = (1e-6, 0.5e-6, 800e-6);
+    let u = gaussian(320, 64, (44.0, 32.0), (8.0, 8.0), -0.25);
     let prop = AsmPropagator::new();
     let right_fraction = |v: &Field| {
-        let right: f64 = (0..v.height()).flat_map(|y| (32..64).map(move |x| (x, y))).map(|i| v[i].norm_sqr()).sum();
+        let right: f64 = (0..v.height()).flat_map(|y| (160..320).map(move |x| (x, y))).map(|i| v[i].norm_sqr()).sum();
         right / energy(&u)
     };
     let padded = prop.propagate_raw(&u, p, l, z, &AsmOptions::default()).unwrap();
     let periodic = prop.propagate_raw(&u, p, l, z, &AsmOptions::periodic()).unwrap();
     assert!(right_fraction(&padded) < 1e-12, "padded: {}", right_fraction(&padded));
-    assert!(right_fraction(&periodic) > 0.1, "periodic: {}", right_fraction(&periodic));
+    assert!(right_fraction(&periodic) > 0.5, "periodic: {}", right_fraction(&periodic));
 }
 
 #[test]
@@ -237,7 +247,9 @@ fn rejects_bad_input_without_panicking() {
     let u = random_field(8, 8, 1);
     let optics = OpticsParams { width: 8, height: 8, ..Default::default() }.validate().unwrap();
     assert!(prop.propagate(&u, &optics, Colour::Blue, f64::NAN, &AsmOptions::default()).is_err());
-    assert!(prop.propagate(&u, &optics, Colour::Blue, 1e-3, &AsmOptions { taper: -0.1, ..Default::default() }).is_err());
+    assert!(
+        prop.propagate(&u, &optics, Colour::Blue, 1e-3, &AsmOptions { taper: -0.1, ..Default::default() }).is_err()
+    );
     assert!(prop.propagate_raw(&u, -1.0, 0.5e-6, 1e-3, &AsmOptions::default()).is_err());
     assert!(prop.propagate_raw(&u, 1e-6, 0.5e-6, 1e3, &AsmOptions::default()).is_err(), "padded grid too large");
     let bad = SpectralAperture { centre_fx: f64::NAN, centre_fy: 0.0, radius: 1.0 };

@@ -50,7 +50,9 @@ fn mpi(optics: &Optics, layers: Vec<MpiLayer>) -> Mpi {
 /// The field E of one layer, as composite() builds it without an LAE.
 fn layer_field(src: &MpiLayer, colour: Colour, phases: &SplitMixPhases, layer: u32) -> Field {
     let phi = phases.phase(colour, 0, layer, W, H);
-    Field::from_fn(W, H, |x, y| Complex64::from_polar(f64::from(src.colour[colour.index()][(x, y)]).sqrt(), phi[(x, y)]))
+    Field::from_fn(W, H, |x, y| {
+        Complex64::from_polar(f64::from(src.colour[colour.index()][(x, y)]).sqrt(), phi[(x, y)])
+    })
 }
 
 #[test]
@@ -147,7 +149,16 @@ fn an_empty_mpi_gives_a_dark_slm() {
     let o = optics(3);
     let zero = Grid::new(W, H, 0.0f32);
     let m = mpi(&o, (0..3).map(|l| layer(l, zero.clone())).collect());
-    let v = composite(&AsmPropagator::new(), &m, &o, Colour::Red, 0, &SplitMixPhases::new(0), None, &CompositeOptions::default());
+    let v = composite(
+        &AsmPropagator::new(),
+        &m,
+        &o,
+        Colour::Red,
+        0,
+        &SplitMixPhases::new(0),
+        None,
+        &CompositeOptions::default(),
+    );
     assert!(v.unwrap().data().iter().all(|v| v.norm() == 0.0));
 }
 
@@ -160,13 +171,22 @@ fn mismatched_inputs_are_errors() {
     let m = mpi(&o, (0..3).map(|l| layer(l, random_alpha(l))).collect());
     // Layer count.
     let m1 = mpi(&optics(1), vec![layer(0, random_alpha(0))]);
-    assert!(matches!(composite(&prop, &m1, &o, Colour::Red, 0, &phases, None, &opts), Err(ReferenceError::Count { .. })));
+    assert!(matches!(
+        composite(&prop, &m1, &o, Colour::Red, 0, &phases, None, &opts),
+        Err(ReferenceError::Count { .. })
+    ));
     // Shape.
     let small = OpticsParams { width: 8, ..*o.params() }.validate().unwrap();
-    assert!(matches!(composite(&prop, &m, &small, Colour::Red, 0, &phases, None, &opts), Err(ReferenceError::Shape { .. })));
+    assert!(matches!(
+        composite(&prop, &m, &small, Colour::Red, 0, &phases, None, &opts),
+        Err(ReferenceError::Shape { .. })
+    ));
     // Diopters.
     let shifted = Mpi::new(vec![0.0, 3.5, 6.0], m.layers().to_vec()).unwrap();
-    assert!(matches!(composite(&prop, &shifted, &o, Colour::Red, 0, &phases, None, &opts), Err(ReferenceError::Diopter { .. })));
+    assert!(matches!(
+        composite(&prop, &shifted, &o, Colour::Red, 0, &phases, None, &opts),
+        Err(ReferenceError::Diopter { .. })
+    ));
     // LAE frames and shape.
     let lae = Lae::identity(3, 1, W, H);
     assert!(composite(&prop, &m, &o, Colour::Red, 1, &phases, Some(&lae), &opts).is_err());
