@@ -11,6 +11,7 @@
 //! - [`phases`], [`lae`], [`composite`]: the exact layered compositing of an MPI to the SLM plane.
 //! - [`quantise`]: amplitude discard and SLM phase levels (uniform, TI PLM table).
 //! - [`viewer`]: what a viewer sees: focal stacks and pupil views.
+#![warn(missing_docs)]
 
 pub mod asm;
 pub mod composite;

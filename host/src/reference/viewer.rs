@@ -214,7 +214,7 @@ mod tests {
             let half_band = o.wavelength(c) * f / (2.0 * o.pitch());
             assert!(DEFAULT_PUPIL_OFFSET_M + DEFAULT_PUPIL_RADIUS_M < half_band, "{c:?}: {half_band}");
         }
-        assert!(DEFAULT_PUPIL_OFFSET_M > DEFAULT_PUPIL_RADIUS_M, "left and right views are disjoint");
+        const { assert!(DEFAULT_PUPIL_OFFSET_M > DEFAULT_PUPIL_RADIUS_M, "left and right views are disjoint") };
     }
 
     #[test]

@@ -118,7 +118,7 @@ fn tilted_beam_shifts_by_z_tan_theta_and_the_half_bin_grid_fails() {
     // The published grid: linspace(-1/2p + 1/2L, 1/2p - 1/2L, N), ifftshifted = fftfreq + 1/(2L) for even N.
     let half_bin = |g: &PaddedGrid| {
         let shift = |n: usize| fftfreq(n, p).into_iter().map(|f| f + 1.0 / (2.0 * n as f64 * p)).collect::<Vec<_>>();
-        assert!(g.width % 2 == 0 && g.height % 2 == 0, "the half-bin offset exists for even sizes");
+        assert!(g.width.is_multiple_of(2) && g.height.is_multiple_of(2), "the half-bin offset exists for even sizes");
         transfer_function_on(&shift(g.width), &shift(g.height), p, l, z, 0.0)
     };
     let (dx_bad, _) = tilted_shift(half_bin);
