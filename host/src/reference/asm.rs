@@ -18,7 +18,7 @@ use rustfft::FftDirection;
 use super::error::ReferenceError;
 use super::fft::{Fft2, fftfreq};
 use super::padding::{PaddedGrid, Padding, spread_px};
-use super::transfer::{check_optics, transfer_function_on};
+use super::transfer::{check_optics, check_size, transfer_function_on};
 use crate::grid::Field;
 
 /// Default byte budget of the transfer-function cache: 1 GiB (about 24 full-frame 660 nm kernels).
@@ -149,6 +149,7 @@ impl AsmPropagator {
         taper: f64,
     ) -> Result<Arc<Field>, ReferenceError> {
         check_optics(pitch, wavelength, z, taper)?;
+        check_size(width, height)?;
         let key = Key {
             width,
             height,

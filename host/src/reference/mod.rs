@@ -8,7 +8,7 @@
 //! - [`padding`]: linear-convolution padding (diffraction spread) and the padded grid.
 //! - [`transfer`]: the band-limited ASM transfer function (Matsushima limit, band-edge taper).
 //! - [`asm`]: propagation with cached transfer functions ([`AsmPropagator`]).
-//! - [`phases`], [`lae`], [`composite`]: the exact layered compositing of an MPI to the SLM plane.
+//! - [`phases`], [`lae`], [`mod@composite`]: the exact layered compositing of an MPI to the SLM plane.
 //! - [`quantise`]: amplitude discard and SLM phase levels (uniform, TI PLM table).
 //! - [`viewer`]: what a viewer sees: focal stacks and pupil views.
 #![warn(missing_docs)]

@@ -82,7 +82,11 @@ impl PhaseLevels {
     /// beyond 2 pi act modulo 2 pi). At equal distance the lower index wins.
     pub fn table(levels: Vec<f64>) -> Result<Self, ReferenceError> {
         if levels.is_empty() || levels.len() > MAX_LEVELS {
-            return Err(ReferenceError::Count { what: "phase levels", got: levels.len(), expected: 16 });
+            return Err(ReferenceError::Parameter {
+                name: "phase level count",
+                value: levels.len() as f64,
+                reason: "between 1 and MAX_LEVELS (65536)",
+            });
         }
         for &l in &levels {
             check("phase level (rad)", l, |_| true, "finite")?;

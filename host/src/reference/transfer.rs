@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use super::error::{ReferenceError, check};
 use super::fft::fftfreq;
+use super::padding::MAX_PADDED_SIDE;
 use crate::grid::Field;
 
 /// Matsushima & Shimobaba's band limit for a grid of physical side `length`: `1 / (lambda sqrt((2 z / L)^2 + 1))`,
@@ -49,6 +50,14 @@ pub(crate) fn check_optics(pitch: f64, wavelength: f64, z: f64, taper: f64) -> R
     Ok(())
 }
 
+/// Refuses grids with a side above [`MAX_PADDED_SIDE`] (they could not be allocated anyway).
+pub(crate) fn check_size(width: usize, height: usize) -> Result<(), ReferenceError> {
+    if width > MAX_PADDED_SIDE || height > MAX_PADDED_SIDE {
+        return Err(ReferenceError::TooLarge { width, height, limit: MAX_PADDED_SIDE });
+    }
+    Ok(())
+}
+
 /// The band-limited ASM transfer function of a `width` x `height` FFT grid of pitch `pitch`, in FFT order
 /// (sample (x, y) belongs to `fftfreq(width)[x]`, `fftfreq(height)[y]`); `taper` in [0, 1], 0 = hard edge.
 ///
@@ -63,6 +72,7 @@ pub fn transfer_function(
     taper: f64,
 ) -> Result<Field, ReferenceError> {
     check_optics(pitch, wavelength, z, taper)?;
+    check_size(width, height)?;
     Ok(transfer_function_on(&fftfreq(width, pitch), &fftfreq(height, pitch), pitch, wavelength, z, taper))
 }
 
@@ -173,5 +183,6 @@ mod tests {
         assert!(transfer_function(4, 4, 1e-6, 0.5e-6, f64::NAN, 0.0).is_err());
         assert!(transfer_function(4, 4, 1e-6, 0.5e-6, 0.1, 1.5).is_err());
         assert_eq!(transfer_function(0, 3, 1e-6, 0.5e-6, 0.1, 0.0).unwrap().shape(), (0, 3));
+        assert!(transfer_function(1 << 20, 1, 1e-6, 0.5e-6, 0.1, 0.0).is_err());
     }
 }
