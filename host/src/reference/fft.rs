@@ -99,11 +99,14 @@ impl Fft2 {
         grid.data_mut().par_iter_mut().for_each(|v| *v *= scale);
     }
 
-    /// Unnormalised 1-D FFTs of every `width`-long row of `data` (whose length is a multiple of `width`).
+    /// Unnormalised 1-D FFTs of every whole `width`-long row of `data` (a trailing partial row is left
+    /// untouched).
     pub fn rows(&self, data: &mut [Complex64], width: usize, direction: FftDirection) {
         if width == 0 || data.is_empty() {
             return;
         }
+        let whole = data.len() / width * width;
+        let data = &mut data[..whole];
         let fft = self.plan(width, direction);
         let scratch_len = fft.get_inplace_scratch_len();
         data.par_chunks_mut(width * ROWS_PER_TASK).for_each_init(
@@ -115,7 +118,8 @@ impl Fft2 {
         );
     }
 
-    /// Unnormalised 1-D FFTs of every column of a `width` x `height` row-major array.
+    /// Unnormalised 1-D FFTs of every column of a `width` x `height` row-major array (does nothing when
+    /// `data.len() != width * height`).
     pub fn columns(&self, data: &mut [Complex64], width: usize, height: usize, direction: FftDirection) {
         if width == 0 || height == 0 || data.len() != width * height {
             return;
@@ -207,6 +211,17 @@ mod tests {
                 assert!((f[(x, y)] - expected).norm() < 1e-11, "({x},{y}) {}", f[(x, y)]);
             }
         }
+    }
+
+    #[test]
+    fn partial_rows_are_left_alone_and_the_types_are_shareable() {
+        fn shareable<T: Send + Sync>() {}
+        shareable::<Fft2>();
+        shareable::<crate::reference::AsmPropagator>();
+        let mut d = vec![Complex64::new(1.0, 0.0); 7];
+        Fft2::new().rows(&mut d, 3, FftDirection::Forward);
+        assert_eq!(d[0], Complex64::new(3.0, 0.0));
+        assert_eq!(d[6], Complex64::new(1.0, 0.0));
     }
 
     #[test]
