@@ -11,6 +11,7 @@
 //! - [`phases`], [`lae`], [`mod@composite`]: the exact layered compositing of an MPI to the SLM plane.
 //! - [`quantise`]: amplitude discard and SLM phase levels (uniform, TI PLM table).
 //! - [`viewer`]: what a viewer sees: focal stacks and pupil views.
+//! - [`target_stack`]: the target focal stack (occlusion-aware incoherent defocus of the MPI).
 #![warn(missing_docs)]
 
 pub mod asm;
@@ -21,6 +22,7 @@ pub mod lae;
 pub mod padding;
 pub mod phases;
 pub mod quantise;
+pub mod target_stack;
 pub mod transfer;
 pub mod viewer;
 

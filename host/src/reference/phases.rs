@@ -10,6 +10,7 @@ use std::f64::consts::TAU;
 use rph_core::optics::Colour;
 
 use crate::grid::Plane;
+use crate::rng::{GOLDEN_GAMMA, mix64};
 
 /// The phase plane (radians) of layer `layer` in frame `frame` of a colour, `width` x `height`.
 ///
@@ -34,15 +35,6 @@ pub struct SplitMixPhases {
     pub seed: u64,
 }
 
-const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
-
-/// SplitMix64's output function (a bijective 64-bit mixer).
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 impl SplitMixPhases {
     /// The generator of a seed.
     pub fn new(seed: u64) -> Self {
@@ -51,11 +43,13 @@ impl SplitMixPhases {
 
     /// The phase of one pixel, in [0, 2 pi).
     pub fn pixel(&self, colour: Colour, frame: u32, layer: u32, x: usize, y: usize) -> f64 {
-        let plane = mix(mix(self.seed.wrapping_add(GOLDEN))
-            ^ ((colour.index() as u64) << 62)
-            ^ ((frame as u64) << 31)
-            ^ layer as u64);
-        let h = mix(plane ^ mix(((y as u64) << 32 ^ x as u64).wrapping_add(GOLDEN)));
+        let plane = mix64(
+            mix64(self.seed.wrapping_add(GOLDEN_GAMMA))
+                ^ ((colour.index() as u64) << 62)
+                ^ ((frame as u64) << 31)
+                ^ layer as u64,
+        );
+        let h = mix64(plane ^ mix64(((y as u64) << 32 ^ x as u64).wrapping_add(GOLDEN_GAMMA)));
         // 53 random bits -> [0, 1); times 2 pi rounds below 2 pi (2 pi (1 - 2^-53) is nearer the float
         // below 2 pi), and the guard keeps that a fact rather than an argument.
         let p = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64) * TAU;

@@ -4,11 +4,10 @@ use num_complex::Complex64;
 
 use crate::grid::{Field, Plane};
 
-/// Relative L2 distance `|a - b| / |b|`.
+/// Relative L2 distance `|a - b| / |b|` (the metric of [`crate::metrics::relative_l2`]; panics on a shape
+/// mismatch, which in a test is a bug in the test).
 pub fn rel_l2(a: &Field, b: &Field) -> f64 {
-    assert_eq!(a.shape(), b.shape());
-    let num: f64 = a.data().iter().zip(b.data()).map(|(x, y)| (x - y).norm_sqr()).sum();
-    (num / energy(b)).sqrt()
+    crate::metrics::relative_l2(a, b).expect("same shapes")
 }
 
 /// Sum of |u|^2.
