@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod config_cmd;
 pub mod progress;
+mod propagate_cmd;
 mod scene_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
@@ -38,6 +39,13 @@ pub enum Command {
     /// defaults). The directory is written whole or not at all; an existing non-empty one is refused
     /// unless --force.
     Scene(scene_cmd::SceneArgs),
+    /// Propagate a complex field by the band-limited angular spectrum method (float64 reference).
+    ///
+    /// Reads a 2-D .npy field, propagates it by --distance-mm on the exact FFT grid (fftfreq), with
+    /// linear-convolution zero padding of the diffraction spread per side by default and evanescent
+    /// waves dropped, and writes a complex128 .npy of the same shape. Negative distances propagate
+    /// backwards. The output is written whole or not at all.
+    Propagate(propagate_cmd::PropagateArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
@@ -46,6 +54,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Config(a) => config_cmd::run(&a),
         Command::Scene(a) => scene_cmd::run(&a),
+        Command::Propagate(a) => propagate_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

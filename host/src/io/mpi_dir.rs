@@ -29,7 +29,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use rayon::prelude::*;
-use rph_core::optics::{MAX_LAYERS, MAX_SIDE, Optics};
+use rph_core::optics::{MAX_LAYERS, MAX_SIDE};
 use serde::{Deserialize, Serialize};
 
 use crate::grid::Grid;
@@ -269,57 +269,7 @@ pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiD
     Ok(())
 }
 
-/// How an MPI disagrees with the optics it is to be shown on.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum OpticsMismatch {
-    /// Different layer counts.
-    #[error("the MPI has {mpi} layers, the optics {optics}")]
-    LayerCount {
-        /// Layers in the MPI.
-        mpi: usize,
-        /// Layers in the optics.
-        optics: usize,
-    },
-    /// A layer's diopter differs by more than [`DIOPTER_TOLERANCE`].
-    #[error("layer {index} is at {mpi} D in the MPI but {optics} D in the optics")]
-    Diopter {
-        /// Layer index.
-        index: usize,
-        /// The MPI's diopter.
-        mpi: f64,
-        /// The optics' diopter.
-        optics: f64,
-    },
-    /// Different resolutions.
-    #[error("the MPI is {}x{}, the SLM {}x{} (width x height)", mpi.0, mpi.1, optics.0, optics.1)]
-    Resolution {
-        /// The MPI's (width, height).
-        mpi: (usize, usize),
-        /// The SLM's (width, height).
-        optics: (usize, usize),
-    },
-}
-
-/// Largest diopter difference accepted as "the same layer".
-pub const DIOPTER_TOLERANCE: f64 = 1e-9;
-
-/// Checks that `mpi` has the optics' layers (count and diopters within [`DIOPTER_TOLERANCE`]) and resolution.
-pub fn check_against_optics(mpi: &Mpi, optics: &Optics) -> Result<(), OpticsMismatch> {
-    let n = optics.layer_count() as usize;
-    if mpi.layer_count() != n {
-        return Err(OpticsMismatch::LayerCount { mpi: mpi.layer_count(), optics: n });
-    }
-    for (layer, &d) in optics.layers().zip(mpi.diopters()) {
-        if (layer.diopter - d).abs() > DIOPTER_TOLERANCE || d.is_nan() {
-            return Err(OpticsMismatch::Diopter { index: layer.index as usize, mpi: d, optics: layer.diopter });
-        }
-    }
-    let slm = (optics.width() as usize, optics.height() as usize);
-    if (mpi.width(), mpi.height()) != slm {
-        return Err(OpticsMismatch::Resolution { mpi: (mpi.width(), mpi.height()), optics: slm });
-    }
-    Ok(())
-}
+pub use crate::mpi::{DIOPTER_TOLERANCE, OpticsMismatch, check_against_optics};
 
 #[cfg(test)]
 mod tests;

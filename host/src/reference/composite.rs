@@ -26,9 +26,6 @@ use super::phases::PhaseSource;
 use crate::grid::Field;
 use crate::mpi::Mpi;
 
-/// Largest difference between an MPI layer's diopter and the configuration's that is taken as equal.
-pub const DIOPTER_TOLERANCE: f64 = 1e-6;
-
 /// Propagation options of the two kinds of hop.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct CompositeOptions {
@@ -47,21 +44,9 @@ impl CompositeOptions {
 
 /// Checks that an MPI, an optional LAE and a frame fit the optics configuration.
 fn check_inputs(mpi: &Mpi, optics: &Optics, frame: u32, lae: Option<&Lae>) -> Result<(), ReferenceError> {
+    crate::mpi::check_against_optics(mpi, optics)?;
     let n = optics.layer_count() as usize;
-    if mpi.layer_count() != n {
-        return Err(ReferenceError::Count {
-            what: "MPI layers (vs optics layers)",
-            got: mpi.layer_count(),
-            expected: n,
-        });
-    }
     let shape = (optics.width() as usize, optics.height() as usize);
-    check_shape(|| "MPI (vs optics width x height)".into(), (mpi.width(), mpi.height()), shape)?;
-    for (index, (&d, layer)) in mpi.diopters().iter().zip(optics.layers()).enumerate() {
-        if (d - layer.diopter).abs() > DIOPTER_TOLERANCE {
-            return Err(ReferenceError::Diopter { index, mpi: d, optics: layer.diopter });
-        }
-    }
     if let Some(lae) = lae {
         if lae.layers() != n {
             return Err(ReferenceError::Count { what: "LAE layers", got: lae.layers(), expected: n });

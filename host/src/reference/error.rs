@@ -35,16 +35,9 @@ pub enum ReferenceError {
         /// The count required.
         expected: usize,
     },
-    /// An MPI layer's diopter differs from the optics configuration's layer table.
-    #[error("MPI layer {index} is at {mpi} D but the optics configuration puts layer {index} at {optics} D")]
-    Diopter {
-        /// Layer index.
-        index: usize,
-        /// The MPI's diopter.
-        mpi: f64,
-        /// The configuration's diopter.
-        optics: f64,
-    },
+    /// The MPI does not fit the optics configuration (layer count, diopters, resolution).
+    #[error("MPI vs optics configuration: {0}")]
+    Mismatch(#[from] crate::mpi::OpticsMismatch),
     /// The padded FFT grid would be too large to index or allocate.
     #[error("padded grid {width} x {height} exceeds the limit of {limit} samples per side")]
     TooLarge {

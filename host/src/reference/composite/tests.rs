@@ -5,7 +5,7 @@ use rph_core::optics::{Colour, Optics, OpticsParams};
 
 use super::*;
 use crate::grid::{Grid, Plane};
-use crate::mpi::{Mpi, MpiLayer};
+use crate::mpi::{Mpi, MpiLayer, OpticsMismatch};
 use crate::reference::lae::Lae;
 use crate::reference::phases::SplitMixPhases;
 use crate::reference::test_util::{random_plane, rel_l2};
@@ -173,19 +173,19 @@ fn mismatched_inputs_are_errors() {
     let m1 = mpi(&optics(1), vec![layer(0, random_alpha(0))]);
     assert!(matches!(
         composite(&prop, &m1, &o, Colour::Red, 0, &phases, None, &opts),
-        Err(ReferenceError::Count { .. })
+        Err(ReferenceError::Mismatch(OpticsMismatch::LayerCount { .. }))
     ));
     // Shape.
     let small = OpticsParams { width: 8, ..*o.params() }.validate().unwrap();
     assert!(matches!(
         composite(&prop, &m, &small, Colour::Red, 0, &phases, None, &opts),
-        Err(ReferenceError::Shape { .. })
+        Err(ReferenceError::Mismatch(OpticsMismatch::Resolution { .. }))
     ));
     // Diopters.
     let shifted = Mpi::new(vec![0.0, 3.5, 6.0], m.layers().to_vec()).unwrap();
     assert!(matches!(
         composite(&prop, &shifted, &o, Colour::Red, 0, &phases, None, &opts),
-        Err(ReferenceError::Diopter { .. })
+        Err(ReferenceError::Mismatch(OpticsMismatch::Diopter { .. }))
     ));
     // LAE frames and shape.
     let lae = Lae::identity(3, 1, W, H);

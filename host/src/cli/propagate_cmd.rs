@@ -1,0 +1,114 @@
+//! `rph propagate`: one band-limited angular-spectrum hop of a complex field, in float64.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use anyhow::{Context, Result, bail};
+use rph_core::optics::{Field as ConfigField, OpticsParams};
+
+use super::OutputOpt;
+use crate::io::npy;
+use crate::reference::asm::{AsmOptions, AsmPropagator};
+use crate::reference::padding::Padding;
+
+/// Arguments of `rph propagate`.
+#[derive(clap::Args, Debug)]
+pub struct PropagateArgs {
+    /// Input field: a 2-D .npy of shape (height, width), complex64/complex128 (real float32/float64 and
+    /// uint8 are read as real fields).
+    #[arg(long, value_name = "IN.npy")]
+    input: PathBuf,
+    /// Output field: complex128 .npy, same shape; refused if it exists, unless --force.
+    #[arg(long, value_name = "OUT.npy")]
+    output: PathBuf,
+    /// Propagation distance, millimetres; negative propagates backwards.
+    #[arg(long, allow_hyphen_values = true)]
+    distance_mm: f64,
+    /// Wavelength, nanometres (must be below 2 x pitch).
+    #[arg(long)]
+    wavelength_nm: f64,
+    /// Pixel pitch, micrometres.
+    #[arg(long, default_value_t = 10.8)]
+    pitch_um: f64,
+    /// Zero padding per side: "spread" (the diffraction spread over the distance, rounded up: a linear,
+    /// non-wrapping convolution), "spread:M" (M times that), a pixel count, or "none" (periodic).
+    #[arg(long, default_value = "spread", value_parser = parse_padding)]
+    padding: Padding,
+    /// Raised-cosine band-edge taper, fraction of the band in [0, 1] (0: hard edge).
+    #[arg(long, default_value_t = 0.0)]
+    taper: f64,
+    #[command(flatten)]
+    out: OutputOpt,
+}
+
+fn parse_padding(s: &str) -> Result<Padding, String> {
+    match s {
+        "spread" => Ok(Padding::Spread),
+        "none" | "periodic" => Ok(Padding::Periodic),
+        _ => {
+            if let Some(m) = s.strip_prefix("spread:") {
+                let m = f64::from_str(m).map_err(|e| format!("spread multiple {m:?}: {e}"))?;
+                if m.is_finite() && m >= 0.0 {
+                    return Ok(Padding::SpreadMultiple(m));
+                }
+                return Err(format!("spread multiple {m}: expected a finite number >= 0"));
+            }
+            usize::from_str(s)
+                .map(Padding::Pixels)
+                .map_err(|_| format!("{s:?}: expected spread, spread:M, none or a pixel count"))
+        }
+    }
+}
+
+/// Runs `rph propagate`.
+pub fn run(args: &PropagateArgs) -> Result<()> {
+    if args.output.exists() && !args.out.force {
+        bail!("{}: exists (pass --force to replace it)", args.output.display());
+    }
+    let field = npy::read_field(&args.input)?;
+    // Validate the numbers the way every other stage does: through the optics configuration.
+    let params = OpticsParams {
+        width: u32::try_from(field.width()).unwrap_or(u32::MAX),
+        height: u32::try_from(field.height()).unwrap_or(u32::MAX),
+        pitch_m: args.pitch_um / 1e6,
+        wavelengths_m: [args.wavelength_nm / 1e9; 3],
+        diopter_max: 0.0,
+        far_layer_m: args.distance_mm.abs() / 1e3,
+        near_layer_m: args.distance_mm.abs() / 1e3,
+        ..OpticsParams::default()
+    };
+    if !args.distance_mm.is_finite() {
+        bail!("--distance-mm {}: expected a finite number", args.distance_mm);
+    }
+    if let Err(e) = params.validate() {
+        let flag = match e.field {
+            ConfigField::Pitch => "--pitch-um",
+            ConfigField::Wavelength(_) => "--wavelength-nm",
+            ConfigField::Width | ConfigField::Height => "--input (field shape)",
+            _ => "--distance-mm",
+        };
+        // The message names the config key; on this command the user typed a flag instead.
+        bail!("{}", e.to_string().replacen(e.field.name(), flag, 1));
+    }
+    let options = AsmOptions { padding: args.padding, taper: args.taper };
+    let out = AsmPropagator::new()
+        .propagate_raw(&field, params.pitch_m, params.wavelengths_m[0], args.distance_mm / 1e3, &options)
+        .with_context(|| format!("propagating {}", args.input.display()))?;
+    npy::write_field(&args.output, &out)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn padding_values() {
+        assert_eq!(parse_padding("spread"), Ok(Padding::Spread));
+        assert_eq!(parse_padding("none"), Ok(Padding::Periodic));
+        assert_eq!(parse_padding("spread:2.5"), Ok(Padding::SpreadMultiple(2.5)));
+        assert_eq!(parse_padding("300"), Ok(Padding::Pixels(300)));
+        assert!(parse_padding("spread:-1").is_err());
+        assert!(parse_padding("lots").is_err());
+    }
+}
