@@ -8,10 +8,12 @@
 pub mod cli;
 pub mod config;
 pub mod grid;
+pub mod holo;
 pub mod io;
 pub mod metrics;
 pub mod mpi;
 pub mod reference;
 pub mod rng;
 pub mod scene;
+pub mod sim;
 pub mod srgb;

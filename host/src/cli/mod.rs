@@ -6,9 +6,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod config_cmd;
+mod holo_cmd;
 pub mod progress;
 mod propagate_cmd;
 mod scene_cmd;
+mod sim_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
 /// holograms for a phase-only SLM, and simulates what a viewer sees.
@@ -46,6 +48,24 @@ pub enum Command {
     /// waves dropped, and writes a complex128 .npy of the same shape. Negative distances propagate
     /// backwards. The output is written whole or not at all.
     Propagate(propagate_cmd::PropagateArgs),
+    /// Compute random-phase holograms of an MPI directory (float64 reference pipeline).
+    ///
+    /// For each colour and time-multiplexed frame: composite the MPI layers from the SLM side towards
+    /// the viewer with an exact angular-spectrum hop for every gap, each layer's amplitude carrying a
+    /// fixed random phase, occluding what lies behind it by its alpha; propagate back to the SLM; keep
+    /// the phase (amplitude discard) and optionally quantise it to the SLM's levels. Slow but exact: the
+    /// yardstick the fixed-point core engine is measured against. Writes a hologram directory.
+    Holo(holo_cmd::HoloArgs),
+    /// Simulate what a viewer sees of a hologram directory (float64).
+    ///
+    /// Reads holo.toml and its phase patterns, and computes, per colour, the focal stack (mean over the
+    /// time-multiplexed frames of |ASM(exp(i phase), z)|^2 at each layer's distance) and left / centre /
+    /// right pupil views (a circular pupil in the eyepiece's back focal plane, i.e. an aperture in the
+    /// angular spectrum). With --mpi it also computes the target focal stack (occlusion-aware incoherent
+    /// defocus of the MPI) and scores each plane and colour: PSNR on linear intensity after the
+    /// least-squares scale and after the mean-ratio scale, SSIM on sRGB, speckle contrast on the target's
+    /// flat regions. Writes PNGs and metrics.json into --out, whole or not at all.
+    Sim(sim_cmd::SimArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
@@ -55,6 +75,8 @@ pub fn main() -> ExitCode {
         Command::Config(a) => config_cmd::run(&a),
         Command::Scene(a) => scene_cmd::run(&a),
         Command::Propagate(a) => propagate_cmd::run(&a),
+        Command::Holo(a) => holo_cmd::run(&a),
+        Command::Sim(a) => sim_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -91,7 +91,8 @@ pub struct AtomicDir {
 }
 
 /// Checks that `target` may be (re)placed: absent, an empty directory, or `Replace` for a full one.
-fn check_target(target: &Path, existing: Existing) -> io::Result<()> {
+/// Commands call it before long work, so that a refusal comes at once rather than at the end.
+pub fn check_target(target: &Path, existing: Existing) -> io::Result<()> {
     match fs::symlink_metadata(target) {
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(with_path(target, "cannot inspect", e)),

@@ -1,0 +1,97 @@
+//! Hologram generation drivers: MPI in, a [`HoloSet`] of SLM phase patterns out.
+//!
+//! [`reference_holograms`] runs the exact float64 pipeline (an ASM hop for every gap, DESIGN section 3)
+//! with host random phases: slow, but the ground truth the core engine's fast path is measured against.
+
+use std::str::FromStr;
+
+use anyhow::{Context, Result};
+use indicatif::ProgressBar;
+use rph_core::optics::{Colour, Optics};
+
+use crate::io::holo_dir::HoloSet;
+use crate::mpi::Mpi;
+use crate::reference::asm::AsmPropagator;
+use crate::reference::composite::{CompositeOptions, composite};
+use crate::reference::phases::SplitMixPhases;
+use crate::reference::quantise::{PhaseLevels, amplitude_discard};
+
+/// The SLM's phase levels applied after amplitude discard.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Levels {
+    /// Continuous phase (the files' own precision: 256 levels in png8, exact in npy).
+    #[default]
+    Continuous,
+    /// `2^bits` uniform levels.
+    Uniform(u32),
+    /// The TI phase light modulator's 16 non-uniform levels, scaled per colour.
+    TiPlm,
+}
+
+impl FromStr for Levels {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" | "continuous" => Ok(Levels::Continuous),
+            "plm" | "ti-plm" => Ok(Levels::TiPlm),
+            _ => s
+                .strip_prefix("uniform:")
+                .and_then(|b| b.parse::<u32>().ok())
+                .filter(|b| (1..=16).contains(b))
+                .map(Levels::Uniform)
+                .ok_or_else(|| format!("{s:?}: expected none, plm or uniform:BITS with BITS in 1..=16")),
+        }
+    }
+}
+
+/// What [`reference_holograms`] computes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoloOptions {
+    /// Colours to compute.
+    pub colours: Vec<Colour>,
+    /// Time-multiplexed frames per colour.
+    pub frames: u32,
+    /// Seed of the random phases.
+    pub seed: u64,
+    /// SLM phase levels.
+    pub levels: Levels,
+}
+
+/// Runs the exact float64 pipeline for every (colour, frame); `progress` advances once per pattern.
+pub fn reference_holograms(
+    mpi: &Mpi,
+    optics: &Optics,
+    options: &HoloOptions,
+    progress: &ProgressBar,
+) -> Result<HoloSet> {
+    crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the optics configuration")?;
+    anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
+    progress.set_length(options.colours.len() as u64 * options.frames as u64);
+    let prop = AsmPropagator::new();
+    let phases = SplitMixPhases::new(options.seed);
+    let mut all = Vec::with_capacity(options.colours.len());
+    for &c in &options.colours {
+        let levels = match options.levels {
+            Levels::Continuous => None,
+            Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits)?),
+            Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, c)?),
+        };
+        let mut frames = Vec::with_capacity(options.frames as usize);
+        for t in 0..options.frames {
+            let v = composite(&prop, mpi, optics, c, t, &phases, None, &CompositeOptions::default())
+                .with_context(|| format!("{} frame {t}", c.name()))?;
+            let phase = amplitude_discard(&v);
+            frames.push(match &levels {
+                Some(l) => l.quantise(&phase).phases,
+                None => phase,
+            });
+            progress.inc(1);
+        }
+        all.push(frames);
+    }
+    let description = format!(
+        "float64 reference pipeline (exact ASM per gap), SplitMix64 phases seed {}, {} frames, levels {:?}",
+        options.seed, options.frames, options.levels
+    );
+    HoloSet::new(*optics, options.colours.clone(), all, &description).map_err(anyhow::Error::msg)
+}
