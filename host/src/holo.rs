@@ -28,6 +28,17 @@ pub enum Levels {
     TiPlm,
 }
 
+impl std::fmt::Display for Levels {
+    /// The same spelling [`Levels::from_str`] reads: `none`, `plm`, `uniform:BITS`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Levels::Continuous => write!(f, "none"),
+            Levels::Uniform(bits) => write!(f, "uniform:{bits}"),
+            Levels::TiPlm => write!(f, "plm"),
+        }
+    }
+}
+
 impl FromStr for Levels {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -90,8 +101,9 @@ pub fn reference_holograms(
         all.push(frames);
     }
     let description = format!(
-        "float64 reference pipeline (exact ASM per gap), SplitMix64 phases seed {}, {} frames, levels {:?}",
-        options.seed, options.frames, options.levels
+        "float64 reference pipeline (exact ASM per gap), SplitMix64 phases seed {}, {} frames",
+        options.seed, options.frames
     );
-    HoloSet::new(*optics, options.colours.clone(), all, &description).map_err(anyhow::Error::msg)
+    let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
+    Ok(set.with_description(&description).with_quantisation(&options.levels.to_string()))
 }

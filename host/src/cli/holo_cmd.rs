@@ -9,7 +9,7 @@ use super::progress::Progress;
 use super::{ConfigOpt, OutputOpt};
 use crate::holo::{HoloOptions, Levels, reference_holograms};
 use crate::io::atomic::{self, Existing};
-use crate::io::holo_dir::{self, PhaseEncoding};
+use crate::io::holo_dir;
 use crate::io::mpi_dir;
 
 /// Arguments of `rph holo`.
@@ -17,7 +17,7 @@ use crate::io::mpi_dir;
 pub struct HoloArgs {
     /// The MPI directory (layer_NN.png + mpi.toml); its layers must match the optics' layer table.
     mpi_dir: PathBuf,
-    /// Output hologram directory (holo.toml + phase_<colour>_<frame>.<png|npy>); refused if it exists
+    /// Output hologram directory (holo.json + phase_<colour>_<frame>.npy and .png); refused if it exists
     /// and is not empty, unless --force.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -33,9 +33,6 @@ pub struct HoloArgs {
     /// SLM phase levels after amplitude discard: none (continuous), plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "none")]
     levels: Levels,
-    /// How to store the patterns: png8 (8-bit grey, phase = value * 2 pi / 256) or npy (float64 radians).
-    #[arg(long, default_value = "png8", value_parser = parse_encoding)]
-    encoding: PhaseEncoding,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -69,14 +66,6 @@ fn parse_colours(s: &str) -> Result<ColourSet, String> {
     Ok(ColourSet(out))
 }
 
-fn parse_encoding(s: &str) -> Result<PhaseEncoding, String> {
-    match s {
-        "png8" | "png" => Ok(PhaseEncoding::Png8),
-        "npy" => Ok(PhaseEncoding::Npy),
-        _ => Err(format!("{s:?}: expected png8 or npy")),
-    }
-}
-
 /// Runs `rph holo`.
 pub fn run(args: &HoloArgs) -> Result<()> {
     let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
@@ -89,7 +78,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let bar = progress.bar(0, "reference holograms");
     let set = reference_holograms(&mpi, &optics, &options, &bar)?;
     bar.finish_and_clear();
-    holo_dir::save_holo(&args.out, &set, args.encoding, existing)?;
+    holo_dir::save_holo(&args.out, &set, existing)?;
     progress.note(&format!("wrote {}", args.out.display()));
     Ok(())
 }

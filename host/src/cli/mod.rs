@@ -58,7 +58,7 @@ pub enum Command {
     Holo(holo_cmd::HoloArgs),
     /// Simulate what a viewer sees of a hologram directory (float64).
     ///
-    /// Reads holo.toml and its phase patterns, and computes, per colour, the focal stack (mean over the
+    /// Reads holo.json and its phase patterns, and computes, per colour, the focal stack (mean over the
     /// time-multiplexed frames of |ASM(exp(i phase), z)|^2 at each layer's distance) and left / centre /
     /// right pupil views (a circular pupil in the eyepiece's back focal plane, i.e. an aperture in the
     /// angular spectrum). With --mpi it also computes the target focal stack (occlusion-aware incoherent

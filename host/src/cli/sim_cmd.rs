@@ -14,7 +14,7 @@ use crate::sim::{self, SimOptions};
 /// Arguments of `rph sim`.
 #[derive(clap::Args, Debug)]
 pub struct SimArgs {
-    /// Hologram directory: holo.toml plus phase_<colour>_<frame>.png|npy (see docs/FORMATS.md).
+    /// Hologram directory: holo.json plus the phase patterns it lists (see docs/FORMATS.md).
     holo_dir: PathBuf,
     /// Output directory for focal_LL.png, view_*.png, parallax_red_cyan.png and metrics.json; refused
     /// if it exists and is not empty, unless --force.

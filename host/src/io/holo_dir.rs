@@ -1,22 +1,24 @@
-//! The hologram directory: `holo.toml` plus one phase pattern per (colour, frame), loaded all-or-nothing.
+//! The hologram directory: `holo.json` plus each phase pattern as `.npy` and `.png`, loaded all-or-nothing.
 //!
 //! ```text
 //! holo/
-//!   holo.toml            manifest (below), including the optics the patterns were computed for
-//!   phase_red_000.png    colour red, frame 0
-//!   phase_red_001.png    ...
-//!   phase_green_000.png
+//!   holo.json            manifest (below), including the optics the patterns were computed for
+//!   phase_red_000.npy    colour red, frame 0: float32 radians in [0, 2 pi), shape (height, width)
+//!   phase_red_000.png    the same pattern as 8-bit grey, phase = value * 2 pi / 256
+//!   phase_red_001.npy    ...
 //! ```
 //!
-//! `holo.toml` keys (unknown keys are errors):
-//! - `version` (integer): format version, `1`.
-//! - `frames` (integer, 1..=1024): time-multiplexed frames per colour.
-//! - `colours` (array of `"red"`, `"green"`, `"blue"`): the colours present, each once.
-//! - `encoding`: `"png8"` (8-bit grey PNG, phase = value * 2 pi / 256, see [`crate::io::image`]) or
-//!   `"npy"` (2-D `.npy`, float32 or float64 radians, shape (height, width)).
-//! - `description` (string, optional): what made the set.
-//! - `[optics]`: the optics configuration, with the same sections and keys as an `--config` file
-//!   (`docs/CONFIG.md`); the phase patterns must have its SLM resolution.
+//! `holo.json` (unknown keys are errors):
+//! - `format`: `"rph-holo"`; `version`: `1`.
+//! - `frames` (1..=1024): time-multiplexed frames per colour; `colours`: the colours present, in order.
+//! - `quantisation`: the SLM levels applied (`"none"`, `"plm"`, `"uniform:BITS"`), informational.
+//! - `description` (optional): what made the set.
+//! - `optics`: the optics configuration, with the same sections and keys as an `--config` file
+//!   (`docs/CONFIG.md`); the patterns must have its SLM resolution.
+//! - `patterns`: one entry per (colour, frame): `colour` (name), `colour_index` (0 red, 1 green, 2 blue),
+//!   `wavelength_nm`, `frame`, `quantisation`, `npy` and/or `png` (file names in the directory). The
+//!   loader reads `npy` when given (lossless), else `png`, and checks that every (colour, frame) appears
+//!   exactly once and that the wavelength and colour index agree with the optics.
 
 use std::path::Path;
 
@@ -29,49 +31,59 @@ use crate::io::atomic::{self, AtomicDir, Existing};
 use crate::io::{image, npy};
 
 /// The manifest's file name.
-pub const MANIFEST: &str = "holo.toml";
+pub const MANIFEST: &str = "holo.json";
+/// The value of the manifest's `format` key.
+pub const FORMAT: &str = "rph-holo";
 /// The manifest format version this code reads and writes.
 pub const VERSION: u32 = 1;
 /// The most frames per colour accepted.
 pub const MAX_FRAMES: usize = 1024;
+/// Largest disagreement between a pattern's `wavelength_nm` and the optics' accepted as equal, nm.
+pub const WAVELENGTH_TOLERANCE_NM: f64 = 1e-6;
 
-/// How the phase patterns are stored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PhaseEncoding {
-    /// 8-bit grey PNG, 256 levels on the circle (what an SLM pipeline consumes).
-    #[default]
-    Png8,
-    /// `.npy` float64 radians (lossless, for Python users).
-    Npy,
+/// One phase pattern's entry in `holo.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatternEntry {
+    /// Colour name: "red", "green" or "blue".
+    pub colour: String,
+    /// Channel index: 0 red, 1 green, 2 blue.
+    pub colour_index: usize,
+    /// The colour's wavelength, nanometres.
+    pub wavelength_nm: f64,
+    /// Time-multiplexed frame index.
+    pub frame: usize,
+    /// SLM levels applied to this pattern.
+    pub quantisation: String,
+    /// The float32-radians `.npy` file, if written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub npy: Option<String>,
+    /// The 8-bit grey `.png` file, if written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub png: Option<String>,
 }
 
-impl PhaseEncoding {
-    fn extension(self) -> &'static str {
-        match self {
-            PhaseEncoding::Png8 => "png",
-            PhaseEncoding::Npy => "npy",
-        }
-    }
-}
-
-/// `holo.toml`.
+/// `holo.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HoloManifest {
+    /// [`FORMAT`].
+    pub format: String,
     /// Format version, [`VERSION`].
     pub version: u32,
     /// Frames per colour.
     pub frames: usize,
-    /// The colours present, by name.
+    /// The colours present, by name, in order.
     pub colours: Vec<String>,
-    /// How the patterns are stored.
-    pub encoding: PhaseEncoding,
+    /// SLM levels applied to every pattern.
+    pub quantisation: String,
     /// What made the set (free text).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
     /// The optics the patterns were computed for.
     pub optics: ConfigFile,
+    /// One entry per (colour, frame).
+    pub patterns: Vec<PatternEntry>,
 }
 
 /// Why a hologram directory could not be loaded or saved; names the offending file.
@@ -98,16 +110,12 @@ pub struct HoloSet {
     /// Colour-major: pattern of (colours[i], t) at `i * frames + t`.
     phases: Vec<Plane>,
     description: String,
+    quantisation: String,
 }
 
 impl HoloSet {
     /// Validates and wraps `phases[i][t]`, the pattern of `colours[i]` at frame `t` (radians).
-    pub fn new(
-        optics: Optics,
-        colours: Vec<Colour>,
-        phases: Vec<Vec<Plane>>,
-        description: &str,
-    ) -> Result<Self, String> {
+    pub fn new(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Plane>>) -> Result<Self, String> {
         if colours.is_empty() || colours.len() != phases.len() {
             return Err(format!(
                 "{} colours for {} pattern lists; need at least one colour",
@@ -148,7 +156,19 @@ impl HoloSet {
             }
         }
         let phases = phases.into_iter().flatten().collect();
-        Ok(HoloSet { optics, frames, colours, phases, description: description.to_string() })
+        Ok(HoloSet { optics, frames, colours, phases, description: String::new(), quantisation: "none".into() })
+    }
+
+    /// Records what made the set.
+    pub fn with_description(mut self, description: &str) -> Self {
+        self.description = description.to_string();
+        self
+    }
+
+    /// Records the SLM levels applied (`"none"`, `"plm"`, `"uniform:BITS"`).
+    pub fn with_quantisation(mut self, quantisation: &str) -> Self {
+        self.quantisation = quantisation.to_string();
+        self
     }
 
     /// The optics the patterns were computed for.
@@ -167,6 +187,10 @@ impl HoloSet {
     pub fn description(&self) -> &str {
         &self.description
     }
+    /// The SLM levels applied.
+    pub fn quantisation(&self) -> &str {
+        &self.quantisation
+    }
     /// The frames of one colour, `None` if absent.
     pub fn phases(&self, colour: Colour) -> Option<&[Plane]> {
         let i = self.colours.iter().position(|&c| c == colour)?;
@@ -174,59 +198,89 @@ impl HoloSet {
     }
 }
 
-/// The file name of a pattern: `phase_<colour>_<frame, 3 digits>.<png|npy>`.
-pub fn phase_file_name(colour: Colour, frame: usize, encoding: PhaseEncoding) -> String {
-    format!("phase_{}_{frame:03}.{}", colour.name(), encoding.extension())
+/// The file name of a pattern without extension: `phase_<colour>_<frame, 3 digits>`.
+pub fn phase_file_stem(colour: Colour, frame: usize) -> String {
+    format!("phase_{}_{frame:03}", colour.name())
 }
 
 /// Writes `set` as a directory at `dir`, atomically: the whole directory appears at once or not at all.
-pub fn save_holo(dir: &Path, set: &HoloSet, encoding: PhaseEncoding, existing: Existing) -> Result<(), HoloDirError> {
-    let manifest = HoloManifest {
-        version: VERSION,
-        frames: set.frames,
-        colours: set.colours.iter().map(|c| c.name().to_string()).collect(),
-        encoding,
-        description: set.description.clone(),
-        optics: ConfigFile::from_params(set.optics.params()),
-    };
-    let text = toml::to_string(&manifest).or_else(|e| err(dir.join(MANIFEST), e))?;
+/// Every pattern is written twice: `.npy` (float32 radians, for analysis) and `.png` (8-bit, for SLMs).
+pub fn save_holo(dir: &Path, set: &HoloSet, existing: Existing) -> Result<(), HoloDirError> {
     // AtomicDir's errors already name the path.
     let whole = |e: std::io::Error| HoloDirError { origin: "hologram directory".into(), problem: e.to_string() };
     let out = AtomicDir::create(dir, existing).map_err(whole)?;
+    let mut patterns = Vec::with_capacity(set.phases.len());
     for &c in &set.colours {
         for (t, phase) in set.phases(c).unwrap_or_default().iter().enumerate() {
-            let name = phase_file_name(c, t, encoding);
-            let path = out.join(&name);
-            let written = match encoding {
-                PhaseEncoding::Png8 => image::write_phase_png(&path, phase).map_err(|e| e.problem),
-                PhaseEncoding::Npy => npy::write_plane_f64(&path, phase).map_err(|e| e.problem.to_string()),
-            };
-            written.or_else(|e| err(dir.join(&name), e))?;
+            let stem = phase_file_stem(c, t);
+            let (npy_name, png_name) = (format!("{stem}.npy"), format!("{stem}.png"));
+            let wrapped = phase.map(|&p| p.rem_euclid(std::f64::consts::TAU));
+            npy::write_plane_f32(&out.join(&npy_name), &wrapped).or_else(|e| err(dir.join(&npy_name), e.problem))?;
+            image::write_phase_png(&out.join(&png_name), phase).or_else(|e| err(dir.join(&png_name), e.problem))?;
+            patterns.push(PatternEntry {
+                colour: c.name().into(),
+                colour_index: c.index(),
+                wavelength_nm: set.optics.wavelength(c) * 1e9,
+                frame: t,
+                quantisation: set.quantisation.clone(),
+                npy: Some(npy_name),
+                png: Some(png_name),
+            });
         }
     }
-    let header = "# rph hologram set: phase_<colour>_<frame>.<ext> per colour and frame\n";
-    atomic::write_file(&out.join(MANIFEST), format!("{header}{text}").as_bytes())
-        .or_else(|e| err(dir.join(MANIFEST), e))?;
+    let manifest = HoloManifest {
+        format: FORMAT.into(),
+        version: VERSION,
+        frames: set.frames,
+        colours: set.colours.iter().map(|c| c.name().to_string()).collect(),
+        quantisation: set.quantisation.clone(),
+        description: set.description.clone(),
+        optics: ConfigFile::from_params(set.optics.params()),
+        patterns,
+    };
+    let text = serde_json::to_string_pretty(&manifest).or_else(|e| err(dir.join(MANIFEST), e))?;
+    atomic::write_file(&out.join(MANIFEST), text.as_bytes()).or_else(|e| err(dir.join(MANIFEST), e))?;
     out.commit().map_err(whole)?;
     Ok(())
 }
 
-/// Parses and checks `holo.toml` text; returns the manifest, its validated optics and colours.
-pub fn parse_manifest(text: &str, origin: &str) -> Result<(HoloManifest, Optics, Vec<Colour>), HoloDirError> {
-    let m: HoloManifest = match toml::from_str(text) {
+fn colour_named(name: &str) -> Option<Colour> {
+    Colour::ALL.into_iter().find(|c| c.name() == name)
+}
+
+/// A checked manifest: the parsed file, its validated optics and colours, and for each (colour, frame)
+/// (colour-major) the file to read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedManifest {
+    /// The parsed file.
+    pub manifest: HoloManifest,
+    /// Its validated optics.
+    pub optics: Optics,
+    /// The colours, in order.
+    pub colours: Vec<Colour>,
+    /// File to read per (colour, frame), colour-major.
+    pub files: Vec<String>,
+}
+
+/// Parses and checks `holo.json` text; `origin` names it in errors.
+pub fn parse_manifest(text: &str, origin: &str) -> Result<CheckedManifest, HoloDirError> {
+    let m: HoloManifest = match serde_json::from_str(text) {
         Ok(m) => m,
         Err(e) => return err(origin, format!("not a valid hologram manifest: {e}")),
     };
-    if m.version != VERSION {
-        return err(origin, format!("version = {}: expected {VERSION}", m.version));
+    if m.format != FORMAT || m.version != VERSION {
+        return err(
+            origin,
+            format!("format {:?} version {}: expected {FORMAT:?} version {VERSION}", m.format, m.version),
+        );
     }
     if m.frames == 0 || m.frames > MAX_FRAMES {
         return err(origin, format!("frames = {}: expected 1..={MAX_FRAMES}", m.frames));
     }
-    let optics = m.optics.to_params().validate().or_else(|e| err(origin, format!("[optics] {e}")))?;
+    let optics = m.optics.to_params().validate().or_else(|e| err(origin, format!("optics: {e}")))?;
     let mut colours = Vec::new();
     for name in &m.colours {
-        let Some(c) = Colour::ALL.into_iter().find(|c| c.name() == name) else {
+        let Some(c) = colour_named(name) else {
             return err(origin, format!("colours: unknown colour {name:?}, expected \"red\", \"green\" or \"blue\""));
         };
         if colours.contains(&c) {
@@ -237,36 +291,67 @@ pub fn parse_manifest(text: &str, origin: &str) -> Result<(HoloManifest, Optics,
     if colours.is_empty() {
         return err(origin, "colours: empty; expected at least one of \"red\", \"green\", \"blue\"");
     }
-    Ok((m, optics, colours))
+    let mut files: Vec<Option<String>> = vec![None; colours.len() * m.frames];
+    for (i, p) in m.patterns.iter().enumerate() {
+        let at = |what: String| HoloDirError { origin: origin.to_string(), problem: format!("patterns[{i}]: {what}") };
+        let Some(c) = colour_named(&p.colour) else {
+            return Err(at(format!("unknown colour {:?}", p.colour)));
+        };
+        let Some(ci) = colours.iter().position(|&x| x == c) else {
+            return Err(at(format!("colour {:?} is not in colours", p.colour)));
+        };
+        if p.colour_index != c.index() {
+            return Err(at(format!("colour_index {} for {:?}: expected {}", p.colour_index, p.colour, c.index())));
+        }
+        let lambda = optics.wavelength(c) * 1e9;
+        if !((p.wavelength_nm - lambda).abs() <= WAVELENGTH_TOLERANCE_NM) {
+            return Err(at(format!("wavelength_nm {} for {:?}: the optics say {lambda}", p.wavelength_nm, p.colour)));
+        }
+        if p.frame >= m.frames {
+            return Err(at(format!("frame {}: expected 0..{}", p.frame, m.frames)));
+        }
+        let file = p.npy.clone().or_else(|| p.png.clone());
+        let Some(file) = file else { return Err(at("neither npy nor png given".into())) };
+        if file.contains('/') || file.contains('\\') || file == ".." {
+            return Err(at(format!("file {file:?}: expected a plain file name in the directory")));
+        }
+        let slot = &mut files[ci * m.frames + p.frame];
+        if slot.is_some() {
+            return Err(at(format!("{:?} frame {} listed twice", p.colour, p.frame)));
+        }
+        *slot = Some(file);
+    }
+    if let Some(missing) = files.iter().position(Option::is_none) {
+        let (c, t) = (colours[missing / m.frames], missing % m.frames);
+        return err(origin, format!("patterns: no entry for {} frame {t}", c.name()));
+    }
+    let files = files.into_iter().flatten().collect();
+    Ok(CheckedManifest { manifest: m, optics, colours, files })
 }
 
 /// Loads a whole hologram directory: a complete [`HoloSet`] or an error naming the file.
 pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
     let manifest_path = dir.join(MANIFEST);
     let text = std::fs::read_to_string(&manifest_path).or_else(|e| err(&manifest_path, format!("cannot read: {e}")))?;
-    let (m, optics, colours) = parse_manifest(&text, &manifest_path.display().to_string())?;
-    let shape = (optics.width() as usize, optics.height() as usize);
-    let mut phases = Vec::with_capacity(colours.len());
-    for &c in &colours {
-        let mut list = Vec::with_capacity(m.frames);
-        for t in 0..m.frames {
-            let path = dir.join(phase_file_name(c, t, m.encoding));
-            if !path.is_file() {
-                return err(&path, "missing (holo.toml lists this colour and frame)");
-            }
-            let phase = match m.encoding {
-                PhaseEncoding::Png8 => image::read_phase_png(&path).map_err(|e| e.problem),
-                PhaseEncoding::Npy => read_npy_phase(&path),
-            }
-            .or_else(|e| err(&path, e))?;
-            if phase.shape() != shape {
-                return err(&path, format!("{:?} (width, height), expected the SLM's {shape:?}", phase.shape()));
-            }
-            list.push(phase);
+    let checked = parse_manifest(&text, &manifest_path.display().to_string())?;
+    let frames = checked.manifest.frames;
+    let shape = (checked.optics.width() as usize, checked.optics.height() as usize);
+    let mut phases: Vec<Vec<Plane>> = vec![Vec::with_capacity(frames); checked.colours.len()];
+    for (k, file) in checked.files.iter().enumerate() {
+        let path = dir.join(file);
+        let phase = if file.ends_with(".npy") {
+            read_npy_phase(&path)
+        } else {
+            image::read_phase_png(&path).map_err(|e| e.problem)
         }
-        phases.push(list);
+        .or_else(|e| err(&path, e))?;
+        if phase.shape() != shape {
+            return err(&path, format!("{:?} (width, height), expected the SLM's {shape:?}", phase.shape()));
+        }
+        phases[k / frames].push(phase);
     }
-    HoloSet::new(optics, colours, phases, &m.description).or_else(|e| err(dir, e))
+    let set = HoloSet::new(checked.optics, checked.colours, phases).or_else(|e| err(dir, e))?;
+    Ok(set.with_description(&checked.manifest.description).with_quantisation(&checked.manifest.quantisation))
 }
 
 /// A float32/float64 phase plane from `.npy` (bytes are refused: they are levels, not radians).
@@ -291,62 +376,73 @@ mod tests {
         Plane::from_fn(o.width() as usize, o.height() as usize, |x, y| offset + 0.1 * x as f64 + 0.7 * y as f64)
     }
 
-    #[test]
-    fn round_trips_in_both_encodings() {
-        let o = small_optics();
-        let phases = vec![vec![ramp(&o, 0.0), ramp(&o, 1.0)], vec![ramp(&o, 2.0), ramp(&o, 3.0)]];
-        let set = HoloSet::new(o, vec![Colour::Green, Colour::Red], phases, "test").unwrap();
-        let tmp = tempfile::tempdir().unwrap();
-        for enc in [PhaseEncoding::Npy, PhaseEncoding::Png8] {
-            let dir = tmp.path().join(format!("{enc:?}"));
-            save_holo(&dir, &set, enc, Existing::Refuse).unwrap();
-            assert!(dir.join("phase_red_001").with_extension(enc.extension()).is_file());
-            let back = load_holo(&dir).unwrap();
-            assert_eq!(back.frames(), 2);
-            assert_eq!(back.colours(), &[Colour::Green, Colour::Red]);
-            assert_eq!(back.optics(), &o);
-            assert_eq!(back.description(), "test");
-            let (a, b) = (&set.phases(Colour::Red).unwrap()[1], &back.phases(Colour::Red).unwrap()[1]);
-            // npy is exact; png8 keeps the nearest of 256 levels: within half a level (pi / 256) on the circle.
-            let tol = if enc == PhaseEncoding::Npy { 0.0 } else { std::f64::consts::PI / 256.0 + 1e-12 };
-            for (x, y) in a.data().iter().zip(b.data()) {
-                let d = crate::metrics::wrap_phase(x - y).abs();
-                assert!(d <= tol, "{enc:?}: {x} vs {y}");
-            }
-        }
+    fn max_circular_error(a: &Plane, b: &Plane) -> f64 {
+        a.data().iter().zip(b.data()).map(|(x, y)| crate::metrics::wrap_phase(x - y).abs()).fold(0.0, f64::max)
     }
 
     #[test]
-    fn rejects_bad_sets_and_directories_naming_the_file() {
+    fn round_trips_through_npy_and_png() {
         let o = small_optics();
-        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![]], "").is_err());
-        assert!(
-            HoloSet::new(o, vec![Colour::Red, Colour::Red], vec![vec![ramp(&o, 0.)], vec![ramp(&o, 0.)]], "").is_err()
-        );
-        let wrong = Plane::new(3, 3, 0.0);
-        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![wrong]], "").unwrap_err().contains("expected the SLM"));
-        let nan = Plane::new(8, 4, f64::NAN);
-        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![nan]], "").unwrap_err().contains("NaN"));
-
+        let phases = vec![vec![ramp(&o, 0.0), ramp(&o, 1.0)], vec![ramp(&o, 2.0), ramp(&o, 3.0)]];
+        let set = HoloSet::new(o, vec![Colour::Green, Colour::Red], phases).unwrap().with_description("test");
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("h");
-        let set = HoloSet::new(o, vec![Colour::Blue], vec![vec![ramp(&o, 0.0), ramp(&o, 0.5)]], "").unwrap();
-        save_holo(&dir, &set, PhaseEncoding::Png8, Existing::Refuse).unwrap();
-        assert!(save_holo(&dir, &set, PhaseEncoding::Png8, Existing::Refuse).is_err(), "refuses a full directory");
-        std::fs::remove_file(dir.join("phase_blue_001.png")).unwrap();
+        save_holo(&dir, &set, Existing::Refuse).unwrap();
+        assert!(dir.join("phase_red_001.npy").is_file() && dir.join("phase_red_001.png").is_file());
+        let back = load_holo(&dir).unwrap();
+        assert_eq!((back.frames(), back.colours()), (2, &[Colour::Green, Colour::Red][..]));
+        assert_eq!((back.optics(), back.description(), back.quantisation()), (&o, "test", "none"));
+        // npy is float32 radians: within f32 rounding of 2 pi (2.4e-7 rad) on the circle.
+        let (a, b) = (&set.phases(Colour::Red).unwrap()[1], &back.phases(Colour::Red).unwrap()[1]);
+        assert!(max_circular_error(a, b) < 1e-6);
+        // Without the npy entries the loader falls back to the PNGs: nearest of 256 levels, half a level off.
+        let text = std::fs::read_to_string(dir.join(MANIFEST)).unwrap();
+        let mut m: HoloManifest = serde_json::from_str(&text).unwrap();
+        m.patterns.iter_mut().for_each(|p| p.npy = None);
+        std::fs::write(dir.join(MANIFEST), serde_json::to_string(&m).unwrap()).unwrap();
+        let png = load_holo(&dir).unwrap();
+        let b = &png.phases(Colour::Red).unwrap()[1];
+        assert!(max_circular_error(a, b) <= std::f64::consts::PI / 256.0 + 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_sets() {
+        let o = small_optics();
+        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![]]).is_err());
+        assert!(HoloSet::new(o, vec![Colour::Red, Colour::Red], vec![vec![ramp(&o, 0.)], vec![ramp(&o, 0.)]]).is_err());
+        let wrong = Plane::new(3, 3, 0.0);
+        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![wrong]]).unwrap_err().contains("expected the SLM"));
+        let nan = Plane::new(8, 4, f64::NAN);
+        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![nan]]).unwrap_err().contains("NaN"));
+    }
+
+    #[test]
+    fn rejects_bad_directories_naming_the_file() {
+        let o = small_optics();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("h");
+        let set = HoloSet::new(o, vec![Colour::Blue], vec![vec![ramp(&o, 0.0), ramp(&o, 0.5)]]).unwrap();
+        save_holo(&dir, &set, Existing::Refuse).unwrap();
+        assert!(save_holo(&dir, &set, Existing::Refuse).is_err(), "refuses a full directory");
+        std::fs::remove_file(dir.join("phase_blue_001.npy")).unwrap();
         let e = load_holo(&dir).unwrap_err();
-        assert!(e.origin.ends_with("phase_blue_001.png") && e.problem.contains("missing"), "{e}");
+        assert!(e.origin.ends_with("phase_blue_001.npy"), "{e}");
 
         let manifest = std::fs::read_to_string(dir.join(MANIFEST)).unwrap();
         for (from, to, what) in [
-            ("frames = 2", "frames = 0", "frames = 0"),
-            ("\"blue\"", "\"purple\"", "unknown colour"),
-            ("version = 1", "version = 7", "version = 7"),
-            ("pitch_um = 10.8", "pitch_um = -1.0", "slm.pitch_um = -1"),
-            ("frames = 2", "frames = 2\nspeed = 3", "unknown field"),
+            ("\"frames\": 2", "\"frames\": 0", "frames = 0"),
+            ("\"frames\": 2", "\"frames\": 3", "no entry for blue frame 2"),
+            ("\"colours\": [\n    \"blue\"", "\"colours\": [\n    \"purple\"", "unknown colour"),
+            ("\"version\": 1", "\"version\": 7", "version 7"),
+            ("\"pitch_um\": 10.8", "\"pitch_um\": -1.0", "slm.pitch_um = -1"),
+            ("\"frames\": 2", "\"frames\": 2, \"speed\": 3", "unknown field"),
+            ("\"colour_index\": 2", "\"colour_index\": 1", "colour_index 1"),
+            ("\"wavelength_nm\": 450.0", "\"wavelength_nm\": 451.0", "wavelength_nm 451"),
+            ("\"frame\": 1", "\"frame\": 0", "listed twice"),
+            ("\"npy\": \"phase_blue_000.npy\"", "\"npy\": \"../x.npy\"", "plain file name"),
         ] {
             assert!(manifest.contains(from), "{from} not in {manifest}");
-            let e = parse_manifest(&manifest.replace(from, to), "holo.toml").unwrap_err();
+            let e = parse_manifest(&manifest.replacen(from, to, 1), "holo.json").unwrap_err();
             assert!(e.to_string().contains(what), "{what}: {e}");
         }
     }
