@@ -1,0 +1,155 @@
+//! End-to-end tests of the `rph` binary: what a user types, what they get back.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn rph(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn failed(out: &Output) -> String {
+    assert!(!out.status.success(), "rph should have failed; stdout:\n{}", String::from_utf8_lossy(&out.stdout));
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A small display so the whole chain runs in seconds: 48 x 32 px, 5 layers over 0-6 D.
+const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
+
+#[test]
+fn config_show_prints_the_layer_table_and_rejects_bad_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = ok(&rph(&["config", "--show"], tmp.path()));
+    assert!(out.contains("21 layers") && out.contains("100.000000") && out.contains("284"), "{out}");
+    std::fs::write(tmp.path().join("bad.toml"), "[slm]\npitch_um = -3\n").unwrap();
+    let err = failed(&rph(&["config", "--config", "bad.toml", "--show"], tmp.path()));
+    assert!(err.contains("bad.toml") && err.contains("slm.pitch_um = -3") && err.contains("expected > 0"), "{err}");
+    std::fs::write(tmp.path().join("typo.toml"), "[slm]\npitch_mm = 0.01\n").unwrap();
+    let err = failed(&rph(&["config", "--config", "typo.toml", "--show"], tmp.path()));
+    assert!(err.contains("typo.toml") && err.contains("pitch_mm"), "{err}");
+    let err = failed(&rph(&["config", "--config", "missing.toml", "--show"], tmp.path()));
+    assert!(err.contains("missing.toml"), "{err}");
+}
+
+#[test]
+fn scene_holo_sim_chain_writes_scored_pictures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("small.toml"), SMALL).unwrap();
+    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
+    assert!(d.join("mpi/mpi.toml").is_file() && d.join("mpi/layer_04.png").is_file());
+    ok(&rph(&["holo", "mpi", "--out", "holo", "--config", "small.toml", "--frames", "2", "--quiet"], d));
+    assert!(d.join("holo/holo.json").is_file() && d.join("holo/phase_blue_001.npy").is_file());
+    ok(&rph(&["sim", "holo", "--out", "sim", "--mpi", "mpi", "--quiet"], d));
+    for f in ["focal_00.png", "focal_04.png", "target_02.png", "view_left.png", "parallax_red_cyan.png"] {
+        assert!(d.join("sim").join(f).is_file(), "missing {f}");
+    }
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("sim/metrics.json")).unwrap()).unwrap();
+    let planes = m["planes"].as_array().unwrap();
+    assert_eq!(planes.len(), 5);
+    let psnr = planes[2]["scores"]["green"]["psnr_linear_ls_db"].as_f64().unwrap();
+    // Two random-phase frames are speckled (so linear-intensity PSNR is low), but must still carry the
+    // picture: the reconstruction matches its own target better than the same target mirrored left-right
+    // (same statistics, wrong structure). The reconstruction is recomputed here through the library.
+    let optics = rph_host::config::load_optics(Some(&d.join("small.toml"))).unwrap();
+    let mpi = rph_host::io::mpi_dir::load_mpi(&d.join("mpi")).unwrap();
+    let set = rph_host::io::holo_dir::load_holo(&d.join("holo")).unwrap();
+    let green = rph_core::optics::Colour::Green;
+    let z = optics.layer(2).unwrap().distance_m;
+    let prop = rph_host::reference::asm::AsmPropagator::new();
+    let opts = rph_host::reference::asm::AsmOptions::default();
+    let recon =
+        rph_host::reference::viewer::focal_stack(&prop, set.phases(green).unwrap(), &optics, green, Some(&[z]), &opts)
+            .unwrap()
+            .remove(0);
+    let target = rph_host::reference::target_stack::target_plane(&mpi, &optics, z, 1.0).unwrap()[1].clone();
+    let mirrored = rph_host::grid::Plane::from_fn(48, 32, |x, y| target[(47 - x, y)]);
+    let own = rph_host::metrics::psnr_least_squares(&recon, &target, 1.0).unwrap().db;
+    let wrong = rph_host::metrics::psnr_least_squares(&recon, &mirrored, 1.0).unwrap().db;
+    eprintln!("green plane 2: {own:.2} dB against its target, {wrong:.2} dB against the mirrored target");
+    assert!((own - psnr).abs() < 1e-9, "metrics.json {psnr} vs library {own}");
+    assert!(own > wrong + 1.0, "{own} vs mirrored {wrong}");
+    // A second run into the same output is refused, before any work.
+    let err = failed(&rph(&["sim", "holo", "--out", "sim", "--quiet"], d));
+    assert!(err.contains("sim") && err.contains("--force"), "{err}");
+    ok(&rph(&["sim", "holo", "--out", "sim", "--quiet", "--force", "--planes", "0,4"], d));
+    // An MPI for other optics is refused with both sides named.
+    ok(&rph(&["scene", "planes", "--out", "mpi21", "--width", "48", "--height", "32"], d));
+    let err = failed(&rph(&["sim", "holo", "--out", "sim2", "--mpi", "mpi21", "--quiet"], d));
+    assert!(err.contains("21 layers") && err.contains("5"), "{err}");
+    assert!(!d.join("sim2").exists(), "nothing half-written");
+}
+
+#[test]
+fn bad_inputs_name_the_file_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let err = failed(&rph(&["sim", "nowhere", "--out", "sim", "--quiet"], d));
+    assert!(err.contains("nowhere") && err.contains("holo.json"), "{err}");
+    assert!(!d.join("sim").exists());
+    std::fs::create_dir(d.join("broken")).unwrap();
+    std::fs::write(d.join("broken/holo.json"), "{\"format\": \"rph-holo\"").unwrap();
+    let err = failed(&rph(&["sim", "broken", "--out", "sim", "--quiet"], d));
+    assert!(err.contains("holo.json") && err.contains("not a valid hologram manifest"), "{err}");
+    let err = failed(&rph(&["holo", "nompi", "--out", "h", "--quiet"], d));
+    assert!(err.contains("nompi"), "{err}");
+    assert!(!d.join("h").exists());
+    let err = failed(&rph(&["scene", "pilars", "--out", "x"], d));
+    assert!(err.contains("expected one of pillars, planes, random, chart"), "{err}");
+}
+
+#[test]
+fn propagate_round_trips_a_field_through_npy() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    // A smooth, band-limited 64 x 48 field, written through the library's own npy writer.
+    let field = rph_host::grid::Field::from_fn(64, 48, |x, y| {
+        let r2 = (x as f64 - 32.0).powi(2) + (y as f64 - 24.0).powi(2);
+        num_complex::Complex64::from_polar((-r2 / 50.0).exp(), 0.01 * x as f64)
+    });
+    rph_host::io::npy::write_field(&d.join("in.npy"), &field).unwrap();
+    let common = ["--wavelength-nm", "520", "--padding", "none"];
+    ok(&rph(
+        &[&["propagate", "--input", "in.npy", "--output", "mid.npy", "--distance-mm", "2"][..], &common].concat(),
+        d,
+    ));
+    ok(&rph(
+        &[&["propagate", "--input", "mid.npy", "--output", "back.npy", "--distance-mm", "-2"][..], &common].concat(),
+        d,
+    ));
+    let back = rph_host::io::npy::read_field(&d.join("back.npy")).unwrap();
+    // Periodic hops: H(z) H(-z) = 1 in band, so only FFT rounding remains (the reference's own test bound).
+    assert!(rph_host::metrics::relative_l2(&back, &field).unwrap() < 1e-10);
+    let err = failed(&rph(
+        &[&["propagate", "--input", "in.npy", "--output", "mid.npy", "--distance-mm", "2"][..], &common].concat(),
+        d,
+    ));
+    assert!(err.contains("mid.npy") && err.contains("--force"), "{err}");
+    let err = failed(&rph(
+        &["propagate", "--input", "in.npy", "--output", "o.npy", "--distance-mm", "1", "--wavelength-nm", "25000"],
+        d,
+    ));
+    assert!(err.contains("--wavelength-nm = 25000") && err.contains("expected < 21600"), "{err}");
+    assert!(!d.join("o.npy").exists());
+}
+
+#[test]
+fn every_subcommand_has_help_that_says_what_it_reads_and_writes() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (cmd, words) in [
+        ("config", ["TOML", "layer"]),
+        ("scene", ["MPI", "seed"]),
+        ("propagate", [".npy", "distance"]),
+        ("holo", ["MPI", "phase"]),
+        ("sim", ["holo.json", "metrics.json"]),
+    ] {
+        let out = ok(&rph(&[cmd, "--help"], tmp.path()));
+        for w in words {
+            assert!(out.contains(w), "`rph {cmd} --help` lacks {w:?}:\n{out}");
+        }
+    }
+}
