@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod config_cmd;
+mod demo_cmd;
 mod holo_cmd;
 pub mod progress;
 mod propagate_cmd;
@@ -29,6 +30,13 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run the whole job: scene -> holograms -> what a viewer sees, with an HTML report.
+    ///
+    /// Builds the scene MPI (or reads --scene DIR), computes RGB random-phase holograms, simulates the
+    /// focal stack at every layer, left / centre / right pupil views and a red-cyan parallax overlay, scores
+    /// them against the target focal stack, and writes mpi/, holo/, sim/, index.html (open it from disk)
+    /// and report.json into --out. --quick runs at 320 x 200 in seconds.
+    Demo(demo_cmd::DemoArgs),
     /// Show the resolved optics configuration: the layer table and derived figures.
     ///
     /// Reads the TOML file given with --config (every field optional; unknown keys are errors) or uses the
@@ -72,6 +80,7 @@ pub enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(a) => demo_cmd::run(&a),
         Command::Config(a) => config_cmd::run(&a),
         Command::Scene(a) => scene_cmd::run(&a),
         Command::Propagate(a) => propagate_cmd::run(&a),

@@ -1,0 +1,243 @@
+//! `rph demo`: scene -> holograms -> what a viewer sees, with an HTML report. The product's front door.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use rph_core::optics::{Optics, OpticsParams};
+use serde_json::json;
+
+use super::progress::Progress;
+use super::{ConfigOpt, OutputOpt};
+use crate::holo::{HoloOptions, Levels, reference_holograms};
+use crate::io::atomic::{self, Existing};
+use crate::io::{holo_dir, mpi_dir};
+use crate::scene::{SceneKind, SceneParams};
+use crate::sim::{self, SimOptions, SimResult};
+
+/// Arguments of `rph demo`.
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// Output directory: mpi/, holo/, sim/, index.html and report.json.
+    #[arg(long, value_name = "DIR", default_value = "out/demo")]
+    out: PathBuf,
+    /// Scene: pillars, planes, random or chart, or an MPI directory.
+    #[arg(long, default_value = "pillars")]
+    scene: String,
+    /// Reduced size (320 x 200, same optics otherwise): finishes in seconds.
+    #[arg(long)]
+    quick: bool,
+    /// Time-multiplexed frames per colour (more frames, less speckle).
+    #[arg(long, default_value_t = 2)]
+    frames: u32,
+    /// Seed of the scene and of the random phases.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// SLM phase levels: none, plm (TI PLM 16 levels) or uniform:BITS.
+    #[arg(long, default_value = "plm")]
+    levels: Levels,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    config: ConfigOpt,
+    #[command(flatten)]
+    output: OutputOpt,
+}
+
+/// Runs `rph demo`.
+pub fn run(args: &DemoArgs) -> Result<()> {
+    let started = Instant::now();
+    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
+    atomic::check_target(&args.out, existing)?;
+    let progress = Progress::new(args.quiet);
+    let mut optics = crate::config::load_optics(args.config.config.as_deref())?;
+    if args.quick {
+        optics = OpticsParams { width: 320, height: 200, ..*optics.params() }.validate()?;
+    }
+    let mut seconds = Vec::new();
+
+    let t = Instant::now();
+    let (mpi, scene_name) = match args.scene.parse::<SceneKind>() {
+        Ok(kind) => (kind.generate(&SceneParams::for_optics(args.seed, &optics), &optics)?, kind.name().to_string()),
+        Err(_) if Path::new(&args.scene).is_dir() => (mpi_dir::load_mpi(Path::new(&args.scene))?, args.scene.clone()),
+        Err(e) => anyhow::bail!("--scene {}: {e}, or an existing MPI directory", args.scene),
+    };
+    seconds.push(("scene", t.elapsed().as_secs_f64()));
+    progress.note(&format!("scene {scene_name}: {} x {}, {} layers", mpi.width(), mpi.height(), mpi.layer_count()));
+
+    // Everything is built in a temporary directory and renamed into place at the end.
+    let dir = atomic::AtomicDir::create(&args.out, existing)?;
+    mpi_dir::save_mpi(&dir.join("mpi"), &mpi, &mpi_dir::SaveOptions::default())?;
+
+    let t = Instant::now();
+    let options = HoloOptions {
+        colours: rph_core::optics::Colour::ALL.to_vec(),
+        frames: args.frames,
+        seed: args.seed,
+        levels: args.levels,
+    };
+    let bar = progress.bar(0, "holograms (f64 reference)");
+    let set = reference_holograms(&mpi, &optics, &options, &bar)?;
+    bar.finish_and_clear();
+    let holo_seconds = t.elapsed().as_secs_f64();
+    seconds.push(("holograms", holo_seconds));
+    holo_dir::save_holo(&dir.join("holo"), &set, Existing::Refuse)?;
+
+    let t = Instant::now();
+    let bar = progress.bar(0, "viewer simulation");
+    let result = sim::simulate(&set, Some(&mpi), &SimOptions::default(), &bar)?;
+    bar.finish_and_clear();
+    seconds.push(("viewer simulation", t.elapsed().as_secs_f64()));
+    let source = json!({ "scene": scene_name, "frames": args.frames, "seed": args.seed });
+    sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
+
+    let command = reproduce_command(args);
+    let report = json!({
+        "command": command,
+        "scene": scene_name,
+        "width": optics.width(), "height": optics.height(), "layers": optics.layer_count(),
+        "frames": args.frames, "levels": args.levels.to_string(),
+        "engine": "float64 reference pipeline (exact ASM for every gap)",
+        "seconds_per_rgb_frame": holo_seconds / args.frames as f64,
+        "seconds": seconds.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
+        "metrics": "sim/metrics.json",
+    });
+    atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
+    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command);
+    atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
+    let out = dir.commit().context("moving the demo into place")?;
+    progress.note(&format!(
+        "wrote {} in {:.1} s: open {}",
+        out.display(),
+        started.elapsed().as_secs_f64(),
+        out.join("index.html").display()
+    ));
+    Ok(())
+}
+
+fn reproduce_command(args: &DemoArgs) -> String {
+    let mut c = format!(
+        "rph demo --out {} --scene {} --frames {} --seed {} --levels {}",
+        args.out.display(),
+        args.scene,
+        args.frames,
+        args.seed,
+        args.levels
+    );
+    if args.quick {
+        c.push_str(" --quick");
+    }
+    if let Some(cfg) = &args.config.config {
+        let _ = write!(c, " --config {}", cfg.display());
+    }
+    c
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A self-contained report (relative links to the PNGs beside it; no network).
+fn html_report(
+    optics: &Optics,
+    result: &SimResult,
+    scene: &str,
+    args: &DemoArgs,
+    seconds: &[(&str, f64)],
+    command: &str,
+) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>rph demo: {}</title><style>\
+         body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em}}\
+         img{{width:100%;image-rendering:pixelated}} figure{{margin:0}} figcaption{{font-size:90%;color:#444}}\
+         .row{{display:grid;grid-template-columns:repeat(3,1fr);gap:1em;margin-bottom:1em}}\
+         table{{border-collapse:collapse}} td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}\
+         code{{background:#eee;padding:2px 4px}}</style></head><body>",
+        esc(scene)
+    );
+    let _ = write!(
+        h,
+        "<h1>rph demo: {}</h1><p>{} x {} px, {} layers, {} frame(s) per colour, levels {}; holograms from the \
+         float64 reference pipeline (exact angular-spectrum hop for every gap). Reproduce with \
+         <code>{}</code>.</p>",
+        esc(scene),
+        optics.width(),
+        optics.height(),
+        optics.layer_count(),
+        args.frames,
+        args.levels,
+        esc(command)
+    );
+    let n = result.planes.len();
+    let picks = [(0, "far (0 D end)"), (n / 2, "middle"), (n.saturating_sub(1), "near")];
+    h.push_str("<h2>Focal stack: simulated (top) and target (bottom)</h2><div class=\"row\">");
+    for (i, label) in picks {
+        if let Some(p) = result.planes.get(i) {
+            let _ = write!(
+                h,
+                "<figure><img src=\"sim/focal_{:02}.png\"><figcaption>focus {label}: layer {}, {:.2} D</figcaption></figure>",
+                p.layer.index, p.layer.index, p.layer.diopter
+            );
+        }
+    }
+    h.push_str("</div><div class=\"row\">");
+    for (i, _) in picks {
+        if let Some(p) = result.planes.get(i) {
+            let _ = write!(
+                h,
+                "<figure><img src=\"sim/target_{:02}.png\"><figcaption>target</figcaption></figure>",
+                p.layer.index
+            );
+        }
+    }
+    let _ = write!(
+        h,
+        "</div><h2>Pupil views (focus at layer {}) and parallax</h2><div class=\"row\">\
+         <figure><img src=\"sim/view_left.png\"><figcaption>left pupil</figcaption></figure>\
+         <figure><img src=\"sim/view_right.png\"><figcaption>right pupil</figcaption></figure>\
+         <figure><img src=\"sim/parallax_red_cyan.png\"><figcaption>red: left view, cyan: right view</figcaption></figure></div>",
+        result.view_layer.index
+    );
+    h.push_str(
+        "<h2>Scores per plane</h2><p>PSNR on linear intensity after the least-squares scale (mean-ratio scale in \
+         brackets), SSIM on sRGB, speckle contrast on the target's flat regions.</p><table><tr><th>layer</th><th>D</th>",
+    );
+    for c in ["red", "green", "blue"] {
+        let _ = write!(h, "<th>{c} PSNR dB</th><th>{c} SSIM</th><th>{c} speckle</th>");
+    }
+    h.push_str("</tr>");
+    for p in &result.planes {
+        let _ = write!(h, "<tr><td>{}</td><td>{:.2}</td>", p.layer.index, p.layer.diopter);
+        for s in &p.scores {
+            match s {
+                Some(s) => {
+                    let _ = write!(
+                        h,
+                        "<td>{:.2} ({:.2})</td><td>{}</td><td>{}</td>",
+                        s.psnr_ls.db,
+                        s.psnr_mean_ratio.db,
+                        s.ssim_srgb.map_or("-".into(), |v| format!("{v:.3}")),
+                        s.speckle.map_or("-".into(), |k| format!("{:.3}", k.contrast))
+                    );
+                }
+                None => h.push_str("<td>-</td><td>-</td><td>-</td>"),
+            }
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</table><h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>");
+    for (k, v) in seconds.iter().chain(result.seconds.iter()) {
+        let _ = write!(h, "<tr><td style=\"text-align:left\">{k}</td><td>{v:.2}</td></tr>");
+    }
+    let _ = write!(
+        h,
+        "</table><h2>Optics</h2><pre>{}</pre><p>Numbers for scripts: <a href=\"report.json\">report.json</a>, \
+         <a href=\"sim/metrics.json\">sim/metrics.json</a>.</p></body></html>",
+        esc(&super::config_cmd::layer_table(optics))
+    );
+    h
+}
