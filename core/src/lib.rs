@@ -15,3 +15,4 @@
 
 pub mod optics;
 pub mod phase;
+pub mod quantise;
