@@ -73,7 +73,8 @@ impl PhaseLevels {
             if !l.is_finite() {
                 return Err(QuantiseError::NotFinite(l));
             }
-            let r = l.rem_euclid(TAU);
+            let r = l % TAU;
+            let r = if r < 0.0 { r + TAU } else { r };
             let r = if r < TAU { r } else { 0.0 };
             // Capacity is MAX_TABLE_LEVELS and the length was checked: these pushes cannot fail.
             let _ = stored.push(l as f32);

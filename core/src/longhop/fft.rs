@@ -1,0 +1,172 @@
+//! 1-D FFTs and the 2-D row/column passes over a row-major buffer.
+
+use num_complex::Complex32;
+
+use super::LongHopError;
+
+/// A 1-D complex FFT of one fixed length, in place. `inverse` divides by the length (microfft's
+/// convention), so `inverse(forward(x)) = x`. The host can plug a faster FFT in through this trait.
+pub trait Fft {
+    /// The transform length.
+    fn len(&self) -> usize;
+    /// True for a zero-length transform (never for [`FftSize`]).
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Forward transform (`exp(-i 2 pi k n / N)`), unnormalised; `data.len()` must be [`Fft::len`].
+    fn forward(&self, data: &mut [Complex32]) -> Result<(), LongHopError>;
+    /// Inverse transform, divided by N; `data.len()` must be [`Fft::len`].
+    fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError>;
+}
+
+/// microfft's fixed-size transforms, 16..=4096 points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[allow(missing_docs)] // the variant names are the sizes
+pub enum FftSize {
+    N16,
+    N32,
+    N64,
+    N128,
+    N256,
+    N512,
+    N1024,
+    N2048,
+    N4096,
+}
+
+impl FftSize {
+    /// All sizes, smallest first.
+    pub const ALL: [FftSize; 9] = [
+        FftSize::N16,
+        FftSize::N32,
+        FftSize::N64,
+        FftSize::N128,
+        FftSize::N256,
+        FftSize::N512,
+        FftSize::N1024,
+        FftSize::N2048,
+        FftSize::N4096,
+    ];
+
+    /// The size of exactly `n` points.
+    pub fn new(n: usize) -> Result<FftSize, LongHopError> {
+        FftSize::ALL.into_iter().find(|s| s.points() == n).ok_or(LongHopError::UnsupportedFftSize(n))
+    }
+
+    /// The smallest size of at least `n` points.
+    pub fn at_least(n: usize) -> Result<FftSize, LongHopError> {
+        FftSize::ALL.into_iter().find(|s| s.points() >= n).ok_or(LongHopError::UnsupportedFftSize(n))
+    }
+
+    /// Points.
+    pub const fn points(self) -> usize {
+        16 << (self as usize)
+    }
+}
+
+macro_rules! dispatch {
+    ($self:expr, $data:expr, $module:ident, $($variant:ident => $n:literal, $func:ident;)*) => {
+        match $self {
+            $(FftSize::$variant => {
+                let got = $data.len();
+                let arr: &mut [Complex32; $n] = $data
+                    .try_into()
+                    .map_err(|_| LongHopError::BufferLength { what: "FFT line", got, expected: $n })?;
+                let _ = microfft::$module::$func(arr);
+            })*
+        }
+    };
+}
+
+impl Fft for FftSize {
+    fn len(&self) -> usize {
+        self.points()
+    }
+
+    fn forward(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
+        dispatch!(self, data, complex,
+            N16 => 16, cfft_16; N32 => 32, cfft_32; N64 => 64, cfft_64; N128 => 128, cfft_128;
+            N256 => 256, cfft_256; N512 => 512, cfft_512; N1024 => 1024, cfft_1024;
+            N2048 => 2048, cfft_2048; N4096 => 4096, cfft_4096;
+        );
+        Ok(())
+    }
+
+    fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
+        dispatch!(self, data, inverse,
+            N16 => 16, ifft_16; N32 => 32, ifft_32; N64 => 64, ifft_64; N128 => 128, ifft_128;
+            N256 => 256, ifft_256; N512 => 512, ifft_512; N1024 => 1024, ifft_1024;
+            N2048 => 2048, ifft_2048; N4096 => 4096, ifft_4096;
+        );
+        Ok(())
+    }
+}
+
+fn check(data: &[Complex32], fx: usize, fy: usize, column: &[Complex32]) -> Result<(), LongHopError> {
+    if data.len() != fx * fy {
+        return Err(LongHopError::BufferLength { what: "2-D FFT grid", got: data.len(), expected: fx * fy });
+    }
+    if column.len() != fy {
+        return Err(LongHopError::BufferLength { what: "column scratch", got: column.len(), expected: fy });
+    }
+    Ok(())
+}
+
+fn columns(
+    fft_y: &impl Fft,
+    data: &mut [Complex32],
+    width: usize,
+    column: &mut [Complex32],
+    inverse: bool,
+) -> Result<(), LongHopError> {
+    for x in 0..width {
+        for (c, row) in column.iter_mut().zip(data.chunks_exact(width)) {
+            *c = row[x];
+        }
+        if inverse {
+            fft_y.inverse(column)?
+        } else {
+            fft_y.forward(column)?
+        }
+        for (c, row) in column.iter().zip(data.chunks_exact_mut(width)) {
+            row[x] = *c;
+        }
+    }
+    Ok(())
+}
+
+/// Forward 2-D FFT of a row-major `fft_x.len()` x `fft_y.len()` grid: row FFTs on `rows` only (the caller
+/// promises the other rows are zero, whose transform is zero), then every column through `column`
+/// (`fft_y.len()` samples of scratch).
+pub fn fft2_forward(
+    fft_x: &impl Fft,
+    fft_y: &impl Fft,
+    data: &mut [Complex32],
+    rows: core::ops::Range<usize>,
+    column: &mut [Complex32],
+) -> Result<(), LongHopError> {
+    let (fx, fy) = (fft_x.len(), fft_y.len());
+    check(data, fx, fy, column)?;
+    for row in data.chunks_exact_mut(fx).take(rows.end.min(fy)).skip(rows.start) {
+        fft_x.forward(row)?;
+    }
+    columns(fft_y, data, fx, column, false)
+}
+
+/// Inverse 2-D FFT (divided by the grid size): every column, then row FFTs on `rows` only (the rows the
+/// caller will read; the others are left half-transformed).
+pub fn fft2_inverse(
+    fft_x: &impl Fft,
+    fft_y: &impl Fft,
+    data: &mut [Complex32],
+    rows: core::ops::Range<usize>,
+    column: &mut [Complex32],
+) -> Result<(), LongHopError> {
+    let (fx, fy) = (fft_x.len(), fft_y.len());
+    check(data, fx, fy, column)?;
+    columns(fft_y, data, fx, column, true)?;
+    for row in data.chunks_exact_mut(fx).take(rows.end.min(fy)).skip(rows.start) {
+        fft_x.inverse(row)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! The long ASM hop from the last layer back to the SLM, in f32 on microfft, allocation-free.
+//!
+//! - [`Transfer`]: the band-limited ASM transfer function with the raised-cosine band-edge taper, the same
+//!   definition as the host's f64 reference (phase in f64, cancellation-free; DESIGN section 3).
+//! - [`Fft`] / [`FftSize`]: the 1-D FFT the 2-D passes use (microfft's fixed sizes, or any faster one).
+//! - [`FullFrame`]: one power-of-two grid of at least (W + 2 pad) x (H + 2 pad).
+//! - [`Tiled`]: overlap-save tiles with a halo derived from the spread, the taper and a tolerance.
+//!
+//! Every buffer is the caller's: the field in, the field out, the FFT work area and one column scratch.
+
+mod error;
+mod fft;
+mod full;
+mod tiled;
+mod transfer;
+
+pub use error::LongHopError;
+pub use fft::{Fft, FftSize, fft2_forward, fft2_inverse};
+pub use full::FullFrame;
+/// The f32 complex sample type of every buffer (re-exported from `num-complex`).
+pub use num_complex::Complex32;
+pub use tiled::{Tiled, halo_margin_px};
+pub use transfer::Transfer;
+
+#[cfg(test)]
+mod tests;

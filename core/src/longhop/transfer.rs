@@ -1,0 +1,153 @@
+//! The band-limited ASM transfer function on an FFT grid, evaluated in f64 and stored as f32.
+
+use core::f64::consts::{PI, TAU};
+
+use num_complex::Complex32;
+
+use super::LongHopError;
+
+/// Raised-cosine weight of a frequency magnitude `f` for a band edge `edge` and taper fraction `taper`:
+/// 1 up to `(1 - taper) edge`, falling to 0 at `edge`, 0 beyond (the host reference's definition).
+fn edge_weight(f: f64, edge: f64, taper: f64) -> f64 {
+    if f > edge {
+        0.0
+    } else if taper <= 0.0 || f <= (1.0 - taper) * edge {
+        1.0
+    } else {
+        let u = (f - (1.0 - taper) * edge) / (taper * edge);
+        0.5 * (1.0 + libm::cos(PI * u))
+    }
+}
+
+/// Matsushima & Shimobaba's band limit for a grid of physical side `length`, cycles per metre.
+fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
+    let r = 2.0 * z / length;
+    1.0 / (wavelength * libm::sqrt(r * r + 1.0))
+}
+
+/// `H(fx, fy) = exp(i 2 pi z / lambda * sqrt(1 - (lambda fx)^2 - (lambda fy)^2))` on a `width` x `height`
+/// FFT grid (FFT order, numpy's `fftfreq`), 0 outside the propagating circle, times the Matsushima band
+/// limit of the grid (per axis) and a raised-cosine taper over the outer `taper` of the band (per axis
+/// towards the nearer of Nyquist and the band limit, and radially towards the circle). This is the host's
+/// `transfer_function` definition.
+///
+/// The phase is `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`, all in f64 (free of the cancellation of
+/// `sqrt(1 - s^2) - 1`: the naive f32 form is 0.15 rad off at 100 mm), then rounded to f32 once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transfer {
+    width: usize,
+    height: usize,
+    pitch: f64,
+    wavelength: f64,
+    z: f64,
+    taper: f64,
+    edge_x: f64,
+    edge_y: f64,
+}
+
+impl Transfer {
+    /// The transfer function of a grid; `pitch` and `wavelength` come from a validated
+    /// [`crate::optics::Optics`], `z` in metres (negative: backwards), `taper` in [0, 1].
+    pub fn new(
+        width: usize,
+        height: usize,
+        pitch: f64,
+        wavelength: f64,
+        z: f64,
+        taper: f64,
+    ) -> Result<Transfer, LongHopError> {
+        if !z.is_finite() {
+            return Err(LongHopError::Distance(z));
+        }
+        if !(0.0..=1.0).contains(&taper) {
+            return Err(LongHopError::Taper(taper));
+        }
+        let nyquist = 1.0 / (2.0 * pitch);
+        let edge_x = nyquist.min(band_limit(wavelength, z, width as f64 * pitch));
+        let edge_y = nyquist.min(band_limit(wavelength, z, height as f64 * pitch));
+        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y })
+    }
+
+    /// Grid (width, height).
+    pub fn grid(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// True when the Matsushima band limit cuts below Nyquist on this grid (the chirp of H would alias).
+    pub fn band_limit_binds(&self) -> bool {
+        let nyquist = 1.0 / (2.0 * self.pitch);
+        self.edge_x < nyquist || self.edge_y < nyquist
+    }
+
+    fn freq(k: usize, n: usize, pitch: f64) -> f64 {
+        let k = if k < n.div_ceil(2) { k as f64 } else { k as f64 - n as f64 };
+        k / (n as f64 * pitch)
+    }
+
+    /// H at FFT bin (x, y); 0 outside the grid.
+    pub fn value(&self, x: usize, y: usize) -> Complex32 {
+        if x >= self.width || y >= self.height {
+            return Complex32::new(0.0, 0.0);
+        }
+        let fx = Self::freq(x, self.width, self.pitch);
+        let fy = Self::freq(y, self.height, self.pitch);
+        let weight =
+            edge_weight(libm::fabs(fx), self.edge_x, self.taper) * edge_weight(libm::fabs(fy), self.edge_y, self.taper);
+        if weight == 0.0 {
+            return Complex32::new(0.0, 0.0);
+        }
+        let (sx, sy) = (self.wavelength * fx, self.wavelength * fy);
+        let s2 = sx * sx + sy * sy;
+        if s2 >= 1.0 {
+            return Complex32::new(0.0, 0.0); // evanescent
+        }
+        let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper);
+        let kz = TAU * self.z / self.wavelength;
+        let phase = kz % TAU - kz * s2 / (1.0 + libm::sqrt(1.0 - s2));
+        let (s, c) = libm::sincos(phase);
+        Complex32::new((weight * c) as f32, (weight * s) as f32)
+    }
+
+    /// Writes H for the whole grid, row-major, into `out` (`width * height` samples): a table to reuse
+    /// across tiles or frames instead of re-evaluating.
+    pub fn fill(&self, out: &mut [Complex32]) -> Result<(), LongHopError> {
+        let n = self.width * self.height;
+        if out.len() != n {
+            return Err(LongHopError::BufferLength { what: "transfer table", got: out.len(), expected: n });
+        }
+        for (y, row) in out.chunks_exact_mut(self.width.max(1)).enumerate() {
+            for (x, v) in row.iter_mut().enumerate() {
+                *v = self.value(x, y);
+            }
+        }
+        Ok(())
+    }
+
+    /// Multiplies a spectrum (row-major, this grid) by H: from `table` when given (a [`Transfer::fill`]
+    /// output of this grid), else evaluated on the fly.
+    pub fn apply(&self, spectrum: &mut [Complex32], table: Option<&[Complex32]>) -> Result<(), LongHopError> {
+        let n = self.width * self.height;
+        if spectrum.len() != n {
+            return Err(LongHopError::BufferLength { what: "spectrum", got: spectrum.len(), expected: n });
+        }
+        match table {
+            Some(t) if t.len() != n => {
+                Err(LongHopError::BufferLength { what: "transfer table", got: t.len(), expected: n })
+            }
+            Some(t) => {
+                for (v, h) in spectrum.iter_mut().zip(t) {
+                    *v *= *h;
+                }
+                Ok(())
+            }
+            None => {
+                for (y, row) in spectrum.chunks_exact_mut(self.width.max(1)).enumerate() {
+                    for (x, v) in row.iter_mut().enumerate() {
+                        *v *= self.value(x, y);
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+}
