@@ -13,6 +13,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod lae;
 pub mod longhop;
 pub mod optics;
 pub mod phase;

@@ -1,0 +1,203 @@
+//! The LAE file layout (version 1): constants, the header and its geometry. See `docs/LAE_FORMAT.md`.
+
+use super::LaeError;
+
+/// The first four bytes.
+pub const MAGIC: [u8; 4] = *b"RLAE";
+/// The format version this crate reads and writes.
+pub const VERSION: u16 = 1;
+/// Header bytes.
+pub const HEADER_LEN: usize = 40;
+/// Trailer bytes (the CRC-32).
+pub const TRAILER_LEN: usize = 4;
+/// Bytes of a tile record before its codes: the f32 scale step and the f32 bias step.
+pub const TILE_PREFIX_LEN: usize = 8;
+
+/// How scale and bias codes are stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Storage {
+    /// i8 codes (storage byte 1): per-tile error <= max|s - 1| / 254 (and max|b| / 254).
+    I8,
+    /// i16 codes (storage byte 2): per-tile error <= max|s - 1| / 65534 (and max|b| / 65534).
+    I16,
+}
+
+impl Storage {
+    /// The storage byte.
+    pub const fn code(self) -> u8 {
+        match self {
+            Storage::I8 => 1,
+            Storage::I16 => 2,
+        }
+    }
+    /// Bytes per code.
+    pub const fn bytes(self) -> usize {
+        match self {
+            Storage::I8 => 1,
+            Storage::I16 => 2,
+        }
+    }
+    /// The largest code magnitude used when encoding.
+    pub const fn max_code(self) -> i32 {
+        match self {
+            Storage::I8 => 127,
+            Storage::I16 => 32767,
+        }
+    }
+    fn from_code(c: u8) -> Result<Storage, LaeError> {
+        match c {
+            1 => Ok(Storage::I8),
+            2 => Ok(Storage::I16),
+            other => Err(LaeError::Storage(other)),
+        }
+    }
+}
+
+/// The dimensions of an LAE file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LaeHeader {
+    /// Code storage.
+    pub storage: Storage,
+    /// Layers L.
+    pub layers: u32,
+    /// Time-multiplexed frames T.
+    pub frames: u32,
+    /// Colours C (1..=3, channel order red, green, blue).
+    pub colours: u32,
+    /// Frame width W, pixels.
+    pub width: u32,
+    /// Frame height H, pixels.
+    pub height: u32,
+    /// Tile width, pixels (edge tiles are stored full size, padded with zeros).
+    pub tile_width: u32,
+    /// Tile height, pixels.
+    pub tile_height: u32,
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    let mut v = [0u8; 4];
+    if let Some(s) = b.get(at..at + 4) {
+        v.copy_from_slice(s);
+    }
+    u32::from_le_bytes(v)
+}
+
+impl LaeHeader {
+    /// Tiles across.
+    pub fn tiles_across(&self) -> u32 {
+        self.width.div_ceil(self.tile_width.max(1))
+    }
+    /// Tiles down.
+    pub fn tiles_down(&self) -> u32 {
+        self.height.div_ceil(self.tile_height.max(1))
+    }
+    /// Samples per tile (tile width x tile height).
+    pub fn tile_samples(&self) -> usize {
+        self.tile_width as usize * self.tile_height as usize
+    }
+    /// Bytes of one tile record: the two steps plus two code planes.
+    pub fn tile_record_len(&self) -> usize {
+        TILE_PREFIX_LEN + 2 * self.tile_samples() * self.storage.bytes()
+    }
+
+    /// Checks the fields and returns (tile record count, total file length), all sizes checked against
+    /// overflow.
+    pub fn geometry(&self) -> Result<(usize, usize), LaeError> {
+        for (v, what) in [
+            (self.layers, "layers must be >= 1"),
+            (self.frames, "frames must be >= 1"),
+            (self.width, "width must be >= 1"),
+            (self.height, "height must be >= 1"),
+            (self.tile_width, "tile width must be >= 1"),
+            (self.tile_height, "tile height must be >= 1"),
+        ] {
+            if v == 0 {
+                return Err(LaeError::Header(what));
+            }
+        }
+        if !(1..=3).contains(&self.colours) {
+            return Err(LaeError::Header("colours must be 1..=3"));
+        }
+        if self.tile_width > self.width || self.tile_height > self.height {
+            return Err(LaeError::Header("a tile must fit in the frame"));
+        }
+        let too_big = LaeError::Header("the file size passes usize");
+        let record = (self.tile_width as u64)
+            .checked_mul(self.tile_height as u64)
+            .and_then(|s| s.checked_mul(2 * self.storage.bytes() as u64))
+            .and_then(|s| s.checked_add(TILE_PREFIX_LEN as u64))
+            .ok_or(too_big)?;
+        let tiles = (self.layers as u64)
+            .checked_mul(self.frames as u64)
+            .and_then(|v| v.checked_mul(self.colours as u64))
+            .and_then(|v| v.checked_mul(self.tiles_across() as u64))
+            .and_then(|v| v.checked_mul(self.tiles_down() as u64))
+            .ok_or(too_big)?;
+        let total = tiles
+            .checked_mul(record)
+            .and_then(|v| v.checked_add((HEADER_LEN + TRAILER_LEN) as u64))
+            .filter(|&v| v <= usize::MAX as u64)
+            .ok_or(too_big)?;
+        Ok((tiles as usize, total as usize))
+    }
+
+    /// The record index of a tile, in file order (layer, frame, colour, tile row, tile column).
+    pub fn tile_index(&self, layer: u32, frame: u32, colour: u32, tx: u32, ty: u32) -> Result<usize, LaeError> {
+        if layer >= self.layers
+            || frame >= self.frames
+            || colour >= self.colours
+            || tx >= self.tiles_across()
+            || ty >= self.tiles_down()
+        {
+            return Err(LaeError::OutOfRange);
+        }
+        let plane = (layer as usize * self.frames as usize + frame as usize) * self.colours as usize + colour as usize;
+        Ok((plane * self.tiles_down() as usize + ty as usize) * self.tiles_across() as usize + tx as usize)
+    }
+
+    /// Writes the 40 header bytes.
+    pub fn encode(&self) -> [u8; HEADER_LEN] {
+        let mut h = [0u8; HEADER_LEN];
+        h[0..4].copy_from_slice(&MAGIC);
+        h[4..6].copy_from_slice(&VERSION.to_le_bytes());
+        h[6] = self.storage.code();
+        for (i, v) in
+            [self.layers, self.frames, self.colours, self.width, self.height, self.tile_width, self.tile_height]
+                .into_iter()
+                .enumerate()
+        {
+            h[8 + 4 * i..12 + 4 * i].copy_from_slice(&v.to_le_bytes());
+        }
+        h
+    }
+
+    /// Reads and checks a header (not the rest of the file).
+    pub fn decode(bytes: &[u8]) -> Result<LaeHeader, LaeError> {
+        if bytes.len() < HEADER_LEN {
+            return Err(LaeError::Truncated { got: bytes.len(), expected: HEADER_LEN });
+        }
+        if bytes[0..4] != MAGIC {
+            return Err(LaeError::Magic);
+        }
+        let version = u16::from_le_bytes([bytes[4], bytes[5]]);
+        if version != VERSION {
+            return Err(LaeError::Version(version));
+        }
+        let storage = Storage::from_code(bytes[6])?;
+        if bytes[7] != 0 || u32_at(bytes, 36) != 0 {
+            return Err(LaeError::Header("reserved bytes must be zero"));
+        }
+        let header = LaeHeader {
+            storage,
+            layers: u32_at(bytes, 8),
+            frames: u32_at(bytes, 12),
+            colours: u32_at(bytes, 16),
+            width: u32_at(bytes, 20),
+            height: u32_at(bytes, 24),
+            tile_width: u32_at(bytes, 28),
+            tile_height: u32_at(bytes, 32),
+        };
+        header.geometry()?;
+        Ok(header)
+    }
+}

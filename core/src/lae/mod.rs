@@ -1,0 +1,23 @@
+//! Linear amplitude encoders (LAE): per-pixel scale and bias of each layer's target amplitude.
+//!
+//! The layer source amplitude is `s * A + b` with `A` the target amplitude (square root of linear
+//! intensity) and `s`, `b` per (layer, frame, colour, pixel) (DESIGN section 3); identity (s = 1, b = 0) is
+//! plain amplitude discard. [`apply`] does the arithmetic; [`LaeFile`] reads the tiled binary format of
+//! `docs/LAE_FORMAT.md` zero-copy from `&[u8]`, validating everything and never panicking; [`write`]
+//! produces it into a caller's buffer.
+
+mod apply;
+mod crc;
+mod error;
+mod format;
+mod reader;
+pub mod write;
+
+pub use apply::{apply, apply_identity};
+pub use crc::crc32;
+pub use error::LaeError;
+pub use format::{HEADER_LEN, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION};
+pub use reader::{LaeFile, LaeTile};
+
+#[cfg(test)]
+mod tests;

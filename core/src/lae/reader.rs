@@ -1,0 +1,144 @@
+//! The validating, zero-copy reader.
+
+use super::format::TILE_PREFIX_LEN;
+use super::{HEADER_LEN, LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+
+/// A validated LAE file borrowed from a byte slice: header, length, checksum and every tile's steps are
+/// checked once in [`LaeFile::parse`]; tiles are then decoded on access, without copying.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaeFile<'a> {
+    header: LaeHeader,
+    data: &'a [u8],
+}
+
+/// One tile of one (layer, frame, colour) plane: scale and bias codes with their steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaeTile<'a> {
+    storage: Storage,
+    tile_width: usize,
+    origin: (u32, u32),
+    size: (u32, u32),
+    scale_step: f32,
+    bias_step: f32,
+    scale: &'a [u8],
+    bias: &'a [u8],
+}
+
+fn f32_at(b: &[u8], at: usize) -> f32 {
+    let mut v = [0u8; 4];
+    if let Some(s) = b.get(at..at + 4) {
+        v.copy_from_slice(s);
+    }
+    f32::from_le_bytes(v)
+}
+
+impl<'a> LaeFile<'a> {
+    /// Validates `data` as a complete LAE file.
+    pub fn parse(data: &'a [u8]) -> Result<LaeFile<'a>, LaeError> {
+        let header = LaeHeader::decode(data)?;
+        let (tiles, total) = header.geometry()?;
+        if data.len() < total {
+            return Err(LaeError::Truncated { got: data.len(), expected: total });
+        }
+        if data.len() > total {
+            return Err(LaeError::TrailingBytes { got: data.len(), expected: total });
+        }
+        let body = total - TRAILER_LEN;
+        let stored = u32::from_le_bytes([data[body], data[body + 1], data[body + 2], data[body + 3]]);
+        let computed = crc32(&data[..body]);
+        if stored != computed {
+            return Err(LaeError::Checksum { stored, computed });
+        }
+        let record = header.tile_record_len();
+        for tile in 0..tiles {
+            let at = HEADER_LEN + tile * record;
+            for step in [f32_at(data, at), f32_at(data, at + 4)] {
+                if !(step.is_finite() && step >= 0.0) {
+                    return Err(LaeError::Step { tile });
+                }
+            }
+        }
+        Ok(LaeFile { header, data })
+    }
+
+    /// The header.
+    pub fn header(&self) -> &LaeHeader {
+        &self.header
+    }
+
+    /// Tile (tx, ty) of (layer, frame, colour index).
+    pub fn tile(&self, layer: u32, frame: u32, colour: u32, tx: u32, ty: u32) -> Result<LaeTile<'a>, LaeError> {
+        let h = &self.header;
+        let index = h.tile_index(layer, frame, colour, tx, ty)?;
+        let record = h.tile_record_len();
+        let at = HEADER_LEN + index * record;
+        let plane = h.tile_samples() * h.storage.bytes();
+        let codes = self.data.get(at + TILE_PREFIX_LEN..at + record).ok_or(LaeError::OutOfRange)?;
+        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
+        Ok(LaeTile {
+            storage: h.storage,
+            tile_width: h.tile_width as usize,
+            origin: (x0, y0),
+            size: (h.tile_width.min(h.width - x0), h.tile_height.min(h.height - y0)),
+            scale_step: f32_at(self.data, at),
+            bias_step: f32_at(self.data, at + 4),
+            scale: &codes[..plane],
+            bias: &codes[plane..],
+        })
+    }
+}
+
+impl LaeTile<'_> {
+    /// Frame coordinates of the tile's first pixel.
+    pub fn origin(&self) -> (u32, u32) {
+        self.origin
+    }
+    /// Width and height of the tile's part inside the frame (edge tiles are smaller).
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+    /// The (scale step, bias step) of this tile.
+    pub fn steps(&self) -> (f32, f32) {
+        (self.scale_step, self.bias_step)
+    }
+
+    fn code(&self, plane: &[u8], x: u32, y: u32) -> f32 {
+        let i = y as usize * self.tile_width + x as usize;
+        match self.storage {
+            Storage::I8 => plane.get(i).map_or(0.0, |&b| b as i8 as f32),
+            Storage::I16 => plane.get(2 * i..2 * i + 2).map_or(0.0, |b| i16::from_le_bytes([b[0], b[1]]) as f32),
+        }
+    }
+
+    /// Scale s at tile-local (x, y): `1 + code * scale_step`; 1 outside the tile.
+    pub fn scale(&self, x: u32, y: u32) -> f32 {
+        if x >= self.size.0 || y >= self.size.1 {
+            return 1.0;
+        }
+        1.0 + self.code(self.scale, x, y) * self.scale_step
+    }
+
+    /// Bias b at tile-local (x, y): `code * bias_step`; 0 outside the tile.
+    pub fn bias(&self, x: u32, y: u32) -> f32 {
+        if x >= self.size.0 || y >= self.size.1 {
+            return 0.0;
+        }
+        self.code(self.bias, x, y) * self.bias_step
+    }
+
+    /// `out = s * amplitude + b` over the tile's in-frame part (`size().0 * size().1` samples, row-major).
+    pub fn apply(&self, amplitude: &[f32], out: &mut [f32]) -> Result<(), LaeError> {
+        let (w, h) = (self.size.0 as usize, self.size.1 as usize);
+        let n = w * h;
+        for (what, got) in [("tile amplitude", amplitude.len()), ("tile output", out.len())] {
+            if got != n {
+                return Err(LaeError::BufferLength { what, got, expected: n });
+            }
+        }
+        for (i, (o, &a)) in out.iter_mut().zip(amplitude).enumerate() {
+            let (x, y) = ((i % w.max(1)) as u32, (i / w.max(1)) as u32);
+            *o = self.scale(x, y) * a + self.bias(x, y);
+        }
+        Ok(())
+    }
+}

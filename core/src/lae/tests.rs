@@ -1,0 +1,169 @@
+extern crate std;
+use std::vec;
+use std::vec::Vec;
+
+use super::*;
+
+fn header(storage: Storage) -> LaeHeader {
+    LaeHeader { storage, layers: 2, frames: 3, colours: 3, width: 10, height: 7, tile_width: 4, tile_height: 4 }
+}
+
+fn value(l: u32, t: u32, c: u32, x: u32, y: u32) -> (f32, f32) {
+    let k = (l * 7 + t * 5 + c * 3) as f32;
+    (0.5 + 0.01 * (x as f32 + 2.0 * y as f32) + 0.02 * k, -0.1 + 0.003 * (x * y) as f32 + 0.001 * k)
+}
+
+fn build(h: &LaeHeader) -> Vec<u8> {
+    let mut buf = vec![0u8; write::file_len(h).unwrap()];
+    write::start(h, &mut buf).unwrap();
+    for l in 0..h.layers {
+        for t in 0..h.frames {
+            for c in 0..h.colours {
+                for ty in 0..h.tiles_down() {
+                    for tx in 0..h.tiles_across() {
+                        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
+                        let w = h.tile_width.min(h.width - x0);
+                        let hh = h.tile_height.min(h.height - y0);
+                        let mut s = Vec::new();
+                        let mut b = Vec::new();
+                        for y in 0..hh {
+                            for x in 0..w {
+                                let (sv, bv) = value(l, t, c, x0 + x, y0 + y);
+                                s.push(sv);
+                                b.push(bv);
+                            }
+                        }
+                        write::put_tile(h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
+                    }
+                }
+            }
+        }
+    }
+    write::finish(h, &mut buf).unwrap();
+    buf
+}
+
+#[test]
+fn crc32_check_value() {
+    assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    assert_eq!(crc32(b""), 0);
+}
+
+#[test]
+fn round_trip_within_the_stated_quantisation_error() {
+    for storage in [Storage::I8, Storage::I16] {
+        let h = header(storage);
+        let buf = build(&h);
+        let f = LaeFile::parse(&buf).unwrap();
+        assert_eq!(*f.header(), h);
+        let mut worst = 0.0f32;
+        for l in 0..2 {
+            for t in 0..3 {
+                for c in 0..3 {
+                    for ty in 0..2 {
+                        for tx in 0..3 {
+                            let tile = f.tile(l, t, c, tx, ty).unwrap();
+                            let (s_step, b_step) = tile.steps();
+                            let (w, hh) = tile.size();
+                            let (x0, y0) = tile.origin();
+                            for y in 0..hh {
+                                for x in 0..w {
+                                    let (sv, bv) = value(l, t, c, x0 + x, y0 + y);
+                                    let es = (tile.scale(x, y) - sv).abs();
+                                    let eb = (tile.bias(x, y) - bv).abs();
+                                    assert!(es <= s_step / 2.0 + 1e-6 && eb <= b_step / 2.0 + 1e-6);
+                                    worst = worst.max(es);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Scales here lie within 0.5 of 1: i8 error <= 0.5 / 254 = 2e-3, i16 <= 0.5 / 65534 = 7.6e-6.
+        let bound = match storage {
+            Storage::I8 => 0.5 / 254.0,
+            Storage::I16 => 0.5 / 65534.0,
+        };
+        assert!(worst <= bound + 1e-6, "{storage:?}: {worst}");
+    }
+}
+
+#[test]
+fn identity_tiles_are_exact_and_apply_is_plain_discard() {
+    let h = header(Storage::I8);
+    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut buf).unwrap();
+    write::finish(&h, &mut buf).unwrap();
+    let f = LaeFile::parse(&buf).unwrap();
+    let tile = f.tile(1, 2, 2, 2, 1).unwrap();
+    assert_eq!((tile.origin(), tile.size()), ((8, 4), (2, 3)));
+    let a = [0.0, 0.25, 0.5, 0.75, 1.0, 0.3];
+    let mut out = [9.0f32; 6];
+    tile.apply(&a, &mut out).unwrap();
+    assert_eq!(out, a);
+    let mut plain = [0.0f32; 6];
+    apply_identity(&a, &mut plain).unwrap();
+    assert_eq!(plain, a);
+    apply(&a, &[1.0; 6], &[0.0; 6], &mut plain).unwrap();
+    assert_eq!(plain, a);
+    apply(&a, &[2.0; 6], &[0.5; 6], &mut plain).unwrap();
+    assert_eq!(plain[1], 1.0);
+    assert!(apply(&a, &[1.0; 5], &[0.0; 6], &mut plain).is_err());
+    assert!(tile.apply(&a[..5], &mut out).is_err());
+}
+
+#[test]
+fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
+    let h = header(Storage::I16);
+    let good = build(&h);
+    let n = good.len();
+    assert_eq!(LaeFile::parse(&good[..n - 1]).err(), Some(LaeError::Truncated { got: n - 1, expected: n }));
+    let mut long = good.clone();
+    long.push(0);
+    assert_eq!(LaeFile::parse(&long).err(), Some(LaeError::TrailingBytes { got: n + 1, expected: n }));
+    assert_eq!(LaeFile::parse(&good[..10]).err(), Some(LaeError::Truncated { got: 10, expected: HEADER_LEN }));
+    let mut bad = good.clone();
+    bad[0] = b'X';
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Magic));
+    let mut bad = good.clone();
+    bad[4] = 2;
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(2)));
+    let mut bad = good.clone();
+    bad[6] = 3;
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Storage(3)));
+    let mut bad = good.clone();
+    bad[100] ^= 1;
+    assert!(matches!(LaeFile::parse(&bad), Err(LaeError::Checksum { .. })));
+    // A NaN step with a matching checksum.
+    let mut bad = good.clone();
+    bad[HEADER_LEN..HEADER_LEN + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    let crc = crc32(&bad[..n - 4]);
+    bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Step { tile: 0 }));
+    // Huge dimensions: refused by size, not by allocation or overflow.
+    let mut bad = good.clone();
+    bad[8..12].copy_from_slice(&u32::MAX.to_le_bytes());
+    bad[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(LaeFile::parse(&bad).is_err());
+    let f = LaeFile::parse(&good).unwrap();
+    assert_eq!(f.tile(2, 0, 0, 0, 0).err(), Some(LaeError::OutOfRange));
+    assert_eq!(f.tile(0, 0, 3, 0, 0).err(), Some(LaeError::OutOfRange));
+    assert_eq!(f.tile(0, 0, 0, 3, 0).err(), Some(LaeError::OutOfRange));
+    // Every prefix and many single-byte corruptions: no panic.
+    for len in 0..n {
+        let _ = LaeFile::parse(&good[..len]);
+    }
+    for i in 0..n {
+        let mut bad = good.clone();
+        bad[i] = bad[i].wrapping_add(0x5A);
+        let _ = LaeFile::parse(&bad);
+    }
+    let zero = LaeHeader { layers: 0, ..h };
+    assert_eq!(write::file_len(&zero).err(), Some(LaeError::Header("layers must be >= 1")));
+    let mut buf = vec![0u8; n];
+    write::start(&h, &mut buf).unwrap();
+    assert_eq!(write::put_tile(&h, &mut buf, (0, 0, 0), (0, 0), &[f32::NAN; 16], &[0.0; 16]), Err(LaeError::NotFinite));
+    assert!(write::put_tile(&h, &mut buf, (0, 0, 0), (0, 0), &[1.0; 15], &[0.0; 16]).is_err());
+    assert!(write::start(&h, &mut buf[1..]).is_err());
+}

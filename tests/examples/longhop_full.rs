@@ -1,0 +1,87 @@
+//! Measures the core's f32 long hop at full size (1280 x 800, 100 mm, all three colours) against the
+//! host's f64 padded ASM with the same 10 % band-edge taper, and times it. The numbers go into
+//! docs/ACCURACY.md ("Long hop").
+//!
+//! Run: `cargo run --release -p rph-tests --example longhop_full`
+
+use std::time::Instant;
+
+use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
+use rph_core::optics::{Colour, Optics};
+use rph_host::grid::Field;
+use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
+
+const TAPER: f64 = 0.1;
+
+fn main() {
+    let optics = Optics::default();
+    let (w, h) = (optics.width() as usize, optics.height() as usize);
+    let z = -optics.long_hop_distance();
+    let mut s = 0x5EED_u64;
+    let x: Vec<Complex32> = (0..w * h)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
+            Complex32::new(p.cos() as f32, p.sin() as f32)
+        })
+        .collect();
+    let mut field = Field::new(w, h, Default::default());
+    for (d, v) in field.data_mut().iter_mut().zip(&x) {
+        d.re = v.re as f64;
+        d.im = v.im as f64;
+    }
+    let asm = AsmPropagator::with_cache_limit(0);
+    println!("{w} x {h}, z = {:.1} mm, taper {TAPER}, reference: host f64 ASM padded 2x the spread per side", z * 1e3);
+    for colour in Colour::ALL {
+        let t = Instant::now();
+        let options = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: TAPER };
+        let reference = asm.propagate(&field, &optics, colour, z, &options).expect("reference");
+        let t_ref = t.elapsed().as_secs_f64();
+        let err = |got: &[Complex32]| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for (g, r) in got.iter().zip(reference.data()) {
+                num += (g.re as f64 - r.re).powi(2) + (g.im as f64 - r.im).powi(2);
+                den += r.norm_sqr();
+            }
+            (num / den).sqrt()
+        };
+
+        let full = FullFrame::new(&optics, colour, TAPER).expect("full-frame plan");
+        let mut out = vec![Complex32::new(0.0, 0.0); w * h];
+        let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); full.column_len()];
+        let t = Instant::now();
+        full.run(&x, &mut out, &mut work, &mut column, None).expect("full frame");
+        let t_full = t.elapsed().as_secs_f64();
+        let e_full = err(&out);
+        let mut table = vec![Complex32::new(0.0, 0.0); full.work_len()];
+        full.transfer().fill(&mut table).expect("table");
+        let t = Instant::now();
+        full.run(&x, &mut out, &mut work, &mut column, Some(&table)).expect("full frame");
+        let t_full_table = t.elapsed().as_secs_f64();
+
+        let tiled = Tiled::new(&optics, colour, TAPER, 1e-3, FftSize::N1024).expect("tile plan");
+        let mut tile = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); tiled.tile()];
+        let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
+        tiled.transfer().fill(&mut table).expect("table");
+        let t = Instant::now();
+        tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).expect("tiled");
+        let t_tiled = t.elapsed().as_secs_f64();
+        let e_tiled = err(&out);
+        println!(
+            "{:>5}: full {:?} pad {} err {e_full:.2e} {:.0} ms ({:.0} ms with a stored H) | tiled {} halo {} block {} tiles {:?} err {e_tiled:.2e} {:.0} ms (stored H) | f64 reference {:.0} ms",
+            colour.name(),
+            full.grid(),
+            full.pad(),
+            t_full * 1e3,
+            t_full_table * 1e3,
+            tiled.tile(),
+            tiled.halo(),
+            tiled.block(),
+            tiled.tiles(),
+            t_tiled * 1e3,
+            t_ref * 1e3,
+        );
+    }
+}

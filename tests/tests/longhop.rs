@@ -1,0 +1,91 @@
+//! The core's f32 long hop (full frame and overlap-save tiles) against the host's f64 padded ASM with the
+//! same band-edge taper, relative L2 <= 1e-3.
+//!
+//! Grid choice: a 256 x 160 random-phase field at 20 mm on the default 10.8 um pitch, all three colours. A
+//! full-size case (1280 x 800 at 100 mm) needs 2048^2 f64 FFTs for the reference and takes tens of seconds
+//! in a test build; at 20 mm the spread (25/29/57 px for 450/520/660 nm) is the same fraction of the field
+//! as 100 mm is of 1280 px (~0.2), the tiles (256 points, halo = spread + 24 px, block 94-150 px, 2-6
+//! tiles) still cut the field in both directions and the tile grid still samples H's chirp without the
+//! band limit binding (256 p^2 / (lambda z) = 2.3 at 660 nm). The full-size numbers are in
+//! docs/ACCURACY.md ("Long hop"), from `cargo run --release -p rph-tests --example longhop_full`.
+
+use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
+use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_host::grid::Field;
+use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
+
+const W: usize = 256;
+const H: usize = 160;
+const Z: f64 = -20e-3;
+const TAPER: f64 = 0.1;
+
+fn optics() -> Optics {
+    OpticsParams { width: W as u32, height: H as u32, ..OpticsParams::default() }.validate().unwrap()
+}
+
+/// Unit-amplitude random phases (the long hop's input is a random-phase speckle field).
+fn input() -> Vec<Complex32> {
+    let mut s = 0x5EED_u64;
+    (0..W * H)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
+            Complex32::new(p.cos() as f32, p.sin() as f32)
+        })
+        .collect()
+}
+
+/// The host's f64 reference: padded by 3x the spread (the taper makes the result converge long before).
+fn reference(optics: &Optics, colour: Colour, x: &[Complex32]) -> Vec<(f64, f64)> {
+    let mut field = Field::new(W, H, Default::default());
+    for (d, s) in field.data_mut().iter_mut().zip(x) {
+        d.re = s.re as f64;
+        d.im = s.im as f64;
+    }
+    let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper: TAPER };
+    let out = AsmPropagator::with_cache_limit(0).propagate(&field, optics, colour, Z, &options).unwrap();
+    out.data().iter().map(|v| (v.re, v.im)).collect()
+}
+
+fn rel_l2(got: &[Complex32], want: &[(f64, f64)]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (g, w) in got.iter().zip(want) {
+        num += (g.re as f64 - w.0).powi(2) + (g.im as f64 - w.1).powi(2);
+        den += w.0 * w.0 + w.1 * w.1;
+    }
+    (num / den).sqrt()
+}
+
+#[test]
+fn tiled_and_full_frame_match_the_f64_reference() {
+    let optics = optics();
+    let x = input();
+    for colour in Colour::ALL {
+        let want = reference(&optics, colour, &x);
+
+        let full = FullFrame::with_distance(&optics, colour, Z, TAPER).unwrap();
+        let mut out = vec![Complex32::new(0.0, 0.0); W * H];
+        let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); full.column_len()];
+        full.run(&x, &mut out, &mut work, &mut column, None).unwrap();
+        let e_full = rel_l2(&out, &want);
+
+        let tiled = Tiled::with_distance(&optics, colour, Z, TAPER, 1e-3, FftSize::N256).unwrap();
+        let mut tile = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); tiled.tile()];
+        let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
+        tiled.transfer().fill(&mut table).unwrap();
+        tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).unwrap();
+        let e_tiled = rel_l2(&out, &want);
+
+        println!(
+            "{colour:?}: full {:?} grid, err {e_full:.2e}; tiled halo {} block {} tiles {:?}, err {e_tiled:.2e}",
+            full.grid(),
+            tiled.halo(),
+            tiled.block(),
+            tiled.tiles()
+        );
+        assert!(e_full <= 1e-3, "{colour:?} full frame: {e_full}");
+        assert!(e_tiled <= 1e-3, "{colour:?} tiled: {e_tiled}");
+    }
+}
