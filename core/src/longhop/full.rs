@@ -39,7 +39,7 @@ impl FullFrame {
         let spread = libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize;
         let margin = if taper > 0.0 { super::halo_margin_px(taper, 1e-4)? } else { 0 };
         let pad = spread.saturating_add(margin);
-        let need = |n: usize| n.checked_add(pad.saturating_mul(2)).unwrap_or(usize::MAX);
+        let need = |n: usize| n.saturating_add(pad.saturating_mul(2));
         let fft_x = FftSize::at_least(need(width))?;
         let fft_y = FftSize::at_least(need(height))?;
         let (gw, gh) = (fft_x.points(), fft_y.points());

@@ -31,6 +31,8 @@ struct Sorted {
     upper: f32,
 }
 
+// No allocator to box the table into: a 3 KiB value is the price of a fixed-capacity table.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
     Uniform { bits: u32 },
