@@ -13,4 +13,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod lae;
+pub mod longhop;
 pub mod optics;
+pub mod phase;
+pub mod quantise;
