@@ -13,7 +13,7 @@ use crate::io::holo_dir::HoloSet;
 use crate::mpi::Mpi;
 use crate::reference::asm::AsmPropagator;
 use crate::reference::composite::{CompositeOptions, composite};
-use crate::reference::phases::SplitMixPhases;
+use crate::reference::phases::CorePhases;
 use crate::reference::quantise::{PhaseLevels, amplitude_discard};
 
 /// The SLM's phase levels applied after amplitude discard.
@@ -79,7 +79,7 @@ pub fn reference_holograms(
     anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(options.seed);
+    let phases = CorePhases::new(options.seed);
     let mut all = Vec::with_capacity(options.colours.len());
     for &c in &options.colours {
         let levels = match options.levels {
@@ -101,7 +101,7 @@ pub fn reference_holograms(
         all.push(frames);
     }
     let description = format!(
-        "float64 reference pipeline (exact ASM per gap), SplitMix64 phases seed {}, {} frames",
+        "float64 reference pipeline (exact ASM per gap), core counter-based phases, seed {}, {} frames",
         options.seed, options.frames
     );
     let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;

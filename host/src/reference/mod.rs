@@ -35,7 +35,7 @@ pub use error::ReferenceError;
 pub use fft::{Fft2, fftfreq, smooth_size};
 pub use lae::Lae;
 pub use padding::{Padding, spread_px};
-pub use phases::{PhaseSource, SplitMixPhases};
+pub use phases::{CorePhases, PhaseSource};
 pub use quantise::{PhaseLevels, Quantised, amplitude_discard};
 pub use transfer::transfer_function;
 pub use viewer::{Pupil, PupilViews, focal_stack, pupil_views};

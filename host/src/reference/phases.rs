@@ -1,16 +1,14 @@
 //! The fixed random phases of the layers, as an input to compositing.
 //!
-//! The product's phases come from the core's counter-based generator (DESIGN section 3), written
-//! elsewhere; the reference takes any [`PhaseSource`], so it can be fed exactly those phases. For tests and
-//! demos, [`SplitMixPhases`] is a simple deterministic host generator. It is *not* the core's generator:
-//! LAEs trained against one do not fit the other.
+//! The product's phases come from the core's counter-based generator (DESIGN section 3); the reference
+//! takes any [`PhaseSource`], and [`CorePhases`] feeds it exactly the phases the core applies.
 
 use std::f64::consts::TAU;
 
 use rph_core::optics::Colour;
 
 use crate::grid::Plane;
-use crate::rng::{GOLDEN_GAMMA, mix64};
+use rph_core::phase::{PHASOR_ENTRIES, RandomPhase, table_entry};
 
 /// The phase plane (radians) of layer `layer` in frame `frame` of a colour, `width` x `height`.
 ///
@@ -27,39 +25,33 @@ impl<F: Fn(Colour, u32, u32, usize, usize) -> Plane> PhaseSource for F {
     }
 }
 
-/// Uniform phases in [0, 2 pi) from SplitMix64 hashes of (seed, colour, frame, layer, x, y): any pixel
-/// can be produced alone, and the same arguments always give the same bits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct SplitMixPhases {
-    /// The seed.
-    pub seed: u64,
+/// The core's counter-based phases ([`rph_core::phase::RandomPhase`]) as the reference applies them: the
+/// phasor-table angle `2 pi k / 1024` of each pixel's 16-bit index, in f64. These are the phases the core
+/// engine composites with, so the reference and the engine (and LAEs trained on either) agree.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CorePhases {
+    generator: RandomPhase,
 }
 
-impl SplitMixPhases {
-    /// The generator of a seed.
+impl CorePhases {
+    /// The phases of a seed.
     pub fn new(seed: u64) -> Self {
-        SplitMixPhases { seed }
+        CorePhases { generator: RandomPhase::new(seed) }
     }
 
-    /// The phase of one pixel, in [0, 2 pi).
+    /// The phase of one pixel, radians in [0, 2 pi).
     pub fn pixel(&self, colour: Colour, frame: u32, layer: u32, x: usize, y: usize) -> f64 {
-        let plane = mix64(
-            mix64(self.seed.wrapping_add(GOLDEN_GAMMA))
-                ^ ((colour.index() as u64) << 62)
-                ^ ((frame as u64) << 31)
-                ^ layer as u64,
-        );
-        let h = mix64(plane ^ mix64(((y as u64) << 32 ^ x as u64).wrapping_add(GOLDEN_GAMMA)));
-        // 53 random bits -> [0, 1); times 2 pi rounds below 2 pi (2 pi (1 - 2^-53) is nearer the float
-        // below 2 pi), and the guard keeps that a fact rather than an argument.
-        let p = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64) * TAU;
-        if p < TAU { p } else { 0.0 }
+        let index = self.generator.index(colour, frame, layer, x as u32, y as u32);
+        table_entry(index) as f64 * (TAU / PHASOR_ENTRIES as f64)
     }
 }
 
-impl PhaseSource for SplitMixPhases {
+impl PhaseSource for CorePhases {
     fn phase(&self, colour: Colour, frame: u32, layer: u32, width: usize, height: usize) -> Plane {
-        Plane::from_fn(width, height, |x, y| self.pixel(colour, frame, layer, x, y))
+        let key = self.generator.plane_key(colour, frame, layer);
+        Plane::from_fn(width, height, |x, y| {
+            table_entry(RandomPhase::index_in(key, x as u32, y as u32)) as f64 * (TAU / PHASOR_ENTRIES as f64)
+        })
     }
 }
 
@@ -69,21 +61,23 @@ mod tests {
 
     #[test]
     fn deterministic_uniform_and_distinct_per_plane() {
-        let g = SplitMixPhases::new(7);
+        let g = CorePhases::new(7);
         let a = g.phase(Colour::Green, 1, 2, 64, 64);
-        assert_eq!(a, SplitMixPhases::new(7).phase(Colour::Green, 1, 2, 64, 64));
+        assert_eq!(a, CorePhases::new(7).phase(Colour::Green, 1, 2, 64, 64));
         assert!(a.data().iter().all(|&p| (0.0..TAU).contains(&p)));
-        // Mean of 4096 uniform samples on [0, 2 pi): pi +- 2 pi / sqrt(12 * 4096) = 0.028 (1 sigma); 5 sigma.
+        // Mean of 4096 uniform samples (1024 levels: the discretisation moves the mean by pi / 1024) on [0, 2 pi): pi +- 2 pi / sqrt(12 * 4096) = 0.028 (1 sigma); 5 sigma.
         let mean = a.data().iter().sum::<f64>() / 4096.0;
         assert!((mean - std::f64::consts::PI).abs() < 0.15, "{mean}");
         for other in [
             g.phase(Colour::Red, 1, 2, 64, 64),
             g.phase(Colour::Green, 0, 2, 64, 64),
             g.phase(Colour::Green, 1, 3, 64, 64),
-            SplitMixPhases::new(8).phase(Colour::Green, 1, 2, 64, 64),
+            CorePhases::new(8).phase(Colour::Green, 1, 2, 64, 64),
         ] {
+            // Independent planes on 1024 levels agree at 4096 / 1024 = 4 pixels on average; more than 20
+            // has Poisson probability below 1e-8.
             let same = a.data().iter().zip(other.data()).filter(|(x, y)| x == y).count();
-            assert_eq!(same, 0);
+            assert!(same <= 20, "{same} equal pixels");
         }
         // A tile is the same as the matching part of the full plane.
         assert_eq!(a[(10, 20)], g.pixel(Colour::Green, 1, 2, 10, 20));

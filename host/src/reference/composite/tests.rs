@@ -7,7 +7,7 @@ use super::*;
 use crate::grid::{Grid, Plane};
 use crate::mpi::{Mpi, MpiLayer, OpticsMismatch};
 use crate::reference::lae::Lae;
-use crate::reference::phases::SplitMixPhases;
+use crate::reference::phases::CorePhases;
 use crate::reference::test_util::{random_plane, rel_l2};
 
 const W: usize = 24;
@@ -48,7 +48,7 @@ fn mpi(optics: &Optics, layers: Vec<MpiLayer>) -> Mpi {
 }
 
 /// The field E of one layer, as composite() builds it without an LAE.
-fn layer_field(src: &MpiLayer, colour: Colour, phases: &SplitMixPhases, layer: u32) -> Field {
+fn layer_field(src: &MpiLayer, colour: Colour, phases: &CorePhases, layer: u32) -> Field {
     let phi = phases.phase(colour, 0, layer, W, H);
     Field::from_fn(W, H, |x, y| {
         Complex64::from_polar(f64::from(src.colour[colour.index()][(x, y)]).sqrt(), phi[(x, y)])
@@ -60,7 +60,7 @@ fn an_opaque_layer_hides_everything_behind_it_exactly() {
     // U (1 - 1) + E 1 = E exactly for finite U: whatever lies behind an opaque layer cannot change a bit.
     let o = optics(3);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(1);
+    let phases = CorePhases::new(1);
     let opaque = Grid::new(W, H, 1.0f32);
     let front = layer(3, random_alpha(3));
     let a = mpi(&o, vec![layer(1, random_alpha(1)), layer(2, opaque.clone()), front.clone()]);
@@ -89,7 +89,7 @@ fn transparent_layers_only_propagate() {
     // Tolerance 1e-10.
     let o = optics(3);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(2);
+    let phases = CorePhases::new(2);
     let zero = Grid::new(W, H, 0.0f32);
     let back = layer(1, random_alpha(1));
     let m = mpi(&o, vec![back.clone(), layer(2, zero.clone()), layer(3, zero)]);
@@ -116,7 +116,7 @@ fn transparent_layers_only_propagate() {
 fn a_one_layer_mpi_is_one_asm_hop_of_its_own_field() {
     let o = optics(1);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(3);
+    let phases = CorePhases::new(3);
     let src = layer(4, Grid::new(W, H, 1.0f32));
     let m = mpi(&o, vec![src.clone()]);
     let v = composite(&prop, &m, &o, Colour::Blue, 0, &phases, None, &CompositeOptions::default()).unwrap();
@@ -130,7 +130,7 @@ fn lae_scale_and_bias_enter_linearly() {
     // binary floating point: the result is exactly twice the identity's.
     let o = optics(3);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(4);
+    let phases = CorePhases::new(4);
     let m = mpi(&o, (0..3).map(|l| layer(l, random_alpha(l))).collect());
     let opts = CompositeOptions::default();
     let plain = composite(&prop, &m, &o, Colour::Green, 0, &phases, None, &opts).unwrap();
@@ -155,7 +155,7 @@ fn an_empty_mpi_gives_a_dark_slm() {
         &o,
         Colour::Red,
         0,
-        &SplitMixPhases::new(0),
+        &CorePhases::new(0),
         None,
         &CompositeOptions::default(),
     );
@@ -166,7 +166,7 @@ fn an_empty_mpi_gives_a_dark_slm() {
 fn mismatched_inputs_are_errors() {
     let o = optics(3);
     let prop = AsmPropagator::new();
-    let phases = SplitMixPhases::new(0);
+    let phases = CorePhases::new(0);
     let opts = CompositeOptions::default();
     let m = mpi(&o, (0..3).map(|l| layer(l, random_alpha(l))).collect());
     // Layer count.
