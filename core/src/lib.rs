@@ -9,8 +9,10 @@
 //! - Layer 0 is the diopter-minimum (0 D, optical infinity) layer, nearest the SLM and farthest from the
 //!   viewer; light travels from the SLM through layer 0, 1, ... to the last layer.
 //! - Colour channels are indexed red = 0, green = 1, blue = 2 ([`optics::Colour`]).
-#![no_std]
+#![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod crsd;
+pub mod kernel;
 pub mod optics;

@@ -1,0 +1,485 @@
+//! C-RSD: one propagation step as a K x K complex convolution of a tile, in fixed point or f32.
+//!
+//! A step reads an input tile of `(w + K - 1) x (h + K - 1)` samples (a halo of `r = (K - 1) / 2` on every
+//! side, row-major, no padding between rows) and writes a `w x h` output tile:
+//! `out(x, y) = sum_{dx, dy in -r..=r} tap(dx, dy) in(x + r - dx, y + r - dy)` (a true convolution; the
+//! designed kernels are symmetric, so it is also a correlation). The separable step runs the 1-D kernel
+//! along rows into a caller-provided `w x (h + K - 1)` scratch buffer, then along columns.
+//!
+//! [`CrsdArith`] makes the pipeline generic over the arithmetic:
+//! - [`Q12`]: the field is `Complex<i16>` in Q4.12 (re and im interleaved, `#[repr(C)]` order re, im;
+//!   |re|, |im| < 8), the taps Q1.15, products i32, accumulated in i32 where that cannot overflow for any
+//!   input (else in i64; see [`TapsQ15::uses_wide_accumulator`]), rounded to nearest (add 2^14, arithmetic
+//!   shift right by 15) and stored with saturation; [`StepStats::saturated`] counts the saturated
+//!   components (intermediate scratch stores included).
+//! - [`F32`]: the same interface on `Complex<f32>` samples and taps, f32 accumulation.
+//!
+//! Accumulator bound (Q4.12 field, Q1.15 taps): a real output component is
+//! `sum_t (tr_t xr_t - ti_t xi_t)` (or `tr xi + ti xr`) on raw integers with |x| <= 2^15, so
+//! `|acc| <= 2^15 sum_t (|tr_t| + |ti_t|)`; with the rounding constant the i32 accumulator is safe iff
+//! `2^15 L + 2^14 <= 2^31 - 1`, `L = sum_t (|tr_t| + |ti_t|)` in raw Q1.15 units, i.e. `L < 2` in real units
+//! (2-D: over the K^2 taps; separable: per pass over the K taps). [`F32`] and the bound are checked in the
+//! tests; designed kernels at 0.25 mm are below it for separable passes and for 2-D up to moderate K.
+//! No shortcut is taken on the symmetry (6 distinct taps of a 5 x 5): folding was not measured (see
+//! `docs/KERNELS.md`).
+
+#[cfg(test)]
+mod tests;
+
+use core::fmt;
+
+use num_complex::{Complex, Complex32, Complex64};
+
+use crate::kernel::{Kernel, MAX_K, q15_bits};
+
+/// One Q4.12 field sample: re and im as raw i16 bits (value = bits / 4096).
+pub type Q12Sample = Complex<i16>;
+
+/// Q4.12 scale: 2^12.
+pub const Q12_ONE: f64 = 4096.0;
+
+/// Converts an f64 value to Q4.12 bits, rounding to nearest and saturating; `true` if it saturated
+/// (NaN gives 0 and counts as saturated).
+pub fn q12_bits(v: f64) -> (i16, bool) {
+    let x = libm::round(v * Q12_ONE);
+    if x.is_nan() {
+        (0, true)
+    } else if x > 32767.0 {
+        (32767, true)
+    } else if x < -32768.0 {
+        (-32768, true)
+    } else {
+        (x as i16, false)
+    }
+}
+
+/// A Q4.12 sample as `fixed`'s `I4F12` pair (re, im), for callers that use the `fixed` types.
+pub fn q12_to_fixed(s: Q12Sample) -> (fixed::types::I4F12, fixed::types::I4F12) {
+    (fixed::types::I4F12::from_bits(s.re), fixed::types::I4F12::from_bits(s.im))
+}
+
+/// Counters of one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepStats {
+    /// Output (and scratch) components clamped to the sample range.
+    pub saturated: u32,
+}
+
+/// Why a step refused its buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CrsdError {
+    /// The input tile does not hold `(w + K - 1) x (h + K - 1)` samples.
+    InputLength {
+        /// Samples required.
+        expected: usize,
+        /// Samples given.
+        got: usize,
+    },
+    /// The output tile does not hold `w x h` samples.
+    OutputLength {
+        /// Samples required.
+        expected: usize,
+        /// Samples given.
+        got: usize,
+    },
+    /// The scratch buffer holds fewer than `w x (h + K - 1)` samples.
+    ScratchLength {
+        /// Samples required.
+        expected: usize,
+        /// Samples given.
+        got: usize,
+    },
+    /// A separable step was asked of a 2-D kernel.
+    NotSeparable,
+    /// The tile size overflows `usize`.
+    TooLarge,
+}
+
+impl fmt::Display for CrsdError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            CrsdError::InputLength { expected, got } => write!(f, "input tile: {got} samples, expected {expected}"),
+            CrsdError::OutputLength { expected, got } => {
+                write!(f, "output tile: {got} samples, expected {expected}")
+            }
+            CrsdError::ScratchLength { expected, got } => {
+                write!(f, "scratch: {got} samples, at least {expected} needed")
+            }
+            CrsdError::NotSeparable => write!(f, "the kernel is not separable"),
+            CrsdError::TooLarge => write!(f, "tile size overflows"),
+        }
+    }
+}
+
+impl core::error::Error for CrsdError {}
+
+/// Input, scratch and output lengths of a `w x h` tile with a K x K kernel.
+pub fn tile_lengths(k: usize, width: usize, height: usize) -> Result<(usize, usize, usize), CrsdError> {
+    let halo = k.saturating_sub(1);
+    let iw = width.checked_add(halo).ok_or(CrsdError::TooLarge)?;
+    let ih = height.checked_add(halo).ok_or(CrsdError::TooLarge)?;
+    let input = iw.checked_mul(ih).ok_or(CrsdError::TooLarge)?;
+    let scratch = width.checked_mul(ih).ok_or(CrsdError::TooLarge)?;
+    let output = width.checked_mul(height).ok_or(CrsdError::TooLarge)?;
+    Ok((input, scratch, output))
+}
+
+fn check(k: usize, w: usize, h: usize, input: usize, scratch: Option<usize>, output: usize) -> Result<(), CrsdError> {
+    let (ei, es, eo) = tile_lengths(k, w, h)?;
+    if input != ei {
+        return Err(CrsdError::InputLength { expected: ei, got: input });
+    }
+    if output != eo {
+        return Err(CrsdError::OutputLength { expected: eo, got: output });
+    }
+    if let Some(s) = scratch
+        && s < es
+    {
+        return Err(CrsdError::ScratchLength { expected: es, got: s });
+    }
+    Ok(())
+}
+
+/// The arithmetic of a C-RSD step: sample type, prepared taps, and the two step shapes.
+pub trait CrsdArith {
+    /// One complex field sample.
+    type Sample: Copy + Default + PartialEq + fmt::Debug;
+    /// Taps prepared for this arithmetic.
+    type Taps: Clone + fmt::Debug;
+
+    /// Prepares a kernel's taps (rounding them to this arithmetic's tap format).
+    fn prepare(kernel: &Kernel) -> Self::Taps;
+    /// Converts an f64 value to a sample; `true` if it saturated.
+    fn from_c64(v: Complex64) -> (Self::Sample, bool);
+    /// Converts a sample to f64.
+    fn to_c64(s: Self::Sample) -> Complex64;
+    /// One 2-D step: `input` is `(w + K - 1) x (h + K - 1)`, `output` is `w x h`.
+    fn step(
+        taps: &Self::Taps,
+        input: &[Self::Sample],
+        output: &mut [Self::Sample],
+        width: usize,
+        height: usize,
+    ) -> Result<StepStats, CrsdError>;
+    /// One separable step (rows into `scratch`, at least `w x (h + K - 1)`, then columns).
+    fn step_separable(
+        taps: &Self::Taps,
+        input: &[Self::Sample],
+        scratch: &mut [Self::Sample],
+        output: &mut [Self::Sample],
+        width: usize,
+        height: usize,
+    ) -> Result<StepStats, CrsdError>;
+}
+
+/// The fixed-point arithmetic: Q4.12 field, Q1.15 taps, i32 (or i64) accumulators.
+#[derive(Clone, Copy, Debug)]
+pub struct Q12;
+
+/// The f32 arithmetic.
+#[derive(Clone, Copy, Debug)]
+pub struct F32;
+
+/// Q1.15 taps prepared for [`Q12`], flipped so that the inner loop is a correlation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TapsQ15 {
+    k: usize,
+    separable: bool,
+    taps2: [[Complex<i16>; MAX_K]; MAX_K],
+    taps1: [Complex<i16>; MAX_K],
+    wide2: bool,
+    wide1: bool,
+}
+
+impl TapsQ15 {
+    /// Kernel side K.
+    pub fn k(&self) -> usize {
+        self.k
+    }
+    /// Whether the 2-D step (`true` for the first) and the separable passes (second) need the i64
+    /// accumulator because `2^15 L + 2^14` could exceed `i32::MAX` (see the module docs).
+    pub fn uses_wide_accumulator(&self) -> (bool, bool) {
+        (self.wide2, self.wide1)
+    }
+    /// The Q1.15 tap bits applied to input sample `(i, j)` of the window (flipped kernel), 2-D.
+    pub fn tap_bits(&self, i: usize, j: usize) -> Option<Complex<i16>> {
+        if i < self.k && j < self.k { Some(self.taps2[j][i]) } else { None }
+    }
+}
+
+/// f32 taps prepared for [`F32`] (flipped).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TapsF32 {
+    k: usize,
+    separable: bool,
+    taps2: [[Complex32; MAX_K]; MAX_K],
+    taps1: [Complex32; MAX_K],
+}
+
+fn bound_is_wide<'a>(taps: impl Iterator<Item = &'a Complex<i16>>) -> bool {
+    let l: u64 = taps.map(|t| t.re.unsigned_abs() as u64 + t.im.unsigned_abs() as u64).sum();
+    l * 32768 + 16384 > i32::MAX as u64
+}
+
+/// Wide-enough accumulator for Q15 x Q12 products.
+trait Acc: Copy {
+    const ZERO: Self;
+    fn add(self, p: i32) -> Self;
+    /// Rounds to nearest (add 2^14, shift right 15) and saturates to i16; `true` if saturated.
+    fn finish(self) -> (i16, bool);
+}
+
+impl Acc for i32 {
+    const ZERO: Self = 0;
+    #[inline(always)]
+    fn add(self, p: i32) -> Self {
+        self.wrapping_add(p)
+    }
+    #[inline(always)]
+    fn finish(self) -> (i16, bool) {
+        sat16(self.saturating_add(1 << 14) >> 15)
+    }
+}
+
+impl Acc for i64 {
+    const ZERO: Self = 0;
+    #[inline(always)]
+    fn add(self, p: i32) -> Self {
+        self + p as i64
+    }
+    #[inline(always)]
+    fn finish(self) -> (i16, bool) {
+        let v = (self + (1 << 14)) >> 15;
+        sat16(v.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
+    }
+}
+
+#[inline(always)]
+fn sat16(v: i32) -> (i16, bool) {
+    if v > i16::MAX as i32 {
+        (i16::MAX, true)
+    } else if v < i16::MIN as i32 {
+        (i16::MIN, true)
+    } else {
+        (v as i16, false)
+    }
+}
+
+#[inline(always)]
+fn mac<A: Acc>(re: &mut A, im: &mut A, t: Complex<i16>, v: Complex<i16>) {
+    let (tr, ti, vr, vi) = (t.re as i32, t.im as i32, v.re as i32, v.im as i32);
+    // Each product is at most 2^30 in magnitude, so it fits i32; products are added one at a time.
+    *re = re.add(tr * vr).add(-(ti * vi));
+    *im = im.add(tr * vi).add(ti * vr);
+}
+
+fn conv2_q<A: Acc>(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w: usize, h: usize) -> u32 {
+    let k = t.k;
+    let iw = w + k - 1;
+    let mut sat = 0u32;
+    for y in 0..h {
+        for x in 0..w {
+            let (mut re, mut im) = (A::ZERO, A::ZERO);
+            for (j, trow) in t.taps2.iter().enumerate().take(k) {
+                let row = &input[(y + j) * iw + x..(y + j) * iw + x + k];
+                for (tap, v) in trow.iter().zip(row) {
+                    mac(&mut re, &mut im, *tap, *v);
+                }
+            }
+            let (r, sr) = re.finish();
+            let (i, si) = im.finish();
+            sat += sr as u32 + si as u32;
+            output[y * w + x] = Complex::new(r, i);
+        }
+    }
+    sat
+}
+
+/// 1-D pass: `out[y][x] = sum_i taps[i] in[y * sy + x * sx + i * step]` over a `w x h` output.
+#[allow(clippy::too_many_arguments)]
+fn pass_q<A: Acc>(
+    taps: &[Complex<i16>],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    let mut sat = 0u32;
+    for y in 0..h {
+        for x in 0..w {
+            let (mut re, mut im) = (A::ZERO, A::ZERO);
+            let base = y * in_row + x;
+            for (i, tap) in taps.iter().enumerate() {
+                mac(&mut re, &mut im, *tap, input[base + i * step]);
+            }
+            let (r, sr) = re.finish();
+            let (i, si) = im.finish();
+            sat += sr as u32 + si as u32;
+            output[y * w + x] = Complex::new(r, i);
+        }
+    }
+    sat
+}
+
+impl CrsdArith for Q12 {
+    type Sample = Q12Sample;
+    type Taps = TapsQ15;
+
+    fn prepare(kernel: &Kernel) -> TapsQ15 {
+        let k = kernel.k().min(MAX_K);
+        let r = (k / 2) as i32;
+        let z = Complex::new(0i16, 0i16);
+        let mut t = TapsQ15 {
+            k,
+            separable: kernel.is_separable(),
+            taps2: [[z; MAX_K]; MAX_K],
+            taps1: [z; MAX_K],
+            wide2: false,
+            wide1: false,
+        };
+        for j in 0..k {
+            for i in 0..k {
+                let v = kernel.tap(r - i as i32, r - j as i32);
+                t.taps2[j][i] = Complex::new(q15_bits(v.re), q15_bits(v.im));
+            }
+            if let Some(v) = kernel.tap_1d(r - j as i32) {
+                t.taps1[j] = Complex::new(q15_bits(v.re), q15_bits(v.im));
+            }
+        }
+        t.wide2 = bound_is_wide(t.taps2.iter().take(k).flat_map(|row| row.iter().take(k)));
+        t.wide1 = bound_is_wide(t.taps1.iter().take(k));
+        t
+    }
+
+    fn from_c64(v: Complex64) -> (Q12Sample, bool) {
+        let (re, a) = q12_bits(v.re);
+        let (im, b) = q12_bits(v.im);
+        (Complex::new(re, im), a || b)
+    }
+
+    fn to_c64(s: Q12Sample) -> Complex64 {
+        Complex64::new(s.re as f64 / Q12_ONE, s.im as f64 / Q12_ONE)
+    }
+
+    fn step(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+        check(t.k, w, h, input.len(), None, output.len())?;
+        let saturated =
+            if t.wide2 { conv2_q::<i64>(t, input, output, w, h) } else { conv2_q::<i32>(t, input, output, w, h) };
+        Ok(StepStats { saturated })
+    }
+
+    fn step_separable(
+        t: &TapsQ15,
+        input: &[Q12Sample],
+        scratch: &mut [Q12Sample],
+        output: &mut [Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
+        if !t.separable {
+            return Err(CrsdError::NotSeparable);
+        }
+        check(t.k, w, h, input.len(), Some(scratch.len()), output.len())?;
+        let k = t.k;
+        let (iw, ih) = (w + k - 1, h + k - 1);
+        let taps = &t.taps1[..k];
+        let scratch = &mut scratch[..w * ih];
+        let saturated = if t.wide1 {
+            pass_q::<i64>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i64>(taps, scratch, w, w, output, w, h)
+        } else {
+            pass_q::<i32>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i32>(taps, scratch, w, w, output, w, h)
+        };
+        Ok(StepStats { saturated })
+    }
+}
+
+fn conv2_f(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize, h: usize) {
+    let k = t.k;
+    let iw = w + k - 1;
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = Complex32::new(0.0, 0.0);
+            for (j, trow) in t.taps2.iter().enumerate().take(k) {
+                let row = &input[(y + j) * iw + x..(y + j) * iw + x + k];
+                for (tap, v) in trow.iter().zip(row) {
+                    acc += tap * v;
+                }
+            }
+            output[y * w + x] = acc;
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn pass_f(taps: &[Complex32], input: &[Complex32], in_row: usize, step: usize, output: &mut [Complex32], w: usize, h: usize) {
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = Complex32::new(0.0, 0.0);
+            let base = y * in_row + x;
+            for (i, tap) in taps.iter().enumerate() {
+                acc += tap * input[base + i * step];
+            }
+            output[y * w + x] = acc;
+        }
+    }
+}
+
+impl CrsdArith for F32 {
+    type Sample = Complex32;
+    type Taps = TapsF32;
+
+    fn prepare(kernel: &Kernel) -> TapsF32 {
+        let k = kernel.k().min(MAX_K);
+        let r = (k / 2) as i32;
+        let z = Complex32::new(0.0, 0.0);
+        let mut t =
+            TapsF32 { k, separable: kernel.is_separable(), taps2: [[z; MAX_K]; MAX_K], taps1: [z; MAX_K] };
+        let c = |v: Complex64| Complex32::new(v.re as f32, v.im as f32);
+        for j in 0..k {
+            for i in 0..k {
+                t.taps2[j][i] = c(kernel.tap(r - i as i32, r - j as i32));
+            }
+            if let Some(v) = kernel.tap_1d(r - j as i32) {
+                t.taps1[j] = c(v);
+            }
+        }
+        t
+    }
+
+    fn from_c64(v: Complex64) -> (Complex32, bool) {
+        (Complex32::new(v.re as f32, v.im as f32), false)
+    }
+
+    fn to_c64(s: Complex32) -> Complex64 {
+        Complex64::new(s.re as f64, s.im as f64)
+    }
+
+    fn step(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+        check(t.k, w, h, input.len(), None, output.len())?;
+        conv2_f(t, input, output, w, h);
+        Ok(StepStats::default())
+    }
+
+    fn step_separable(
+        t: &TapsF32,
+        input: &[Complex32],
+        scratch: &mut [Complex32],
+        output: &mut [Complex32],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
+        if !t.separable {
+            return Err(CrsdError::NotSeparable);
+        }
+        check(t.k, w, h, input.len(), Some(scratch.len()), output.len())?;
+        let k = t.k;
+        let (iw, ih) = (w + k - 1, h + k - 1);
+        let taps = &t.taps1[..k];
+        let scratch = &mut scratch[..w * ih];
+        pass_f(taps, input, iw, 1, scratch, w, ih);
+        pass_f(taps, scratch, w, w, output, w, h);
+        Ok(StepStats::default())
+    }
+}
