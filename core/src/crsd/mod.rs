@@ -363,7 +363,13 @@ impl CrsdArith for Q12 {
         Complex64::new(s.re as f64 / Q12_ONE, s.im as f64 / Q12_ONE)
     }
 
-    fn step(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+    fn step(
+        t: &TapsQ15,
+        input: &[Q12Sample],
+        output: &mut [Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
         check(t.k, w, h, input.len(), None, output.len())?;
         let saturated =
             if t.wide2 { conv2_q::<i64>(t, input, output, w, h) } else { conv2_q::<i32>(t, input, output, w, h) };
@@ -413,7 +419,15 @@ fn conv2_f(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize,
 }
 
 #[allow(clippy::too_many_arguments)]
-fn pass_f(taps: &[Complex32], input: &[Complex32], in_row: usize, step: usize, output: &mut [Complex32], w: usize, h: usize) {
+fn pass_f(
+    taps: &[Complex32],
+    input: &[Complex32],
+    in_row: usize,
+    step: usize,
+    output: &mut [Complex32],
+    w: usize,
+    h: usize,
+) {
     for y in 0..h {
         for x in 0..w {
             let mut acc = Complex32::new(0.0, 0.0);
@@ -434,8 +448,7 @@ impl CrsdArith for F32 {
         let k = kernel.k().min(MAX_K);
         let r = (k / 2) as i32;
         let z = Complex32::new(0.0, 0.0);
-        let mut t =
-            TapsF32 { k, separable: kernel.is_separable(), taps2: [[z; MAX_K]; MAX_K], taps1: [z; MAX_K] };
+        let mut t = TapsF32 { k, separable: kernel.is_separable(), taps2: [[z; MAX_K]; MAX_K], taps1: [z; MAX_K] };
         let c = |v: Complex64| Complex32::new(v.re as f32, v.im as f32);
         for j in 0..k {
             for i in 0..k {
@@ -456,7 +469,13 @@ impl CrsdArith for F32 {
         Complex64::new(s.re as f64, s.im as f64)
     }
 
-    fn step(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+    fn step(
+        t: &TapsF32,
+        input: &[Complex32],
+        output: &mut [Complex32],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
         check(t.k, w, h, input.len(), None, output.len())?;
         conv2_f(t, input, output, w, h);
         Ok(StepStats::default())

@@ -1,1 +1,295 @@
+use std::vec;
+use std::vec::Vec;
+
+use num_complex::Complex64;
+
 use super::*;
+use crate::kernel::{Design, KernelSpec, design::idx};
+
+fn spec(k: u32, design: Design, separable: bool, lambda: f64) -> KernelSpec {
+    KernelSpec {
+        k,
+        design,
+        separable,
+        band: 0.8,
+        renormalise: false,
+        gap_m: 0.25e-3,
+        wavelength_m: lambda,
+        pitch_m: 10.8e-6,
+    }
+}
+
+/// A symmetric kernel from its distinct taps (2-D), for analytic tests.
+fn custom(k: u32, taps: &[(usize, usize, Complex64)]) -> Kernel {
+    let mut d = [Complex64::new(0.0, 0.0); crate::kernel::MAX_DISTINCT];
+    for &(p, q, v) in taps {
+        d[idx(p, q)] = v;
+    }
+    Kernel::from_parts(KernelSpec { k, ..spec(k, Design::Crop, false, 520e-9) }, d, None)
+}
+
+/// Periodic input tile (halo r) of a periodic w x h field.
+fn wrap<T: Copy>(f: &[T], w: usize, h: usize, r: usize) -> Vec<T> {
+    let (iw, ih) = (w + 2 * r, h + 2 * r);
+    let mut out = Vec::with_capacity(iw * ih);
+    for y in 0..ih {
+        for x in 0..iw {
+            out.push(f[((y + h * 4 - r) % h) * w + (x + w * 4 - r) % w]);
+        }
+    }
+    out
+}
+
+fn rng(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+fn random_phase(n: usize, amp: f64, seed: u64) -> Vec<Complex64> {
+    let mut s = seed;
+    (0..n).map(|_| Complex64::from_polar(amp * rng(&mut s), core::f64::consts::TAU * rng(&mut s))).collect()
+}
+
+#[test]
+fn identity_kernel_reproduces_the_input() {
+    let id = Kernel::design(&KernelSpec { gap_m: 0.0, ..spec(5, Design::Crop, false, 520e-9) }).unwrap();
+    let (w, h) = (7, 5);
+    let field = random_phase(w * h, 3.9, 1);
+    // Q4.12: the centre tap is 32767 / 32768, exact for |raw| < 2^14 (|value| < 4).
+    let q: Vec<Q12Sample> = field.iter().map(|v| Q12::from_c64(*v).0).collect();
+    let mut out = vec![Q12Sample::default(); w * h];
+    let st = Q12::step(&Q12::prepare(&id), &wrap(&q, w, h, 2), &mut out, w, h).unwrap();
+    assert_eq!(st.saturated, 0);
+    assert_eq!(out, q);
+    let f: Vec<Complex32> = field.iter().map(|v| F32::from_c64(*v).0).collect();
+    let mut out = vec![Complex32::default(); w * h];
+    F32::step(&F32::prepare(&id), &wrap(&f, w, h, 2), &mut out, w, h).unwrap();
+    for (a, b) in out.iter().zip(&f) {
+        assert!((a - b).norm() < 1e-6);
+    }
+}
+
+#[test]
+fn shifted_delta_reproduces_the_taps() {
+    let kern = Kernel::design(&spec(7, Design::BandFit, false, 660e-9)).unwrap();
+    let (w, h, r) = (9, 8, 3usize);
+    let (x0, y0) = (4i32, 3i32);
+    let mut field = vec![Complex64::new(0.0, 0.0); w * h];
+    field[y0 as usize * w + x0 as usize] = Complex64::new(1.0, 0.0);
+    let f: Vec<Complex32> = field.iter().map(|v| F32::from_c64(*v).0).collect();
+    let q: Vec<Q12Sample> = field.iter().map(|v| Q12::from_c64(*v).0).collect();
+    let mut of = vec![Complex32::default(); w * h];
+    let mut oq = vec![Q12Sample::default(); w * h];
+    F32::step(&F32::prepare(&kern), &wrap(&f, w, h, r), &mut of, w, h).unwrap();
+    Q12::step(&Q12::prepare(&kern), &wrap(&q, w, h, r), &mut oq, w, h).unwrap();
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            let t = kern.tap(x - x0, y - y0);
+            let o = of[(y as usize) * w + x as usize];
+            assert!((F32::to_c64(o) - t).norm() < 1e-7, "{x} {y}");
+            // Q1.15 tap times 1.0 (4096 raw), rounded: round(tap_bits / 8) raw.
+            let tb = Complex64::new(q15_bits(t.re) as f64, q15_bits(t.im) as f64);
+            let want = Complex::new(libm::floor(tb.re / 8.0 + 0.5) as i16, libm::floor(tb.im / 8.0 + 0.5) as i16);
+            assert_eq!(oq[(y as usize) * w + x as usize], want, "{x} {y}");
+        }
+    }
+}
+
+#[test]
+fn steps_are_linear() {
+    for sep in [false, true] {
+        let kern = Kernel::design(&spec(9, Design::BandFit, sep, 450e-9)).unwrap();
+        let t = F32::prepare(&kern);
+        let (w, h, r) = (12, 10, 4);
+        let a = random_phase(w * h, 1.0, 2);
+        let b = random_phase(w * h, 1.0, 3);
+        let run = |f: &[Complex64]| {
+            let f: Vec<Complex32> = f.iter().map(|v| F32::from_c64(*v).0).collect();
+            let mut out = vec![Complex32::default(); w * h];
+            let mut scratch = vec![Complex32::default(); w * (h + 8)];
+            if sep {
+                F32::step_separable(&t, &wrap(&f, w, h, r), &mut scratch, &mut out, w, h).unwrap();
+            } else {
+                F32::step(&t, &wrap(&f, w, h, r), &mut out, w, h).unwrap();
+            }
+            out
+        };
+        let ab: Vec<Complex64> = a.iter().zip(&b).map(|(x, y)| 2.0 * x - 0.5 * y).collect();
+        let (oa, ob, oab) = (run(&a), run(&b), run(&ab));
+        for i in 0..w * h {
+            let want = oa[i] * 2.0 - ob[i] * 0.5;
+            assert!((oab[i] - want).norm() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn separable_matches_two_d_with_the_same_taps() {
+    let kern = Kernel::design(&spec(9, Design::BandFit, true, 520e-9)).unwrap();
+    let (w, h, r) = (10, 9, 4);
+    let f: Vec<Complex32> = random_phase(w * h, 2.0, 4).iter().map(|v| F32::from_c64(*v).0).collect();
+    let t = F32::prepare(&kern);
+    let (mut o1, mut o2) = (vec![Complex32::default(); w * h], vec![Complex32::default(); w * h]);
+    let mut scratch = vec![Complex32::default(); w * (h + 8)];
+    F32::step(&t, &wrap(&f, w, h, r), &mut o1, w, h).unwrap();
+    F32::step_separable(&t, &wrap(&f, w, h, r), &mut scratch, &mut o2, w, h).unwrap();
+    for (a, b) in o1.iter().zip(&o2) {
+        assert!((a - b).norm() < 1e-5);
+    }
+}
+
+#[test]
+fn saturation_is_counted_on_a_field_of_7_99() {
+    // Nine taps of 0.5: DC gain 4.5, L1 = 4.5 > 2, so the i64 accumulator is used.
+    let taps: Vec<(usize, usize, Complex64)> =
+        [(0, 0), (1, 0), (1, 1)].iter().map(|&(p, q)| (p, q, Complex64::new(0.5, 0.0))).collect();
+    let kern = custom(3, &taps);
+    let t = Q12::prepare(&kern);
+    assert_eq!(t.uses_wide_accumulator(), (true, false));
+    let (w, h) = (4, 3);
+    let (v, s) = Q12::from_c64(Complex64::new(7.99, -7.99));
+    assert!(!s);
+    let input = vec![v; (w + 2) * (h + 2)];
+    let mut out = vec![Q12Sample::default(); w * h];
+    let st = Q12::step(&t, &input, &mut out, w, h).unwrap();
+    assert_eq!(st.saturated as usize, 2 * w * h);
+    assert!(out.iter().all(|o| *o == Complex::new(i16::MAX, i16::MIN)));
+    // A single 0.5 tap does not saturate and takes the i32 path.
+    let half = custom(3, &[(0, 0, Complex64::new(0.5, 0.0))]);
+    let t = Q12::prepare(&half);
+    assert_eq!(t.uses_wide_accumulator(), (false, false));
+    let st = Q12::step(&t, &input, &mut out, w, h).unwrap();
+    assert_eq!(st.saturated, 0);
+    assert_eq!(q12_bits(8.0), (32767, true));
+    assert_eq!(q12_bits(f64::NAN), (0, true));
+}
+
+#[test]
+fn accumulator_choice_follows_the_l1_bound() {
+    // Prints which designed kernels need the wide accumulator (2-D, separable) and checks the choice
+    // against the bound computed here in f64.
+    for k in crate::kernel::SUPPORTED_K {
+        for d in Design::ALL {
+            for sep in [false, true] {
+                let kern = Kernel::design(&spec(k, d, sep, 660e-9)).unwrap();
+                let t = Q12::prepare(&kern);
+                let r = (k - 1) as i32 / 2;
+                let l1 = |v: Complex64| (q15_bits(v.re) as f64).abs() + (q15_bits(v.im) as f64).abs();
+                let l2: f64 =
+                    (-r..=r).flat_map(|y| (-r..=r).map(move |x| (x, y))).map(|(x, y)| l1(kern.tap(x, y))).sum();
+                assert_eq!(t.uses_wide_accumulator().0, l2 * 32768.0 + 16384.0 > i32::MAX as f64);
+                if sep {
+                    let l: f64 = (-r..=r).map(|x| l1(kern.tap_1d(x).unwrap())).sum();
+                    assert_eq!(t.uses_wide_accumulator().1, l * 32768.0 + 16384.0 > i32::MAX as f64);
+                }
+                std::println!("K={k} {} sep={sep}: wide={:?}", d.name(), t.uses_wide_accumulator());
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_buffers_are_refused() {
+    let kern = Kernel::design(&spec(5, Design::BandFit, false, 520e-9)).unwrap();
+    let t = Q12::prepare(&kern);
+    let input = vec![Q12Sample::default(); 8 * 8];
+    let mut out = vec![Q12Sample::default(); 16];
+    assert!(Q12::step(&t, &input, &mut out, 4, 4).is_ok());
+    assert!(matches!(Q12::step(&t, &input[1..], &mut out, 4, 4), Err(CrsdError::InputLength { .. })));
+    assert!(matches!(Q12::step(&t, &input, &mut out[1..], 4, 4), Err(CrsdError::OutputLength { .. })));
+    let mut s = vec![Q12Sample::default(); 32];
+    assert_eq!(Q12::step_separable(&t, &input, &mut s, &mut out, 4, 4), Err(CrsdError::NotSeparable));
+    let sk = Kernel::design(&spec(5, Design::BandFit, true, 520e-9)).unwrap();
+    let ts = Q12::prepare(&sk);
+    assert!(matches!(
+        Q12::step_separable(&ts, &input, &mut s[..31], &mut out, 4, 4),
+        Err(CrsdError::ScratchLength { .. })
+    ));
+    assert!(Q12::step_separable(&ts, &input, &mut s, &mut out, 4, 4).is_ok());
+    assert_eq!(tile_lengths(5, usize::MAX, 1), Err(CrsdError::TooLarge));
+}
+
+/// The same step with floor rounding (what `fixed`'s multiply does), for the bias test.
+fn step_floor(t: &TapsQ15, input: &[Q12Sample], out: &mut [Q12Sample], w: usize, h: usize) {
+    let k = t.k();
+    let iw = w + k - 1;
+    for y in 0..h {
+        for x in 0..w {
+            let (mut re, mut im) = (0i64, 0i64);
+            for j in 0..k {
+                for i in 0..k {
+                    let tp = t.tap_bits(i, j).unwrap_or_default();
+                    let v = input[(y + j) * iw + x + i];
+                    re += tp.re as i64 * v.re as i64 - tp.im as i64 * v.im as i64;
+                    im += tp.re as i64 * v.im as i64 + tp.im as i64 * v.re as i64;
+                }
+            }
+            out[y * w + x] = Complex::new((re >> 15) as i16, (im >> 15) as i16);
+        }
+    }
+}
+
+#[test]
+fn round_to_nearest_has_no_bias_over_long_chains_and_floor_does() {
+    // A centre tap of 1 - 2^-10: each step rounds every component once. Floor loses 0.5 LSB per step
+    // on average, which settles at -0.5 / 2^-10 = -512 LSB; nearest stays unbiased.
+    let c = 1.0 - 1.0 / 1024.0;
+    let kern = custom(3, &[(0, 0, Complex64::new(c, 0.0))]);
+    let t = Q12::prepare(&kern);
+    let (w, h) = (16, 16);
+    let start: Vec<Complex64> = random_phase(w * h, 3.0, 9);
+    let mut near: Vec<Q12Sample> = start.iter().map(|v| Q12::from_c64(*v).0).collect();
+    let mut floor = near.clone();
+    let mut exact: Vec<Complex64> = near.iter().map(|v| Q12::to_c64(*v)).collect();
+    let mut out = vec![Q12Sample::default(); w * h];
+    for _ in 0..300 {
+        Q12::step(&t, &wrap(&near, w, h, 1), &mut out, w, h).unwrap();
+        near.copy_from_slice(&out);
+        step_floor(&t, &wrap(&floor, w, h, 1), &mut out, w, h);
+        floor.copy_from_slice(&out);
+        exact.iter_mut().for_each(|v| *v *= c);
+    }
+    let mean_err = |f: &[Q12Sample]| {
+        f.iter().zip(&exact).map(|(a, b)| (Q12::to_c64(*a) - b).re + (Q12::to_c64(*a) - b).im).sum::<f64>()
+            / (2.0 * f.len() as f64)
+            * 4096.0
+    };
+    let (en, ef) = (mean_err(&near), mean_err(&floor));
+    assert!(en.abs() < 2.0, "nearest bias {en} LSB");
+    assert!(ef < -100.0, "floor bias {ef} LSB");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
+    #[test]
+    fn bounded_kernels_never_increase_energy_over_1000_steps(
+        ki in 0usize..6, bounded_fit in proptest::bool::ANY, sep in proptest::bool::ANY,
+        li in 0usize..3, seed in 0u64..1000,
+    ) {
+        let k = crate::kernel::SUPPORTED_K[ki];
+        let design = if bounded_fit { Design::BandFit } else { Design::CropBounded };
+        let lambda = [450e-9, 520e-9, 660e-9][li];
+        let kern = Kernel::design(&spec(k, design, sep, lambda)).unwrap().quantised();
+        let t = F32::prepare(&kern);
+        let (w, h, r) = (16, 16, (k as usize - 1) / 2);
+        let mut f: Vec<Complex32> = random_phase(w * h, 1.0, seed).iter().map(|v| F32::from_c64(*v).0).collect();
+        let mut out = vec![Complex32::default(); w * h];
+        let mut scratch = vec![Complex32::default(); w * (h + k as usize - 1)];
+        let energy = |f: &[Complex32]| f.iter().map(|v| v.norm_sqr() as f64).sum::<f64>();
+        let mut e = energy(&f);
+        for _ in 0..1000 {
+            if sep {
+                F32::step_separable(&t, &wrap(&f, w, h, r), &mut scratch, &mut out, w, h).unwrap();
+            } else {
+                F32::step(&t, &wrap(&f, w, h, r), &mut out, w, h).unwrap();
+            }
+            f.copy_from_slice(&out);
+            let e2 = energy(&f);
+            proptest::prop_assert!(e2 <= e * (1.0 + 1e-5), "{} -> {}", e, e2);
+            e = e2;
+        }
+    }
+}

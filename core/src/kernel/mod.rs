@@ -282,7 +282,13 @@ impl Kernel {
     /// A kernel for the gaps from layer `from` to layer `to` of `optics` (the sum of the `gap_before_m` of
     /// layers `from + 1 ..= to`): one step across empty layers. The design must be gain-constrained.
     /// `spec`'s gap, wavelength and pitch are replaced by those of `optics` and `colour`.
-    pub fn merged(optics: &Optics, colour: Colour, from: u32, to: u32, spec: &KernelSpec) -> Result<Kernel, KernelError> {
+    pub fn merged(
+        optics: &Optics,
+        colour: Colour,
+        from: u32,
+        to: u32,
+        spec: &KernelSpec,
+    ) -> Result<Kernel, KernelError> {
         if !spec.design.is_bounded() {
             return Err(KernelError::UnboundedMerge);
         }
@@ -306,7 +312,11 @@ impl Kernel {
     }
 
     /// Assembles a kernel from a validated spec and taps (used by [`format`]).
-    pub(crate) fn from_parts(spec: KernelSpec, distinct: [Complex64; MAX_DISTINCT], g: Option<[Complex64; MAX_R + 1]>) -> Kernel {
+    pub(crate) fn from_parts(
+        spec: KernelSpec,
+        distinct: [Complex64; MAX_DISTINCT],
+        g: Option<[Complex64; MAX_R + 1]>,
+    ) -> Kernel {
         let zero = Complex64::new(0.0, 0.0);
         let mut k = Kernel { spec, distinct, g: [zero; MAX_R + 1] };
         if let Some(g) = g {
