@@ -125,12 +125,14 @@ pub(crate) fn response1(g: &[Complex64; MAX_R + 1], r: usize, u: f64) -> Complex
 }
 
 /// Normal equations of a weighted least-squares fit with a real basis and complex targets.
+#[allow(clippy::needless_range_loop)]
 struct Normal<const N: usize> {
     m: [[f64; N]; N],
     rhs: [Complex64; N],
     n: usize,
 }
 
+#[allow(clippy::needless_range_loop)]
 impl<const N: usize> Normal<N> {
     fn new(n: usize) -> Self {
         Normal { m: [[0.0; N]; N], rhs: [Complex64::new(0.0, 0.0); N], n }
