@@ -32,18 +32,7 @@ pub const HEADER_LEN: usize = 48;
 /// Largest serialised kernel (13 x 13 2-D): header, f32 and Q1.15 taps, checksum.
 pub const MAX_LEN: usize = HEADER_LEN + 12 * MAX_K * MAX_K + 4;
 
-/// CRC-32 (IEEE, reflected polynomial 0xEDB88320, initial and final XOR 0xFFFFFFFF), bitwise.
-pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            let mask = (crc & 1).wrapping_neg();
-            crc = (crc >> 1) ^ (0xEDB8_8320 & mask);
-        }
-    }
-    !crc
-}
+pub use crate::crc::crc32;
 
 /// Number of serialised taps of a kernel.
 fn tap_count(k: usize, separable: bool) -> usize {

@@ -7,14 +7,13 @@
 //! produces it into a caller's buffer.
 
 mod apply;
-mod crc;
 mod error;
 mod format;
 mod reader;
 pub mod write;
 
+pub use crate::crc::crc32;
 pub use apply::{apply, apply_identity};
-pub use crc::crc32;
 pub use error::LaeError;
 pub use format::{HEADER_LEN, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION};
 pub use reader::{LaeFile, LaeTile};

@@ -13,17 +13,9 @@ use rph_core::optics::{Colour, Optics};
 use super::error::{ReferenceError, check};
 use crate::grid::{Field, Grid, Plane};
 
-/// TI's 0.67" PLM displacement table: the 16 levels as fractions of the maximum displacement.
-pub const TI_PLM_FRACTIONS: [f64; 16] = [
-    0.0, 0.0126, 0.0259, 0.0495, 0.071, 0.0878, 0.1382, 0.2153, 0.3274, 0.361, 0.4204, 0.5046, 0.5916, 0.673, 0.8254,
-    1.0,
-];
-
-/// The wavelength at which [`TI_PLM_FRACTIONS`] times 15/16 * 2 pi is the phase, metres.
-///
-/// **Unverified**: TI's documents do not state it in what we read; 636.4 nm is the value Stanford's code
-/// uses (`lut * 636.4 nm / lambda`). It is a parameter of [`PhaseLevels::ti_plm`]; calibrate per device.
-pub const TI_PLM_DESIGN_WAVELENGTH: f64 = 636.4e-9;
+/// TI's 0.67" PLM table and its (unverified) design wavelength: the core's constants, so that the reference
+/// and the engine quantise to the same levels by construction (the nearest-level search stays independent).
+pub use rph_core::quantise::{TI_PLM_DESIGN_WAVELENGTH_M as TI_PLM_DESIGN_WAVELENGTH, TI_PLM_FRACTIONS};
 
 /// The largest level count (indices are `u16`).
 pub const MAX_LEVELS: usize = 1 << 16;
