@@ -304,7 +304,7 @@ pub fn parse_manifest(text: &str, origin: &str) -> Result<CheckedManifest, HoloD
             return Err(at(format!("colour_index {} for {:?}: expected {}", p.colour_index, p.colour, c.index())));
         }
         let lambda = optics.wavelength(c) * 1e9;
-        if !((p.wavelength_nm - lambda).abs() <= WAVELENGTH_TOLERANCE_NM) {
+        if p.wavelength_nm.is_nan() || (p.wavelength_nm - lambda).abs() > WAVELENGTH_TOLERANCE_NM {
             return Err(at(format!("wavelength_nm {} for {:?}: the optics say {lambda}", p.wavelength_nm, p.colour)));
         }
         if p.frame >= m.frames {
