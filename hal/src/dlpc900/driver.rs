@@ -9,6 +9,11 @@
 //! After any failure the driver marks itself for recovery: the next call first pushes out a
 //! half-sent message with all-zero reports and drains stale replies, so a plain retry works.
 
+#![allow(
+    clippy::result_large_err,
+    reason = "no_std without alloc: the device's 128-byte error description travels inline, not boxed"
+)]
+
 use super::commands::{self as cmd, LutEntry, StartStop};
 use super::erle::{self, EncodeError};
 use super::header::{HEADER_LEN, ImageHeader};

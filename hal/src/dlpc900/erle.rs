@@ -213,7 +213,7 @@ pub fn decode(stream: &[u8], width: u16, height: u16, out: &mut [u32]) -> Result
         match c2 {
             0 => {
                 // End of line: a no-op at a line start, otherwise skip to the next line.
-                if w > 0 && pos % w != 0 {
+                if w > 0 && !pos.is_multiple_of(w) {
                     pos += w - pos % w;
                 }
             }

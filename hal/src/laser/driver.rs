@@ -222,12 +222,15 @@ pub struct Typed<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs, S> {
 /// A failed transition: the error and the laser, now off.
 pub type Failed<EN, PWM, D> = (LErr<EN, PWM>, Typed<EN, PWM, D, Off>);
 
+/// The result of a transition to state `S`.
+pub type Transition<EN, PWM, D, S> = Result<Typed<EN, PWM, D, S>, Failed<EN, PWM, D>>;
+
 impl<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs, S> Typed<EN, PWM, D, S> {
     fn to<T>(self) -> Typed<EN, PWM, D, T> {
         Typed { laser: self.laser, _s: PhantomData }
     }
     /// Power 0 then disable, from any state. The laser is off even when this returns an error.
-    pub fn off(mut self) -> Result<Typed<EN, PWM, D, Off>, Failed<EN, PWM, D>> {
+    pub fn off(mut self) -> Transition<EN, PWM, D, Off> {
         match self.laser.safe_off() {
             Ok(()) => Ok(self.to()),
             Err(e) => Err((e, self.to())),
@@ -245,7 +248,7 @@ impl<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs> Typed<EN, PWM, D, Off> {
         Ok(Typed { laser: PwmLaser::new(en, pwm, delay, info, config)?, _s: PhantomData })
     }
     /// Power 0, then enable.
-    pub fn arm(mut self) -> Result<Typed<EN, PWM, D, Armed>, Failed<EN, PWM, D>> {
+    pub fn arm(mut self) -> Transition<EN, PWM, D, Armed> {
         match self.laser.arm_inner() {
             Ok(()) => Ok(self.to()),
             Err(e) => Err((e, self.to())),
@@ -259,7 +262,7 @@ impl<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs> Typed<EN, PWM, D, Off> {
 
 impl<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs> Typed<EN, PWM, D, Armed> {
     /// Ramp up to `power`.
-    pub fn emit(mut self, power: Permille) -> Result<Typed<EN, PWM, D, Emitting>, Failed<EN, PWM, D>> {
+    pub fn emit(mut self, power: Permille) -> Transition<EN, PWM, D, Emitting> {
         match self.laser.emit_inner(power) {
             Ok(()) => Ok(self.to()),
             Err(e) => Err((e, self.to())),

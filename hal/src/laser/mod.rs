@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::slm::Colour;
 
 pub mod driver;
+pub mod mock;
 pub mod sequencer;
 
 /// Power as a fraction of the channel's maximum, in per mille (0..=1000).
@@ -61,10 +62,10 @@ pub trait Laser {
     fn all_off(&mut self) -> Result<(), Self::Error> {
         let mut first = Ok(());
         for ch in 0..self.channels().len() {
-            if let Err(e) = self.off(ch) {
-                if first.is_ok() {
-                    first = Err(e);
-                }
+            if let Err(e) = self.off(ch)
+                && first.is_ok()
+            {
+                first = Err(e);
             }
         }
         first
