@@ -340,8 +340,9 @@ mod tests {
             let n = w as usize * h as usize;
             round_trip(w, h, &std::vec![0; n]);
             round_trip(w, h, &std::vec![0xFF_FFFF; n]);
-            let checker: Vec<u32> =
-                (0..n).map(|i| if (i % w as usize + i / w as usize) % 2 == 0 { 0xFF_FFFF } else { 0 }).collect();
+            let checker: Vec<u32> = (0..n)
+                .map(|i| if (i % w as usize + i / w as usize).is_multiple_of(2) { 0xFF_FFFF } else { 0 })
+                .collect();
             round_trip(w, h, &checker);
             let stripes: Vec<u32> = (0..n).map(|i| ((i % w as usize) / 130) as u32).collect();
             round_trip(w, h, &stripes);

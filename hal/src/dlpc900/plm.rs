@@ -184,7 +184,7 @@ mod tests {
         assert_eq!(PlmConfig::cells(8, 1), (true, false));
     }
 
-    struct Seq(u16, u16);
+    struct Seq;
     impl PhaseSequence for Seq {
         fn frame_count(&self) -> usize {
             24
@@ -201,7 +201,7 @@ mod tests {
     fn image_round_trips_through_level_at_with_and_without_flip() {
         for flip in [false, true] {
             let cfg = PlmConfig { width: 6, height: 3, flip_horizontal: flip, ..PlmConfig::P67 };
-            let seq = Seq(6, 3);
+            let seq = Seq;
             let img = PlmImage { config: cfg, seq: &seq, first: 0, count: 24 };
             let mw = cfg.mirror_width() as usize;
             let mut px = std::vec![0u32; mw * cfg.mirror_height() as usize];
