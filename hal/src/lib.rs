@@ -23,6 +23,8 @@ extern crate std;
 pub mod dlpc900;
 pub mod error;
 pub mod laser;
+#[cfg(feature = "std")]
+pub mod mock;
 pub mod slm;
 pub mod transport;
 

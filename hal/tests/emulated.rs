@@ -295,3 +295,46 @@ fn with_header(b: [u8; 7]) -> [u8; 64] {
     r[..7].copy_from_slice(&b);
     r
 }
+
+/// A device that answers with random bytes: the driver reports errors and never panics.
+struct Junk {
+    reports: Vec<[u8; 64]>,
+}
+
+impl Transport for Junk {
+    type Error = ErrorKind;
+    fn write_report(&mut self, _: &[u8; 64], _: core::time::Duration) -> Result<(), ErrorKind> {
+        Ok(())
+    }
+    fn read_report(&mut self, _: core::time::Duration) -> Result<[u8; 64], ErrorKind> {
+        self.reports.pop().ok_or(ErrorKind::Timeout)
+    }
+}
+
+#[test]
+fn driver_never_panics_on_random_replies() {
+    use proptest::prelude::*;
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config::with_cases(128));
+    runner
+        .run(&proptest::collection::vec((any::<[u8; 32]>(), any::<u8>(), 0u8..4), 0..30), |raw| {
+            let reports: Vec<[u8; 64]> = raw
+                .into_iter()
+                .map(|(half, seq, len_hi)| {
+                    let mut r = [0u8; 64];
+                    r[..32].copy_from_slice(&half);
+                    r[1] = seq % 4;
+                    r[3] = len_hi;
+                    r
+                })
+                .collect();
+            let cfg = PlmConfig { width: 3, height: 2, ..PlmConfig::P67 };
+            let mut d = Dlpc900::new(Junk { reports }, vec![0u32; 12], cfg, Options::default()).unwrap();
+            let _ = d.main_status();
+            let _ = d.error_code();
+            let mut big = [0u8; 3];
+            let _ = d.read(0x0101, &[], &mut big);
+            let _ = d.load(&Frames { w: 3, h: 2, per_colour: 1, salt: 0 });
+            Ok(())
+        })
+        .unwrap();
+}

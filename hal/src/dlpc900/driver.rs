@@ -170,11 +170,13 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
                 return Err(DriverError::Protocol("reply longer than the command buffer"));
             }
             let mut copied = 0;
+            // `copied` counts reply bytes seen; only those that fit `out` are kept.
             let mut copy = |src: &[u8], copied: &mut usize| {
-                let want = (h.len as usize).saturating_sub(*copied);
-                let n = want.min(src.len()).min(out.len().saturating_sub(*copied));
-                out[*copied..*copied + n].copy_from_slice(&src[..n]);
-                *copied += want.min(src.len());
+                let want = (h.len as usize).saturating_sub(*copied).min(src.len());
+                let start = (*copied).min(out.len());
+                let n = want.min(out.len() - start);
+                out[start..start + n].copy_from_slice(&src[..n]);
+                *copied += want;
             };
             copy(&first[packet::HEADER_LEN..], &mut copied);
             for _ in 1..h.report_count() {

@@ -296,6 +296,23 @@ mod tests {
         assert!(!re.in_progress());
     }
 
+    proptest::proptest! {
+        /// Any message that fits the buffer reassembles to itself.
+        #[test]
+        fn prop_encode_reassemble(flags in 0u8..=255, seq in 0u8..=255, command in 1u16.., data in proptest::collection::vec(0u8..=255, 0..=MAX_WRITE_DATA)) {
+            let mut re = Reassembler::new();
+            let mut got = None;
+            let n = encode::<()>(flags, seq, command, &data, |r| {
+                if let Some(m) = re.push(r).unwrap() {
+                    got = Some((m.flags, m.seq, m.command, m.data.to_vec()));
+                }
+                Ok(())
+            }).unwrap();
+            proptest::prop_assert_eq!(n, report_count(data.len()));
+            proptest::prop_assert_eq!(got, Some((flags, seq, command, data)));
+        }
+    }
+
     #[test]
     fn reply_round_trip_multi_report() {
         let data: std::vec::Vec<u8> = (0..128u8).collect();

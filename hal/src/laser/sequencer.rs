@@ -115,3 +115,109 @@ where
     let off = lasers.all_off().map_err(ShowError::Laser);
     r.and(off)
 }
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::dlpc900::commands::{Leds, LutEntry};
+    use crate::dlpc900::driver::{Dlpc900, Options};
+    use crate::dlpc900::plm::PlmConfig;
+    use crate::laser::LaserState;
+    use crate::mock::{LaserEvent, MockLasers, MockSlm};
+    use crate::slm::{FrameTiming, Geometry};
+    use crate::transport::emulator::Emulator;
+    use std::vec::Vec;
+
+    /// T frames per colour, interleaved R, G, B.
+    struct Interleaved(usize);
+    impl PhaseSequence for Interleaved {
+        fn frame_count(&self) -> usize {
+            3 * self.0
+        }
+        fn timing(&self, j: usize) -> FrameTiming {
+            FrameTiming { colour: Colour::ALL[j % 3], exposure_us: 700 + j as u32, dark_us: 30 }
+        }
+        fn level(&self, j: usize, x: u16, y: u16) -> u8 {
+            ((j + x as usize + 2 * y as usize) % 16) as u8
+        }
+    }
+
+    /// Frames × colours → LUT: LED select per colour, exposure, dark time, image/bit position,
+    /// trigger out 2 on every entry, TRIG_IN wait only on the first when asked.
+    #[test]
+    fn lut_from_frames_and_colours() {
+        let cfg = PlmConfig { width: 4, height: 2, ..PlmConfig::P67 };
+        let opts = Options { wait_for_trigger: true, ..Options::default() };
+        let d = Dlpc900::new(Emulator::new(cfg), std::vec![0u32; 16], cfg, opts).unwrap();
+        let seq = Interleaved(24);
+        let e: Vec<LutEntry> = (0..72).map(|j| d.lut_entry(&seq, j)).collect();
+        assert_eq!((e[0].leds, e[1].leds, e[2].leds), (Leds::RED, Leds::GREEN, Leds::BLUE));
+        assert_eq!((e[25].image_index, e[25].bit_position), (1, 1));
+        assert_eq!((e[71].image_index, e[71].bit_position, e[71].exposure_us, e[71].dark_us), (2, 23, 771, 30));
+        assert!(e.iter().all(|x| x.trigger_out_2 && x.bit_depth == 1 && x.clear_after && x.is_valid()));
+        assert!(e[0].wait_for_trigger && !e[1].wait_for_trigger);
+        // Entry 1 in bytes: index 1, 701 µs, green 1-bit clear, 30 µs dark, trig out 2, image 0 bit 1.
+        assert_eq!(e[1].to_bytes(), [0x01, 0x00, 0xBD, 0x02, 0x00, 0x21, 0x1E, 0x00, 0x00, 0x01, 0x00, 0x08]);
+    }
+
+    /// Mock lasers in step with a mock SLM: at each frame only the laser of its colour emits.
+    #[test]
+    fn software_steps_keep_one_laser_on_per_frame() {
+        let mut slm = MockSlm::new(Geometry { width: 3, height: 2, pitch_nm: 10_800 });
+        let mut lasers = MockLasers::new();
+        let seq = Interleaved(2);
+        show(&mut slm, &mut lasers, &seq, [Permille(100), Permille(200), Permille(300)]).unwrap();
+        assert_eq!(slm.frames.len(), 6);
+        assert_eq!(slm.frames[4], std::vec![4, 5, 6, 6, 7, 8]);
+        lasers.all_off().unwrap();
+        lasers.log.clear();
+        let power = [Permille(100), Permille(200), Permille(300)];
+        let mut seen = Vec::new();
+        step(&mut lasers, &seq, power, |j| {
+            seen.push(j);
+            slm.advance(j)
+        })
+        .unwrap();
+        assert_eq!(seen, [0, 1, 2, 3, 4, 5]);
+        assert!(lasers.all_dark());
+        let emits: Vec<usize> =
+            lasers.log.iter().filter_map(|e| if let LaserEvent::Emit(ch, _) = e { Some(*ch) } else { None }).collect();
+        assert_eq!(emits, [0, 1, 2, 0, 1, 2]);
+        // Every emit of a channel comes after the other channels were switched off.
+        let mut on = [false; 3];
+        for e in &lasers.log {
+            match *e {
+                LaserEvent::Emit(ch, p) => {
+                    assert_eq!(p, power[ch]);
+                    on[ch] = true;
+                    assert_eq!(on.iter().filter(|&&b| b).count(), 1);
+                }
+                LaserEvent::Off(ch) => on[ch] = false,
+                LaserEvent::Arm(_) => {}
+            }
+        }
+        // An SLM failure in the middle leaves everything off.
+        slm.fail_next = Some(crate::ErrorKind::Timeout);
+        let e = step(&mut lasers, &seq, power, |j| slm.advance(j)).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Timeout);
+        assert!(lasers.all_dark());
+        assert_eq!(lasers.state(0), LaserState::Off);
+        // A missing laser colour is refused before anything emits.
+        struct OnlyBlue;
+        impl PhaseSequence for OnlyBlue {
+            fn frame_count(&self) -> usize {
+                1
+            }
+            fn timing(&self, _: usize) -> FrameTiming {
+                FrameTiming { colour: Colour::Blue, exposure_us: 1, dark_us: 0 }
+            }
+            fn level(&self, _: usize, _: u16, _: u16) -> u8 {
+                0
+            }
+        }
+        let mut slm2 = MockSlm::new(Geometry { width: 1, height: 1, pitch_nm: 1 });
+        slm2.fail_next = Some(crate::ErrorKind::Device);
+        assert_eq!(show(&mut slm2, &mut lasers, &OnlyBlue, power).unwrap_err().kind(), crate::ErrorKind::Device);
+        assert!(lasers.all_dark());
+    }
+}

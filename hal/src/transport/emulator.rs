@@ -197,7 +197,6 @@ impl Emulator {
 
     /// The frames the configured LUT would show, decoded back to phase levels.
     pub fn frames(&self) -> Option<Vec<ShownFrame>> {
-        let (w, h) = (self.config.width as usize, self.config.height as usize);
         let mut cache: Vec<Option<Vec<[u8; PLANES]>>> = (0..self.state.images.len()).map(|_| None).collect();
         let mut out = Vec::new();
         for j in 0..self.state.lut_len as usize {
@@ -209,7 +208,6 @@ impl Emulator {
             let levels_all = cache[k].as_ref()?;
             let b = e.bit_position as usize;
             let levels = levels_all.iter().map(|l| l[b.min(PLANES - 1)]).collect::<Vec<u8>>();
-            debug_assert_eq!(levels.len(), w * h);
             let colour = match e.leds {
                 cmd::Leds::RED => Colour::Red,
                 cmd::Leds::GREEN => Colour::Green,
