@@ -204,6 +204,8 @@ fn unplugged_mid_upload_leaves_lasers_off_and_reconnect_retry_works() {
     assert_eq!(e.kind(), ErrorKind::Disconnected);
     assert!(lasers.all_dark());
     assert!(!d.transport().is_connected());
+    assert!(d.transport().commands_seen().contains(&cmd::INIT_BMP_LOAD), "the unplug came during the upload");
+    assert!(format!("{e:?}").contains("unplugged"));
     d.transport().reconnect();
     show(&mut d, &mut lasers, &seq, [Permille(500); 3]).unwrap();
     assert_eq!(lasers.power(0), Permille(500));

@@ -214,6 +214,36 @@ pub struct Emitting;
 
 /// [`PwmLaser`] with its state in the type. Every failed transition hands back the laser as
 /// `Typed<Off>` together with the error, since the failure switched it off.
+///
+/// Arming comes before emission:
+///
+/// ```
+/// use embedded_hal_mock::eh1::{delay::NoopDelay, digital::{Mock as Pin, State, Transaction as P},
+///     pwm::{Mock as Pwm, Transaction as W}};
+/// use rph_hal::laser::{ChannelInfo, Permille, driver::{RampConfig, Typed}};
+/// use rph_hal::Colour;
+/// let mut pin = Pin::new(&[P::set(State::Low), P::set(State::High), P::set(State::Low)]);
+/// let mut pwm = Pwm::new(&[W::max_duty_cycle(100), W::set_duty_cycle(0), W::set_duty_cycle(0),
+///     W::set_duty_cycle(50), W::set_duty_cycle(0)]);
+/// let info = ChannelInfo { colour: Colour::Green, wavelength_nm: 520 };
+/// let cfg = RampConfig { steps: 1, ..RampConfig::default() };
+/// let off = Typed::new(pin.clone(), pwm.clone(), NoopDelay, info, cfg).unwrap();
+/// let on = off.arm().map_err(|e| e.0).unwrap().emit(Permille(500)).map_err(|e| e.0).unwrap();
+/// drop(on); // power 0, then enable low
+/// pin.done();
+/// pwm.done();
+/// ```
+///
+/// and emitting from `Off` does not compile:
+///
+/// ```compile_fail
+/// use embedded_hal_mock::eh1::{delay::NoopDelay, digital::Mock as Pin, pwm::Mock as Pwm};
+/// use rph_hal::laser::{ChannelInfo, Permille, driver::{RampConfig, Typed}};
+/// use rph_hal::Colour;
+/// let info = ChannelInfo { colour: Colour::Green, wavelength_nm: 520 };
+/// let off = Typed::new(Pin::new(&[]), Pwm::new(&[]), NoopDelay, info, RampConfig::default()).unwrap();
+/// let _ = off.emit(Permille(500));
+/// ```
 pub struct Typed<EN: OutputPin, PWM: SetDutyCycle, D: DelayNs, S> {
     laser: PwmLaser<EN, PWM, D>,
     _s: PhantomData<S>,
