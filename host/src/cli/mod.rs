@@ -7,10 +7,12 @@ use clap::{Parser, Subcommand};
 
 mod config_cmd;
 mod demo_cmd;
+mod device_cmd;
 mod holo_cmd;
 pub mod progress;
 mod propagate_cmd;
 mod scene_cmd;
+mod show_cmd;
 mod sim_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
@@ -74,6 +76,15 @@ pub enum Command {
     /// least-squares scale and after the mean-ratio scale, SSIM on sRGB, speckle contrast on the target's
     /// flat regions. Writes PNGs and metrics.json into --out, whole or not at all.
     Sim(sim_cmd::SimArgs),
+    /// List the DLPC900 controllers on USB (or say clearly that there is no USB subsystem or no device).
+    Device(device_cmd::DeviceArgs),
+    /// Show a hologram directory on an SLM: a mock, the emulated DLPC900, or a real DLPC900 over USB.
+    ///
+    /// Loads the patterns of `rph holo`, encodes them for the TI phase light modulator (24 binary
+    /// mirror planes per 24-bit image), uploads them with the pattern LUT (one colour per frame, with
+    /// exposure and dark time), arms the lasers and starts. --record writes every USB report sent and
+    /// received as a capture file (docs/HAL.md). Real hardware has not been tried yet.
+    Show(show_cmd::ShowArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
@@ -86,6 +97,8 @@ pub fn main() -> ExitCode {
         Command::Propagate(a) => propagate_cmd::run(&a),
         Command::Holo(a) => holo_cmd::run(&a),
         Command::Sim(a) => sim_cmd::run(&a),
+        Command::Device(a) => device_cmd::run(&a),
+        Command::Show(a) => show_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -196,7 +196,7 @@ mod tests {
     use super::*;
     use crate::grid::Plane;
     use crate::io::atomic::Existing;
-    use crate::io::holo_dir::{PhaseEncoding, save_holo};
+    use crate::io::holo_dir::save_holo;
     use rph_core::optics::OpticsParams;
 
     fn holo_dir(dir: &std::path::Path) {
@@ -207,8 +207,8 @@ mod tests {
                 (0..2).map(|t| Plane::from_fn(16, 8, |x, y| ((x + 3 * y + 5 * t + 7 * c) % 16) as f64 * 0.39)).collect()
             })
             .collect();
-        let set = HoloSet::new(optics, colours, phases, "show test").unwrap();
-        save_holo(dir, &set, PhaseEncoding::Npy, Existing::Replace).unwrap();
+        let set = HoloSet::new(optics, colours, phases).unwrap().with_description("show test");
+        save_holo(dir, &set, Existing::Replace).unwrap();
     }
 
     #[test]
