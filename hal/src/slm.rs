@@ -7,30 +7,9 @@
 
 use crate::error::Error;
 
-/// A laser colour (which light source shows a frame).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Colour {
-    /// Red.
-    Red,
-    /// Green.
-    Green,
-    /// Blue.
-    Blue,
-}
-
-impl Colour {
-    /// All colours in the order the pipeline uses them.
-    pub const ALL: [Colour; 3] = [Colour::Red, Colour::Green, Colour::Blue];
-
-    /// Index 0, 1, 2 for red, green, blue.
-    pub fn index(self) -> usize {
-        match self {
-            Colour::Red => 0,
-            Colour::Green => 1,
-            Colour::Blue => 2,
-        }
-    }
-}
+/// A laser colour (which light source shows a frame): the core's own type, so that a colour means the same
+/// channel (red 0, green 1, blue 2) from the engine to the lasers.
+pub use rph_core::optics::Colour;
 
 /// Size of the SLM in phase pixels (not in mirrors or memory cells).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
