@@ -20,4 +20,5 @@ pub mod lae;
 pub mod longhop;
 pub mod optics;
 pub mod phase;
+pub mod pipeline;
 pub mod quantise;

@@ -1,0 +1,249 @@
+//! The overlapped-band pipeline: C-RSD steps and occlusion compositing over one band, then the front rows.
+
+use num_complex::{Complex32, Complex64};
+
+use super::{Geometry, MpiSource, PipelineError, SourceRow};
+use crate::crsd::CrsdArith;
+use crate::optics::Colour;
+use crate::phase::{PhasorTable, RandomPhase};
+
+/// What one (colour, frame) run composites with: the phases, the gap kernels and the skipping switch.
+#[derive(Debug)]
+pub struct Frame<'a, C: CrsdArith> {
+    /// The colour.
+    pub colour: Colour,
+    /// The time-multiplexed frame index.
+    pub frame: u32,
+    /// The random phase generator.
+    pub phases: RandomPhase,
+    /// The unit phasor table.
+    pub table: &'a PhasorTable,
+    /// Prepared taps of the gap before layer `l` at index `l - 1` (`layers - 1` of them).
+    pub taps: &'a [C::Taps],
+    /// Skip work on zero fields and transparent rows (the output is bit-identical either way).
+    pub skip: bool,
+}
+
+/// Work counters of a run (pixel-layers, band halos included) and saturations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PipelineStats {
+    /// Pixel-layers propagated by a C-RSD step.
+    pub step_done: u64,
+    /// Pixel-layers whose step was skipped (their input rows were zero).
+    pub step_skipped: u64,
+    /// Pixel-layers composited with a source row.
+    pub composite_done: u64,
+    /// Pixel-layers whose compositing was skipped (the layer is transparent there).
+    pub composite_skipped: u64,
+    /// Saturated samples: step components ([`crate::crsd::StepStats`]) plus composited samples.
+    pub saturated: u64,
+}
+
+impl PipelineStats {
+    /// Adds another run's counters.
+    pub fn add(&mut self, o: &PipelineStats) {
+        self.step_done += o.step_done;
+        self.step_skipped += o.step_skipped;
+        self.composite_done += o.composite_done;
+        self.composite_skipped += o.composite_skipped;
+        self.saturated += o.saturated;
+    }
+}
+
+/// A row range `[lo, hi)`; empty when `hi <= lo`.
+type Rows = (usize, usize);
+
+fn len(r: Rows) -> usize {
+    r.1.saturating_sub(r.0)
+}
+
+fn intersect(a: Rows, b: Rows) -> Rows {
+    (a.0.max(b.0), a.1.min(b.1))
+}
+
+fn hull(a: Rows, b: Rows) -> Rows {
+    match (len(a) > 0, len(b) > 0) {
+        (true, true) => (a.0.min(b.0), a.1.max(b.1)),
+        (true, false) => a,
+        _ => b,
+    }
+}
+
+/// The working-set bytes of a geometry with `C`'s samples ([`super::WorkLens::bytes`]).
+pub fn working_set_bytes<C: CrsdArith>(g: &Geometry) -> Result<usize, PipelineError> {
+    Ok(g.lens()?.bytes(core::mem::size_of::<C::Sample>()))
+}
+
+/// Runs every band of a frame into `front` (`W x H`, row-major): the field just after the last layer.
+pub fn run<C: CrsdArith, M: MpiSource + ?Sized>(
+    g: &Geometry,
+    f: &Frame<'_, C>,
+    source: &M,
+    samples: &mut [C::Sample],
+    reals: &mut [f32],
+    front: &mut [Complex32],
+) -> Result<PipelineStats, PipelineError> {
+    let w = g.width() as usize;
+    let expected = w * g.height() as usize;
+    if front.len() != expected {
+        return Err(PipelineError::Buffer { what: "front field", expected, got: front.len() });
+    }
+    let mut stats = PipelineStats::default();
+    for (b, rows) in front.chunks_mut(w * g.band() as usize).enumerate() {
+        stats.add(&run_band(g, f, source, b as u32, samples, reals, rows)?);
+    }
+    Ok(stats)
+}
+
+/// Runs band `band` (output rows `[band B, min((band + 1) B, H))`) into `front_rows` (exactly W times
+/// that many rows). `samples` and `reals` hold at least [`Geometry::lens`]'s counts.
+#[allow(clippy::too_many_arguments)]
+pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
+    g: &Geometry,
+    f: &Frame<'_, C>,
+    source: &M,
+    band: u32,
+    samples: &mut [C::Sample],
+    reals: &mut [f32],
+    front_rows: &mut [Complex32],
+) -> Result<PipelineStats, PipelineError> {
+    let bands = g.bands();
+    if band >= bands {
+        return Err(PipelineError::Band { band, bands });
+    }
+    let n = g.layers() as usize;
+    if f.taps.len() != n - 1 {
+        return Err(PipelineError::Kernels { expected: n - 1, got: f.taps.len() });
+    }
+    let lens = g.lens()?;
+    if samples.len() < lens.samples() {
+        return Err(PipelineError::Buffer { what: "field samples", expected: lens.samples(), got: samples.len() });
+    }
+    if reals.len() < lens.reals {
+        return Err(PipelineError::Buffer { what: "source row reals", expected: lens.reals, got: reals.len() });
+    }
+    let (w, h, k) = (g.width() as usize, g.height() as usize, g.k() as usize);
+    let r = k / 2;
+    let y0 = band as usize * g.band() as usize;
+    let y1 = (y0 + g.band() as usize).min(h);
+    if front_rows.len() != w * (y1 - y0) {
+        return Err(PipelineError::Buffer { what: "front rows", expected: w * (y1 - y0), got: front_rows.len() });
+    }
+    let (field, rest) = samples.split_at_mut(lens.field);
+    let (stepbuf, rest) = rest.split_at_mut(lens.step);
+    let scratch = &mut rest[..lens.scratch];
+    let (amp, rest) = reals.split_at_mut(w);
+    let (alpha, rest) = rest.split_at_mut(w);
+    let (mut scale, mut bias) = if g.lae() {
+        let (s, rest) = rest.split_at_mut(w);
+        (Some(s), Some(&mut rest[..w]))
+    } else {
+        (None, None)
+    };
+
+    // Layer l is computed over rows `target(l)`; its step reads `r` rows more on each side.
+    let target = |l: usize| -> Rows {
+        let m = (n - 1 - l) * r;
+        (y0.saturating_sub(m), (y1 + m).min(h))
+    };
+    let t0 = target(0);
+    let pw = w + 2 * r;
+    // Field row of absolute row y: y + r - t0.0 (r zero rows above the first row, zero columns beside).
+    let frow = |y: usize| y + r - t0.0;
+    let used = (len(t0) + 2 * r) * pw;
+    field[..used].iter_mut().for_each(|v| *v = C::Sample::default());
+
+    let mut stats = PipelineStats::default();
+    let mut lit: Rows = (0, 0);
+    for l in 0..n {
+        let t = target(l);
+        let wide = |rows: usize| (rows * w) as u64;
+        // 1. Propagate the rows that can be non-zero.
+        let stepped: Rows = if l == 0 {
+            (0, 0)
+        } else {
+            let s = if !f.skip {
+                t
+            } else if len(lit) == 0 {
+                (0, 0)
+            } else {
+                intersect((lit.0.saturating_sub(r), lit.1 + r), t)
+            };
+            let hs = len(s);
+            if hs > 0 {
+                let input = &field[(s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw];
+                let out = &mut stepbuf[..w * hs];
+                let taps = &f.taps[l - 1];
+                let st = if g.separable() {
+                    C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
+                } else {
+                    C::step(taps, input, out, w, hs)?
+                };
+                stats.saturated += st.saturated as u64;
+                for (i, src) in out.chunks_exact(w).enumerate() {
+                    let o = frow(s.0 + i) * pw + r;
+                    field[o..o + w].copy_from_slice(src);
+                }
+            }
+            stats.step_done += wide(hs);
+            stats.step_skipped += wide(len(t) - hs);
+            s
+        };
+        // 2. Composite the rows the layer covers.
+        let c = if f.skip {
+            match source.occupied_rows(f.colour, f.frame, l as u32) {
+                Some((lo, hi)) => intersect((lo as usize, hi as usize), t),
+                None => (0, 0),
+            }
+        } else {
+            t
+        };
+        let key = f.phases.plane_key(f.colour, f.frame, l as u32);
+        for y in c.0..c.1.max(c.0) {
+            let row = SourceRow {
+                amplitude: &mut *amp,
+                alpha: &mut *alpha,
+                lae: match (scale.as_deref_mut(), bias.as_deref_mut()) {
+                    (Some(s), Some(b)) => Some((s, b)),
+                    _ => None,
+                },
+            };
+            source
+                .read_row(f.colour, f.frame, l as u32, y as u32, row)
+                .map_err(|()| PipelineError::Source { layer: l as u32, row: y as u32 })?;
+            let o = frow(y) * pw + r;
+            let out = &mut field[o..o + w];
+            for x in 0..w {
+                let a = alpha[x];
+                let a = if a.is_finite() { a.clamp(0.0, 1.0) as f64 } else { 0.0 };
+                if a == 0.0 {
+                    continue;
+                }
+                let mut e_amp = amp[x] as f64;
+                if let (Some(s), Some(b)) = (scale.as_deref(), bias.as_deref()) {
+                    e_amp = s[x] as f64 * e_amp + b[x] as f64;
+                }
+                if !e_amp.is_finite() {
+                    e_amp = 0.0;
+                }
+                let p = f.table.phasor(RandomPhase::index_in(key, x as u32, y as u32));
+                let e = Complex64::new(p.re as f64, p.im as f64) * e_amp;
+                let u = C::to_c64(out[x]) * (1.0 - a) + e * a;
+                let (v, sat) = C::from_c64(u);
+                out[x] = v;
+                stats.saturated += sat as u64;
+            }
+        }
+        stats.composite_done += wide(len(c));
+        stats.composite_skipped += wide(len(t) - len(c));
+        lit = if f.skip { hull(stepped, c) } else { t };
+    }
+    for (i, dst) in front_rows.chunks_exact_mut(w).enumerate() {
+        let o = frow(y0 + i) * pw + r;
+        for (d, s) in dst.iter_mut().zip(&field[o..o + w]) {
+            let v = C::to_c64(*s);
+            *d = Complex32::new(v.re as f32, v.im as f32);
+        }
+    }
+    Ok(stats)
+}

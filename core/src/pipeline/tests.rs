@@ -1,0 +1,167 @@
+use std::vec;
+use std::vec::Vec;
+
+use num_complex::Complex32;
+
+use super::*;
+use crate::crsd::{CrsdArith, F32, Q12};
+use crate::kernel::{Kernel, KernelSpec};
+use crate::optics::Colour;
+use crate::phase::{PhasorTable, RandomPhase};
+
+/// A synthetic MPI: per layer, amplitude and alpha planes (W x H).
+struct Planes {
+    w: usize,
+    h: usize,
+    amp: Vec<Vec<f32>>,
+    alpha: Vec<Vec<f32>>,
+}
+
+impl Planes {
+    /// Layers `occupied` hold a disc of radius 5 at a layer-dependent centre; the others are empty.
+    fn new(w: usize, h: usize, n: usize, occupied: &[usize]) -> Planes {
+        let mut amp = vec![vec![0.0; w * h]; n];
+        let mut alpha = vec![vec![0.0; w * h]; n];
+        for &l in occupied {
+            let (cx, cy) = ((3 + 5 * l) % w, (2 + 3 * l) % h);
+            for y in 0..h {
+                for x in 0..w {
+                    let d2 = (x as i64 - cx as i64).pow(2) + (y as i64 - cy as i64).pow(2);
+                    if d2 <= 25 {
+                        amp[l][y * w + x] = 0.3 + 0.05 * ((x + y) % 7) as f32;
+                        alpha[l][y * w + x] = if d2 == 25 { 0.5 } else { 1.0 };
+                    }
+                }
+            }
+        }
+        Planes { w, h, amp, alpha }
+    }
+}
+
+impl MpiSource for Planes {
+    fn occupied_rows(&self, _: Colour, _: u32, layer: u32) -> Option<(u32, u32)> {
+        let a = self.alpha.get(layer as usize)?;
+        let rows: Vec<usize> =
+            (0..self.h).filter(|&y| a[y * self.w..(y + 1) * self.w].iter().any(|&v| v != 0.0)).collect();
+        Some((*rows.first()? as u32, *rows.last()? as u32 + 1))
+    }
+    fn read_row(&self, _: Colour, _: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
+        let (l, y) = (layer as usize, y as usize);
+        let range = y * self.w..(y + 1) * self.w;
+        row.amplitude.copy_from_slice(self.amp.get(l).ok_or(())?.get(range.clone()).ok_or(())?);
+        row.alpha.copy_from_slice(&self.alpha[l][range]);
+        Ok(())
+    }
+}
+
+/// Separable taps: a 2-D geometry runs them as a 2-D convolution of the same kernel.
+fn taps<C: CrsdArith>(n: usize) -> Vec<C::Taps> {
+    let spec = KernelSpec { k: 5, ..KernelSpec::recommended(0.25e-3, 520e-9, 10.8e-6) };
+    let kernel = Kernel::design(&spec).unwrap();
+    (1..n).map(|_| C::prepare(&kernel)).collect()
+}
+
+fn front<C: CrsdArith>(g: &Geometry, src: &Planes, skip: bool, slack: usize) -> (Vec<Complex32>, PipelineStats) {
+    let table = PhasorTable::new();
+    let t = taps::<C>(g.layers() as usize);
+    let f = Frame::<C> { colour: Colour::Green, frame: 0, phases: RandomPhase::new(3), table: &table, taps: &t, skip };
+    let lens = g.lens().unwrap();
+    let mut samples = vec![C::Sample::default(); lens.samples() + slack];
+    let mut reals = vec![0.0f32; lens.reals];
+    let mut out = vec![Complex32::new(0.0, 0.0); src.w * src.h];
+    let stats = run::<C, _>(g, &f, src, &mut samples, &mut reals, &mut out).unwrap();
+    (out, stats)
+}
+
+#[test]
+fn bands_skipping_and_arithmetic_agree() {
+    let (w, h, n) = (24usize, 20usize, 6u32);
+    let src = Planes::new(w, h, n as usize, &[2, 3, 5]);
+    let full = Geometry::new(w as u32, h as u32, n, 5, 64, true, false).unwrap();
+    let (a, sa) = front::<Q12>(&full, &src, false, 0);
+    assert!(a.iter().any(|v| v.norm() > 0.1));
+    for band in [1, 3, 7, 20] {
+        let g = Geometry::new(w as u32, h as u32, n, 5, band, true, false).unwrap();
+        for skip in [false, true] {
+            let (b, s) = front::<Q12>(&g, &src, skip, 0);
+            assert_eq!(a, b, "band {band} skip {skip}");
+            if skip {
+                assert!(s.step_skipped > 0 && s.composite_skipped > 0, "{s:?}");
+            }
+        }
+    }
+    assert_eq!(sa.step_skipped + sa.composite_skipped, 0);
+    // f32 and Q4.12 agree to the fixed-point error.
+    let (f, _) = front::<F32>(&full, &src, true, 0);
+    let num: f32 = a.iter().zip(&f).map(|(x, y)| (x - y).norm_sqr()).sum();
+    let den: f32 = f.iter().map(|y| y.norm_sqr()).sum();
+    assert!((num / den).sqrt() < 3e-3, "{}", (num / den).sqrt());
+    // The 2-D step of the same kernel gives the separable step's field to f32 rounding.
+    let g2 = Geometry::new(w as u32, h as u32, n, 5, 4, false, false).unwrap();
+    let (f2, _) = front::<F32>(&g2, &src, true, 0);
+    let num: f32 = f2.iter().zip(&f).map(|(x, y)| (x - y).norm_sqr()).sum();
+    assert!((num / den).sqrt() < 1e-5);
+}
+
+#[test]
+fn empty_scene_costs_nothing() {
+    let src = Planes::new(16, 12, 4, &[]);
+    let g = Geometry::new(16, 12, 4, 5, 5, true, false).unwrap();
+    let (out, s) = front::<Q12>(&g, &src, true, 0);
+    assert!(out.iter().all(|v| *v == Complex32::new(0.0, 0.0)));
+    assert_eq!(s.step_done + s.composite_done, 0);
+}
+
+#[test]
+fn exact_working_set_and_short_buffers() {
+    let g = Geometry::new(16, 12, 4, 5, 5, true, false).unwrap();
+    let lens = g.lens().unwrap();
+    // R = min(5 + 3 * 4, 12) = 12
+    assert_eq!(lens, WorkLens { field: 20 * 16, step: 16 * 12, scratch: 16 * 16, reals: 32 });
+    assert_eq!(working_set_bytes::<Q12>(&g).unwrap(), (320 + 192 + 256) * 4 + 32 * 4);
+    let src = Planes::new(16, 12, 4, &[1]);
+    let table = PhasorTable::new();
+    let t = taps::<Q12>(4);
+    let f = Frame::<Q12> {
+        colour: Colour::Red,
+        frame: 1,
+        phases: RandomPhase::new(1),
+        table: &table,
+        taps: &t,
+        skip: true,
+    };
+    let mut out = vec![Complex32::new(0.0, 0.0); 16 * 12];
+    let mut s = vec![Default::default(); lens.samples() - 1];
+    let mut r = vec![0.0; lens.reals];
+    let e = run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out);
+    assert_eq!(
+        e,
+        Err(PipelineError::Buffer { what: "field samples", expected: lens.samples(), got: lens.samples() - 1 })
+    );
+    let mut s = vec![Default::default(); lens.samples()];
+    let mut r1 = vec![0.0; lens.reals - 1];
+    assert!(matches!(run::<Q12, _>(&g, &f, &src, &mut s, &mut r1, &mut out), Err(PipelineError::Buffer { .. })));
+    assert!(run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out).is_ok());
+    assert!(matches!(run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out[1..]), Err(PipelineError::Buffer { .. })));
+    assert!(matches!(
+        run_band::<Q12, _>(&g, &f, &src, 3, &mut s, &mut r, &mut out),
+        Err(PipelineError::Band { band: 3, bands: 3 })
+    ));
+    let f2 = Frame::<Q12> { taps: &t[1..], ..f };
+    assert!(matches!(run::<Q12, _>(&g, &f2, &src, &mut s, &mut r, &mut out), Err(PipelineError::Kernels { .. })));
+    // A geometry whose K differs from the taps is a typed step error, not a panic.
+    let g7 = Geometry::new(16, 12, 4, 7, 5, true, false).unwrap();
+    let l7 = g7.lens().unwrap();
+    let mut s7 = vec![Default::default(); l7.samples()];
+    let f = Frame::<Q12> { taps: &t, ..f };
+    assert!(matches!(run::<Q12, _>(&g7, &f, &src, &mut s7, &mut r, &mut out), Err(PipelineError::Step(_))));
+}
+
+#[test]
+fn bad_geometry_is_an_error() {
+    assert!(Geometry::new(0, 4, 2, 5, 1, true, false).is_err());
+    assert!(Geometry::new(4, 4, 2, 4, 1, true, false).is_err());
+    assert!(Geometry::new(4, 4, 0, 5, 1, true, false).is_err());
+    assert!(Geometry::new(4, 4, 2, 5, 0, true, false).is_err());
+    assert_eq!(Geometry::new(4, 4, 2, 5, 9, true, false).unwrap().band(), 4);
+}
