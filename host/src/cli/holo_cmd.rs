@@ -2,11 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use rph_core::kernel::Design;
 use rph_core::optics::Colour;
 
 use super::progress::Progress;
 use super::{ConfigOpt, OutputOpt};
+use crate::engine::{Arithmetic, EngineOptions, core_holograms};
 use crate::holo::{HoloOptions, Levels, reference_holograms};
 use crate::io::atomic::{self, Existing};
 use crate::io::holo_dir;
@@ -33,6 +37,28 @@ pub struct HoloArgs {
     /// SLM phase levels after amplitude discard: none (continuous), plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "none")]
     levels: Levels,
+    /// Which engine: core (the rph-core C-RSD pipeline, fixed point by default) or reference (exact f64
+    /// ASM per gap, slow).
+    #[arg(long, default_value = "core", value_parser = ["core", "reference"])]
+    engine: String,
+    /// C-RSD kernel side K (odd, 3..=13).
+    #[arg(long, default_value_t = 9, value_parser = parse_kernel_size)]
+    kernel_size: u32,
+    /// C-RSD kernel design: crop, bounded (crop scaled to max |G| <= 1) or band-fit.
+    #[arg(long, default_value = "band-fit", value_parser = parse_design)]
+    kernel_design: Design,
+    /// Separable kernels (two 1-D passes); `--separable false` for full 2-D kernels.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    separable: bool,
+    /// C-RSD field arithmetic: fixed (Q4.12) or f32.
+    #[arg(long, default_value = "fixed", value_parser = parse_arithmetic)]
+    arithmetic: Arithmetic,
+    /// Output rows per pipeline band (default: the whole frame, no halo recomputation).
+    #[arg(long, value_name = "ROWS", value_parser = clap::value_parser!(u32).range(1..))]
+    band: Option<u32>,
+    /// Compute zero fields and transparent rows too (the output is the same; for timing).
+    #[arg(long)]
+    no_skip: bool,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -66,6 +92,30 @@ fn parse_colours(s: &str) -> Result<ColourSet, String> {
     Ok(ColourSet(out))
 }
 
+fn parse_kernel_size(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(k) if rph_core::kernel::SUPPORTED_K.contains(&k) => Ok(k),
+        _ => Err(format!("{s:?}: expected an odd kernel size in 3..=13")),
+    }
+}
+
+fn parse_design(s: &str) -> Result<Design, String> {
+    match s {
+        "crop" => Ok(Design::Crop),
+        "bounded" | "crop-bounded" => Ok(Design::CropBounded),
+        "band-fit" | "bandfit" => Ok(Design::BandFit),
+        _ => Err(format!("{s:?}: expected crop, bounded or band-fit")),
+    }
+}
+
+fn parse_arithmetic(s: &str) -> Result<Arithmetic, String> {
+    match s {
+        "fixed" | "q12" => Ok(Arithmetic::Fixed),
+        "f32" => Ok(Arithmetic::F32),
+        _ => Err(format!("{s:?}: expected fixed or f32")),
+    }
+}
+
 /// Runs `rph holo`.
 pub fn run(args: &HoloArgs) -> Result<()> {
     let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
@@ -75,10 +125,44 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let options =
         HoloOptions { colours: args.colours.0.clone(), frames: args.frames, seed: args.seed, levels: args.levels };
     let progress = Progress::new(args.quiet);
-    let bar = progress.bar(0, "reference holograms");
-    let set = reference_holograms(&mpi, &optics, &options, &bar)?;
-    bar.finish_and_clear();
+    let (set, report) = if args.engine == "reference" {
+        let bar = progress.bar(0, "reference holograms");
+        let start = Instant::now();
+        let set = reference_holograms(&mpi, &optics, &options, &bar)?;
+        bar.finish_and_clear();
+        let total = start.elapsed().as_secs_f64();
+        let report = serde_json::json!({
+            "engine": "reference",
+            "seconds_per_frame": total / args.frames as f64,
+            "seconds_total": total,
+        });
+        (set, report)
+    } else {
+        let engine = EngineOptions {
+            kernel_size: args.kernel_size,
+            design: args.kernel_design,
+            separable: args.separable,
+            arithmetic: args.arithmetic,
+            band: args.band.unwrap_or(u32::MAX),
+            skip: !args.no_skip,
+            ..EngineOptions::new(options.colours.clone(), options.frames, options.seed, options.levels)
+        };
+        let bar = progress.bar(0, "core holograms");
+        let (set, report) = core_holograms(&mpi, &optics, &engine, &bar)?;
+        bar.finish_and_clear();
+        let mut json = serde_json::to_value(&report)?;
+        if let Some(m) = json.as_object_mut() {
+            m.insert("engine".into(), "core".into());
+        }
+        (set, json)
+    };
     holo_dir::save_holo(&args.out, &set, existing)?;
+    let text = serde_json::to_string_pretty(&report)?;
+    std::fs::write(args.out.join("report.json"), text + "\n")
+        .with_context(|| format!("writing {}", args.out.join("report.json").display()))?;
+    if let Some(s) = report.get("seconds_per_frame").and_then(|v| v.as_f64()) {
+        progress.note(&format!("{s:.3} s per RGB frame ({} engine)", args.engine));
+    }
     progress.note(&format!("wrote {}", args.out.display()));
     Ok(())
 }
