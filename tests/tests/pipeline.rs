@@ -1,0 +1,100 @@
+//! The core pipeline (rph_core::pipeline through rph_host::engine) against the same pipeline in f64 with
+//! the same kernels and phases, end to end through the core's long hop and quantiser.
+
+use num_complex::Complex32;
+use rph_core::crsd::{F32, Q12};
+use rph_core::longhop::FullFrame;
+use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_core::quantise::{PhaseLevels, phase_of};
+use rph_host::engine::{EngineOptions, core_holograms, front_field, gap_kernels};
+use rph_host::holo::Levels;
+use rph_host::mpi::Mpi;
+use rph_host::scene::{SceneKind, SceneParams};
+use rph_tests::pipeline_f64::{front_f64, rel_l2, rms_wrapped, to_c32};
+
+fn small() -> (Optics, Mpi) {
+    let optics = OpticsParams { width: 64, height: 48, ..OpticsParams::default() }.validate().unwrap();
+    assert_eq!(optics.layer_count(), 21);
+    let mpi = SceneKind::Pillars.generate(&SceneParams { seed: 1, width: 64, height: 48 }, &optics).unwrap();
+    (optics, mpi)
+}
+
+fn options() -> EngineOptions {
+    EngineOptions::new(vec![Colour::Green], 1, 5, Levels::Continuous)
+}
+
+fn slm_phase(optics: &Optics, colour: Colour, front: &[Complex32]) -> Vec<f32> {
+    let hop = FullFrame::new(optics, colour, 0.0).unwrap();
+    let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
+    let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+    let mut out = vec![Complex32::new(0.0, 0.0); front.len()];
+    hop.run(front, &mut out, &mut work, &mut column, None).unwrap();
+    out.iter().map(|&v| phase_of(v)).collect()
+}
+
+#[test]
+fn core_matches_f64_pipeline() {
+    let (optics, mpi) = small();
+    let o = options();
+    for colour in [Colour::Green, Colour::Red] {
+        let kernels = gap_kernels(&optics, colour, &o).unwrap();
+        let exact = front_f64(&mpi, &optics, colour, 0, o.seed, &kernels);
+        let (q, sq) = front_field::<Q12>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
+        let (f, _) = front_field::<F32>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
+        let (eq, ef) = (rel_l2(&q, &exact), rel_l2(&f, &exact));
+        // Measured: Q4.12 ~1.5e-3 (tap rounding), f32 ~2e-7.
+        println!("{}: front relative L2: Q4.12 {eq:.2e} ({} saturated), f32 {ef:.2e}", colour.name(), sq.saturated);
+        assert!(eq <= 2e-3, "{eq}");
+        assert!(ef <= 1e-5, "{ef}");
+        let pe = slm_phase(&optics, colour, &to_c32(&exact));
+        let pq = slm_phase(&optics, colour, &q);
+        let rms = rms_wrapped(&pq, &pe);
+        let levels = PhaseLevels::uniform(4).unwrap();
+        let same = pq.iter().zip(&pe).filter(|(a, b)| levels.nearest(**a) == levels.nearest(**b)).count();
+        let frac = same as f64 / pe.len() as f64;
+        println!("{}: SLM phase RMS wrapped difference {rms:.2e} rad, same 4-bit level {:.2} %", colour.name(), frac * 100.0);
+        assert!(rms <= 0.01, "{rms}");
+        assert!(frac >= 0.99, "{frac}");
+    }
+}
+
+#[test]
+fn skipping_and_bands_are_bit_identical() {
+    let (optics, mpi) = small();
+    let o = options();
+    let kernels = gap_kernels(&optics, Colour::Blue, &o).unwrap();
+    let (a, sa) = front_field::<Q12>(&mpi, &optics, Colour::Blue, 0, &kernels, &o).unwrap();
+    for (skip, band) in [(false, u32::MAX), (true, 7), (false, 16)] {
+        let ob = EngineOptions { skip, band, ..o.clone() };
+        let (b, sb) = front_field::<Q12>(&mpi, &optics, Colour::Blue, 0, &kernels, &ob).unwrap();
+        assert!(a == b, "skip {skip} band {band}");
+        if !skip {
+            assert_eq!(sb.step_skipped + sb.composite_skipped, 0);
+        }
+    }
+    println!("pillars 64 x 48, skipping: {sa:?}");
+    assert!(sa.step_skipped + sa.composite_skipped > 0);
+}
+
+#[test]
+fn core_holograms_report_and_unused_colour() {
+    let (optics, mut mpi) = small();
+    // Remove all blue light: the blue colour is then skipped (zero phases).
+    let layers: Vec<_> = mpi
+        .layers()
+        .iter()
+        .cloned()
+        .map(|mut l| {
+            l.colour[2].data_mut().iter_mut().for_each(|v| *v = 0.0);
+            l
+        })
+        .collect();
+    mpi = Mpi::new(mpi.diopters().to_vec(), layers).unwrap();
+    let o = EngineOptions { colours: vec![Colour::Green, Colour::Blue], levels: Levels::Uniform(4), ..options() };
+    let (set, report) = core_holograms(&mpi, &optics, &o, &indicatif::ProgressBar::hidden()).unwrap();
+    assert_eq!(set.colours(), &[Colour::Green, Colour::Blue]);
+    assert_eq!(report.colours_skipped, vec!["blue".to_string()]);
+    assert!(set.phases(Colour::Blue).unwrap()[0].data().iter().all(|&p| p == 0.0));
+    assert!(report.seconds_per_frame > 0.0 && report.working_set_bytes > 0 && report.crsd_halo_rows == 80);
+    assert!(report.work.step_done > 0);
+}
