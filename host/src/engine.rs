@@ -156,7 +156,7 @@ impl<'a> MpiRows<'a> {
             .map(|l| {
                 let mut rows = (0..mpi.height()).filter(|&y| l.alpha.row(y).iter().any(|&a| a != 0.0));
                 let first = rows.next()?;
-                let last = rows.last().unwrap_or(first);
+                let last = rows.next_back().unwrap_or(first);
                 Some((first as u32, last as u32 + 1))
             })
             .collect();

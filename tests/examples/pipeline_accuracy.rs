@@ -20,14 +20,19 @@ use rph_tests::pipeline_f64::{rel_l2, rms_wrapped};
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (w, h) = (args.first().copied().unwrap_or(256), args.get(1).copied().unwrap_or(160));
-    let optics = OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }.validate().expect("optics");
+    let optics =
+        OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }.validate().expect("optics");
     let prop = AsmPropagator::new();
-    println!("{w} x {h}, {} layers; core Q4.12 separable band-fit K = 9 vs exact per-gap ASM (f64)", optics.layer_count());
+    println!(
+        "{w} x {h}, {} layers; core Q4.12 separable band-fit K = 9 vs exact per-gap ASM (f64)",
+        optics.layer_count()
+    );
     println!("scene    coverage  colour  SLM-field rel L2  SLM phase RMS (rad)");
     for kind in [SceneKind::Pillars, SceneKind::Chart] {
         let mpi = kind.generate(&SceneParams { seed: 1, width: w, height: h }, &optics).expect("scene");
-        let cover: f64 = mpi.layers().iter().map(|l| l.alpha.data().iter().map(|&a| a as f64).sum::<f64>()).sum::<f64>()
-            / (w * h * mpi.layer_count()) as f64;
+        let cover: f64 =
+            mpi.layers().iter().map(|l| l.alpha.data().iter().map(|&a| a as f64).sum::<f64>()).sum::<f64>()
+                / (w * h * mpi.layer_count()) as f64;
         for colour in Colour::ALL {
             let o = EngineOptions::new(vec![colour], 1, 5, Levels::Continuous);
             let kernels = gap_kernels(&optics, colour, &o).expect("kernels");
@@ -37,8 +42,9 @@ fn main() {
             let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
             let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
             hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
-            let exact = composite(&prop, &mpi, &optics, colour, 0, &CorePhases::new(5), None, &CompositeOptions::default())
-                .expect("reference");
+            let exact =
+                composite(&prop, &mpi, &optics, colour, 0, &CorePhases::new(5), None, &CompositeOptions::default())
+                    .expect("reference");
             let e: Vec<Complex64> = exact.data().to_vec();
             let pe: Vec<f32> = e.iter().map(|v| phase_of(Complex32::new(v.re as f32, v.im as f32))).collect();
             let pc: Vec<f32> = slm.iter().map(|&v| phase_of(v)).collect();

@@ -35,7 +35,14 @@ pub fn step_f64(kernel: &Kernel, input: &[Complex64], w: usize, h: usize) -> Vec
 
 /// The front field (after the last layer) of one colour and frame in f64: `kernels[l - 1]` is the gap before
 /// layer `l`; amplitude `sqrt(colour)`, the core's phases ([`CorePhases`]).
-pub fn front_f64(mpi: &Mpi, optics: &Optics, colour: Colour, frame: u32, seed: u64, kernels: &[Kernel]) -> Vec<Complex64> {
+pub fn front_f64(
+    mpi: &Mpi,
+    optics: &Optics,
+    colour: Colour,
+    frame: u32,
+    seed: u64,
+    kernels: &[Kernel],
+) -> Vec<Complex64> {
     let (w, h) = (mpi.width(), mpi.height());
     let phases = CorePhases::new(seed);
     let mut u = vec![Complex64::new(0.0, 0.0); w * h];

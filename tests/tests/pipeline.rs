@@ -42,7 +42,7 @@ fn core_matches_f64_pipeline() {
         let (q, sq) = front_field::<Q12>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
         let (f, _) = front_field::<F32>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
         let (eq, ef) = (rel_l2(&q, &exact), rel_l2(&f, &exact));
-        // Measured: Q4.12 ~1.5e-3 (tap rounding), f32 ~2e-7.
+        // Measured (64 x 48 pillars, 21 layers): Q4.12 1.1e-3 (green) / 1.4e-3 (red), f32 8e-7 / 1e-6.
         println!("{}: front relative L2: Q4.12 {eq:.2e} ({} saturated), f32 {ef:.2e}", colour.name(), sq.saturated);
         assert!(eq <= 2e-3, "{eq}");
         assert!(ef <= 1e-5, "{ef}");
@@ -52,7 +52,11 @@ fn core_matches_f64_pipeline() {
         let levels = PhaseLevels::uniform(4).unwrap();
         let same = pq.iter().zip(&pe).filter(|(a, b)| levels.nearest(**a) == levels.nearest(**b)).count();
         let frac = same as f64 / pe.len() as f64;
-        println!("{}: SLM phase RMS wrapped difference {rms:.2e} rad, same 4-bit level {:.2} %", colour.name(), frac * 100.0);
+        println!(
+            "{}: SLM phase RMS wrapped difference {rms:.2e} rad, same 4-bit level {:.2} %",
+            colour.name(),
+            frac * 100.0
+        );
         assert!(rms <= 0.01, "{rms}");
         assert!(frac >= 0.99, "{frac}");
     }

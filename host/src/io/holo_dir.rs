@@ -304,7 +304,9 @@ pub fn parse_manifest(text: &str, origin: &str) -> Result<CheckedManifest, HoloD
             return Err(at(format!("colour_index {} for {:?}: expected {}", p.colour_index, p.colour, c.index())));
         }
         let lambda = optics.wavelength(c) * 1e9;
-        if !((p.wavelength_nm - lambda).abs() <= WAVELENGTH_TOLERANCE_NM) {
+        // NaN never compares within the tolerance.
+        let within = (p.wavelength_nm - lambda).abs().partial_cmp(&WAVELENGTH_TOLERANCE_NM);
+        if !matches!(within, Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)) {
             return Err(at(format!("wavelength_nm {} for {:?}: the optics say {lambda}", p.wavelength_nm, p.colour)));
         }
         if p.frame >= m.frames {
