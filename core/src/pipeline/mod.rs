@@ -30,8 +30,9 @@
 //! ```
 //!
 //! plus what the caller keeps anyway: the `N - 1` prepared tap sets, the 12 KiB [`PhasorTable`] and the
-//! front rows. Example: W = 1280, N = 21, K = 9, separable, Q4.12: B = 32 gives R = 192, 3.2 MB... see
-//! `docs/ENGINE.md` for the table.
+//! front rows. Example: W = 1280, N = 21, K = 9, separable, Q4.12: B = 800 (= H) needs 12,406,016 bytes, B = 32
+//! (R = 192) 3,047,680 bytes but recomputes `(N B + (K - 1) N (N - 1) / 2) / (N B)` = 3.5x the pixel-layers;
+//! `docs/ENGINE.md` has the table. (Row pipelining, which would not recompute, is not implemented.)
 //!
 //! **Skipping** ([`Frame::skip`]): a band tracks the rows where its field can be non-zero; a step only
 //! propagates those rows widened by `r` (nothing before the first non-empty layer), and compositing only
