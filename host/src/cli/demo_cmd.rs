@@ -10,6 +10,7 @@ use serde_json::json;
 
 use super::progress::Progress;
 use super::{ConfigOpt, OutputOpt};
+use crate::engine::{EngineOptions, core_holograms};
 use crate::holo::{HoloOptions, Levels, reference_holograms};
 use crate::io::atomic::{self, Existing};
 use crate::io::{holo_dir, mpi_dir};
@@ -37,6 +38,10 @@ pub struct DemoArgs {
     /// SLM phase levels: none, plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "plm")]
     levels: Levels,
+    /// Which engine makes the holograms: core (rph-core: Q4.12 C-RSD, separable band-fit K = 9, f32 long
+    /// hop) or reference (float64, an exact angular-spectrum hop for every gap; slow).
+    #[arg(long, default_value = "core", value_parser = ["core", "reference"])]
+    engine: String,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -72,14 +77,16 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     mpi_dir::save_mpi(&dir.join("mpi"), &mpi, &mpi_dir::SaveOptions::default())?;
 
     let t = Instant::now();
-    let options = HoloOptions {
-        colours: rph_core::optics::Colour::ALL.to_vec(),
-        frames: args.frames,
-        seed: args.seed,
-        levels: args.levels,
+    let colours = rph_core::optics::Colour::ALL.to_vec();
+    let bar = progress.bar(0, &format!("holograms ({} engine)", args.engine));
+    let (set, engine_report) = if args.engine == "reference" {
+        let options = HoloOptions { colours, frames: args.frames, seed: args.seed, levels: args.levels };
+        (reference_holograms(&mpi, &optics, &options, &bar)?, serde_json::Value::Null)
+    } else {
+        let options = EngineOptions::new(colours, args.frames, args.seed, args.levels);
+        let (set, report) = core_holograms(&mpi, &optics, &options, &bar)?;
+        (set, serde_json::to_value(&report)?)
     };
-    let bar = progress.bar(0, "holograms (f64 reference)");
-    let set = reference_holograms(&mpi, &optics, &options, &bar)?;
     bar.finish_and_clear();
     let holo_seconds = t.elapsed().as_secs_f64();
     seconds.push(("holograms", holo_seconds));
@@ -99,13 +106,14 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         "scene": scene_name,
         "width": optics.width(), "height": optics.height(), "layers": optics.layer_count(),
         "frames": args.frames, "levels": args.levels.to_string(),
-        "engine": "float64 reference pipeline (exact ASM for every gap)",
+        "engine": engine_name(&args.engine),
+        "engine_report": engine_report,
         "seconds_per_rgb_frame": holo_seconds / args.frames as f64,
         "seconds": seconds.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
         "metrics": "sim/metrics.json",
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command);
+    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"]);
     atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
     let out = dir.commit().context("moving the demo into place")?;
     progress.note(&format!(
@@ -117,14 +125,23 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     Ok(())
 }
 
+fn engine_name(engine: &str) -> &'static str {
+    if engine == "reference" {
+        "float64 reference pipeline (exact angular-spectrum hop for every gap)"
+    } else {
+        "rph-core (Q4.12 fixed-point C-RSD, separable band-fit K = 9, f32 microfft long hop)"
+    }
+}
+
 fn reproduce_command(args: &DemoArgs) -> String {
     let mut c = format!(
-        "rph demo --out {} --scene {} --frames {} --seed {} --levels {}",
+        "rph demo --out {} --scene {} --frames {} --seed {} --levels {} --engine {}",
         args.out.display(),
         args.scene,
         args.frames,
         args.seed,
-        args.levels
+        args.levels,
+        args.engine
     );
     if args.quick {
         c.push_str(" --quick");
@@ -147,6 +164,7 @@ fn html_report(
     args: &DemoArgs,
     seconds: &[(&str, f64)],
     command: &str,
+    engine: &serde_json::Value,
 ) -> String {
     let mut h = String::new();
     let _ = write!(
@@ -162,14 +180,14 @@ fn html_report(
     let _ = write!(
         h,
         "<h1>rph demo: {}</h1><p>{} x {} px, {} layers, {} frame(s) per colour, levels {}; holograms from the \
-         float64 reference pipeline (exact angular-spectrum hop for every gap). Reproduce with \
-         <code>{}</code>.</p>",
+         {}; the viewer simulation is float64. Reproduce with <code>{}</code>.</p>",
         esc(scene),
         optics.width(),
         optics.height(),
         optics.layer_count(),
         args.frames,
         args.levels,
+        engine_name(&args.engine),
         esc(command)
     );
     let n = result.planes.len();
@@ -233,9 +251,37 @@ fn html_report(
     for (k, v) in seconds.iter().chain(result.seconds.iter()) {
         let _ = write!(h, "<tr><td style=\"text-align:left\">{k}</td><td>{v:.2}</td></tr>");
     }
+    h.push_str("</table>");
+    if let Some(fields) = engine.as_object() {
+        h.push_str("<h2>Engine</h2><table><tr><th>figure</th><th>value</th></tr>");
+        for key in [
+            "seconds_per_frame",
+            "saturated",
+            "work",
+            "colours_skipped",
+            "crsd_halo_rows",
+            "long_hop_pad_px",
+            "working_set_bytes",
+            "long_hop_bytes",
+            "kernel_size",
+            "kernel_design",
+            "separable",
+            "arithmetic",
+            "stages",
+        ] {
+            if let Some(v) = fields.get(key) {
+                let _ = write!(
+                    h,
+                    "<tr><td style=\"text-align:left\">{key}</td><td style=\"text-align:left\">{}</td></tr>",
+                    esc(&v.to_string())
+                );
+            }
+        }
+        h.push_str("</table>");
+    }
     let _ = write!(
         h,
-        "</table><h2>Optics</h2><pre>{}</pre><p>Numbers for scripts: <a href=\"report.json\">report.json</a>, \
+        "<h2>Optics</h2><pre>{}</pre><p>Numbers for scripts: <a href=\"report.json\">report.json</a>, \
          <a href=\"sim/metrics.json\">sim/metrics.json</a>.</p></body></html>",
         esc(&super::config_cmd::layer_table(optics))
     );
