@@ -1,0 +1,70 @@
+//! `LaeFile::parse` on arbitrary bytes (optionally with the CRC fixed up), then arbitrary tile queries,
+//! `scale`/`bias` at any coordinate and `apply` with right and wrong buffer lengths. Never panics; every
+//! decoded scale and bias is finite (steps are checked finite and codes are bounded).
+#![no_main]
+use arbitrary::{Arbitrary, Unstructured};
+use libfuzzer_sys::fuzz_target;
+use rph_core::lae::{LaeError, LaeFile};
+
+#[derive(Arbitrary, Debug)]
+struct Query {
+    layer: u32,
+    frame: u32,
+    colour: u32,
+    tx: u32,
+    ty: u32,
+    x: u32,
+    y: u32,
+    small: bool,
+}
+
+fuzz_target!(|data: &[u8]| {
+    // First byte: mode; next two: length of the file part; the rest after the file: queries.
+    if data.len() < 3 {
+        return;
+    }
+    let mode = data[0];
+    let flen = (u16::from_le_bytes([data[1], data[2]]) as usize).min(data.len() - 3);
+    let mut file = data[3..3 + flen].to_vec();
+    if mode & 1 == 1 {
+        rph_fuzz::fix_crc(&mut file);
+    }
+    let Ok(lae) = LaeFile::parse(&file) else { return };
+    let hd = *lae.header();
+    let mut u = Unstructured::new(&data[3 + flen..]);
+    for _ in 0..8 {
+        let Ok(mut q) = Query::arbitrary(&mut u) else { break };
+        if q.small {
+            // Mostly in range, so that real tiles are decoded.
+            q.layer %= hd.layers + 1;
+            q.frame %= hd.frames + 1;
+            q.colour %= hd.colours + 1;
+            q.tx %= hd.tiles_across() + 1;
+            q.ty %= hd.tiles_down() + 1;
+        }
+        let tile = match lae.tile(q.layer, q.frame, q.colour, q.tx, q.ty) {
+            Ok(t) => t,
+            Err(e) => {
+                assert_eq!(e, LaeError::OutOfRange);
+                continue;
+            }
+        };
+        let (w, h) = tile.size();
+        assert!(w >= 1 && h >= 1 && w <= hd.tile_width && h <= hd.tile_height);
+        let (ox, oy) = tile.origin();
+        assert!(ox + w <= hd.width && oy + h <= hd.height);
+        let (ss, bs) = tile.steps();
+        assert!(ss.is_finite() && ss >= 0.0 && bs.is_finite() && bs >= 0.0);
+        for (x, y) in [(q.x, q.y), (q.x % w, q.y % h), (w - 1, h - 1)] {
+            assert!(!tile.scale(x, y).is_nan() && !tile.bias(x, y).is_nan());
+        }
+        let n = w as usize * h as usize;
+        if n <= 1 << 16 {
+            let amp = vec![0.5f32; n];
+            let mut out = vec![0.0f32; n];
+            tile.apply(&amp, &mut out).unwrap();
+            assert!(out.iter().all(|v| !v.is_nan()));
+            assert!(matches!(tile.apply(&amp[1..], &mut out), Err(LaeError::BufferLength { .. })));
+        }
+    }
+});

@@ -1,0 +1,155 @@
+//! rph-core on a Cortex-M4F under QEMU (mps2-an386): designs the recommended K = 9 kernel on the target,
+//! times one Q12 separable C-RSD step and a whole-tile pipeline with QEMU's instruction counter, prints
+//! the results over semihosting and compares them with `golden.txt` (written by the host test
+//! `tests/tests/mcu_golden.rs`). Exit status 0 on a match, 1 on a mismatch or a panic.
+//!
+//! Instruction counting: QEMU runs with `-icount shift=0` (one instruction = 1 ns of virtual time) and
+//! SysTick ticks at 25 MHz of that time, so one tick is 40 instructions; SysTick wraps are counted in its
+//! exception handler. See docs/MCU.md.
+#![no_std]
+#![no_main]
+
+mod workload;
+
+use core::fmt::{self, Write};
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m_rt::{entry, exception};
+use cortex_m_semihosting::{debug, hprint, hprintln};
+use panic_semihosting as _;
+use rph_core::crsd::{CrsdArith, Q12};
+use rph_core::kernel::Kernel;
+
+use workload::{T, Work};
+
+/// Instructions per SysTick tick under `-icount shift=0` (calibrated in rust-notes section 6).
+const INSN_PER_TICK: u64 = 40;
+const RELOAD: u32 = 0x00FF_FFFF;
+const GOLDEN: &str = include_str!("../golden.txt");
+
+static WRAPS: AtomicU32 = AtomicU32::new(0);
+
+#[exception]
+fn SysTick() {
+    WRAPS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// Ticks since start (SysTick counts down).
+fn ticks() -> u64 {
+    loop {
+        let w = WRAPS.load(Ordering::Relaxed);
+        let cur = cortex_m::peripheral::SYST::get_current();
+        if WRAPS.load(Ordering::Relaxed) == w {
+            return w as u64 * (RELOAD as u64 + 1) + (RELOAD - cur) as u64;
+        }
+    }
+}
+
+fn insns<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let t0 = ticks();
+    let r = f();
+    (r, (ticks() - t0) * INSN_PER_TICK)
+}
+
+/// A fixed-capacity text buffer.
+struct Buf {
+    b: [u8; 1024],
+    n: usize,
+}
+
+impl Write for Buf {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        let end = self.n + s.len();
+        if end > self.b.len() {
+            return Err(fmt::Error);
+        }
+        self.b[self.n..end].copy_from_slice(s.as_bytes());
+        self.n = end;
+        Ok(())
+    }
+}
+
+static mut WORK: Work = Work::new();
+
+#[entry]
+fn main() -> ! {
+    let mut cp = cortex_m::Peripherals::take().unwrap();
+    cp.SYST.set_clock_source(SystClkSource::Core);
+    cp.SYST.set_reload(RELOAD);
+    cp.SYST.clear_current();
+    cp.SYST.enable_interrupt();
+    cp.SYST.enable_counter();
+    // The only reference to WORK, taken once.
+    #[allow(static_mut_refs)]
+    let work: &'static mut Work = unsafe { &mut WORK };
+
+    hprintln!("rph-mcu: Cortex-M4F (QEMU mps2-an386), rph-core {}", env!("CARGO_PKG_VERSION"));
+    let (kernel, design_insn) = insns(|| Kernel::design(&workload::spec()));
+    let kernel = match kernel {
+        Ok(k) => k,
+        Err(e) => {
+            hprintln!("kernel design failed: {}", e);
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+    };
+    hprintln!("kernel design (K = 9 separable band fit, f64 soft-float): {} instructions", design_insn);
+
+    let res = workload::run_all(&kernel, work);
+
+    // Timing: the benchmark step again, several times (the same input, so the same output).
+    let taps = Q12::prepare(&kernel);
+    const REPS: u64 = 4;
+    let (_, step_insn) = insns(|| {
+        for _ in 0..REPS {
+            core::hint::black_box(workload::crsd_step(core::hint::black_box(&taps), work));
+        }
+    });
+    let px = REPS * (T * T) as u64;
+    hprintln!(
+        "crsd separable K=9 Q12 step, {}x{} tile: {} instructions per step, {}.{:02} per output pixel-layer",
+        T,
+        T,
+        step_insn / REPS,
+        step_insn / px,
+        (step_insn % px) * 100 / px
+    );
+    let table = rph_core::phase::PhasorTable::new();
+    let levels = workload::plm_levels().unwrap();
+    let mut r2 = res;
+    let (_, pipe_insn) = insns(|| workload::pipeline(&taps, &table, &levels, work, &mut r2));
+    hprintln!(
+        "pipeline (phase, 2 steps 48->40->32, discard, TI PLM quantise): {} instructions, {} per output pixel",
+        pipe_insn,
+        pipe_insn / (T * T) as u64
+    );
+    let (_, table_insn) = insns(|| core::hint::black_box(rph_core::phase::PhasorTable::new()));
+    hprintln!("phasor table build: {} instructions", table_insn);
+
+    let mut out = Buf { b: [0; 1024], n: 0 };
+    let _ = res.write_lines(&mut out);
+    let ours = core::str::from_utf8(&out.b[..out.n]).unwrap_or("");
+    hprint!("{}", ours);
+    let mut bad = 0u32;
+    let mut checked = 0u32;
+    for line in GOLDEN.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')) {
+        checked += 1;
+        if !ours.lines().any(|o| o == line) {
+            bad += 1;
+            hprintln!("MISMATCH golden `{}`", line);
+        }
+    }
+    if r2 != res {
+        bad += 1;
+        hprintln!("MISMATCH the timed pipeline rerun differs from the first run");
+    }
+    if bad == 0 && checked > 0 {
+        hprintln!("MCU GOLDEN PASS ({} values)", checked);
+        debug::exit(debug::EXIT_SUCCESS);
+    } else {
+        hprintln!("MCU GOLDEN FAIL ({} of {} values differ)", bad, checked);
+        debug::exit(debug::EXIT_FAILURE);
+    }
+    loop {}
+}

@@ -1,0 +1,224 @@
+//! The computation that the firmware runs on the Cortex-M4F and the host test (`tests/tests/mcu_golden.rs`)
+//! runs on the host, from the same source, so that their results can be compared bit for bit.
+//!
+//! (a) C-RSD: one Q12 separable step of the recommended K = 9 band-fit kernel (0.25 mm, 520 nm, 10.8 um) on a
+//!     32 x 32 tile of unit random phasors.
+//! (b) Whole tile: target amplitude x counter-based random phase (Q1.15 phasor table) -> two C-RSD steps
+//!     (48 x 48 -> 40 x 40 -> 32 x 32) -> amplitude discard -> nearest of the TI PLM's 16 levels.
+//!
+//! Only `rph-core` and `num-complex`; no allocation (every buffer is in [`Work`]).
+
+use core::fmt::{self, Write};
+
+use num_complex::{Complex, Complex32};
+use rph_core::crc::crc32;
+use rph_core::crsd::{CrsdArith, Q12, Q12Sample, TapsQ15};
+use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
+use rph_core::optics::Colour;
+use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::quantise::{PhaseLevels, TI_PLM_DESIGN_WAVELENGTH_M, quantise_field};
+
+/// Gap of one C-RSD step, metres.
+pub const GAP_M: f64 = 0.25e-3;
+/// Green.
+pub const WAVELENGTH_M: f64 = 520e-9;
+/// SLM pitch, metres.
+pub const PITCH_M: f64 = 10.8e-6;
+/// Kernel side.
+pub const K: usize = 9;
+/// Halo per side of one step.
+pub const HALO: usize = (K - 1) / 2;
+/// Output tile side.
+pub const T: usize = 32;
+/// Input side of the two-step pipeline: 48.
+pub const T0: usize = T + 4 * HALO;
+/// Middle side: 40.
+pub const T1: usize = T + 2 * HALO;
+/// Seed of the random phase.
+pub const SEED: u64 = 0x5EED_0001;
+/// Frame coordinates of the pipeline tile's first input pixel.
+pub const ORIGIN: (u32, u32) = (96, 64);
+
+/// The kernel spec both sides design.
+pub fn spec() -> KernelSpec {
+    KernelSpec::recommended(GAP_M, WAVELENGTH_M, PITCH_M)
+}
+
+/// Every buffer of the workload (about 60 KiB).
+pub struct Work {
+    /// Pipeline input, T0 x T0.
+    pub a: [Q12Sample; T0 * T0],
+    /// After step 1 (T1 x T1); also the C-RSD benchmark input (its first T1 x T1 samples).
+    pub b: [Q12Sample; T1 * T1],
+    /// Output, T x T.
+    pub c: [Q12Sample; T * T],
+    /// Separable scratch: at least T1 x T0.
+    pub scratch: [Q12Sample; T1 * T0],
+    /// The output as f32.
+    pub f: [Complex32; T * T],
+    /// Level indices.
+    pub levels: [u16; T * T],
+    /// Phase indices of the largest tile.
+    pub phase: [u16; T0 * T0],
+    /// Byte view for checksums.
+    pub bytes: [u8; 4 * T * T],
+}
+
+impl Work {
+    /// Zeroed buffers.
+    pub const fn new() -> Self {
+        let z = Complex::new(0i16, 0i16);
+        Work {
+            a: [z; T0 * T0],
+            b: [z; T1 * T1],
+            c: [z; T * T],
+            scratch: [z; T1 * T0],
+            f: [Complex32::new(0.0, 0.0); T * T],
+            levels: [0; T * T],
+            phase: [0; T0 * T0],
+            bytes: [0; 4 * T * T],
+        }
+    }
+}
+
+impl Default for Work {
+    fn default() -> Self {
+        Work::new()
+    }
+}
+
+/// What both sides print and compare.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Results {
+    /// CRC-32 of the kernel's binary file (f32 and Q1.15 taps): the designs agree bit for bit.
+    pub kernel_crc: u32,
+    /// CRC-32 of the C-RSD benchmark output (i16 re, im, little-endian).
+    pub crsd_crc: u32,
+    /// Saturated components of the benchmark step.
+    pub crsd_sat: u32,
+    /// CRC-32 of the pipeline's C-RSD output.
+    pub pipe_crc: u32,
+    /// Saturated components of the two pipeline steps.
+    pub pipe_sat: u32,
+    /// CRC-32 of the level indices (one byte each).
+    pub levels_crc: u32,
+    /// Centre sample of the pipeline output (Q4.12 bits).
+    pub centre: (i16, i16),
+    /// The first eight level indices.
+    pub levels_head: [u16; 8],
+}
+
+impl Results {
+    /// `name value` lines, the golden-file format.
+    pub fn write_lines(&self, w: &mut impl Write) -> fmt::Result {
+        writeln!(w, "kernel_crc {}", self.kernel_crc)?;
+        writeln!(w, "crsd_crc {}", self.crsd_crc)?;
+        writeln!(w, "crsd_sat {}", self.crsd_sat)?;
+        writeln!(w, "pipe_crc {}", self.pipe_crc)?;
+        writeln!(w, "pipe_sat {}", self.pipe_sat)?;
+        writeln!(w, "levels_crc {}", self.levels_crc)?;
+        writeln!(w, "centre_re {}", self.centre.0)?;
+        writeln!(w, "centre_im {}", self.centre.1)?;
+        for (i, l) in self.levels_head.iter().enumerate() {
+            writeln!(w, "level_{i} {l}")?;
+        }
+        Ok(())
+    }
+}
+
+/// CRC-32 of the binary file of a kernel.
+pub fn kernel_crc(kernel: &Kernel) -> u32 {
+    let mut b = [0u8; MAX_LEN];
+    match kernel.write_bytes(&mut b) {
+        Ok(n) => crc32(&b[..n]),
+        Err(_) => 0,
+    }
+}
+
+fn samples_crc(s: &[Q12Sample], bytes: &mut [u8]) -> u32 {
+    for (v, o) in s.iter().zip(bytes.chunks_exact_mut(4)) {
+        o[..2].copy_from_slice(&v.re.to_le_bytes());
+        o[2..].copy_from_slice(&v.im.to_le_bytes());
+    }
+    crc32(&bytes[..4 * s.len()])
+}
+
+/// Q1.15 phasor times a Q4.12 amplitude, rounded: a Q4.12 sample.
+fn mul_q15(amp: i32, p: [i16; 2]) -> Q12Sample {
+    let r = |c: i16| ((amp * c as i32 + (1 << 14)) >> 15) as i16;
+    Complex::new(r(p[0]), r(p[1]))
+}
+
+/// Fills the C-RSD benchmark input (T1 x T1 unit phasors in Q4.12, layer 1) into `work.b`.
+pub fn fill_bench_input(work: &mut Work, table: &PhasorTable) {
+    let rp = RandomPhase::new(SEED);
+    let ph = &mut work.phase[..T1 * T1];
+    // The tile is in range and the buffer has its length: this cannot fail.
+    let _ = rp.fill_tile(Colour::Green, 0, 1, (0, 0), (T1 as u32, T1 as u32), ph);
+    for (s, &i) in work.b.iter_mut().zip(ph.iter()) {
+        *s = mul_q15(4096, table.phasor_q15(i));
+    }
+}
+
+/// The C-RSD benchmark step: `work.b` (T1 x T1) -> `work.c` (T x T). `#[inline(never)]` so that it can be
+/// timed and found in the disassembly.
+#[inline(never)]
+pub fn crsd_step(taps: &TapsQ15, work: &mut Work) -> u32 {
+    match Q12::step_separable(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
+        Ok(s) => s.saturated,
+        Err(_) => u32::MAX,
+    }
+}
+
+/// The whole-tile pipeline; results into `res` (pipe_*, levels_*, centre).
+pub fn pipeline(taps: &TapsQ15, table: &PhasorTable, levels: &PhaseLevels, work: &mut Work, res: &mut Results) {
+    let rp = RandomPhase::new(SEED);
+    let _ = rp.fill_tile(Colour::Green, 0, 7, ORIGIN, (T0 as u32, T0 as u32), &mut work.phase);
+    for (i, (s, &p)) in work.a.iter_mut().zip(work.phase.iter()).enumerate() {
+        let (x, y) = (i % T0, i / T0);
+        // Target amplitude 1/8 .. 1 in eighths, a diagonal pattern.
+        let amp = 512 * (1 + ((3 * x + 5 * y) & 7) as i32);
+        *s = mul_q15(amp, table.phasor_q15(p));
+    }
+    let mut sat = 0;
+    match Q12::step_separable(taps, &work.a, &mut work.scratch, &mut work.b, T1, T1) {
+        Ok(s) => sat += s.saturated,
+        Err(_) => sat = u32::MAX,
+    }
+    match Q12::step_separable(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
+        Ok(s) => sat = sat.saturating_add(s.saturated),
+        Err(_) => sat = u32::MAX,
+    }
+    res.pipe_sat = sat;
+    res.pipe_crc = samples_crc(&work.c, &mut work.bytes);
+    for (f, s) in work.f.iter_mut().zip(work.c.iter()) {
+        *f = Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
+    }
+    let _ = quantise_field(levels, &work.f, &mut work.levels);
+    for (b, &l) in work.bytes.iter_mut().zip(work.levels.iter()) {
+        *b = l as u8;
+    }
+    res.levels_crc = crc32(&work.bytes[..T * T]);
+    let c = work.c[(T / 2) * T + T / 2];
+    res.centre = (c.re, c.im);
+    res.levels_head.copy_from_slice(&work.levels[..8]);
+}
+
+/// The TI PLM levels at the workload's wavelength.
+pub fn plm_levels() -> Option<PhaseLevels> {
+    PhaseLevels::ti_plm(WAVELENGTH_M, TI_PLM_DESIGN_WAVELENGTH_M).ok()
+}
+
+/// Everything after the kernel: benchmark step once, then the pipeline.
+pub fn run_all(kernel: &Kernel, work: &mut Work) -> Results {
+    let mut res = Results { kernel_crc: kernel_crc(kernel), ..Results::default() };
+    let taps = Q12::prepare(kernel);
+    let table = PhasorTable::new();
+    fill_bench_input(work, &table);
+    res.crsd_sat = crsd_step(&taps, work);
+    res.crsd_crc = samples_crc(&work.c, &mut work.bytes);
+    if let Some(levels) = plm_levels() {
+        pipeline(&taps, &table, &levels, work, &mut res);
+    }
+    res
+}
