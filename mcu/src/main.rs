@@ -72,6 +72,31 @@ impl Write for Buf {
 
 static mut WORK: Work = Work::new();
 
+const PAINT: u32 = 0xA5C3_5A3C;
+const PAINT_BYTES: usize = 256 * 1024;
+
+/// Fills the `PAINT_BYTES` below the current stack pointer (unused RAM: the stack grows down from the top
+/// of the 4 MiB SRAM, `.bss` sits at its bottom) with a pattern.
+fn paint_stack() -> usize {
+    let sp = cortex_m::register::msp::read() as usize - 64;
+    let lo = sp - PAINT_BYTES;
+    for a in (lo..sp).step_by(4) {
+        // Unused, aligned RAM between .bss and the live stack.
+        unsafe { core::ptr::write_volatile(a as *mut u32, PAINT) };
+    }
+    sp
+}
+
+/// Bytes of painted stack that have been overwritten since `paint_stack`.
+fn stack_used(sp: usize) -> usize {
+    let lo = sp - PAINT_BYTES;
+    let mut a = lo;
+    while a < sp && unsafe { core::ptr::read_volatile(a as *const u32) } == PAINT {
+        a += 4;
+    }
+    sp - a
+}
+
 #[entry]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap();
@@ -85,7 +110,9 @@ fn main() -> ! {
     let work: &'static mut Work = unsafe { &mut WORK };
 
     hprintln!("rph-mcu: Cortex-M4F (QEMU mps2-an386), rph-core {}", env!("CARGO_PKG_VERSION"));
+    let sp = paint_stack();
     let (kernel, design_insn) = insns(|| Kernel::design(&workload::spec()));
+    let design_stack = stack_used(sp);
     let kernel = match kernel {
         Ok(k) => k,
         Err(e) => {
@@ -94,12 +121,19 @@ fn main() -> ! {
             loop {}
         }
     };
-    hprintln!("kernel design (K = 9 separable band fit, f64 soft-float): {} instructions", design_insn);
+    hprintln!(
+        "kernel design (K = 9 separable band fit, f64 soft-float): {} instructions, {} bytes of stack",
+        design_insn,
+        design_stack
+    );
 
+    let sp = paint_stack();
     let res = workload::run_all(&kernel, work);
+    hprintln!("workload stack: {} bytes (plus the {} bytes of static buffers)", stack_used(sp), size_of::<Work>());
 
     // Timing: the benchmark step again, several times (the same input, so the same output).
     let taps = Q12::prepare(&kernel);
+    hprintln!("wide (i64) accumulator: 2-D {}, separable {}", taps.uses_wide_accumulator().0, taps.uses_wide_accumulator().1);
     const REPS: u64 = 4;
     let (_, step_insn) = insns(|| {
         for _ in 0..REPS {
