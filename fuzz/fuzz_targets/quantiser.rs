@@ -57,6 +57,9 @@ fuzz_target!(|inp: Input| {
     // The level phases as f64 (what the decision used before rounding): for tables, the caller's values.
     let table: Option<Vec<f64>> = match &inp.levels {
         Levels::Table(v) => Some(v.iter().map(|&x| x as f64 / 32768.0 * 2.0 * TAU).collect()),
+        // `level()` returns the f32 of the caller's value: +-inf for a finite table value beyond f32
+        // (regressions/quantiser/level_beyond_f32_range); the decision uses the f64 value.
+        Levels::Raw(v) => Some(v.clone()),
         _ => None,
     };
     let check = |p: f32, idx: u16| {
