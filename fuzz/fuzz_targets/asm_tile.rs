@@ -54,11 +54,7 @@ fuzz_target!(|inp: Input| {
         width: inp.width as u32 % 48 + 1,
         height: inp.height as u32 % 48 + 1,
         pitch_m: 1e-6 + inp.pitch as f64 * 0.1e-6,
-        wavelengths_m: [
-            400e-9 + inp.wavelength as f64 * 1e-9,
-            520e-9,
-            450e-9,
-        ],
+        wavelengths_m: [400e-9 + inp.wavelength as f64 * 1e-9, 520e-9, 450e-9],
         ..OpticsParams::default()
     };
     let Ok(optics) = params.validate() else { return };
@@ -73,11 +69,12 @@ fuzz_target!(|inp: Input| {
     };
     let n = (optics.width() * optics.height()) as usize;
     let pick = |i: usize| inp.field.get(i % inp.field.len().max(1)).copied().unwrap_or((0, 0));
-    let input: Vec<Complex32> =
-        (0..n).map(|i| {
+    let input: Vec<Complex32> = (0..n)
+        .map(|i| {
             let (a, b) = pick(i);
             Complex32::new(a as f32 / 4096.0, b as f32 / 4096.0)
-        }).collect();
+        })
+        .collect();
     let mut output = vec![Complex32::new(f32::NAN, 0.0); n];
 
     if inp.tiled {

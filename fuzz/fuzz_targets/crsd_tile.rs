@@ -116,10 +116,12 @@ fuzz_target!(|inp: Input| {
     let (n_in, n_scr, n_out) = tile_lengths(k, w, h).unwrap();
     assert_eq!((n_in, n_scr, n_out), (iw * ih, w * ih, w * h));
     let pick = |i: usize| inp.field.get(i % inp.field.len().max(1)).copied().unwrap_or((0, 0));
-    let input: Vec<Q12Sample> = (0..n_in).map(|i| {
-        let (a, b) = pick(i);
-        Complex::new(a, b)
-    }).collect();
+    let input: Vec<Q12Sample> = (0..n_in)
+        .map(|i| {
+            let (a, b) = pick(i);
+            Complex::new(a, b)
+        })
+        .collect();
 
     // ---- Q12 ----
     let taps = Q12::prepare(&kernel);
@@ -137,8 +139,8 @@ fuzz_target!(|inp: Input| {
     let mut sat = 0;
     for y in 0..h {
         for x in 0..w {
-            let pairs = (0..k).flat_map(|j| (0..k).map(move |i| (j, i)))
-                .map(|(j, i)| (t2[j][i], input[(y + j) * iw + x + i]));
+            let pairs =
+                (0..k).flat_map(|j| (0..k).map(move |i| (j, i))).map(|(j, i)| (t2[j][i], input[(y + j) * iw + x + i]));
             let want = mac64(pairs, &mut sat);
             assert_eq!(out[y * w + x], want, "2-D output ({x}, {y})");
         }
@@ -177,7 +179,8 @@ fuzz_target!(|inp: Input| {
 
     // ---- F32 ----
     let scale = libm::ldexp(1.0, (inp.exp % 41) as i32 - 20) / 4096.0;
-    let fin: Vec<Complex32> = input.iter().map(|v| Complex32::new((v.re as f64 * scale) as f32, (v.im as f64 * scale) as f32)).collect();
+    let fin: Vec<Complex32> =
+        input.iter().map(|v| Complex32::new((v.re as f64 * scale) as f32, (v.im as f64 * scale) as f32)).collect();
     let ft = F32::prepare(&kernel);
     let r = (k / 2) as i32;
     let tf2 = |i: usize, j: usize| {

@@ -29,7 +29,8 @@ struct Input {
 
 /// Distance on the circle between two angles (f64).
 fn circ(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(TAU);
+    // Reduce each first (exact fmod): a level of 1e44 has a well-defined residue, `a - b` would not.
+    let d = (a.rem_euclid(TAU) - b.rem_euclid(TAU)).rem_euclid(TAU);
     d.min(TAU - d)
 }
 
@@ -67,7 +68,8 @@ fuzz_target!(|inp: Input| {
         assert!(lv.is_some(), "index {idx} of {n} levels");
         assert!(!lv.unwrap().is_nan());
         if p.is_finite() && p.abs() <= 64.0 {
-            let best = |f: &dyn Fn(u16) -> f64| (0..n as u16).map(|i| circ(p as f64, f(i))).fold(f64::INFINITY, f64::min);
+            let best =
+                |f: &dyn Fn(u16) -> f64| (0..n as u16).map(|i| circ(p as f64, f(i))).fold(f64::INFINITY, f64::min);
             let lvl = |i: u16| match &table {
                 Some(t) => t[i as usize],
                 None => levels.level(i).unwrap() as f64,

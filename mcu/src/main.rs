@@ -117,8 +117,7 @@ fn main() -> ! {
         Ok(k) => k,
         Err(e) => {
             hprintln!("kernel design failed: {}", e);
-            debug::exit(debug::EXIT_FAILURE);
-            loop {}
+            exit(false)
         }
     };
     hprintln!(
@@ -133,7 +132,11 @@ fn main() -> ! {
 
     // Timing: the benchmark step again, several times (the same input, so the same output).
     let taps = Q12::prepare(&kernel);
-    hprintln!("wide (i64) accumulator: 2-D {}, separable {}", taps.uses_wide_accumulator().0, taps.uses_wide_accumulator().1);
+    hprintln!(
+        "wide (i64) accumulator: 2-D {}, separable {}",
+        taps.uses_wide_accumulator().0,
+        taps.uses_wide_accumulator().1
+    );
     const REPS: u64 = 4;
     let (_, step_insn) = insns(|| {
         for _ in 0..REPS {
@@ -180,10 +183,17 @@ fn main() -> ! {
     }
     if bad == 0 && checked > 0 {
         hprintln!("MCU GOLDEN PASS ({} values)", checked);
-        debug::exit(debug::EXIT_SUCCESS);
+        exit(true)
     } else {
         hprintln!("MCU GOLDEN FAIL ({} of {} values differ)", bad, checked);
-        debug::exit(debug::EXIT_FAILURE);
+        exit(false)
     }
-    loop {}
+}
+
+/// Semihosting exit (QEMU's exit status 0 or 1); never returns.
+fn exit(ok: bool) -> ! {
+    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    loop {
+        cortex_m::asm::wfi();
+    }
 }

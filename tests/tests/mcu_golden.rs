@@ -36,10 +36,12 @@ fn mcu_workload_matches_the_golden_file() {
         std::fs::write(&path, format!("{HEADER}{lines}")).unwrap();
     }
     let golden = std::fs::read_to_string(&path).expect("mcu/golden.txt");
-    let golden: Vec<&str> =
-        golden.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
+    let golden: Vec<&str> = golden.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
     let ours: Vec<&str> = lines.lines().collect();
-    assert_eq!(ours, golden, "host results differ from mcu/golden.txt (RPH_BLESS=1 to rewrite after a reviewed change)");
+    assert_eq!(
+        ours, golden,
+        "host results differ from mcu/golden.txt (RPH_BLESS=1 to rewrite after a reviewed change)"
+    );
 }
 
 #[test]
