@@ -31,6 +31,12 @@ struct Input {
     exp: u8,
 }
 
+type Key = (u32, u8, bool, bool, u8, u16, u16, u8);
+
+thread_local! {
+    static CACHE: std::cell::RefCell<std::collections::HashMap<Key, Option<Kernel>>> = Default::default();
+}
+
 fn design_of(code: u8) -> Design {
     Design::ALL[code as usize % 3]
 }
@@ -48,11 +54,21 @@ fn kernel_of(s: &Source) -> Option<Kernel> {
                 wavelength_m: 380e-9 + wavelength as f64 / 65535.0 * 400e-9,
                 pitch_m: 2e-6 + pitch as f64 * 0.1e-6,
             };
-            // 2-D K >= 11 designs take ~0.1 s; keep them, they are the wide-accumulator cases.
-            match Kernel::design(&spec) {
-                Ok(kern) => Some(kern),
-                Err(_) => None,
+            // Designs are slow under ASan (2-D K = 13: ~0.1-0.5 s); cache them by spec so that the fuzzer's
+            // many mutations of the field and geometry do not redesign. A design is a pure function of its spec.
+            let key = (spec.k, design, separable, renormalise, band, gap, wavelength, pitch);
+            if let Some(k) = CACHE.with(|c| c.borrow().get(&key).copied()) {
+                return k;
             }
+            let kern = Kernel::design(&spec).ok();
+            CACHE.with(|c| {
+                let mut c = c.borrow_mut();
+                if c.len() > 4096 {
+                    c.clear();
+                }
+                c.insert(key, kern);
+            });
+            kern
         }
         Source::Raw { k, design, separable, band, gap, wavelength, pitch } => {
             let spec = KernelSpec {
