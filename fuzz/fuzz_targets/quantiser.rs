@@ -8,7 +8,7 @@ use arbitrary::Arbitrary;
 use core::f64::consts::TAU;
 use libfuzzer_sys::fuzz_target;
 use num_complex::Complex32;
-use rph_core::quantise::{PhaseLevels, QuantiseError, phase_of, quantise_field, quantise_phases};
+use rph_core::quantise::{PhaseLevels, QuantiseError, TI_PLM_FRACTIONS, phase_of, quantise_field, quantise_phases};
 
 #[derive(Arbitrary, Debug)]
 enum Levels {
@@ -25,6 +25,13 @@ struct Input {
     levels: Levels,
     phases: Vec<f32>,
     field: Vec<(f32, f32)>,
+}
+
+/// The TI PLM table in f64, as `PhaseLevels::ti_plm` computes it (a finite wavelength ratio can push its
+/// values past f32: the same `level()` = inf as a raw table).
+fn plm(wavelength: f64, design: f64) -> Vec<f64> {
+    let top = 15.0 / 16.0 * TAU * design / wavelength;
+    TI_PLM_FRACTIONS.iter().map(|f| f * top).collect()
 }
 
 /// Distance on the circle between two angles (f64).
@@ -61,7 +68,9 @@ fuzz_target!(|inp: Input| {
         // `level()` returns the f32 of the caller's value: +-inf for a finite table value beyond f32
         // (regressions/quantiser/level_beyond_f32_range); the decision uses the f64 value.
         Levels::Raw(v) => Some(v.clone()),
-        _ => None,
+        Levels::TiPlm(w, d) => Some(plm(*w, *d)),
+        Levels::TiPlmMapped(x) => Some(plm(400e-9 + *x as f64 * 1e-9, 636.4e-9)),
+        Levels::Uniform(_) => None,
     };
     let check = |p: f32, idx: u16| {
         let lv = levels.level(idx);
