@@ -152,6 +152,15 @@ fn main() -> ! {
         step_insn / px,
         (step_insn % px) * 100 / px
     );
+    // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
+    let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
+    hprintln!(
+        "crsd 2-D K=9 Q12 step, {}x{} tile: {} instructions, {} per output pixel-layer",
+        T,
+        T,
+        step2_insn,
+        step2_insn / (T * T) as u64
+    );
     let table = rph_core::phase::PhasorTable::new();
     let levels = workload::plm_levels().unwrap();
     let mut r2 = res;
