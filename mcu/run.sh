@@ -5,7 +5,7 @@
 # target. Usage: mcu/run.sh [--host]   (--host also runs the host golden test first)
 set -euo pipefail
 cd "$(dirname "$0")"
-JOBS="${CARGO_BUILD_JOBS:-1}"
+JOBS="${CARGO_BUILD_JOBS:-$(nproc)}"
 
 if ! command -v qemu-system-arm >/dev/null; then
     SUDO=""

@@ -34,7 +34,7 @@ pub enum LaeError {
         /// The CRC-32 of the contents.
         computed: u32,
     },
-    /// A tile's quantisation step is NaN, infinite or negative.
+    /// A tile's quantisation step is NaN, infinite, negative or above [`super::MAX_STEP`].
     Step {
         /// Tile record index.
         tile: usize,

@@ -16,7 +16,7 @@ pub use crate::crc::crc32;
 pub use apply::{apply, apply_identity};
 pub use error::LaeError;
 pub use format::{HEADER_LEN, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION};
-pub use reader::{LaeFile, LaeTile};
+pub use reader::{LaeFile, LaeTile, MAX_STEP};
 
 #[cfg(test)]
 mod tests;

@@ -3,6 +3,10 @@
 use super::format::TILE_PREFIX_LEN;
 use super::{HEADER_LEN, LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
 
+/// The largest quantisation step a tile may store: codes reach 32768, so scales and biases stay below
+/// 3.3e10, far beyond any useful encoder and far inside the f32 range.
+pub const MAX_STEP: f32 = 1.0e6;
+
 /// A validated LAE file borrowed from a byte slice: header, length, checksum and every tile's steps are
 /// checked once in [`LaeFile::parse`]; tiles are then decoded on access, without copying.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +57,9 @@ impl<'a> LaeFile<'a> {
         for tile in 0..tiles {
             let at = HEADER_LEN + tile * record;
             for step in [f32_at(data, at), f32_at(data, at + 4)] {
-                if !(step.is_finite() && step >= 0.0) {
+                // Bounded so that `1 + code * step` and `s * A + b` stay finite for any stored code
+                // (found by fuzzing: steps near f32::MAX gave infinite scales and NaN outputs).
+                if !(step.is_finite() && (0.0..=MAX_STEP).contains(&step)) {
                     return Err(LaeError::Step { tile });
                 }
             }

@@ -141,6 +141,15 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
     let crc = crc32(&bad[..n - 4]);
     bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Step { tile: 0 }));
+    // A finite but huge step (the lae_file fuzz target's finding, fuzz/regressions/lae_file/: steps near
+    // 5e37 made the scale infinite and the output NaN): refused above MAX_STEP, accepted at it.
+    for (step, ok) in [(5.3e37f32, false), (MAX_STEP * 1.01, false), (MAX_STEP, true)] {
+        let mut bad = good.clone();
+        bad[HEADER_LEN..HEADER_LEN + 4].copy_from_slice(&step.to_le_bytes());
+        let crc = crc32(&bad[..n - 4]);
+        bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(LaeFile::parse(&bad).is_ok(), ok, "step {step}");
+    }
     // Huge dimensions: refused by size, not by allocation or overflow.
     let mut bad = good.clone();
     bad[8..12].copy_from_slice(&u32::MAX.to_le_bytes());

@@ -9,7 +9,8 @@ pub enum QuantiseError {
     Bits(u32),
     /// A table needs 1..=[`super::MAX_TABLE_LEVELS`] levels.
     LevelCount(usize),
-    /// A level or a wavelength is NaN or infinite, or a wavelength is not positive.
+    /// A level or a wavelength is NaN or infinite, a wavelength is not positive, or a level's magnitude
+    /// exceeds 1e6 rad (so that levels stay finite in f32).
     NotFinite(f64),
     /// Input and output slices differ in length.
     BufferLength {
@@ -27,7 +28,9 @@ impl fmt::Display for QuantiseError {
             QuantiseError::LevelCount(n) => {
                 write!(f, "a phase level table needs 1..={} levels, got {n}", super::MAX_TABLE_LEVELS)
             }
-            QuantiseError::NotFinite(v) => write!(f, "phase level or wavelength {v} is not finite and positive"),
+            QuantiseError::NotFinite(v) => {
+                write!(f, "phase level or wavelength {v}: expected finite, positive wavelengths and |level| <= 1e6 rad")
+            }
             QuantiseError::BufferLength { got, expected } => {
                 write!(f, "output holds {got} samples, the input {expected}")
             }

@@ -66,13 +66,15 @@ impl PhaseLevels {
     /// A table of level phases (radians, finite, any order; values beyond [0, 2 pi) act modulo 2 pi). Of
     /// levels equal modulo 2 pi the lowest index is the one chosen.
     pub fn table(levels: &[f64]) -> Result<Self, QuantiseError> {
+        const MAX_LEVEL_RADIANS: f64 = 1.0e6;
         if levels.is_empty() || levels.len() > MAX_TABLE_LEVELS {
             return Err(QuantiseError::LevelCount(levels.len()));
         }
         let mut stored: Vec<f32, MAX_TABLE_LEVELS> = Vec::new();
         let mut reduced: Vec<(f64, u16), MAX_TABLE_LEVELS> = Vec::new();
         for (i, &l) in levels.iter().enumerate() {
-            if !l.is_finite() {
+            // Bounded so that every level is a finite f32 (found by fuzzing: -1.4e134 became -inf in f32).
+            if !l.is_finite() || l.abs() > MAX_LEVEL_RADIANS {
                 return Err(QuantiseError::NotFinite(l));
             }
             let r = l % TAU;

@@ -142,3 +142,11 @@ fn quantise_buffers() {
     assert_eq!(quantise_field(&t, &field, &mut out[..3]), Err(QuantiseError::BufferLength { got: 3, expected: 4 }));
     assert!(quantise_phases(&t, &[0.0], &mut []).is_err());
 }
+
+#[test]
+fn fuzz_regression_levels_beyond_f32_are_refused() {
+    // Found by the quantiser fuzz target: finite f64 levels beyond the f32 range were stored as +-inf.
+    assert!(PhaseLevels::table(&[0.0, -1.4e134]).is_err());
+    assert!(PhaseLevels::ti_plm(8.9e-232, 131072.0).is_err());
+    assert!(PhaseLevels::table(&[0.0, 1.0e6]).is_ok());
+}
