@@ -1,6 +1,7 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
 //! full-frame long hop and quantiser, one colour per rayon task (the core is single-threaded per call).
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -9,6 +10,7 @@ use num_complex::Complex32;
 use rayon::prelude::*;
 use rph_core::crsd::{CrsdArith, F32, Q12};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
+use rph_core::lae::LaeFile;
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
@@ -19,6 +21,7 @@ use serde::Serialize;
 use crate::grid::Plane;
 use crate::holo::Levels;
 use crate::io::holo_dir::HoloSet;
+use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
 
 /// The C-RSD field arithmetic.
@@ -57,6 +60,8 @@ pub struct EngineOptions {
     pub skip: bool,
     /// Band-edge taper of the long hop (0: hard edge, as the reference's default).
     pub taper: f64,
+    /// A learned linear amplitude encoder (`s * A + b` per layer, frame, colour and pixel); `None`: identity.
+    pub lae: Option<Arc<LaeData>>,
 }
 
 impl EngineOptions {
@@ -75,6 +80,7 @@ impl EngineOptions {
             band: u32::MAX,
             skip: true,
             taper: 0.0,
+            lae: None,
         }
     }
 }
@@ -138,16 +144,30 @@ pub struct EngineReport {
     pub separable: bool,
     /// Band height (rows).
     pub band: u32,
+    /// The LAE file applied (its name as given), if any.
+    pub lae: Option<String>,
 }
 
-/// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows.
+/// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows,
+/// and with an LAE its scale and bias rows.
 #[derive(Debug)]
 pub struct MpiRows<'a> {
     mpi: &'a Mpi,
     occupied: Vec<Option<(u32, u32)>>,
+    lae: Option<LaeFile<'a>>,
 }
 
 impl<'a> MpiRows<'a> {
+    /// [`MpiRows::new`] with an LAE (`None`: identity). The LAE must already fit the run
+    /// ([`LaeData::check`]); rows it cannot give fail the run.
+    pub fn with_lae(mpi: &'a Mpi, lae: Option<&'a LaeData>) -> Result<Self> {
+        let mut rows = MpiRows::new(mpi);
+        if let Some(l) = lae {
+            rows.lae = Some(l.file().map_err(|e| anyhow::anyhow!("the LAE file {} is not valid: {e}", l.name()))?);
+        }
+        Ok(rows)
+    }
+
     /// Scans the layers' alpha for their occupied rows.
     pub fn new(mpi: &'a Mpi) -> Self {
         let occupied = mpi
@@ -160,11 +180,15 @@ impl<'a> MpiRows<'a> {
                 Some((first as u32, last as u32 + 1))
             })
             .collect();
-        MpiRows { mpi, occupied }
+        MpiRows { mpi, occupied, lae: None }
     }
 
-    /// Whether any covered pixel of any layer has light in a colour.
+    /// Whether any covered pixel of any layer has light in a colour (with an LAE, whose bias can light a
+    /// black pixel: whether any pixel is covered).
     pub fn emits(&self, colour: Colour) -> bool {
+        if self.lae.is_some() {
+            return self.mpi.layers().iter().any(|l| l.alpha.data().iter().any(|&a| a != 0.0));
+        }
         self.mpi
             .layers()
             .iter()
@@ -177,7 +201,7 @@ impl MpiSource for MpiRows<'_> {
         self.occupied.get(layer as usize).copied().flatten()
     }
 
-    fn read_row(&self, colour: Colour, _: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
+    fn read_row(&self, colour: Colour, frame: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
         let l = self.mpi.layers().get(layer as usize).ok_or(())?;
         let y = y as usize;
         if y >= self.mpi.height() || row.amplitude.len() != self.mpi.width() {
@@ -187,7 +211,13 @@ impl MpiSource for MpiRows<'_> {
             *a = c.max(0.0).sqrt();
         }
         row.alpha.copy_from_slice(l.alpha.row(y));
-        Ok(())
+        match (row.lae, &self.lae) {
+            (Some((scale, bias)), Some(file)) => {
+                LaeData::row(file, (layer, frame, colour.index() as u32), y as u32, scale, bias).map_err(|_| ())
+            }
+            (None, None) => Ok(()),
+            _ => Err(()),
+        }
     }
 }
 
@@ -218,13 +248,16 @@ pub fn front_field<C: CrsdArith>(
     options: &EngineOptions,
 ) -> Result<(Vec<Complex32>, PipelineStats)> {
     let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
+    if let Some(lae) = &options.lae {
+        lae.check(optics, &[colour], frame + 1)?;
+    }
     let table = PhasorTable::new();
-    let source = MpiRows::new(mpi);
+    let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
     front_with::<C>(&source, optics, colour, frame, &taps, &table, options)
 }
 
 fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
-    Geometry::for_optics(optics, options.kernel_size, options.band, options.separable, false)
+    Geometry::for_optics(optics, options.kernel_size, options.band, options.separable, options.lae.is_some())
         .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
@@ -337,10 +370,13 @@ pub fn core_holograms(
     crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the optics configuration")?;
     anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
     anyhow::ensure!(!options.colours.is_empty(), "no colours to compute");
+    if let Some(lae) = &options.lae {
+        lae.check(optics, &options.colours, options.frames)?;
+    }
     let g = geometry(optics, options)?;
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
-    let source = MpiRows::new(mpi);
+    let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
     let runs: Vec<Result<ColourRun>> = options
         .colours
         .par_iter()
@@ -364,6 +400,7 @@ pub fn core_holograms(
         kernel_design: options.design.name().to_string(),
         separable: options.separable,
         band: g.band(),
+        lae: options.lae.as_ref().map(|l| l.name().to_string()),
         ..EngineReport::default()
     };
     let mut all = Vec::with_capacity(runs.len());
@@ -387,7 +424,7 @@ pub fn core_holograms(
         }
         all.push(run.phases);
     }
-    let description = format!(
+    let mut description = format!(
         "core engine: C-RSD K = {} {}{}, {:?} arithmetic, band {} rows, core counter-based phases, seed {}, {} frames",
         options.kernel_size,
         options.design.name(),
@@ -397,6 +434,9 @@ pub fn core_holograms(
         options.seed,
         options.frames
     );
+    if let Some(lae) = &options.lae {
+        description += &format!(", LAE {}", lae.name());
+    }
     let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }

@@ -13,6 +13,7 @@ use crate::io::holo_dir::HoloSet;
 use crate::mpi::Mpi;
 use crate::reference::asm::AsmPropagator;
 use crate::reference::composite::{CompositeOptions, composite};
+use crate::reference::lae::Lae;
 use crate::reference::phases::CorePhases;
 use crate::reference::quantise::{PhaseLevels, amplitude_discard};
 
@@ -75,6 +76,17 @@ pub fn reference_holograms(
     options: &HoloOptions,
     progress: &ProgressBar,
 ) -> Result<HoloSet> {
+    reference_holograms_with_lae(mpi, optics, options, None, progress)
+}
+
+/// [`reference_holograms`] with an LAE (`None`: identity); its name goes into the set's description.
+pub fn reference_holograms_with_lae(
+    mpi: &Mpi,
+    optics: &Optics,
+    options: &HoloOptions,
+    lae: Option<(&str, &Lae)>,
+    progress: &ProgressBar,
+) -> Result<HoloSet> {
     crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the optics configuration")?;
     anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
@@ -89,7 +101,7 @@ pub fn reference_holograms(
         };
         let mut frames = Vec::with_capacity(options.frames as usize);
         for t in 0..options.frames {
-            let v = composite(&prop, mpi, optics, c, t, &phases, None, &CompositeOptions::default())
+            let v = composite(&prop, mpi, optics, c, t, &phases, lae.map(|l| l.1), &CompositeOptions::default())
                 .with_context(|| format!("{} frame {t}", c.name()))?;
             let phase = amplitude_discard(&v);
             frames.push(match &levels {
@@ -100,10 +112,13 @@ pub fn reference_holograms(
         }
         all.push(frames);
     }
-    let description = format!(
+    let mut description = format!(
         "float64 reference pipeline (exact ASM per gap), core counter-based phases, seed {}, {} frames",
         options.seed, options.frames
     );
+    if let Some((name, _)) = lae {
+        description += &format!(", LAE {name}");
+    }
     let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok(set.with_description(&description).with_quantisation(&options.levels.to_string()))
 }

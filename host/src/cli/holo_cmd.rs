@@ -1,6 +1,7 @@
 //! `rph holo`: an MPI directory in, a hologram directory out.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use std::time::Instant;
 
@@ -11,9 +12,10 @@ use rph_core::optics::Colour;
 use super::progress::Progress;
 use super::{ConfigOpt, OutputOpt};
 use crate::engine::{Arithmetic, EngineOptions, core_holograms};
-use crate::holo::{HoloOptions, Levels, reference_holograms};
+use crate::holo::{HoloOptions, Levels, reference_holograms_with_lae};
 use crate::io::atomic::{self, Existing};
 use crate::io::holo_dir;
+use crate::io::lae_file::LaeData;
 use crate::io::mpi_dir;
 
 /// Arguments of `rph holo`.
@@ -56,6 +58,10 @@ pub struct HoloArgs {
     /// Output rows per pipeline band (default: the whole frame, no halo recomputation).
     #[arg(long, value_name = "ROWS", value_parser = clap::value_parser!(u32).range(1..))]
     band: Option<u32>,
+    /// A learned linear amplitude encoder file (docs/LAE_FORMAT.md): each layer's amplitude becomes
+    /// s * A + b; its layers, frames, colours and size must fit the optics and the run.
+    #[arg(long, value_name = "PATH")]
+    lae: Option<PathBuf>,
     /// Compute zero fields and transparent rows too (the output is the same; for timing).
     #[arg(long)]
     no_skip: bool,
@@ -124,17 +130,28 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let mpi = mpi_dir::load_mpi(&args.mpi_dir)?;
     let options =
         HoloOptions { colours: args.colours.0.clone(), frames: args.frames, seed: args.seed, levels: args.levels };
+    let lae = match &args.lae {
+        Some(path) => {
+            let lae = LaeData::load(path)?;
+            lae.check(&optics, &options.colours, options.frames)?;
+            Some(Arc::new(lae))
+        }
+        None => None,
+    };
     let progress = Progress::new(args.quiet);
     let (set, report) = if args.engine == "reference" {
         let bar = progress.bar(0, "reference holograms");
         let start = Instant::now();
-        let set = reference_holograms(&mpi, &optics, &options, &bar)?;
+        let reference_lae = lae.as_ref().map(|l| l.to_reference()).transpose()?;
+        let named = lae.as_ref().zip(reference_lae.as_ref()).map(|(l, r)| (l.name(), r));
+        let set = reference_holograms_with_lae(&mpi, &optics, &options, named, &bar)?;
         bar.finish_and_clear();
         let total = start.elapsed().as_secs_f64();
         let report = serde_json::json!({
             "engine": "reference",
             "seconds_per_frame": total / args.frames as f64,
             "seconds_total": total,
+            "lae": lae.as_ref().map(|l| l.name()),
         });
         (set, report)
     } else {
@@ -145,6 +162,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             arithmetic: args.arithmetic,
             band: args.band.unwrap_or(u32::MAX),
             skip: !args.no_skip,
+            lae: lae.clone(),
             ..EngineOptions::new(options.colours.clone(), options.frames, options.seed, options.levels)
         };
         let bar = progress.bar(0, "core holograms");

@@ -8,9 +8,11 @@
 //! - [`image`]: PNG images, sRGB transfer functions, phase patterns as 8-bit grey PNGs.
 //! - [`mpi_dir`]: the MPI directory (`mpi.toml` + one RGBA PNG per layer).
 //! - [`holo_dir`]: the hologram directory (`holo.toml` + one phase pattern per colour and frame).
+//! - [`lae_file`]: learned linear amplitude encoder files (read and validated whole).
 
 pub mod atomic;
 pub mod holo_dir;
 pub mod image;
+pub mod lae_file;
 pub mod mpi_dir;
 pub mod npy;

@@ -1,0 +1,139 @@
+//! A learned linear amplitude encoder (LAE) file (`docs/LAE_FORMAT.md`), read whole and validated once.
+//!
+//! [`LaeData`] owns the bytes and a name (the path as given) for messages; [`LaeData::file`] borrows them as
+//! a zero-copy [`LaeFile`]. [`LaeData::check`] refuses an LAE that does not fit a run, naming the file, the
+//! field and both values; [`LaeData::to_reference`] converts it to the f64 reference's [`Lae`].
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use rph_core::lae::{LaeError, LaeFile, LaeHeader};
+use rph_core::optics::{Colour, Optics};
+
+use crate::grid::Plane;
+use crate::reference::lae::Lae;
+
+/// The bytes of a validated LAE file and the name it is reported under.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaeData {
+    name: String,
+    header: LaeHeader,
+    bytes: Vec<u8>,
+}
+
+impl LaeData {
+    /// Reads and validates the file at `path`.
+    pub fn load(path: &Path) -> Result<LaeData> {
+        let bytes = std::fs::read(path).with_context(|| format!("reading the LAE file {}", path.display()))?;
+        LaeData::from_bytes(&path.display().to_string(), bytes)
+    }
+
+    /// Validates `bytes` as an LAE file reported as `name`.
+    pub fn from_bytes(name: &str, bytes: Vec<u8>) -> Result<LaeData> {
+        let header = match LaeFile::parse(&bytes) {
+            Ok(f) => *f.header(),
+            Err(e) => bail!("the LAE file {name} is not valid: {e}"),
+        };
+        Ok(LaeData { name: name.to_string(), header, bytes })
+    }
+
+    /// The name (the path as given).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The header.
+    pub fn header(&self) -> &LaeHeader {
+        &self.header
+    }
+
+    /// The validated file, borrowed.
+    pub fn file(&self) -> Result<LaeFile<'_>, LaeError> {
+        LaeFile::parse(&self.bytes)
+    }
+
+    /// Refuses an LAE whose layers, frames, colours or frame size do not fit the run.
+    pub fn check(&self, optics: &Optics, colours: &[Colour], frames: u32) -> Result<()> {
+        let h = &self.header;
+        let name = &self.name;
+        if h.layers != optics.layer_count() {
+            bail!("the LAE file {name} has layers = {} but the optics have {} layers", h.layers, optics.layer_count());
+        }
+        if h.frames < frames {
+            bail!("the LAE file {name} has frames = {} but {frames} frames were requested", h.frames);
+        }
+        if let Some(c) = colours.iter().find(|c| c.index() as u32 >= h.colours) {
+            bail!(
+                "the LAE file {name} has colours = {} (channel order red, green, blue) but colour {} needs {}",
+                h.colours,
+                c.name(),
+                c.index() + 1
+            );
+        }
+        if h.width != optics.width() {
+            bail!("the LAE file {name} has width = {} but the optics frame width is {}", h.width, optics.width());
+        }
+        if h.height != optics.height() {
+            bail!("the LAE file {name} has height = {} but the optics frame height is {}", h.height, optics.height());
+        }
+        Ok(())
+    }
+
+    /// Fills `scale` and `bias` (each `width` long) with row `y` of (layer, frame, colour index).
+    pub fn row(
+        file: &LaeFile<'_>,
+        (layer, frame, colour): (u32, u32, u32),
+        y: u32,
+        scale: &mut [f32],
+        bias: &mut [f32],
+    ) -> Result<(), LaeError> {
+        let h = file.header();
+        let (ty, ly) = (y / h.tile_height, y % h.tile_height);
+        if scale.len() != h.width as usize || bias.len() != h.width as usize {
+            return Err(LaeError::BufferLength { what: "LAE row", got: scale.len(), expected: h.width as usize });
+        }
+        for tx in 0..h.tiles_across() {
+            let tile = file.tile(layer, frame, colour, tx, ty)?;
+            let x0 = tile.origin().0 as usize;
+            for x in 0..tile.size().0 {
+                scale[x0 + x as usize] = tile.scale(x, ly);
+                bias[x0 + x as usize] = tile.bias(x, ly);
+            }
+        }
+        Ok(())
+    }
+
+    /// The f64 reference's [`Lae`]: every (layer, frame) of the file, colours past the file's identity.
+    pub fn to_reference(&self) -> Result<Lae> {
+        let file = self.file().map_err(|e| anyhow::anyhow!("the LAE file {} is not valid: {e}", self.name))?;
+        let h = self.header;
+        let (w, hh) = (h.width as usize, h.height as usize);
+        let (mut scales, mut biases) = (Vec::new(), Vec::new());
+        let mut s_row = vec![0.0f32; w];
+        let mut b_row = vec![0.0f32; w];
+        for l in 0..h.layers {
+            for t in 0..h.frames {
+                for c in 0..3u32 {
+                    let mut s = Plane::new(w, hh, 1.0);
+                    let mut b = Plane::new(w, hh, 0.0);
+                    if c < h.colours {
+                        for y in 0..h.height {
+                            LaeData::row(&file, (l, t, c), y, &mut s_row, &mut b_row)
+                                .map_err(|e| anyhow::anyhow!("the LAE file {}: {e}", self.name))?;
+                            for (d, &v) in s.row_mut(y as usize).iter_mut().zip(&s_row) {
+                                *d = v as f64;
+                            }
+                            for (d, &v) in b.row_mut(y as usize).iter_mut().zip(&b_row) {
+                                *d = v as f64;
+                            }
+                        }
+                    }
+                    scales.push(s);
+                    biases.push(b);
+                }
+            }
+        }
+        Lae::new(h.layers as usize, h.frames as usize, scales, biases)
+            .map_err(|e| anyhow::anyhow!("the LAE file {}: {e}", self.name))
+    }
+}
