@@ -440,3 +440,6 @@ pub fn core_holograms(
     let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }
+
+#[cfg(test)]
+mod lae_tests;

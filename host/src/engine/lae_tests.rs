@@ -1,0 +1,183 @@
+//! The core engine with an LAE: identity, a global scale, and per-layer bias against the same encoder
+//! folded into the MPI's amplitude.
+
+use std::sync::Arc;
+
+use num_complex::Complex32;
+use rph_core::crsd::F32;
+use rph_core::lae::{LaeHeader, Storage, write};
+use rph_core::optics::{Colour, Optics};
+
+use super::*;
+use crate::grid::Grid;
+use crate::mpi::MpiLayer;
+use crate::scene::{SceneKind, SceneParams};
+
+const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
+
+fn setup() -> (Optics, Mpi) {
+    let optics = crate::config::optics_from_str(SMALL, "test").unwrap();
+    let mpi = SceneKind::Pillars.generate(&SceneParams::for_optics(3, &optics), &optics).unwrap();
+    (optics, mpi)
+}
+
+/// An LAE over the optics' frame (tiles 16 x 12, so edge tiles are partial) with `f(l, t, c, x, y)`.
+pub(crate) fn lae_with(
+    optics: &Optics,
+    frames: u32,
+    storage: Storage,
+    f: impl Fn(u32, u32, u32, u32, u32) -> (f32, f32),
+) -> LaeData {
+    let h = LaeHeader {
+        storage,
+        layers: optics.layer_count(),
+        frames,
+        colours: 3,
+        width: optics.width(),
+        height: optics.height(),
+        tile_width: 16,
+        tile_height: 12,
+    };
+    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut buf).unwrap();
+    for l in 0..h.layers {
+        for t in 0..h.frames {
+            for c in 0..h.colours {
+                for ty in 0..h.tiles_down() {
+                    for tx in 0..h.tiles_across() {
+                        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
+                        let (mut s, mut b) = (Vec::new(), Vec::new());
+                        for y in y0..(y0 + h.tile_height).min(h.height) {
+                            for x in x0..(x0 + h.tile_width).min(h.width) {
+                                let (sv, bv) = f(l, t, c, x, y);
+                                s.push(sv);
+                                b.push(bv);
+                            }
+                        }
+                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
+                    }
+                }
+            }
+        }
+    }
+    write::finish(&h, &mut buf).unwrap();
+    LaeData::from_bytes("test.lae", buf).unwrap()
+}
+
+fn options(arithmetic: Arithmetic, lae: Option<LaeData>) -> EngineOptions {
+    EngineOptions {
+        arithmetic,
+        lae: lae.map(Arc::new),
+        ..EngineOptions::new(Colour::ALL.to_vec(), 2, 7, Levels::Continuous)
+    }
+}
+
+fn holograms(mpi: &Mpi, optics: &Optics, o: &EngineOptions) -> (HoloSet, EngineReport) {
+    core_holograms(mpi, optics, o, &ProgressBar::hidden()).unwrap()
+}
+
+#[test]
+fn identity_lae_is_bit_identical_to_no_lae() {
+    let (optics, mpi) = setup();
+    for arithmetic in [Arithmetic::Fixed, Arithmetic::F32] {
+        let lae = lae_with(&optics, 2, Storage::I8, |_, _, _, _, _| (1.0, 0.0));
+        let (plain, _) = holograms(&mpi, &optics, &options(arithmetic, None));
+        let (with, report) = holograms(&mpi, &optics, &options(arithmetic, Some(lae)));
+        for c in Colour::ALL {
+            assert_eq!(plain.phases(c), with.phases(c), "{arithmetic:?} {}", c.name());
+        }
+        assert_eq!(report.lae.as_deref(), Some("test.lae"));
+        assert!(with.description().ends_with(", LAE test.lae"), "{}", with.description());
+    }
+}
+
+fn wrapped(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d)
+}
+
+/// A global scale s = 2 scales the whole (linear) field, so the phases do not change; in f32 the only
+/// difference is rounding. The decoded scale is `1 + 127 * (1 / 127)` in f32 (within one ulp of 2).
+#[test]
+fn a_global_scale_keeps_the_phases() {
+    let (optics, mpi) = setup();
+    let lae = lae_with(&optics, 2, Storage::I8, |_, _, _, _, _| (2.0, 0.0));
+    let s = lae.file().unwrap().tile(0, 0, 0, 0, 0).unwrap().scale(0, 0);
+    assert!((s - 2.0).abs() <= 2.0 * f32::EPSILON, "{s}");
+    let (plain, _) = holograms(&mpi, &optics, &options(Arithmetic::F32, None));
+    let (with, _) = holograms(&mpi, &optics, &options(Arithmetic::F32, Some(lae)));
+    let mut worst = 0.0f64;
+    for c in Colour::ALL {
+        for (p, q) in plain.phases(c).unwrap().iter().zip(with.phases(c).unwrap()) {
+            for (&a, &b) in p.data().iter().zip(q.data()) {
+                worst = worst.max(wrapped(a, b));
+            }
+        }
+    }
+    assert!(worst <= 1e-4, "largest phase change {worst} rad");
+}
+
+/// The MPI with `s * A + b` (the decoded LAE values, frame `t`) folded into its colour: `(s A + b)^2`.
+fn folded(mpi: &Mpi, lae: &LaeData, t: u32) -> Mpi {
+    let file = lae.file().unwrap();
+    let (w, h) = (mpi.width(), mpi.height());
+    let (mut s, mut b) = (vec![0.0f32; w], vec![0.0f32; w]);
+    let layers = mpi
+        .layers()
+        .iter()
+        .enumerate()
+        .map(|(l, layer)| {
+            let colour = std::array::from_fn(|c| {
+                let mut g = Grid::new(w, h, 0.0f32);
+                for y in 0..h {
+                    LaeData::row(&file, (l as u32, t, c as u32), y as u32, &mut s, &mut b).unwrap();
+                    for (x, v) in g.row_mut(y).iter_mut().enumerate() {
+                        let a = layer.colour[c].row(y)[x].max(0.0).sqrt() as f64;
+                        let e = s[x] as f64 * a + b[x] as f64;
+                        assert!(e >= 0.0);
+                        *v = (e * e) as f32;
+                    }
+                }
+                g
+            });
+            MpiLayer { colour, alpha: layer.alpha.clone() }
+        })
+        .collect();
+    Mpi::new(mpi.diopters().to_vec(), layers).unwrap()
+}
+
+fn max_norm(v: &[Complex32]) -> f32 {
+    v.iter().fold(0.0f32, |m, z| m.max(z.norm()))
+}
+
+/// A bias (with s = 0.9, keeping the folded colour <= 1) on one layer and a varying scale on another change the field, and match the same encoder folded
+/// into the MPI's amplitude (f32 arithmetic: the only difference is the f32 rounding of the folded colour).
+#[test]
+fn a_per_layer_lae_matches_the_amplitude_folded_into_the_mpi() {
+    let (optics, mpi) = setup();
+    let lae = lae_with(&optics, 1, Storage::I16, |l, _, c, x, y| match l {
+        2 => (0.9, 0.03 + 0.01 * c as f32 + 0.002 * ((x + y) % 7) as f32),
+        4 => (0.6 + 0.01 * (x % 9) as f32 + 0.005 * (y % 5) as f32, 0.0),
+        _ => (1.0, 0.0),
+    });
+    let fold = folded(&mpi, &lae, 0);
+    let with = options(Arithmetic::F32, Some(lae.clone()));
+    let without = options(Arithmetic::F32, None);
+    for colour in Colour::ALL {
+        let kernels = gap_kernels(&optics, colour, &with).unwrap();
+        let (a, _) = front_field::<F32>(&mpi, &optics, colour, 0, &kernels, &with).unwrap();
+        let (b, _) = front_field::<F32>(&fold, &optics, colour, 0, &kernels, &without).unwrap();
+        let (plain, _) = front_field::<F32>(&mpi, &optics, colour, 0, &kernels, &without).unwrap();
+        let diff = |p: &[Complex32], q: &[Complex32]| {
+            p.iter().zip(q).fold(0.0f32, |m, (u, v)| m.max((u - v).norm())) / max_norm(q)
+        };
+        let folded_err = diff(&a, &b);
+        assert!(folded_err <= 1e-6, "{}: LAE vs folded MPI {folded_err}", colour.name());
+        let change = diff(&a, &plain);
+        assert!(change >= 1e-2, "{}: the LAE changed the field by only {change}", colour.name());
+    }
+    // Frame 1 is past this LAE's frames.
+    let kernels = gap_kernels(&optics, Colour::Green, &with).unwrap();
+    let e = front_field::<F32>(&mpi, &optics, Colour::Green, 1, &kernels, &with).unwrap_err();
+    assert!(e.to_string().contains("frames = 1"), "{e}");
+}
