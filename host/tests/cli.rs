@@ -20,6 +20,87 @@ fn failed(out: &Output) -> String {
 /// A small display so the whole chain runs in seconds: 48 x 32 px, 5 layers over 0-6 D.
 const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
 
+/// Writes an LAE file with the core writer: every (layer, frame, colour) gets scale `s` and, on layer 1
+/// only, bias `b`; tiles 16 x 12.
+fn write_lae(path: &Path, (layers, frames, colours, width, height): (u32, u32, u32, u32, u32), s: f32, b: f32) {
+    use rph_core::lae::{LaeHeader, Storage, write};
+    let h = LaeHeader { storage: Storage::I8, layers, frames, colours, width, height, tile_width: 16, tile_height: 12 };
+    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut buf).unwrap();
+    for l in 0..layers {
+        for t in 0..frames {
+            for c in 0..colours {
+                for ty in 0..h.tiles_down() {
+                    for tx in 0..h.tiles_across() {
+                        let n = (16.min(width - 16 * tx) * 12.min(height - 12 * ty)) as usize;
+                        let bias = if l == 1 { b } else { 0.0 };
+                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &vec![s; n], &vec![bias; n]).unwrap();
+                    }
+                }
+            }
+        }
+    }
+    write::finish(&h, &mut buf).unwrap();
+    std::fs::write(path, buf).unwrap();
+}
+
+#[test]
+fn holo_applies_an_lae_file_and_refuses_one_that_does_not_fit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("small.toml"), SMALL).unwrap();
+    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
+    let holo = |lae: &str, out: &str, extra: &[&str]| {
+        let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "2", "--quiet"];
+        if !lae.is_empty() {
+            args.extend(["--lae", lae]);
+        }
+        args.extend(extra);
+        rph(&args, d)
+    };
+    write_lae(&d.join("good.lae"), (5, 2, 3, 48, 32), 0.9, 0.05);
+    write_lae(&d.join("identity.lae"), (5, 2, 3, 48, 32), 1.0, 0.0);
+    ok(&holo("", "plain", &[]));
+    ok(&holo("identity.lae", "identity", &[]));
+    ok(&holo("good.lae", "good", &[]));
+    let read = |p: &str| std::fs::read(d.join(p)).unwrap();
+    assert_eq!(read("plain/phase_green_001.npy"), read("identity/phase_green_001.npy"));
+    assert_ne!(read("plain/phase_green_001.npy"), read("good/phase_green_001.npy"));
+    let report: serde_json::Value = serde_json::from_slice(&read("good/report.json")).unwrap();
+    assert_eq!(report["lae"], "good.lae");
+    let manifest = String::from_utf8(read("good/holo.json")).unwrap();
+    assert!(manifest.contains("LAE good.lae"), "{manifest}");
+    // The f64 reference applies the same LAE.
+    ok(&holo("good.lae", "reference", &["--engine", "reference", "--colours", "g"]));
+    let report: serde_json::Value = serde_json::from_slice(&read("reference/report.json")).unwrap();
+    assert_eq!(report["lae"], "good.lae");
+    assert!(String::from_utf8(read("reference/holo.json")).unwrap().contains("LAE good.lae"));
+
+    for (name, dims, needles) in [
+        ("layers.lae", (4, 2, 3, 48, 32), ["layers = 4", "5 layers"]),
+        ("frames.lae", (5, 1, 3, 48, 32), ["frames = 1", "2 frames"]),
+        ("colours.lae", (5, 2, 2, 48, 32), ["colours = 2", "colour blue"]),
+        ("width.lae", (5, 2, 3, 40, 32), ["width = 40", "is 48"]),
+        ("height.lae", (5, 2, 3, 48, 24), ["height = 24", "is 32"]),
+    ] {
+        write_lae(&d.join(name), dims, 1.0, 0.0);
+        let err = failed(&holo(name, "bad", &[]));
+        assert!(err.contains(name) && needles.iter().all(|n| err.contains(n)), "{err}");
+        assert!(!d.join("bad").exists());
+    }
+    let mut bytes = read("good.lae");
+    bytes[60] ^= 0x40;
+    std::fs::write(d.join("corrupt.lae"), bytes).unwrap();
+    let err = failed(&holo("corrupt.lae", "bad", &[]));
+    assert!(err.contains("corrupt.lae") && err.contains("checksum mismatch"), "{err}");
+    std::fs::write(d.join("short.lae"), b"RLAE").unwrap();
+    let err = failed(&holo("short.lae", "bad", &[]));
+    assert!(err.contains("short.lae") && err.contains("4 bytes"), "{err}");
+    let err = failed(&holo("missing.lae", "bad", &[]));
+    assert!(err.contains("missing.lae") && err.contains("reading the LAE file"), "{err}");
+    assert!(!d.join("bad").exists());
+}
+
 #[test]
 fn config_show_prints_the_layer_table_and_rejects_bad_files() {
     let tmp = tempfile::tempdir().unwrap();
