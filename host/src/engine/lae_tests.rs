@@ -181,3 +181,27 @@ fn a_per_layer_lae_matches_the_amplitude_folded_into_the_mpi() {
     let e = front_field::<F32>(&mpi, &optics, Colour::Green, 1, &kernels, &with).unwrap_err();
     assert!(e.to_string().contains("frames = 1"), "{e}");
 }
+
+/// The reference's [`crate::reference::lae::Lae`] converted from the file applies the same encoder: the f64
+/// reference with it matches the f64 reference on the folded MPI (f32 rounding of the folded colour only).
+#[test]
+fn the_reference_lae_from_the_file_matches_the_folded_mpi() {
+    use crate::reference::asm::AsmPropagator;
+    use crate::reference::composite::{CompositeOptions, composite};
+    use crate::reference::phases::CorePhases;
+    let (optics, mpi) = setup();
+    let lae = lae_with(&optics, 1, Storage::I16, |l, _, c, x, _| {
+        (0.8, 0.02 + 0.01 * (c + l) as f32 + 0.001 * (x % 11) as f32)
+    });
+    let reference = lae.to_reference().unwrap();
+    let fold = folded(&mpi, &lae, 0);
+    let (prop, phases, o) = (AsmPropagator::new(), CorePhases::new(7), CompositeOptions::default());
+    for colour in Colour::ALL {
+        let a = composite(&prop, &mpi, &optics, colour, 0, &phases, Some(&reference), &o).unwrap();
+        let b = composite(&prop, &fold, &optics, colour, 0, &phases, None, &o).unwrap();
+        let plain = composite(&prop, &mpi, &optics, colour, 0, &phases, None, &o).unwrap();
+        let err = crate::metrics::relative_l2(&a, &b).unwrap();
+        assert!(err <= 1e-6, "{}: reference LAE vs folded MPI {err}", colour.name());
+        assert!(crate::metrics::relative_l2(&a, &plain).unwrap() >= 1e-2, "{}", colour.name());
+    }
+}
