@@ -384,13 +384,8 @@ impl CrsdArith for Q12 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        if !t.separable {
-            return Err(CrsdError::NotSeparable);
-        }
-        check(t.k, w, h, input.len(), Some(scratch.len()), output.len())?;
-        let k = t.k;
-        let (iw, ih) = (w + k - 1, h + k - 1);
-        let taps = &t.taps1[..k];
+        let (iw, ih) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
+        let taps = &t.taps1[..t.k];
         let scratch = &mut scratch[..w * ih];
         let saturated = if t.wide1 {
             pass_q::<i64>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i64>(taps, scratch, w, w, output, w, h)
@@ -399,6 +394,24 @@ impl CrsdArith for Q12 {
         };
         Ok(StepStats { saturated })
     }
+}
+
+/// Checks a separable step's buffers and returns the input tile's (width, height); shared by both
+/// arithmetics so that they accept exactly the same geometry.
+fn separable_shape(
+    k: usize,
+    separable: bool,
+    w: usize,
+    h: usize,
+    input: usize,
+    scratch: usize,
+    output: usize,
+) -> Result<(usize, usize), CrsdError> {
+    if !separable {
+        return Err(CrsdError::NotSeparable);
+    }
+    check(k, w, h, input, Some(scratch), output)?;
+    Ok((w + k - 1, h + k - 1))
 }
 
 fn conv2_f(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize, h: usize) {
@@ -489,13 +502,8 @@ impl CrsdArith for F32 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        if !t.separable {
-            return Err(CrsdError::NotSeparable);
-        }
-        check(t.k, w, h, input.len(), Some(scratch.len()), output.len())?;
-        let k = t.k;
-        let (iw, ih) = (w + k - 1, h + k - 1);
-        let taps = &t.taps1[..k];
+        let (iw, ih) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
+        let taps = &t.taps1[..t.k];
         let scratch = &mut scratch[..w * ih];
         pass_f(taps, input, iw, 1, scratch, w, ih);
         pass_f(taps, scratch, w, w, output, w, h);
