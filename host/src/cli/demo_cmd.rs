@@ -248,7 +248,9 @@ fn html_report(
         h.push_str("</tr>");
     }
     h.push_str("</table><h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>");
-    for (k, v) in seconds.iter().chain(result.seconds.iter()) {
+    let stages = seconds.iter().map(|(k, v)| (k.to_string(), *v));
+    let viewer = result.seconds.iter().map(|(k, v)| (format!("&nbsp;&nbsp;of which {k}"), *v));
+    for (k, v) in stages.chain(viewer) {
         let _ = write!(h, "<tr><td style=\"text-align:left\">{k}</td><td>{v:.2}</td></tr>");
     }
     h.push_str("</table>");
