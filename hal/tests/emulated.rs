@@ -340,3 +340,49 @@ fn driver_never_panics_on_random_replies() {
         })
         .unwrap();
 }
+
+/// 0x0205 / 0x0206 through the driver: the emulator's documented fake values come back typed.
+#[test]
+fn identification_round_trip() {
+    use rph_hal::dlpc900::info::DmdType;
+    use rph_hal::transport::emulator::{FAKE_FIRMWARE_TYPE, FAKE_VERSIONS};
+    let mut d = driver(PlmConfig::P67);
+    let v = d.version().unwrap();
+    assert_eq!(v, FAKE_VERSIONS);
+    assert_eq!(v.app.to_string(), "0.0.1");
+    let f = d.firmware_type().unwrap();
+    assert_eq!(f, FAKE_FIRMWARE_TYPE);
+    assert_eq!(f.dmd, DmdType::Dlp670s);
+    assert_eq!(f.tag_text(), Some("rph-emulator"));
+    // The reads leave the device usable.
+    assert_eq!(d.error_code().unwrap(), 0);
+}
+
+/// Short, empty and out-of-table replies are typed errors, and the next call works again.
+#[test]
+fn identification_garbage_replies_are_typed_errors() {
+    use rph_hal::dlpc900::info::{FIRMWARE_TYPE, GET_VERSION, InfoError};
+    let mut d = driver(PlmConfig::P67);
+    d.transport().override_next_reply(GET_VERSION, &[1, 2, 3]);
+    let e = d.version().unwrap_err();
+    assert_eq!(e, DriverError::Reply { command: GET_VERSION, error: InfoError::Short { need: 16, got: 3 } });
+    assert_eq!(e.kind(), ErrorKind::Protocol);
+    d.transport().override_next_reply(FIRMWARE_TYPE, &[]);
+    assert!(matches!(
+        d.firmware_type(),
+        Err(DriverError::Reply { command: FIRMWARE_TYPE, error: InfoError::Short { need: 33, got: 0 } })
+    ));
+    d.transport().override_next_reply(FIRMWARE_TYPE, &[0xEE; 33]);
+    let e = d.firmware_type().unwrap_err();
+    assert!(matches!(e, DriverError::Reply { error: InfoError::UnknownType(0xEE), .. }), "{e:?}");
+    assert!(e.to_string().contains("0x0206"), "{e}");
+    // A refused read is a device error, not a parse error.
+    d.transport().fail_command(GET_VERSION, 3);
+    assert!(matches!(d.version(), Err(DriverError::Device { command: GET_VERSION, code: 3, .. })));
+    // A timeout is the transport's (after a good call: recovery drains reads, faults included).
+    assert!(d.version().is_ok());
+    d.transport().fail_next_read(ReadFault::Timeout);
+    assert_eq!(d.version().unwrap_err().kind(), ErrorKind::Timeout);
+    assert!(d.version().is_ok());
+    assert!(d.firmware_type().is_ok());
+}

@@ -17,6 +17,7 @@
 use super::commands::{self as cmd, LutEntry, StartStop};
 use super::erle::{self, EncodeError};
 use super::header::{HEADER_LEN, ImageHeader};
+use super::info::{self, FirmwareType, InfoError, Versions};
 use super::packet::{self, FLAG_READ, FLAG_REPLY, REPORT_LEN, ReplyHeader};
 use super::planes::{PLANES, pattern_location};
 use super::plm::{PlmConfig, PlmImage};
@@ -44,6 +45,13 @@ pub enum DriverError<TE> {
     },
     /// A reply that does not fit the protocol.
     Protocol(&'static str),
+    /// A read's reply that does not parse as its documented layout (too short, unknown code).
+    Reply {
+        /// The command read.
+        command: u16,
+        /// What was wrong with the reply.
+        error: InfoError,
+    },
     /// An argument the device would refuse.
     InvalidArgument(&'static str),
     /// A call in the wrong state.
@@ -58,6 +66,7 @@ impl<TE: Error> Error for DriverError<TE> {
             DriverError::Transport(e) => e.kind(),
             DriverError::Device { .. } => ErrorKind::Device,
             DriverError::Protocol(_) => ErrorKind::Protocol,
+            DriverError::Reply { .. } => ErrorKind::Protocol,
             DriverError::InvalidArgument(_) => ErrorKind::InvalidArgument,
             DriverError::InvalidState(_) => ErrorKind::InvalidState,
             DriverError::ScratchTooSmall => ErrorKind::BufferTooSmall,
@@ -77,6 +86,7 @@ impl<TE: core::fmt::Display> core::fmt::Display for DriverError<TE> {
                 description
             ),
             DriverError::Protocol(s) => write!(f, "DLPC900 protocol: {s}"),
+            DriverError::Reply { command, error } => write!(f, "DLPC900 reply to {command:#06x}: {error}"),
             DriverError::InvalidArgument(s) => write!(f, "invalid argument: {s}"),
             DriverError::InvalidState(s) => write!(f, "invalid state: {s}"),
             DriverError::ScratchTooSmall => f.write_str("scratch buffer smaller than two mirror rows"),
@@ -284,6 +294,20 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
         let mut b = [0u8; 1];
         let n = self.read(cmd::MAIN_STATUS, &[], &mut b)?;
         if n == 0 { Err(DriverError::Protocol("empty status reply")) } else { Ok(b[0]) }
+    }
+
+    /// Versions (0x0205): application, API, software and sequence configuration.
+    pub fn version(&mut self) -> Res<Versions, T::Error> {
+        let mut b = [0u8; info::VERSION_REPLY_LEN];
+        let n = self.read(info::GET_VERSION, &[], &mut b)?;
+        Versions::parse(&b[..n]).map_err(|error| DriverError::Reply { command: info::GET_VERSION, error })
+    }
+
+    /// Firmware type and tag (0x0206).
+    pub fn firmware_type(&mut self) -> Res<FirmwareType, T::Error> {
+        let mut b = [0u8; info::FIRMWARE_TYPE_REPLY_LEN];
+        let n = self.read(info::FIRMWARE_TYPE, &[], &mut b)?;
+        FirmwareType::parse(&b[..n]).map_err(|error| DriverError::Reply { command: info::FIRMWARE_TYPE, error })
     }
 
     /// Trigger in 1 delay and polarity (0x1A35).

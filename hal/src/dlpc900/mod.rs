@@ -4,6 +4,7 @@ pub mod commands;
 pub mod driver;
 pub mod erle;
 pub mod header;
+pub mod info;
 pub mod packet;
 pub mod planes;
 pub mod plm;

@@ -19,6 +19,7 @@ use super::Transport;
 use crate::dlpc900::commands::{self as cmd, DisplayMode, LutEntry, code};
 use crate::dlpc900::erle;
 use crate::dlpc900::header::{COMPRESSION_ERLE, HEADER_LEN, ImageHeader};
+use crate::dlpc900::info::{DmdType, FIRMWARE_TYPE, FirmwareType, GET_VERSION, TAG_LEN, Version, Versions};
 use crate::dlpc900::packet::{self, FLAG_ERROR, FLAG_READ, FLAG_REPLY, Message, Reassembler, Report};
 use crate::dlpc900::planes::PLANES;
 use crate::dlpc900::plm::{ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
@@ -113,7 +114,32 @@ pub struct Emulator {
     disconnect_at: Option<u64>,
     read_faults: VecDeque<ReadFault>,
     fail_commands: Vec<(u16, u8)>,
+    reply_overrides: Vec<(u16, Vec<u8>)>,
     commands_seen: Vec<u16>,
+}
+
+/// What the emulator answers to 0x0205: fake values, not a real firmware's (app 0.0.1, the rest
+/// 0.0.0). Serialised with the documented layout (four u32, patch/minor/major).
+pub const FAKE_VERSIONS: Versions = Versions {
+    app: Version { major: 0, minor: 0, patch: 1 },
+    api: Version { major: 0, minor: 0, patch: 0 },
+    software_config: Version { major: 0, minor: 0, patch: 0 },
+    sequence_config: Version { major: 0, minor: 0, patch: 0 },
+};
+
+/// What the emulator answers to 0x0206: type 3 (DLP670S, the PLM's firmware per the notes) and
+/// the tag "rph-emulator" padded with NULs to 32 bytes. Fake, not a real firmware's tag.
+pub const FAKE_FIRMWARE_TYPE: FirmwareType = FirmwareType { dmd: DmdType::Dlp670s, tag: fake_tag() };
+
+const fn fake_tag() -> [u8; TAG_LEN] {
+    let name = b"rph-emulator";
+    let mut t = [0u8; TAG_LEN];
+    let mut i = 0;
+    while i < name.len() {
+        t[i] = name[i];
+        i += 1;
+    }
+    t
 }
 
 type Refusal = (u8, &'static str);
@@ -132,6 +158,7 @@ impl Emulator {
             disconnect_at: None,
             read_faults: VecDeque::new(),
             fail_commands: Vec::new(),
+            reply_overrides: Vec::new(),
             commands_seen: Vec::new(),
         }
     }
@@ -154,6 +181,11 @@ impl Emulator {
     /// Refuse the next `command` with error `code`.
     pub fn fail_command(&mut self, command: u16, code: u8) {
         self.fail_commands.push((command, code));
+    }
+
+    /// Answer the next read of `command` with `bytes` (e.g. a short or garbage reply).
+    pub fn override_next_reply(&mut self, command: u16, bytes: &[u8]) {
+        self.reply_overrides.push((command, bytes.to_vec()));
     }
 
     /// Plug back in: the device powers up again, with nothing loaded.
@@ -285,6 +317,9 @@ impl Emulator {
     }
 
     fn read(&mut self, command: u16, _data: &[u8]) -> Result<Vec<u8>, Refusal> {
+        if let Some(i) = self.reply_overrides.iter().position(|(c, _)| *c == command) {
+            return Ok(self.reply_overrides.remove(i).1);
+        }
         Ok(match command {
             cmd::READ_ERROR_CODE => {
                 let c = self.state.error_code;
@@ -301,12 +336,8 @@ impl Emulator {
             cmd::SYSTEM_STATUS => std::vec![0x01],
             cmd::MAIN_STATUS => std::vec![(self.state.running as u8) << 2 | 0x01],
             cmd::DISPLAY_MODE => std::vec![self.state.mode as u8],
-            0x0206 => {
-                let mut v = std::vec![3u8];
-                v.extend_from_slice(&[0u8; 32]);
-                v[1..15].copy_from_slice(b"rph-emulator\0\0");
-                v
-            }
+            GET_VERSION => FAKE_VERSIONS.to_bytes().to_vec(),
+            FIRMWARE_TYPE => FAKE_FIRMWARE_TYPE.to_bytes().to_vec(),
             _ => return Err((code::INVALID_COMMAND, "invalid command number")),
         })
     }
