@@ -77,12 +77,15 @@ pub fn context() -> Result<rusb::Context, UsbError> {
 }
 
 /// A DLPC900 seen on the bus.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DeviceInfo {
     /// Bus number.
     pub bus: u8,
     /// Address on the bus.
     pub address: u8,
+    /// The USB serial-number string descriptor (ASCII), or why it could not be read (no
+    /// descriptor index, no permission to open the device, ...).
+    pub serial: Result<std::string::String, UsbError>,
 }
 
 /// Every DLPC900 (VID 0x0451, PID 0xC900) on the bus. No USB subsystem is an error of kind
@@ -100,10 +103,18 @@ fn list_in(ctx: &rusb::Context) -> Result<Vec<DeviceInfo>, UsbError> {
             && desc.vendor_id() == VID
             && desc.product_id() == PID
         {
-            out.push(DeviceInfo { bus: d.bus_number(), address: d.address() });
+            out.push(DeviceInfo { bus: d.bus_number(), address: d.address(), serial: serial_of(&d, &desc) });
         }
     }
     Ok(out)
+}
+
+fn serial_of(d: &rusb::Device<rusb::Context>, desc: &rusb::DeviceDescriptor) -> Result<std::string::String, UsbError> {
+    if desc.serial_number_string_index().is_none() {
+        return Err(UsbError { kind: ErrorKind::Unsupported, what: "no serial-number descriptor", source: None });
+    }
+    let h = d.open().map_err(err("opening the DLPC900 to read its serial number"))?;
+    h.read_serial_number_string_ascii(desc).map_err(err("reading the serial number"))
 }
 
 struct Open {
@@ -117,18 +128,24 @@ struct Open {
 pub struct UsbTransport {
     ctx: rusb::Context,
     open: Option<Open>,
+    at: Option<(u8, u8)>,
 }
 
 impl UsbTransport {
     /// A transport on a new explicit context. Fails with `Disconnected` without USB.
     pub fn new() -> Result<Self, UsbError> {
-        Ok(Self { ctx: context()?, open: None })
+        Ok(Self { ctx: context()?, open: None, at: None })
+    }
+
+    /// A transport to the DLPC900 at `bus` / `address` only (as [`list`] reports them).
+    pub fn at(bus: u8, address: u8) -> Result<Self, UsbError> {
+        Ok(Self { ctx: context()?, open: None, at: Some((bus, address)) })
     }
 
     /// Open now (it also happens on the first report).
     pub fn connect(&mut self) -> Result<(), UsbError> {
         if self.open.is_none() {
-            self.open = Some(open_first(&self.ctx)?);
+            self.open = Some(open_first(&self.ctx, self.at)?);
         }
         Ok(())
     }
@@ -153,9 +170,12 @@ impl UsbTransport {
     }
 }
 
-fn open_first(ctx: &rusb::Context) -> Result<Open, UsbError> {
+fn open_first(ctx: &rusb::Context, at: Option<(u8, u8)>) -> Result<Open, UsbError> {
     let devices = ctx.devices().map_err(err("listing USB devices"))?;
     for d in devices.iter() {
+        if at.is_some_and(|a| a != (d.bus_number(), d.address())) {
+            continue;
+        }
         let Ok(desc) = d.device_descriptor() else { continue };
         if desc.vendor_id() != VID || desc.product_id() != PID {
             continue;
@@ -281,7 +301,7 @@ mod tests {
     }
 
     /// Real hardware, opt-in only: `DLPC900_HW=1 cargo test -p rph-hal --features usb -- --ignored`.
-    /// Reads the error code and main status. Never run by us: no hardware was available.
+    /// Reads the error code, main status, version and firmware type. Never run by us: no hardware was available.
     #[test]
     #[ignore = "needs a DLPC900 on USB and DLPC900_HW=1"]
     fn hardware_smoke() {
@@ -295,5 +315,7 @@ mod tests {
         let mut d = Dlpc900::new(t, std::vec![0u32; 2 * cfg.mirror_width() as usize], cfg, Options::default()).unwrap();
         std::println!("error code {}", d.error_code().unwrap());
         std::println!("main status {:#04x}", d.main_status().unwrap());
+        std::println!("versions {:?}", d.version().unwrap());
+        std::println!("firmware type {:?}", d.firmware_type().unwrap());
     }
 }
