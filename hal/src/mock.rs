@@ -50,12 +50,12 @@ impl Slm for MockSlm {
     fn geometry(&self) -> Geometry {
         self.geometry
     }
-    fn phase_levels(&self, _wavelength_nm: u32) -> PhaseLevels {
-        let mut radians = [0.0; 16];
-        for (i, r) in radians.iter_mut().enumerate() {
-            *r = i as f32 * core::f32::consts::TAU / 16.0;
+    /// 16 uniform levels at every wavelength but 0.
+    fn phase_levels(&self, wavelength_nm: u32) -> Result<PhaseLevels, ErrorKind> {
+        if wavelength_nm == 0 {
+            return Err(ErrorKind::InvalidArgument);
         }
-        PhaseLevels { count: 16, radians }
+        PhaseLevels::uniform(4).map_err(|_| ErrorKind::InvalidArgument)
     }
     fn load<S: PhaseSequence>(&mut self, seq: &S) -> Result<(), ErrorKind> {
         self.injected()?;

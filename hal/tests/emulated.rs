@@ -5,7 +5,7 @@
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::commands::{self as cmd};
 use rph_hal::dlpc900::driver::{DriverError, Options};
-use rph_hal::dlpc900::plm::PlmConfig;
+use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::laser::Permille;
 use rph_hal::laser::mock::MockLasers;
 use rph_hal::laser::sequencer::{show, stop_show};
@@ -109,6 +109,102 @@ fn end_to_end_full_size_1280x800() {
     d.load(&seq).unwrap();
     d.start().unwrap();
     assert_frames_match(&mut d, &seq);
+}
+
+fn dual(cfg: PlmConfig) -> PlmConfig {
+    PlmConfig { controllers: Controllers::Dual, ..cfg }
+}
+
+/// A dual-controller board: every image goes as a left half to the primary (0x1A2A/0x1A2B) and a right
+/// half to the secondary (0x1A2C/0x1A2D); the emulator stitches them and shows the same frames.
+#[test]
+fn dual_controller_sends_both_halves_and_frames_match() {
+    for cfg in [dual(small()), dual(PlmConfig { width: 7, height: 3, flip_horizontal: false, ..PlmConfig::P67 })] {
+        let mut d = driver(cfg);
+        let seq = Frames { w: cfg.width, h: cfg.height, per_colour: 9, salt: 11 };
+        d.load(&seq).unwrap();
+        d.start().unwrap();
+        assert_frames_match(&mut d, &seq);
+        let seen = d.transport().commands_seen().to_vec();
+        let loads: Vec<u16> =
+            seen.iter().copied().filter(|&c| c == cmd::INIT_BMP_LOAD || c == cmd::INIT_BMP_LOAD_SECONDARY).collect();
+        // 27 frames = two images, each primary then secondary.
+        assert_eq!(loads, [cmd::INIT_BMP_LOAD, cmd::INIT_BMP_LOAD_SECONDARY].repeat(2));
+        assert!(seen.contains(&cmd::BMP_LOAD) && seen.contains(&cmd::BMP_LOAD_SECONDARY));
+    }
+}
+
+#[test]
+fn dual_controller_full_size_1280x800_24_frames_x_3_colours() {
+    let cfg = dual(PlmConfig::P67);
+    let mut d = driver(cfg);
+    let seq = Frames { w: 1280, h: 800, per_colour: 24, salt: 12 };
+    d.load(&seq).unwrap();
+    d.start().unwrap();
+    assert_frames_match(&mut d, &seq);
+}
+
+/// A driver configured for the wrong board gets a device error naming the upload, not wrong frames.
+#[test]
+fn controller_count_mismatch_is_a_device_error() {
+    let seq = Frames { w: 40, h: 12, per_colour: 1, salt: 13 };
+    // Single driver, dual board: the whole-width header does not fit one controller.
+    let cfg = small();
+    let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
+    let mut d = Dlpc900::new(Emulator::new(dual(cfg)), scratch, cfg, Options::default()).unwrap();
+    let e = d.load(&seq).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Device);
+    assert!(d.start().is_err());
+    // Dual driver, single board: the half-width primary image is refused by its size.
+    let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
+    let mut d = Dlpc900::new(Emulator::new(cfg), scratch, dual(cfg), Options::default()).unwrap();
+    match d.load(&seq).unwrap_err() {
+        DriverError::Device { command, code, description } => {
+            assert_eq!((command, code), (cmd::BMP_LOAD, cmd::code::INVALID_PARAMETER));
+            assert!(description.as_str().contains("size"), "{description:?}");
+        }
+        e => panic!("expected a device error, got {e:?}"),
+    }
+    // And a single board refuses the secondary's commands outright.
+    let mut emu = Emulator::new(cfg);
+    let mut report = [0u8; 64];
+    report[..10].copy_from_slice(&[0x40, 1, 8, 0, 0x2C, 0x1A, 0, 0, 100, 0]);
+    emu.write_report(&report, core::time::Duration::from_millis(1)).unwrap();
+    assert_eq!(emu.error_code(), cmd::code::INVALID_COMMAND);
+}
+
+/// Unplugged while the secondary half is uploading: a clear error, lasers off, and a retry after
+/// reconnecting shows the right frames.
+#[test]
+fn dual_controller_unplugged_in_the_secondary_half_then_retry() {
+    let cfg = dual(small());
+    let seq = Frames { w: 40, h: 12, per_colour: 8, salt: 14 };
+    let mut probe = driver(cfg);
+    probe.load(&seq).unwrap();
+    let mut d = driver(cfg);
+    let mut lasers = MockLasers::new();
+    // Count the writes up to the first secondary load on a clean run, then unplug a few after it.
+    let seen = probe.transport().commands_seen().to_vec();
+    assert!(seen.contains(&cmd::INIT_BMP_LOAD_SECONDARY));
+    let mut unplugged_in_secondary = false;
+    for after in (20..400).step_by(7) {
+        d.transport().reconnect();
+        d.transport().disconnect_after_writes(after);
+        let e = show(&mut d, &mut lasers, &seq, [Permille(400); 3]).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Disconnected);
+        assert!(lasers.all_dark());
+        let seen = d.transport().commands_seen();
+        if matches!(seen.last(), Some(&(cmd::INIT_BMP_LOAD_SECONDARY | cmd::BMP_LOAD_SECONDARY))) {
+            unplugged_in_secondary = true;
+            break;
+        }
+    }
+    assert!(unplugged_in_secondary, "no unplug point fell inside a secondary upload");
+    d.transport().reconnect();
+    show(&mut d, &mut lasers, &seq, [Permille(400); 3]).unwrap();
+    assert_frames_match(&mut d, &seq);
+    stop_show(&mut d, &mut lasers).unwrap();
+    assert!(lasers.all_dark());
 }
 
 fn retry_succeeds(d: &mut Dlpc900<Emulator, Vec<u32>>, seq: &Frames) {

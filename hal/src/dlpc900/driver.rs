@@ -392,13 +392,33 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
         Ok(n)
     }
 
+    /// Upload image `k` (frames `24 k ..`) to every controller: the whole image, or the left half to
+    /// the primary and the right half to the secondary.
     fn upload_image<S: PhaseSequence + ?Sized>(&mut self, seq: &S, k: usize, n: usize) -> Res<(), T::Error> {
+        for controller in 0..self.config.controllers.count() {
+            self.upload_part(seq, k, n, controller)?;
+        }
+        Ok(())
+    }
+
+    fn upload_part<S: PhaseSequence + ?Sized>(
+        &mut self,
+        seq: &S,
+        k: usize,
+        n: usize,
+        controller: u16,
+    ) -> Res<(), T::Error> {
+        let (init, data) = if controller == 0 {
+            (cmd::INIT_BMP_LOAD, cmd::BMP_LOAD)
+        } else {
+            (cmd::INIT_BMP_LOAD_SECONDARY, cmd::BMP_LOAD_SECONDARY)
+        };
         let first = k * PLANES;
-        let img = PlmImage { config: self.config, seq, first, count: (n - first).min(PLANES) };
+        let img = PlmImage::for_controller(self.config, seq, first, (n - first).min(PLANES), controller);
         let scratch = self.scratch.as_mut();
         let len = erle::encoded_len(&img, scratch).map_err(|_| DriverError::ScratchTooSmall)?;
         let total = len.checked_add(HEADER_LEN as u32).ok_or(DriverError::InvalidArgument("image too large"))?;
-        self.write_inner(cmd::INIT_BMP_LOAD, &cmd::init_bmp_load(k as u16, total))?;
+        self.write_inner(init, &cmd::init_bmp_load(k as u16, total))?;
 
         // Stream header + data in chunks of 504, each a 0x1A2B without reply.
         let timeout = self.options.timeout;
@@ -408,7 +428,7 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
         let mut flush = |chunk: &mut [u8; 2 + cmd::MAX_IMAGE_CHUNK], fill: usize| -> Res<(), T::Error> {
             chunk[..2].copy_from_slice(&(fill as u16).to_le_bytes());
             *seqno = seqno.wrapping_add(1);
-            packet::encode(0, *seqno, cmd::BMP_LOAD, &chunk[..2 + fill], |r| transport.write_report(r, timeout))
+            packet::encode(0, *seqno, data, &chunk[..2 + fill], |r| transport.write_report(r, timeout))
                 .map(|_| ())
                 .map_err(|e| match e {
                     Ok(_) => DriverError::InvalidArgument("image chunk longer than the command buffer"),
@@ -429,7 +449,7 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
             }
             Ok(())
         };
-        let header = ImageHeader::erle(img.config.mirror_width(), img.config.mirror_height(), len).to_bytes();
+        let header = ImageHeader::erle(img.columns, img.config.mirror_height(), len).to_bytes();
         put(&header)?;
         erle::encode(&img, scratch.as_mut(), &mut put).map_err(|e| match e {
             EncodeError::ScratchTooSmall => DriverError::ScratchTooSmall,
@@ -446,7 +466,7 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
             return Err(DriverError::Protocol("no error code after an image upload"));
         }
         if b[0] != 0 {
-            return Err(self.device_error_with_code(cmd::BMP_LOAD, b[0]));
+            return Err(self.device_error_with_code(data, b[0]));
         }
         Ok(())
     }
@@ -487,7 +507,7 @@ impl<T: Transport, B: AsMut<[u32]>> Slm for Dlpc900<T, B> {
         self.config.geometry()
     }
 
-    fn phase_levels(&self, wavelength_nm: u32) -> PhaseLevels {
+    fn phase_levels(&self, wavelength_nm: u32) -> Result<PhaseLevels, ErrorKind> {
         self.config.phase_levels(wavelength_nm)
     }
 

@@ -5,7 +5,8 @@
 
 use super::erle::Image24;
 use super::planes::PLANES;
-use crate::slm::{Geometry, MAX_LEVELS, PhaseLevels, PhaseSequence};
+use crate::error::ErrorKind;
+use crate::slm::{Geometry, PhaseLevels, PhaseSequence};
 
 /// State (phase level, ascending phase) → electrode code (TI p67 `memory_lut`).
 pub const MEMORY_LUT: [u8; 16] = [3, 2, 1, 7, 0, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12];
@@ -25,12 +26,32 @@ pub const STATE_OF_CODE: [u8; 16] = {
 /// (TI p67 `electrode_layout [[1, 3], [0, 2]]`).
 pub const ELECTRODE_LAYOUT: [[u8; 2]; 2] = [[1, 3], [0, 2]];
 
-/// Mirror displacement of each state as a fraction of the largest (TI p67 `displacement_ratios`).
-/// Devices differ: calibrate before trusting these.
-pub const DISPLACEMENT_RATIOS: [f32; 16] = [
-    0.0, 0.0126, 0.0259, 0.0495, 0.071, 0.0878, 0.1382, 0.2153, 0.3274, 0.361, 0.4204, 0.5046, 0.5916, 0.673, 0.8254,
-    1.0,
-];
+/// Mirror displacement of each state as a fraction of the largest (TI p67 `displacement_ratios`): the
+/// core's table, so the engine and the device agree. Devices differ: calibrate before trusting these.
+pub use rph_core::quantise::TI_PLM_FRACTIONS as DISPLACEMENT_RATIOS;
+
+/// How many DLPC900s drive the DMD behind the PLM. A dual-controller board splits every image into a left
+/// half (primary controller, 0x1A2A/0x1A2B) and a right half (secondary, 0x1A2C/0x1A2D), each with its own
+/// header (width = half the mirror width) and compressed on its own (hal-notes 1.7; TI's guide, 0x1A2B).
+/// Which one a PLM board is has not been checked on hardware: single is the default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Controllers {
+    /// One controller takes the whole image.
+    #[default]
+    Single,
+    /// Two controllers, left and right halves.
+    Dual,
+}
+
+impl Controllers {
+    /// Number of controllers (1 or 2).
+    pub fn count(self) -> u16 {
+        match self {
+            Controllers::Single => 1,
+            Controllers::Dual => 2,
+        }
+    }
+}
 
 /// PLM geometry and encoding options.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +67,8 @@ pub struct PlmConfig {
     /// Wavelength at which the top level is 15/16 of a wave. UNVERIFIED: TI does not publish it;
     /// 636.4 nm is the only public hint (Stanford's scaling).
     pub design_wavelength_nm: f32,
+    /// One controller or two (left and right halves).
+    pub controllers: Controllers,
 }
 
 impl Default for PlmConfig {
@@ -56,8 +79,14 @@ impl Default for PlmConfig {
 
 impl PlmConfig {
     /// TI 0.67" PLM as in TI's database: 1280 × 800 at 10.8 µm.
-    pub const P67: PlmConfig =
-        PlmConfig { width: 1280, height: 800, pitch_nm: 10_800, flip_horizontal: true, design_wavelength_nm: 636.4 };
+    pub const P67: PlmConfig = PlmConfig {
+        width: 1280,
+        height: 800,
+        pitch_nm: 10_800,
+        flip_horizontal: true,
+        design_wavelength_nm: 636.4,
+        controllers: Controllers::Single,
+    };
     /// The 1358-wide array reported by two PLM labs.
     pub const P67_1358: PlmConfig = PlmConfig { width: 1358, ..Self::P67 };
 
@@ -74,14 +103,20 @@ impl PlmConfig {
         Geometry { width: self.width, height: self.height, pitch_nm: self.pitch_nm }
     }
 
-    /// Phase of each state at `wavelength_nm` (phase = 4π d / λ, so it scales with 1/λ).
-    pub fn phase_levels(&self, wavelength_nm: u32) -> PhaseLevels {
-        let scale = if wavelength_nm == 0 { 0.0 } else { self.design_wavelength_nm / wavelength_nm as f32 };
-        let mut radians = [0.0f32; MAX_LEVELS];
-        for (r, d) in radians.iter_mut().zip(DISPLACEMENT_RATIOS) {
-            *r = d * (15.0 / 16.0) * core::f32::consts::TAU * scale;
+    /// Memory columns each controller takes (the whole row, or half of it on a dual board).
+    pub fn controller_width(&self) -> u16 {
+        self.mirror_width() / self.controllers.count()
+    }
+
+    /// Phase of each state at `wavelength_nm`: [`PhaseLevels::ti_plm`] (phase = 4π d / λ, so it scales
+    /// with 1/λ) with this configuration's design wavelength. `InvalidArgument` for 0 nm or a design
+    /// wavelength that is not a positive number.
+    pub fn phase_levels(&self, wavelength_nm: u32) -> Result<PhaseLevels, ErrorKind> {
+        if wavelength_nm == 0 {
+            return Err(ErrorKind::InvalidArgument);
         }
-        PhaseLevels { count: 16, radians }
+        PhaseLevels::ti_plm(wavelength_nm as f64 * 1e-9, self.design_wavelength_nm as f64 * 1e-9)
+            .map_err(|_| ErrorKind::InvalidArgument)
     }
 
     /// Memory column of cell `cell` (0 or 1) of phase column `x`, after the flip.
@@ -118,8 +153,8 @@ impl PlmConfig {
     }
 }
 
-/// Up to 24 consecutive frames of a sequence as one 24-bit mirror image: frame
-/// `first + b` is plane b.
+/// Up to 24 consecutive frames of a sequence as one 24-bit mirror image (frame `first + b` is plane b), or
+/// the part of it one controller takes: mirror columns `column0 .. column0 + columns`.
 pub struct PlmImage<'a, S: ?Sized> {
     /// Geometry and flip.
     pub config: PlmConfig,
@@ -129,11 +164,29 @@ pub struct PlmImage<'a, S: ?Sized> {
     pub first: usize,
     /// Frames in this image (at most 24).
     pub count: usize,
+    /// First mirror column of this part (0 for the whole image or the left half).
+    pub column0: u16,
+    /// Mirror columns in this part (`mirror_width` for the whole image).
+    pub columns: u16,
+}
+
+impl<'a, S: ?Sized> PlmImage<'a, S> {
+    /// The whole image.
+    pub fn whole(config: PlmConfig, seq: &'a S, first: usize, count: usize) -> Self {
+        PlmImage { config, seq, first, count, column0: 0, columns: config.mirror_width() }
+    }
+
+    /// The part controller `controller` takes (0 primary = left, 1 secondary = right) under
+    /// `config.controllers`; the whole image on a single-controller board.
+    pub fn for_controller(config: PlmConfig, seq: &'a S, first: usize, count: usize, controller: u16) -> Self {
+        let columns = config.controller_width();
+        PlmImage { config, seq, first, count, column0: controller.saturating_mul(columns), columns }
+    }
 }
 
 impl<S: PhaseSequence + ?Sized> Image24 for PlmImage<'_, S> {
     fn width(&self) -> u16 {
-        self.config.mirror_width()
+        self.columns
     }
     fn height(&self) -> u16 {
         self.config.mirror_height()
@@ -142,18 +195,22 @@ impl<S: PhaseSequence + ?Sized> Image24 for PlmImage<'_, S> {
         out.fill(0);
         let y = my / 2;
         let sub = (my & 1) as usize;
+        let (c0, c1) = (self.column0 as usize, self.column0 as usize + self.columns as usize);
         for x in 0..self.config.width {
+            let (lc, rc) = (self.config.column(x, 0), self.config.column(x, 1));
+            if !(c0..c1).contains(&lc) && !(c0..c1).contains(&rc) {
+                continue;
+            }
             let (mut left, mut right) = (0u32, 0u32);
             for b in 0..self.count.min(PLANES) {
                 let (l, r) = PlmConfig::cells(self.seq.level(self.first + b, x, y), sub);
                 left |= (l as u32) << b;
                 right |= (r as u32) << b;
             }
-            if let Some(o) = out.get_mut(self.config.column(x, 0)) {
-                *o = left;
-            }
-            if let Some(o) = out.get_mut(self.config.column(x, 1)) {
-                *o = right;
+            for (c, w) in [(lc, left), (rc, right)] {
+                if let Some(o) = c.checked_sub(c0).filter(|_| c < c1).and_then(|i| out.get_mut(i)) {
+                    *o = w;
+                }
             }
         }
     }
@@ -202,7 +259,7 @@ mod tests {
         for flip in [false, true] {
             let cfg = PlmConfig { width: 6, height: 3, flip_horizontal: flip, ..PlmConfig::P67 };
             let seq = Seq;
-            let img = PlmImage { config: cfg, seq: &seq, first: 0, count: 24 };
+            let img = PlmImage::whole(cfg, &seq, 0, 24);
             let mw = cfg.mirror_width() as usize;
             let mut px = std::vec![0u32; mw * cfg.mirror_height() as usize];
             for my in 0..cfg.mirror_height() {
@@ -227,11 +284,39 @@ mod tests {
     }
 
     #[test]
+    fn controller_halves_side_by_side_are_the_whole_image() {
+        for (width, flip) in [(6u16, false), (6, true), (7, true), (1, false)] {
+            let cfg =
+                PlmConfig { width, height: 2, flip_horizontal: flip, controllers: Controllers::Dual, ..PlmConfig::P67 };
+            let seq = Seq;
+            let whole = PlmImage::whole(cfg, &seq, 0, 24);
+            let (left, right) =
+                (PlmImage::for_controller(cfg, &seq, 0, 24, 0), PlmImage::for_controller(cfg, &seq, 0, 24, 1));
+            let (mw, half) = (cfg.mirror_width() as usize, cfg.controller_width() as usize);
+            assert_eq!((half * 2, left.width() as usize, right.width() as usize), (mw, half, half));
+            for my in 0..cfg.mirror_height() {
+                let mut full = std::vec![0u32; mw];
+                let mut parts = std::vec![0u32; mw];
+                whole.row(my, &mut full);
+                left.row(my, &mut parts[..half]);
+                right.row(my, &mut parts[half..]);
+                assert_eq!(parts, full, "width {width}, flip {flip}, row {my}");
+            }
+        }
+        // A single-controller board: controller 0 takes everything.
+        let single = PlmImage::for_controller(PlmConfig::P67, &Seq, 0, 24, 0);
+        assert_eq!((single.column0, single.columns), (0, 2560));
+    }
+
+    #[test]
     fn phase_levels_scale_with_wavelength() {
         let cfg = PlmConfig::P67;
-        let at_design = cfg.phase_levels(636);
-        assert!((at_design.radians[15] - 15.0 / 16.0 * core::f32::consts::TAU).abs() < 0.01);
-        assert!(cfg.phase_levels(450).radians[15] > core::f32::consts::TAU);
+        // 636 nm against the 636.4 nm design: the top level is 15/16 of a wave, scaled by 636.4 / 636.
+        let top = |nm| cfg.phase_levels(nm).unwrap().level(15).unwrap();
+        let expected = 15.0 / 16.0 * core::f64::consts::TAU * 636.4 / 636.0;
+        assert!((top(636) as f64 - expected).abs() < 1e-5);
+        assert!(top(450) > core::f32::consts::TAU);
+        assert_eq!(cfg.phase_levels(0), Err(ErrorKind::InvalidArgument));
         assert_eq!(PlmConfig::P67_1358.mirror_width(), 2716);
     }
 }

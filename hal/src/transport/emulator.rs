@@ -22,7 +22,7 @@ use crate::dlpc900::header::{COMPRESSION_ERLE, HEADER_LEN, ImageHeader};
 use crate::dlpc900::info::{DmdType, FIRMWARE_TYPE, FirmwareType, GET_VERSION, TAG_LEN, Version, Versions};
 use crate::dlpc900::packet::{self, FLAG_ERROR, FLAG_READ, FLAG_REPLY, Message, Reassembler, Report};
 use crate::dlpc900::planes::PLANES;
-use crate::dlpc900::plm::{ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
+use crate::dlpc900::plm::{Controllers, ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
 use crate::error::{Error, ErrorKind};
 use crate::slm::{Colour, FrameTiming};
 use core::time::Duration;
@@ -70,6 +70,7 @@ pub struct ShownFrame {
 }
 
 struct Upload {
+    controller: u16,
     index: u16,
     total: u32,
     data: Vec<u8>,
@@ -82,6 +83,9 @@ struct State {
     lut: Vec<Option<LutEntry>>,
     lut_len: u16,
     images: Vec<Option<Vec<u32>>>,
+    /// On a dual-controller board, the halves received so far per image index (left, right); an image
+    /// is loaded once both are.
+    halves: Vec<[Option<Vec<u32>>; 2]>,
     upload: Option<Upload>,
     error_code: u8,
     error_text: &'static str,
@@ -95,6 +99,7 @@ impl State {
             lut: std::vec![None; cmd::MAX_LUT_ENTRIES as usize],
             lut_len: 0,
             images: (0..=cmd::MAX_IMAGE_INDEX).map(|_| None).collect(),
+            halves: (0..=cmd::MAX_IMAGE_INDEX).map(|_| [None, None]).collect(),
             upload: None,
             error_code: 0,
             error_text: "no error",
@@ -410,7 +415,8 @@ impl Emulator {
                 }
                 self.state.lut_len = n;
             }
-            cmd::INIT_BMP_LOAD => {
+            cmd::INIT_BMP_LOAD | cmd::INIT_BMP_LOAD_SECONDARY => {
+                let controller = self.controller_of(command)?;
                 Self::len(data, 6)?;
                 self.stopped()?;
                 if self.state.mode != DisplayMode::OnTheFly {
@@ -421,16 +427,18 @@ impl Emulator {
                     return Err((17, "pattern image memory address is out of range"));
                 }
                 let total = u32::from_le_bytes([data[2], data[3], data[4], data[5]]);
-                let (mw, mh) = (self.config.mirror_width() as u64, self.config.mirror_height() as u64);
+                let (mw, mh) = (self.config.controller_width() as u64, self.config.mirror_height() as u64);
                 // Worst case ERLE: 4 bytes per pixel plus codes; anything larger cannot be an image.
                 let limit = HEADER_LEN as u64 + 3 + mh * (mw * 3 + 3 * mw.div_ceil(erle::MAX_COUNT as u64) + 3);
                 if (total as usize) < HEADER_LEN + 3 || total as u64 > limit {
                     return Err((code::OUT_OF_RESOURCE, "image size out of range"));
                 }
                 self.state.images[index as usize] = None;
-                self.state.upload = Some(Upload { index, total, data: Vec::with_capacity(total as usize) });
+                self.state.halves[index as usize][controller as usize] = None;
+                self.state.upload = Some(Upload { controller, index, total, data: Vec::with_capacity(total as usize) });
             }
-            cmd::BMP_LOAD => {
+            cmd::BMP_LOAD | cmd::BMP_LOAD_SECONDARY => {
+                let controller = self.controller_of(command)?;
                 if data.len() < 2 {
                     return Err((code::INVALID_PARAMETER, "image chunk without a count"));
                 }
@@ -439,8 +447,12 @@ impl Emulator {
                     return Err((code::INVALID_PARAMETER, "image chunk count does not match its length"));
                 }
                 let Some(up) = self.state.upload.as_mut() else {
-                    return Err((code::NOT_ALLOWED, "image data without 0x1A2A"));
+                    return Err((code::NOT_ALLOWED, "image data without an image load initialisation"));
                 };
+                if up.controller != controller {
+                    self.state.upload = None;
+                    return Err((code::NOT_ALLOWED, "image data for the other controller"));
+                }
                 if up.data.len() + n > up.total as usize {
                     self.state.upload = None;
                     return Err((code::INVALID_PARAMETER, "more image data than announced"));
@@ -448,8 +460,8 @@ impl Emulator {
                 up.data.extend_from_slice(&data[2..]);
                 if up.data.len() == up.total as usize {
                     let up = self.state.upload.take().ok_or((255, "internal error"))?;
-                    let img = self.decode_upload(&up.data)?;
-                    self.state.images[up.index as usize] = Some(img);
+                    let part = self.decode_upload(&up.data)?;
+                    self.store_part(up.index as usize, up.controller as usize, part);
                 }
             }
             cmd::TRIGGER_IN_1 => Self::len(data, 3)?,
@@ -459,9 +471,6 @@ impl Emulator {
             | cmd::RED_LED_DELAY
             | cmd::GREEN_LED_DELAY
             | cmd::BLUE_LED_DELAY => Self::delays_ok(data)?,
-            cmd::INIT_BMP_LOAD_SECONDARY | cmd::BMP_LOAD_SECONDARY => {
-                return Err((code::INVALID_COMMAND, "single-controller emulator"));
-            }
             _ => return Err((code::INVALID_COMMAND, "invalid command number")),
         }
         Ok(())
@@ -472,7 +481,7 @@ impl Emulator {
         if h.compression != COMPRESSION_ERLE {
             return Err((code::INVALID_COMPRESSION, "only enhanced RLE is emulated"));
         }
-        if h.width != self.config.mirror_width() || h.height != self.config.mirror_height() {
+        if h.width != self.config.controller_width() || h.height != self.config.mirror_height() {
             return Err((code::INVALID_PARAMETER, "image size does not match the DMD"));
         }
         if h.byte_count as usize + HEADER_LEN != bytes.len() {
@@ -485,6 +494,37 @@ impl Emulator {
             return Err((code::INVALID_COMPRESSION, "data after the end-of-image code"));
         }
         Ok(px)
+    }
+
+    /// Which controller a load command addresses: 0 primary, 1 secondary (refused on a single board).
+    fn controller_of(&self, command: u16) -> Result<u16, Refusal> {
+        match command {
+            cmd::INIT_BMP_LOAD_SECONDARY | cmd::BMP_LOAD_SECONDARY
+                if self.config.controllers == Controllers::Single =>
+            {
+                Err((code::INVALID_COMMAND, "no secondary controller on this board"))
+            }
+            cmd::INIT_BMP_LOAD_SECONDARY | cmd::BMP_LOAD_SECONDARY => Ok(1),
+            _ => Ok(0),
+        }
+    }
+
+    /// Keep a decoded part; on a dual board stitch the halves into one image once both are in.
+    fn store_part(&mut self, index: usize, controller: usize, part: Vec<u32>) {
+        if self.config.controllers == Controllers::Single {
+            self.state.images[index] = Some(part);
+            return;
+        }
+        self.state.halves[index][controller] = Some(part);
+        if let [Some(left), Some(right)] = &self.state.halves[index] {
+            let half = self.config.controller_width() as usize;
+            let mut img = Vec::with_capacity(2 * left.len());
+            for (l, r) in left.chunks(half).zip(right.chunks(half)) {
+                img.extend_from_slice(l);
+                img.extend_from_slice(r);
+            }
+            self.state.images[index] = Some(img);
+        }
     }
 
     fn check_lut_for_start(&self) -> Result<(), Refusal> {

@@ -18,7 +18,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use rph_core::optics::Colour as CoreColour;
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::Options;
-use rph_hal::dlpc900::plm::PlmConfig;
+use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::laser::Permille;
 use rph_hal::laser::sequencer::{show, stop_show};
 use rph_hal::mock::{MockLasers, MockSlm};
@@ -55,6 +55,20 @@ pub struct ShowArgs {
     /// Write every USB report sent and received to FILE (emulated and dlpc900 only).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// DLPC900s behind the DMD: single, or dual (each image split into a left half for the primary
+    /// controller and a right half for the secondary). Not yet checked on a PLM board: single is TI's
+    /// EVM layout as we read it (docs/HAL.md).
+    #[arg(long, value_enum, default_value_t = ControllersArg::Single)]
+    pub controllers: ControllersArg,
+}
+
+/// `--controllers`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllersArg {
+    /// One DLPC900 takes the whole image.
+    Single,
+    /// Two DLPC900s, left and right halves.
+    Dual,
 }
 
 /// A hologram set quantised to levels, colour-major.
@@ -92,12 +106,17 @@ fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<Quantised
     }
     let mut q = Quantised { width: g.width, timings: Vec::new(), levels: Vec::new() };
     for &c in set.colours() {
-        let levels = slm.phase_levels((o.wavelength(c) * 1e9).round() as u32);
+        let nm = (o.wavelength(c) * 1e9).round() as u32;
+        let levels =
+            slm.phase_levels(nm).map_err(|e| anyhow!("the SLM has no phase levels at {nm} nm ({c:?}): {e}"))?;
+        if levels.len() > 256 {
+            bail!("the SLM reports {} phase levels at {nm} nm; a sequence carries at most 256", levels.len());
+        }
         for plane in set.phases(c).unwrap_or(&[]) {
             let mut out = Vec::with_capacity(g.width as usize * g.height as usize);
             for y in 0..g.height as usize {
                 for x in 0..g.width as usize {
-                    out.push(levels.quantize(plane[(x, y)] as f32));
+                    out.push(levels.nearest(plane[(x, y)] as f32) as u8);
                 }
             }
             q.levels.push(out);
@@ -107,12 +126,16 @@ fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<Quantised
     Ok(q)
 }
 
-/// The PLM geometry comes from the set's optics.
-fn plm_config(set: &HoloSet) -> Result<PlmConfig> {
+/// The PLM geometry comes from the set's optics, the controller count from `--controllers`.
+fn plm_config(set: &HoloSet, args: &ShowArgs) -> Result<PlmConfig> {
     let o = set.optics();
     let width = u16::try_from(o.width()).context("SLM width")?;
     let height = u16::try_from(o.height()).context("SLM height")?;
-    Ok(PlmConfig { width, height, pitch_nm: (o.pitch() * 1e9).round() as u32, ..PlmConfig::P67 })
+    let controllers = match args.controllers {
+        ControllersArg::Single => Controllers::Single,
+        ControllersArg::Dual => Controllers::Dual,
+    };
+    Ok(PlmConfig { width, height, pitch_nm: (o.pitch() * 1e9).round() as u32, controllers, ..PlmConfig::P67 })
 }
 
 fn recorder<T: Transport>(t: T, args: &ShowArgs) -> Result<Recorder<T, Box<dyn Write>>> {
@@ -141,7 +164,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
-    let cfg = plm_config(&set)?;
+    let cfg = plm_config(&set, args)?;
     let power = [Permille(500); 3];
     match args.device {
         DeviceKind::Mock => {
@@ -216,12 +239,23 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("holo");
         holo_dir(&dir);
-        let mut args =
-            ShowArgs { holo_dir: dir, device: DeviceKind::Mock, exposure_us: 500, dark_us: 10, record: None };
+        let mut args = ShowArgs {
+            holo_dir: dir,
+            device: DeviceKind::Mock,
+            exposure_us: 500,
+            dark_us: 10,
+            record: None,
+            controllers: ControllersArg::Single,
+        };
         run(&args).unwrap();
         let capture = tmp.path().join("capture.txt");
         args.device = DeviceKind::Emulated;
         args.record = Some(capture.clone());
+        run(&args).unwrap();
+        // A dual-controller board: both halves uploaded, decoded back identical.
+        args.controllers = ControllersArg::Dual;
+        run(&args).unwrap();
+        args.controllers = ControllersArg::Single;
         run(&args).unwrap();
         let text = std::fs::read_to_string(&capture).unwrap();
         assert!(text.starts_with(rph_hal::transport::record::MAGIC));
