@@ -58,13 +58,17 @@ pub enum Command {
     /// waves dropped, and writes a complex128 .npy of the same shape. Negative distances propagate
     /// backwards. The output is written whole or not at all.
     Propagate(propagate_cmd::PropagateArgs),
-    /// Compute random-phase holograms of an MPI directory (float64 reference pipeline).
+    /// Compute random-phase holograms of an MPI directory (rph-core by default, or the float64 reference).
     ///
     /// For each colour and time-multiplexed frame: composite the MPI layers from the SLM side towards
-    /// the viewer with an exact angular-spectrum hop for every gap, each layer's amplitude carrying a
+    /// the viewer, propagating between layers, each layer's amplitude (optionally LAE-encoded) carrying a
     /// fixed random phase, occluding what lies behind it by its alpha; propagate back to the SLM; keep
-    /// the phase (amplitude discard) and optionally quantise it to the SLM's levels. Slow but exact: the
-    /// yardstick the fixed-point core engine is measured against. Writes a hologram directory.
+    /// the phase (amplitude discard) and optionally quantise it to the SLM's levels. `--engine core`
+    /// (default) runs rph-core: compact C-RSD kernels between layers in Q4.12 fixed point (or f32), the
+    /// f32 long hop, work skipped where the scene is empty. `--engine reference` runs the float64 pipeline
+    /// with an exact angular-spectrum hop for every gap: slow, the yardstick the core is measured against.
+    /// Writes a hologram directory (holo.json + .npy + .png) and report.json (seconds per RGB frame, stages,
+    /// work skipped, saturations).
     Holo(holo_cmd::HoloArgs),
     /// Simulate what a viewer sees of a hologram directory (float64).
     ///
