@@ -22,6 +22,8 @@ extern crate std;
 
 pub mod dlpc900;
 pub mod error;
+#[cfg(feature = "std")]
+pub mod frames;
 pub mod laser;
 #[cfg(feature = "std")]
 pub mod mock;

@@ -9,46 +9,28 @@ use rph_core::quantise::{PhaseLevels, quantise_phases};
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::Options;
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
+use rph_hal::frames::FrameList;
 use rph_hal::transport::emulator::Emulator;
 use rph_hal::{FrameTiming, PhaseSequence, Slm};
 use rph_host::engine::{EngineOptions, core_holograms};
 use rph_host::holo::Levels;
 use rph_host::scene::{SceneKind, SceneParams};
 
-/// Frames of level indices, colour-major (every frame of red, then green, then blue).
-struct Levelled {
-    width: usize,
-    timings: Vec<FrameTiming>,
-    levels: Vec<Vec<u8>>,
-}
-
-impl PhaseSequence for Levelled {
-    fn frame_count(&self) -> usize {
-        self.levels.len()
-    }
-    fn timing(&self, j: usize) -> FrameTiming {
-        self.timings[j]
-    }
-    fn level(&self, j: usize, x: u16, y: u16) -> u8 {
-        self.levels[j][y as usize * self.width + x as usize]
-    }
-}
-
 fn plm(optics: &Optics, controllers: Controllers) -> PlmConfig {
     PlmConfig { width: optics.width() as u16, height: optics.height() as u16, controllers, ..PlmConfig::P67 }
 }
 
 /// Upload `seq` to an emulated DLPC900 and check every decoded frame against it.
-fn round_trip(cfg: PlmConfig, seq: &Levelled) {
+fn round_trip(cfg: PlmConfig, seq: &FrameList) {
     let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
     let mut d = Dlpc900::new(Emulator::new(cfg), scratch, cfg, Options::default()).unwrap();
     d.load(seq).unwrap();
     d.start().unwrap();
     let shown = d.transport().frames().expect("a complete sequence");
-    assert_eq!(shown.len(), seq.levels.len());
-    for (j, (s, want)) in shown.iter().zip(&seq.levels).enumerate() {
-        assert_eq!(s.timing, seq.timings[j], "timing of frame {j}");
-        assert!(s.levels == *want, "frame {j}: decoded levels differ");
+    assert_eq!(shown.len(), seq.frame_count());
+    for (j, s) in shown.iter().enumerate() {
+        assert_eq!(s.timing, seq.timing(j), "timing of frame {j}");
+        assert!(seq.levels(j) == Some(&s.levels[..]), "frame {j}: decoded levels differ");
     }
     d.stop().unwrap();
 }
@@ -62,7 +44,7 @@ fn engine_holograms_through_driver_and_emulator() {
     let (set, _) = core_holograms(&mpi, &optics, &options, &ProgressBar::hidden()).unwrap();
     let cfg = plm(&optics, Controllers::Single);
 
-    let mut seq = Levelled { width: 64, timings: Vec::new(), levels: Vec::new() };
+    let mut seq = FrameList::new(64, 40);
     let emu_driver = {
         let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
         Dlpc900::new(Emulator::new(cfg), scratch, cfg, Options::default()).unwrap()
@@ -85,13 +67,12 @@ fn engine_holograms_through_driver_and_emulator() {
                     frame.push(k as u8);
                 }
             }
-            seq.levels.push(frame);
-            seq.timings.push(FrameTiming { colour: c, exposure_us: 1000, dark_us: 20 });
+            seq.push(FrameTiming { colour: c, exposure_us: 1000, dark_us: 20 }, frame).unwrap();
         }
     }
-    assert_eq!(seq.levels.len(), 72);
+    assert_eq!(seq.frame_count(), 72);
     // The holograms use the levels: not a constant frame.
-    assert!(seq.levels.iter().all(|f| f.iter().any(|&l| l != f[0])));
+    assert!((0..72).all(|j| seq.levels(j).unwrap().iter().any(|&l| l != seq.level(j, 0, 0))));
     round_trip(cfg, &seq);
     round_trip(plm(&optics, Controllers::Dual), &seq);
 }
@@ -103,7 +84,7 @@ fn full_size_core_phases_through_driver_and_emulator() {
     let optics = OpticsParams::default().validate().unwrap();
     assert_eq!((optics.width(), optics.height()), (1280, 800));
     let phases = RandomPhase::new(4);
-    let mut seq = Levelled { width: 1280, timings: Vec::new(), levels: Vec::new() };
+    let mut seq = FrameList::new(1280, 800);
     let mut index = vec![0u16; 1280 * 800];
     let mut radians = vec![0f32; 1280 * 800];
     let mut levels = vec![0u16; 1280 * 800];
@@ -115,8 +96,8 @@ fn full_size_core_phases_through_driver_and_emulator() {
                 *r = index_to_radians(i);
             }
             quantise_phases(&table, &radians, &mut levels).unwrap();
-            seq.levels.push(levels.iter().map(|&l| l as u8).collect());
-            seq.timings.push(FrameTiming { colour: c, exposure_us: 500 + t, dark_us: 0 });
+            let timing = FrameTiming { colour: c, exposure_us: 500 + t, dark_us: 0 };
+            seq.push(timing, levels.iter().map(|&l| l as u8).collect()).unwrap();
         }
     }
     round_trip(plm(&optics, Controllers::Single), &seq);

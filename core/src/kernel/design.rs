@@ -164,52 +164,9 @@ impl<const N: usize> Normal<N> {
     }
 
     /// Cholesky solve (the matrix is symmetric positive definite for a valid grid), with a tiny ridge.
-    fn solve(mut self) -> Option<[Complex64; N]> {
-        let n = self.n;
-        let mut scale = 0.0f64;
-        for i in 0..n {
-            scale = scale.max(self.m[i][i]);
-        }
-        if scale.is_nan() || scale <= 0.0 {
-            return None;
-        }
-        for i in 0..n {
-            self.m[i][i] += 1e-13 * scale;
-        }
-        let mut l = [[0.0f64; N]; N];
-        for i in 0..n {
-            for j in 0..=i {
-                let mut s = self.m[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                if i == j {
-                    if s.is_nan() || s <= 0.0 {
-                        return None;
-                    }
-                    l[i][i] = libm::sqrt(s);
-                } else {
-                    l[i][j] = s / l[j][j];
-                }
-            }
-        }
-        let mut y = [Complex64::new(0.0, 0.0); N];
-        for i in 0..n {
-            let mut s = self.rhs[i];
-            for k in 0..i {
-                s -= y[k] * l[i][k];
-            }
-            y[i] = s / l[i][i];
-        }
-        let mut x = [Complex64::new(0.0, 0.0); N];
-        for i in (0..n).rev() {
-            let mut s = y[i];
-            for k in i + 1..n {
-                s -= x[k] * l[k][i];
-            }
-            x[i] = s / l[i][i];
-        }
-        if x[..n].iter().all(|v| v.re.is_finite() && v.im.is_finite()) { Some(x) } else { None }
+    fn solve(self) -> Option<[Complex64; N]> {
+        let x = Cholesky::new(&self.m, self.n)?.solve(&self.rhs);
+        if x[..self.n].iter().all(|v| v.re.is_finite() && v.im.is_finite()) { Some(x) } else { None }
     }
 }
 

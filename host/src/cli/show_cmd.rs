@@ -19,6 +19,7 @@ use rph_core::optics::Colour as CoreColour;
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::Options;
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
+use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
 use rph_hal::laser::sequencer::{show, stop_show};
 use rph_hal::mock::{MockLasers, MockSlm};
@@ -71,25 +72,6 @@ pub enum ControllersArg {
     Dual,
 }
 
-/// A hologram set quantised to levels, colour-major.
-struct Quantised {
-    width: u16,
-    timings: Vec<FrameTiming>,
-    levels: Vec<Vec<u8>>,
-}
-
-impl PhaseSequence for Quantised {
-    fn frame_count(&self) -> usize {
-        self.levels.len()
-    }
-    fn timing(&self, j: usize) -> FrameTiming {
-        self.timings[j]
-    }
-    fn level(&self, j: usize, x: u16, y: u16) -> u8 {
-        self.levels[j][y as usize * self.width as usize + x as usize]
-    }
-}
-
 fn hal_colour(c: CoreColour) -> Colour {
     match c {
         CoreColour::Red => Colour::Red,
@@ -98,13 +80,14 @@ fn hal_colour(c: CoreColour) -> Colour {
     }
 }
 
-fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<Quantised> {
+/// A hologram set quantised to the SLM's levels, colour-major (every frame of the first colour, then the next).
+fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<FrameList> {
     let g = slm.geometry();
     let o = set.optics();
     if (o.width(), o.height()) != (g.width as u32, g.height as u32) {
         bail!("the holograms are {} x {}, the SLM is {} x {}", o.width(), o.height(), g.width, g.height);
     }
-    let mut q = Quantised { width: g.width, timings: Vec::new(), levels: Vec::new() };
+    let mut q = FrameList::new(g.width, g.height);
     for &c in set.colours() {
         let nm = (o.wavelength(c) * 1e9).round() as u32;
         let levels =
@@ -119,8 +102,8 @@ fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<Quantised
                     out.push(levels.nearest(plane[(x, y)] as f32) as u8);
                 }
             }
-            q.levels.push(out);
-            q.timings.push(FrameTiming { colour: hal_colour(c), exposure_us: args.exposure_us, dark_us: args.dark_us });
+            let timing = FrameTiming { colour: hal_colour(c), exposure_us: args.exposure_us, dark_us: args.dark_us };
+            q.push(timing, out).map_err(|e| anyhow!("frame of {} x {} levels: {e}", g.width, g.height))?;
         }
     }
     Ok(q)
@@ -186,8 +169,11 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let mut lasers = MockLasers::new();
             show(&mut d, &mut lasers, &seq, power).map_err(|e| anyhow!("{e:?}"))?;
             let shown = d.transport().inner().frames().ok_or_else(|| anyhow!("emulator holds no complete sequence"))?;
-            let same = shown.len() == seq.levels.len()
-                && shown.iter().zip(&seq.levels).zip(&seq.timings).all(|((s, l), t)| s.levels == *l && s.timing == *t);
+            let same = shown.len() == seq.frame_count()
+                && shown
+                    .iter()
+                    .enumerate()
+                    .all(|(j, s)| seq.levels(j) == Some(&s.levels[..]) && s.timing == seq.timing(j));
             stop_show(&mut d, &mut lasers).map_err(|e| anyhow!("{e:?}"))?;
             if !same {
                 bail!("the emulator decoded different frames than were sent");
@@ -203,7 +189,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let seq = quantise(&d, &set, args)?;
             let loaded = d.load(&seq);
             let started = if loaded.is_ok() { d.start().map_err(|e| anyhow!("{e}")) } else { Ok(()) };
-            let frames = seq.levels.len();
+            let frames = seq.frame_count();
             let (rec, _) = d.release();
             finish_record(rec, args)?;
             loaded.map_err(|e| anyhow!("{e}"))?;
