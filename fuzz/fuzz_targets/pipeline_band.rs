@@ -1,0 +1,258 @@
+//! The streaming driver (`rph_core::pipeline::{run, run_band}`) on arbitrary geometry, kernels and MPI rows,
+//! through both arithmetics.
+//!
+//! Checks: no panic; geometry and buffer refusals are typed; a failing or lying source gives a typed
+//! error or a result, never a panic; every band height gives the whole-frame result bit for bit; skipping on
+//! and off give the same output bit for bit when the source reports its occupied rows truthfully; F32 output
+//! is finite for sane rows; and **every saturation is counted**: when Q12 reports none, its front field is
+//! within the derived rounding bound of the F32 run (an uncounted overflow would land far outside it).
+#![no_main]
+use std::cell::Cell;
+
+use arbitrary::Arbitrary;
+use libfuzzer_sys::fuzz_target;
+use num_complex::Complex32;
+use rph_core::crsd::{CrsdArith, F32, Q12};
+use rph_core::kernel::{Design, Kernel, KernelSpec};
+use rph_core::optics::Colour;
+use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineError, SourceRow, run, run_band};
+use rph_fuzz::{k_of, kernel_file};
+
+#[derive(Arbitrary, Debug)]
+struct Input {
+    width: u8,
+    height: u8,
+    layers: u8,
+    k: u8,
+    band: u8,
+    separable: bool,
+    lae: bool,
+    /// Designed band-fit kernels (gain <= 1) or arbitrary symmetric taps in [-2, 2) per gap.
+    designed: bool,
+    /// Rows as raw f32 bit patterns (NaN, infinities, huge) instead of mapped sane values.
+    raw_values: bool,
+    colour: u8,
+    frame: u8,
+    seed: u64,
+    taps: Vec<(i16, i16)>,
+    values: Vec<u32>,
+    /// Report these rows as one layer's occupied rows, whatever the truth.
+    lie: Option<(u8, u8, u8)>,
+    /// The `read_row` call (counted from 0) that fails.
+    fail_at: Option<u16>,
+}
+
+/// An MPI from the fuzzer's values: layer l covers rows `[lo, hi)` (or nothing), alpha and amplitude per pixel.
+struct Source<'a> {
+    w: u32,
+    h: u32,
+    raw: bool,
+    values: &'a [u32],
+    lie: Option<(u32, u32, u32)>,
+    fail_at: Option<u32>,
+    calls: Cell<u32>,
+}
+
+impl Source<'_> {
+    fn value(&self, i: usize) -> u32 {
+        if self.values.is_empty() { 0 } else { self.values[i % self.values.len()] }
+    }
+    /// The rows layer `layer` may cover (before per-pixel alpha), or `None`.
+    fn span(&self, layer: u32) -> Option<(u32, u32)> {
+        let code = self.value(layer as usize * 7919);
+        if (code >> 16) % 4 == 0 {
+            return None;
+        }
+        let lo = code % self.h;
+        Some((lo, (lo + 1 + (code >> 8) % self.h).min(self.h)))
+    }
+    fn pixel(&self, layer: u32, y: u32, x: u32, plane: u32) -> u32 {
+        self.value((((layer * self.h + y) * self.w + x) * 4 + plane) as usize)
+    }
+    fn alpha(&self, layer: u32, y: u32, x: u32) -> f32 {
+        match self.span(layer) {
+            Some((lo, hi)) if (lo..hi).contains(&y) => {
+                let v = self.pixel(layer, y, x, 1);
+                if self.raw {
+                    f32::from_bits(v)
+                } else if v & 0xFF < 96 {
+                    0.0
+                } else {
+                    ((v & 0xFF) - 96) as f32 / 159.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+    /// What the pipeline treats as covered: a finite alpha above 0.
+    fn truly_occupied(&self, layer: u32) -> Option<(u32, u32)> {
+        let rows: Vec<u32> = (0..self.h)
+            .filter(|&y| (0..self.w).any(|x| self.alpha(layer, y, x).is_finite() && self.alpha(layer, y, x) > 0.0))
+            .collect();
+        Some((*rows.first()?, rows.last()? + 1))
+    }
+}
+
+impl MpiSource for Source<'_> {
+    fn occupied_rows(&self, _: Colour, _: u32, layer: u32) -> Option<(u32, u32)> {
+        match self.lie {
+            Some((l, lo, hi)) if l == layer => Some((lo, hi)),
+            _ => self.truly_occupied(layer),
+        }
+    }
+    fn read_row(&self, _: Colour, _: u32, layer: u32, y: u32, mut row: SourceRow<'_>) -> Result<(), ()> {
+        let n = self.calls.get();
+        self.calls.set(n.wrapping_add(1));
+        if self.fail_at == Some(n) {
+            return Err(());
+        }
+        for x in 0..self.w {
+            let (a, s, b) = (self.pixel(layer, y, x, 0), self.pixel(layer, y, x, 2), self.pixel(layer, y, x, 3));
+            row.alpha[x as usize] = self.alpha(layer, y, x);
+            row.amplitude[x as usize] = if self.raw { f32::from_bits(a) } else { (a & 0xFFFF) as f32 / 65535.0 };
+            if let Some((scale, bias)) = row.lae.as_mut().map(|(s, b)| (&mut **s, &mut **b)) {
+                if self.raw {
+                    scale[x as usize] = f32::from_bits(s);
+                    bias[x as usize] = f32::from_bits(b);
+                } else {
+                    scale[x as usize] = 0.5 + (s & 0xFF) as f32 / 255.0;
+                    bias[x as usize] = (b & 0xFF) as f32 / 1020.0;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+thread_local! {
+    static DESIGNED: std::cell::RefCell<std::collections::HashMap<(u32, bool), Kernel>> = Default::default();
+}
+
+fn designed(k: u32, separable: bool) -> Kernel {
+    DESIGNED.with(|c| {
+        *c.borrow_mut().entry((k, separable)).or_insert_with(|| {
+            let spec = KernelSpec {
+                k,
+                design: Design::BandFit,
+                separable,
+                ..KernelSpec::recommended(0.25e-3, 520e-9, 10.8e-6)
+            };
+            Kernel::design(&spec).expect("the recommended spec designs")
+        })
+    })
+}
+
+/// Runs the whole frame with `band`-row bands; `Err` as the pipeline gives it.
+fn frame<C: CrsdArith>(
+    g: &Geometry,
+    f: &Frame<'_, C>,
+    src: &Source<'_>,
+) -> Result<(Vec<Complex32>, rph_core::pipeline::PipelineStats), PipelineError> {
+    let lens = g.lens()?;
+    let mut samples = vec![C::Sample::default(); lens.samples()];
+    let mut reals = vec![0f32; lens.reals];
+    let mut front = vec![Complex32::new(0.0, 0.0); (g.width() * g.height()) as usize];
+    src.calls.set(0);
+    let stats = run(g, f, src, &mut samples, &mut reals, &mut front)?;
+    Ok((front, stats))
+}
+
+fuzz_target!(|inp: Input| {
+    let (w, h) = (inp.width as u32 % 24 + 1, inp.height as u32 % 20 + 1);
+    let n = inp.layers as u32 % 8 + 1;
+    let k = k_of(inp.k);
+    let band = inp.band as u32 % (h + 2) + 1;
+    let Ok(g) = Geometry::new(w, h, n, k, band, inp.separable, inp.lae) else { return };
+    let whole = Geometry::new(w, h, n, k, h, inp.separable, inp.lae).expect("same geometry, one band");
+    let kernels: Vec<Kernel> = (0..n.saturating_sub(1) as usize)
+        .map(|gap| {
+            if inp.designed {
+                designed(k, inp.separable)
+            } else {
+                let rotated: Vec<(i16, i16)> =
+                    inp.taps.iter().cycle().skip(gap).take(inp.taps.len()).copied().collect();
+                Kernel::from_bytes(&kernel_file(k, inp.separable, Design::BandFit, &rotated)).expect("well-formed file")
+            }
+        })
+        .collect();
+    let colour = Colour::ALL[inp.colour as usize % 3];
+    let table = PhasorTable::new();
+    let lie = inp.lie.map(|(l, lo, hi)| (l as u32 % n, lo as u32 % (h + 2), hi as u32 % (h + 2)));
+    let src = Source {
+        w,
+        h,
+        raw: inp.raw_values,
+        values: &inp.values,
+        lie,
+        fail_at: inp.fail_at.map(u32::from),
+        calls: Cell::new(0),
+    };
+    let q_taps: Vec<_> = kernels.iter().map(Q12::prepare).collect();
+    let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();
+    let phases = RandomPhase::new(inp.seed);
+    let fq = |skip| Frame::<Q12> { colour, frame: inp.frame as u32, phases, table: &table, taps: &q_taps, skip };
+    let ff = |skip| Frame::<F32> { colour, frame: inp.frame as u32, phases, table: &table, taps: &f_taps, skip };
+
+    // Typed refusals of short buffers, a wrong front length and a band past the end.
+    let lens = g.lens().expect("a built geometry has lengths");
+    let mut samples = vec![Default::default(); lens.samples()];
+    let mut reals = vec![0f32; lens.reals];
+    let mut rows = vec![Complex32::new(0.0, 0.0); (w * band.min(h)) as usize];
+    if lens.samples() > 0 {
+        let r = run_band::<Q12, _>(&g, &fq(true), &src, 0, &mut samples[1..], &mut reals, &mut rows);
+        assert!(matches!(r, Err(PipelineError::Buffer { .. })), "{r:?}");
+    }
+    let r = run_band::<Q12, _>(&g, &fq(true), &src, 0, &mut samples, &mut reals[1..], &mut rows);
+    assert!(matches!(r, Err(PipelineError::Buffer { .. })), "{r:?}");
+    let r = run_band::<Q12, _>(&g, &fq(true), &src, g.bands(), &mut samples, &mut reals, &mut rows);
+    assert!(matches!(r, Err(PipelineError::Band { .. })), "{r:?}");
+
+    let q = frame(&g, &fq(true), &src);
+    let honest = lie.is_none() && inp.fail_at.is_none();
+    let Ok((qf, qs)) = q else {
+        // Only the source may fail a well-formed run.
+        assert!(matches!(q, Err(PipelineError::Source { .. })), "{q:?}");
+        return;
+    };
+    if !honest {
+        return;
+    }
+    // Bands and skipping change nothing.
+    let (q1, _) = frame(&whole, &fq(true), &src).expect("the one-band run");
+    assert!(q1 == qf, "band {band} differs from the whole frame (Q12)");
+    let (q0, q0s) = frame(&g, &fq(false), &src).expect("the run without skipping");
+    assert!(q0 == qf, "skipping changed the Q12 output");
+    assert_eq!(q0s.saturated, qs.saturated);
+    let (f1, _) = frame(&g, &ff(true), &src).expect("the F32 run");
+    let (f0, _) = frame(&whole, &ff(false), &src).expect("the F32 one-band run without skipping");
+    assert!(
+        f0.iter().zip(&f1).all(|(a, b)| a.re.to_bits() == b.re.to_bits() && a.im.to_bits() == b.im.to_bits())
+            || f1.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()),
+        "F32 bands or skipping changed the output"
+    );
+    if inp.raw_values {
+        return;
+    }
+    assert!(f1.iter().all(|v| v.re.is_finite() && v.im.is_finite()), "F32 output not finite for sane rows");
+    if qs.saturated > 0 || !inp.designed {
+        return;
+    }
+    // No saturation reported: Q12 must be within the rounding bound of F32. In L2 over the frame a bounded
+    // kernel (max |G| <= 1) and the compositing (1 - alpha <= 1) do not grow an error, so the error is at most
+    // the sum over layers of what each adds: half an LSB (2^-13) per component per rounding (two passes and
+    // one composite: 3 sqrt 2 2^-13 per sample), plus the Q1.15 tap rounding, max |dG| <= K^2 2^-16 sqrt 2,
+    // times the field, whose L2 norm is at most l sqrt(W H) max amplitude (max amplitude <= 1.5: 1.5 x 1 +
+    // 0.25 with the LAE's scale and bias).
+    let (samples_n, nf) = ((w * h) as f64, n as f64);
+    let per_layer = samples_n.sqrt() * (3.0 * 2f64.sqrt() * 2f64.powi(-13));
+    let tap = (k * k) as f64 * 2f64.powi(-16) * 2f64.sqrt();
+    let bound = nf * per_layer + tap * nf * nf * samples_n.sqrt() * 1.75 + 1e-9;
+    let err: f64 = qf
+        .iter()
+        .zip(&f1)
+        .map(|(a, b)| ((a.re - b.re) as f64).powi(2) + ((a.im - b.im) as f64).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(err <= bound, "unsaturated Q12 is {err} from F32 (bound {bound})");
+});
