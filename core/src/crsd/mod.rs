@@ -23,8 +23,13 @@
 //! No shortcut is taken on the symmetry (6 distinct taps of a 5 x 5): folding was not measured (see
 //! `docs/KERNELS.md`).
 
+#[cfg(any(test, all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
+mod arm_dsp;
 #[cfg(test)]
 mod tests;
+
+#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+pub use arm_dsp::step_separable_q12_dsp;
 
 use core::fmt;
 
