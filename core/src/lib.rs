@@ -10,7 +10,10 @@
 //!   viewer; light travels from the SLM through layer 0, 1, ... to the last layer.
 //! - Colour channels are indexed red = 0, green = 1, blue = 2 ([`optics::Colour`]).
 #![cfg_attr(not(test), no_std)]
-#![forbid(unsafe_code)]
+// No unsafe code anywhere, except the Cortex-M DSP inner loop (`crsd::arm_dsp`, inline assembly) on bare-metal
+// ARM, where the lint is `deny` so that that one module can allow it.
+#![cfg_attr(not(all(target_arch = "arm", target_os = "none")), forbid(unsafe_code))]
+#![cfg_attr(all(target_arch = "arm", target_os = "none"), deny(unsafe_code))]
 #![warn(missing_docs)]
 
 pub mod crc;

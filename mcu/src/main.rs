@@ -17,11 +17,15 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hprint, hprintln};
+use num_complex::Complex;
 use panic_semihosting as _;
-use rph_core::crsd::{CrsdArith, Q12};
+use rph_core::crsd::{CrsdArith, Q12, Q12Sample, TapsQ15, step_separable_q12_dsp};
 use rph_core::kernel::Kernel;
 
-use workload::{T, Work};
+use workload::{StepFn, T, T0, T1, Work};
+
+/// The Cortex-M4 DSP step (`rph_core::crsd::arm_dsp`).
+const DSP: StepFn = step_separable_q12_dsp;
 
 /// Instructions per SysTick tick under `-icount shift=0` (calibrated in rust-notes section 6).
 const INSN_PER_TICK: u64 = 40;
@@ -97,6 +101,47 @@ fn stack_used(sp: usize) -> usize {
     sp - a
 }
 
+/// The generic and the DSP step on one `(n + 8)^2` input: `Some(saturation count)` if both give the same
+/// outputs and counts, `None` otherwise.
+fn same(taps: &TapsQ15, input: &[Q12Sample], scratch: &mut [Q12Sample], o1: &mut [Q12Sample], o2: &mut [Q12Sample], n: usize) -> Option<u32> {
+    let (o1, o2) = (&mut o1[..n * n], &mut o2[..n * n]);
+    o2.fill(Complex::new(0x5555, 0x5555));
+    let a = Q12::step_separable(taps, input, scratch, o1, n, n);
+    let b = DSP(taps, input, scratch, o2, n, n);
+    match (a, b) {
+        (Ok(a), Ok(b)) if a == b && o1 == o2 => Some(a.saturated),
+        _ => None,
+    }
+}
+
+/// Generic vs DSP on the target, bit for bit: the benchmark input, the pipeline's first step, random fields
+/// over the whole fast range and random full-range (saturating) fields. Returns (cases, mismatches,
+/// saturated components seen).
+fn check_dsp(taps: &TapsQ15, table: &rph_core::phase::PhasorTable, work: &mut Work) -> (u32, u32, u32) {
+    let (mut cases, mut bad, mut sat) = (0u32, 0u32, 0u32);
+    let mut tally = |r: Option<u32>| {
+        cases += 1;
+        match r {
+            Some(s) => sat += s,
+            None => bad += 1,
+        }
+    };
+    workload::fill_bench_input(work, table);
+    tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    workload::pipeline_input(table, work);
+    tally(same(taps, &work.a, &mut work.scratch, &mut work.b, &mut work.d, T1));
+    for seed in 0..4u64 {
+        // The fast path's whole input range, then the full Q4.12 range (saturates: generic fallback).
+        workload::fill_random(&mut work.b, -8192, 8191, 100 + seed);
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+        workload::fill_random(&mut work.b, -32768, 32767, 200 + seed);
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    }
+    let _ = T0;
+    workload::fill_bench_input(work, table);
+    (cases, bad, sat)
+}
+
 #[entry]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap();
@@ -152,6 +197,29 @@ fn main() -> ! {
         step_insn / px,
         (step_insn % px) * 100 / px
     );
+    let (dsp_cases, dsp_bad, dsp_sat) = check_dsp(&taps, &rph_core::phase::PhasorTable::new(), work);
+    hprintln!(
+        "dsp step vs generic on the target: {} inputs, {} differ (outputs or saturation counts); {} saturated \
+         components in the full-range inputs (generic fallback)",
+        dsp_cases,
+        dsp_bad,
+        dsp_sat
+    );
+    let (_, dsp_insn) = insns(|| {
+        for _ in 0..REPS {
+            core::hint::black_box(workload::crsd_step_with(DSP, core::hint::black_box(&taps), work));
+        }
+    });
+    hprintln!(
+        "crsd separable K=9 Q12 DSP step, {}x{} tile: {} instructions per step, {}.{:02} per output pixel-layer",
+        T,
+        T,
+        dsp_insn / REPS,
+        dsp_insn / px,
+        (dsp_insn % px) * 100 / px
+    );
+    let dsp_crc_ok = workload::crsd_step_with(DSP, &taps, work) == res.crsd_sat
+        && workload::crsd_crc(work) == res.crsd_crc;
     // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
     let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
     hprintln!(
@@ -169,6 +237,20 @@ fn main() -> ! {
         "pipeline (phase, 2 steps 48->40->32, discard, TI PLM quantise): {} instructions, {} per output pixel",
         pipe_insn,
         pipe_insn / (T * T) as u64
+    );
+    // The same pipeline with the DSP step, stage by stage.
+    let mut r3 = res;
+    let (_, in_insn) = insns(|| workload::pipeline_input(&table, work));
+    let (_, st_insn) = insns(|| workload::pipeline_steps(DSP, &taps, work, &mut r3));
+    let (_, q_insn) = insns(|| workload::pipeline_quantise(&levels, work));
+    workload::pipeline_results(work, &mut r3);
+    hprintln!(
+        "pipeline with the DSP step: input (amplitude x random phase, 48x48) {}, 2 DSP steps {}, discard + \
+         quantise (32x32) {} instructions; {} per output pixel",
+        in_insn,
+        st_insn,
+        q_insn,
+        (in_insn + st_insn + q_insn) / (T * T) as u64
     );
     let (_, table_insn) = insns(|| core::hint::black_box(rph_core::phase::PhasorTable::new()));
     hprintln!("phasor table build: {} instructions", table_insn);
@@ -189,6 +271,14 @@ fn main() -> ! {
     if r2 != res {
         bad += 1;
         hprintln!("MISMATCH the timed pipeline rerun differs from the first run");
+    }
+    if r3 != res {
+        bad += 1;
+        hprintln!("MISMATCH the pipeline with the DSP step differs from the generic one");
+    }
+    if dsp_bad != 0 || !dsp_crc_ok {
+        bad += 1;
+        hprintln!("MISMATCH the DSP step differs from the generic step");
     }
     if bad == 0 && checked > 0 {
         hprintln!("MCU GOLDEN PASS ({} values)", checked);

@@ -12,7 +12,7 @@ use core::fmt::{self, Write};
 
 use num_complex::{Complex, Complex32};
 use rph_core::crc::crc32;
-use rph_core::crsd::{CrsdArith, Q12, Q12Sample, TapsQ15};
+use rph_core::crsd::{CrsdArith, CrsdError, Q12, Q12Sample, StepStats, TapsQ15};
 use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
 use rph_core::optics::Colour;
 use rph_core::phase::{PhasorTable, RandomPhase};
@@ -52,6 +52,8 @@ pub struct Work {
     pub b: [Q12Sample; T1 * T1],
     /// Output, T x T.
     pub c: [Q12Sample; T * T],
+    /// A second output (up to T1 x T1), to compare two implementations of a step.
+    pub d: [Q12Sample; T1 * T1],
     /// Separable scratch: at least T1 x T0.
     pub scratch: [Q12Sample; T1 * T0],
     /// The output as f32.
@@ -72,6 +74,7 @@ impl Work {
             a: [z; T0 * T0],
             b: [z; T1 * T1],
             c: [z; T * T],
+            d: [z; T1 * T1],
             scratch: [z; T1 * T0],
             f: [Complex32::new(0.0, 0.0); T * T],
             levels: [0; T * T],
@@ -164,14 +167,40 @@ pub fn fill_bench_input(work: &mut Work, table: &PhasorTable) {
 /// timed and found in the disassembly.
 #[inline(never)]
 pub fn crsd_step(taps: &TapsQ15, work: &mut Work) -> u32 {
-    match Q12::step_separable(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
+    crsd_step_with(GENERIC, taps, work)
+}
+
+/// The benchmark step with a given implementation (saturation count; `u32::MAX` on an error).
+#[inline(never)]
+pub fn crsd_step_with(step: StepFn, taps: &TapsQ15, work: &mut Work) -> u32 {
+    match step(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
         Ok(s) => s.saturated,
         Err(_) => u32::MAX,
     }
 }
 
-/// The whole-tile pipeline; results into `res` (pipe_*, levels_*, centre).
+/// CRC-32 of the benchmark output `work.c`.
+pub fn crsd_crc(work: &mut Work) -> u32 {
+    samples_crc(&work.c, &mut work.bytes)
+}
+
+/// A separable Q12 step with the contract of `Q12::step_separable` (the generic step, or the firmware's DSP one).
+pub type StepFn =
+    fn(&TapsQ15, &[Q12Sample], &mut [Q12Sample], &mut [Q12Sample], usize, usize) -> Result<StepStats, CrsdError>;
+
+/// The generic step as a [`StepFn`].
+pub const GENERIC: StepFn = <Q12 as CrsdArith>::step_separable;
+
+/// The whole-tile pipeline with the generic step; results into `res` (pipe_*, levels_*, centre).
 pub fn pipeline(taps: &TapsQ15, table: &PhasorTable, levels: &PhaseLevels, work: &mut Work, res: &mut Results) {
+    pipeline_input(table, work);
+    pipeline_steps(GENERIC, taps, work, res);
+    pipeline_quantise(levels, work);
+    pipeline_results(work, res);
+}
+
+/// Pipeline stage 1: target amplitude x random phase -> `work.a` (T0 x T0, Q4.12).
+pub fn pipeline_input(table: &PhasorTable, work: &mut Work) {
     let rp = RandomPhase::new(SEED);
     let _ = rp.fill_tile(Colour::Green, 0, 7, ORIGIN, (T0 as u32, T0 as u32), &mut work.phase);
     for (i, (s, &p)) in work.a.iter_mut().zip(work.phase.iter()).enumerate() {
@@ -180,21 +209,33 @@ pub fn pipeline(taps: &TapsQ15, table: &PhasorTable, levels: &PhaseLevels, work:
         let amp = 512 * (1 + ((3 * x + 5 * y) & 7) as i32);
         *s = mul_q15(amp, table.phasor_q15(p));
     }
+}
+
+/// Pipeline stage 2: two separable C-RSD steps `work.a` -> `work.b` -> `work.c`; saturation into `res`.
+pub fn pipeline_steps(step: StepFn, taps: &TapsQ15, work: &mut Work, res: &mut Results) {
     let mut sat = 0;
-    match Q12::step_separable(taps, &work.a, &mut work.scratch, &mut work.b, T1, T1) {
+    match step(taps, &work.a, &mut work.scratch, &mut work.b, T1, T1) {
         Ok(s) => sat += s.saturated,
         Err(_) => sat = u32::MAX,
     }
-    match Q12::step_separable(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
+    match step(taps, &work.b, &mut work.scratch, &mut work.c, T, T) {
         Ok(s) => sat = sat.saturating_add(s.saturated),
         Err(_) => sat = u32::MAX,
     }
     res.pipe_sat = sat;
-    res.pipe_crc = samples_crc(&work.c, &mut work.bytes);
+}
+
+/// Pipeline stage 3: amplitude discard and the nearest TI PLM level, `work.c` -> `work.levels`.
+pub fn pipeline_quantise(levels: &PhaseLevels, work: &mut Work) {
     for (f, s) in work.f.iter_mut().zip(work.c.iter()) {
         *f = Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
     }
     let _ = quantise_field(levels, &work.f, &mut work.levels);
+}
+
+/// The pipeline's checksums and samples into `res`.
+pub fn pipeline_results(work: &mut Work, res: &mut Results) {
+    res.pipe_crc = samples_crc(&work.c, &mut work.bytes);
     for (b, &l) in work.bytes.iter_mut().zip(work.levels.iter()) {
         *b = l as u8;
     }
@@ -202,6 +243,21 @@ pub fn pipeline(taps: &TapsQ15, table: &PhasorTable, levels: &PhaseLevels, work:
     let c = work.c[(T / 2) * T + T / 2];
     res.centre = (c.re, c.im);
     res.levels_head.copy_from_slice(&work.levels[..8]);
+}
+
+/// Components uniform in `[lo, hi]` from a splitmix64 stream (test inputs for comparing two steps).
+pub fn fill_random(s: &mut [Q12Sample], lo: i32, hi: i32, seed: u64) {
+    let mut z = seed;
+    let mut next = || {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (lo + ((x ^ (x >> 31)) % (hi - lo + 1) as u64) as i32) as i16
+    };
+    for v in s.iter_mut() {
+        *v = Complex::new(next(), next());
+    }
 }
 
 /// The TI PLM levels at the workload's wavelength.
@@ -216,7 +272,7 @@ pub fn run_all(kernel: &Kernel, work: &mut Work) -> Results {
     let table = PhasorTable::new();
     fill_bench_input(work, &table);
     res.crsd_sat = crsd_step(&taps, work);
-    res.crsd_crc = samples_crc(&work.c, &mut work.bytes);
+    res.crsd_crc = crsd_crc(work);
     if let Some(levels) = plm_levels() {
         pipeline(&taps, &table, &levels, work, &mut res);
     }

@@ -121,6 +121,7 @@ pub fn step_separable_q12_dsp(
 }
 
 #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[allow(unsafe_code)]
 mod asm {
     //! The Thumb-2 DSP code. Registers: r0 input window, r1 output, r2 output stride (bytes), r3 end of the
     //! window pointer, r4 r5 / r8 r9 accumulators (re, im) of the two outputs, r10 r11 samples, r12 lr samples
