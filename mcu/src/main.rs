@@ -76,6 +76,42 @@ impl Write for Buf {
 
 static mut WORK: Work = Work::new();
 
+/// A band of the 1280-wide frame: width and output rows of one C-RSD step.
+const BAND_W: usize = 1280;
+const BAND_R: usize = 16;
+
+/// Buffers of one band-wide step (input, scratch, the generic and the DSP output): 410 KiB.
+struct Band {
+    input: [Q12Sample; (BAND_W + 8) * (BAND_R + 8)],
+    scratch: [Q12Sample; BAND_W * (BAND_R + 8)],
+    out: [Q12Sample; BAND_W * BAND_R],
+    out_dsp: [Q12Sample; BAND_W * BAND_R],
+}
+
+static mut BAND: Band = Band {
+    input: [Complex::new(0, 0); (BAND_W + 8) * (BAND_R + 8)],
+    scratch: [Complex::new(0, 0); BAND_W * (BAND_R + 8)],
+    out: [Complex::new(0, 0); BAND_W * BAND_R],
+    out_dsp: [Complex::new(0, 0); BAND_W * BAND_R],
+};
+
+/// One step over a 1280 x 16 band (unit-range random field), generic and DSP: (generic, DSP) instructions
+/// and whether the outputs and saturation counts agree.
+fn band_step(taps: &TapsQ15, b: &mut Band) -> (u64, u64, bool) {
+    workload::fill_random(&mut b.input, -4096, 4096, 7);
+    let (a, gen_insn) = insns(|| Q12::step_separable(taps, &b.input, &mut b.scratch, &mut b.out, BAND_W, BAND_R));
+    let (d, dsp_insn) = insns(|| DSP(taps, &b.input, &mut b.scratch, &mut b.out_dsp, BAND_W, BAND_R));
+    (gen_insn, dsp_insn, a.is_ok() && a == d && b.out == b.out_dsp)
+}
+
+/// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
+/// 21 layers, K = 9 separable, band height `r`, with or without an LAE.
+fn band_working_set(r: u32, lae: bool) -> usize {
+    rph_core::pipeline::Geometry::new(1280, 800, 21, 9, r, true, lae)
+        .and_then(|g| rph_core::pipeline::working_set_bytes::<Q12>(&g))
+        .unwrap_or(0)
+}
+
 const PAINT: u32 = 0xA5C3_5A3C;
 const PAINT_BYTES: usize = 256 * 1024;
 
@@ -101,17 +137,32 @@ fn stack_used(sp: usize) -> usize {
     sp - a
 }
 
-/// The generic and the DSP step on one `(n + 8)^2` input: `Some(saturation count)` if both give the same
-/// outputs and counts, `None` otherwise.
-fn same(taps: &TapsQ15, input: &[Q12Sample], scratch: &mut [Q12Sample], o1: &mut [Q12Sample], o2: &mut [Q12Sample], n: usize) -> Option<u32> {
-    let (o1, o2) = (&mut o1[..n * n], &mut o2[..n * n]);
+/// The generic and the DSP step on one `(w + 8) x (h + 8)` input (the first samples of `input`):
+/// `Some(saturation count)` if both give the same outputs and counts, `None` otherwise.
+#[allow(clippy::too_many_arguments)]
+fn same_wh(
+    taps: &TapsQ15,
+    input: &[Q12Sample],
+    scratch: &mut [Q12Sample],
+    o1: &mut [Q12Sample],
+    o2: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> Option<u32> {
+    let input = &input[..(w + 8) * (h + 8)];
+    let (o1, o2) = (&mut o1[..w * h], &mut o2[..w * h]);
     o2.fill(Complex::new(0x5555, 0x5555));
-    let a = Q12::step_separable(taps, input, scratch, o1, n, n);
-    let b = DSP(taps, input, scratch, o2, n, n);
+    let a = Q12::step_separable(taps, input, scratch, o1, w, h);
+    let b = DSP(taps, input, scratch, o2, w, h);
     match (a, b) {
         (Ok(a), Ok(b)) if a == b && o1 == o2 => Some(a.saturated),
         _ => None,
     }
+}
+
+/// [`same_wh`] on an n x n output.
+fn same(taps: &TapsQ15, input: &[Q12Sample], scratch: &mut [Q12Sample], o1: &mut [Q12Sample], o2: &mut [Q12Sample], n: usize) -> Option<u32> {
+    same_wh(taps, input, scratch, o1, o2, n, n)
 }
 
 /// Generic vs DSP on the target, bit for bit: the benchmark input, the pipeline's first step, random fields
@@ -136,6 +187,11 @@ fn check_dsp(taps: &TapsQ15, table: &rph_core::phase::PhasorTable, work: &mut Wo
         tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
         workload::fill_random(&mut work.b, -32768, 32767, 200 + seed);
         tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    }
+    // Odd pair counts (the unrolled loop's odd entry), the smallest tile, an odd width (generic fallback).
+    for (w, h) in [(30, 31), (2, 1), (6, 5), (31, 8)] {
+        workload::fill_random(&mut work.b, -8192, 8191, 300 + w as u64);
+        tally(same_wh(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, w, h));
     }
     let _ = T0;
     workload::fill_bench_input(work, table);
@@ -220,6 +276,29 @@ fn main() -> ! {
     );
     let dsp_crc_ok = workload::crsd_step_with(DSP, &taps, work) == res.crsd_sat
         && workload::crsd_crc(work) == res.crsd_crc;
+    #[allow(static_mut_refs)]
+    let band: &'static mut Band = unsafe { &mut BAND };
+    let (band_gen, band_dsp, band_ok) = band_step(&taps, band);
+    let bpx = (BAND_W * BAND_R) as u64;
+    hprintln!(
+        "band step {}x{} (K=9, Q12): generic {} ({} per pixel-layer), DSP {} ({}.{:02} per pixel-layer), identical: {}",
+        BAND_W,
+        BAND_R,
+        band_gen,
+        band_gen / bpx,
+        band_dsp,
+        band_dsp / bpx,
+        (band_dsp % bpx) * 100 / bpx,
+        band_ok
+    );
+    for r in [1u32, 8, 16, 32, 64, 800] {
+        hprintln!(
+            "pipeline working set, 1280x800, 21 layers, K=9 separable, band {} rows: {} bytes ({} with LAE)",
+            r,
+            band_working_set(r, false),
+            band_working_set(r, true)
+        );
+    }
     // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
     let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
     hprintln!(
@@ -276,7 +355,7 @@ fn main() -> ! {
         bad += 1;
         hprintln!("MISMATCH the pipeline with the DSP step differs from the generic one");
     }
-    if dsp_bad != 0 || !dsp_crc_ok {
+    if dsp_bad != 0 || !dsp_crc_ok || !band_ok {
         bad += 1;
         hprintln!("MISMATCH the DSP step differs from the generic step");
     }

@@ -120,6 +120,41 @@ pub fn step_separable_q12_dsp(
     step_with::<asm::Dsp>(taps, input, scratch, output, width, height)
 }
 
+/// [`Q12`] with [`step_separable_q12_dsp`] as its separable step, so that the pipeline
+/// (`rph_core::pipeline::run::<Q12Dsp, _>`) runs the DSP loop; everything else is [`Q12`]'s.
+#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[derive(Clone, Copy, Debug)]
+pub struct Q12Dsp;
+
+#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+impl CrsdArith for Q12Dsp {
+    type Sample = Q12Sample;
+    type Taps = TapsQ15;
+
+    fn prepare(kernel: &crate::kernel::Kernel) -> TapsQ15 {
+        Q12::prepare(kernel)
+    }
+    fn from_c64(v: num_complex::Complex64) -> (Q12Sample, bool) {
+        Q12::from_c64(v)
+    }
+    fn to_c64(s: Q12Sample) -> num_complex::Complex64 {
+        Q12::to_c64(s)
+    }
+    fn step(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+        Q12::step(t, input, output, w, h)
+    }
+    fn step_separable(
+        t: &TapsQ15,
+        input: &[Q12Sample],
+        scratch: &mut [Q12Sample],
+        output: &mut [Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
+        step_separable_q12_dsp(t, input, scratch, output, w, h)
+    }
+}
+
 #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 mod asm {
@@ -131,6 +166,70 @@ mod asm {
     use core::arch::asm;
 
     use super::{Engine, IN_LIMIT, Q12Sample, TapBlock};
+
+    /// Two outputs: 48 instructions (the loop adds `cmp`/`bne` once per two of these). Offsets `{cN}` come from
+    /// the `asm!` that expands it.
+    macro_rules! pair_body {
+        () => {
+            concat!(
+                // i = 0 and 8: pre-add, then start the accumulators at 2^14 (tap block word 1).
+                "ldrd r12, lr, [r0, #{c8}]\n",
+                "ldrd r10, r11, [r0], #8\n",
+                "sadd16 r10, r10, r12\n",
+                "sadd16 r11, r11, lr\n",
+                "ldrd r12, lr, [sp]\n",
+                "smlsd r4, r10, r12, lr\n",
+                "smladx r5, r10, r12, lr\n",
+                "smlsd r8, r11, r12, lr\n",
+                "smladx r9, r11, r12, lr\n",
+                // i = 1 and 7.
+                "ldrd r10, r11, [r0, #{c1}]\n",
+                "ldrd r12, lr, [r0, #{c7}]\n",
+                "sadd16 r10, r10, r12\n",
+                "sadd16 r11, r11, lr\n",
+                "ldr r12, [sp, #8]\n",
+                "smlsd r4, r10, r12, r4\n",
+                "smladx r5, r10, r12, r5\n",
+                "smlsd r8, r11, r12, r8\n",
+                "smladx r9, r11, r12, r9\n",
+                // i = 2 and 6.
+                "ldrd r10, r11, [r0, #{c2}]\n",
+                "ldrd r12, lr, [r0, #{c6}]\n",
+                "sadd16 r10, r10, r12\n",
+                "sadd16 r11, r11, lr\n",
+                "ldr r12, [sp, #12]\n",
+                "smlsd r4, r10, r12, r4\n",
+                "smladx r5, r10, r12, r5\n",
+                "smlsd r8, r11, r12, r8\n",
+                "smladx r9, r11, r12, r9\n",
+                // i = 3 and 5.
+                "ldrd r10, r11, [r0, #{c3}]\n",
+                "ldrd r12, lr, [r0, #{c5}]\n",
+                "sadd16 r10, r10, r12\n",
+                "sadd16 r11, r11, lr\n",
+                "ldr r12, [sp, #16]\n",
+                "smlsd r4, r10, r12, r4\n",
+                "smladx r5, r10, r12, r5\n",
+                "smlsd r8, r11, r12, r8\n",
+                "smladx r9, r11, r12, r9\n",
+                // i = 4, the centre.
+                "ldrd r10, r11, [r0, #{c4}]\n",
+                "ldr r12, [sp, #20]\n",
+                "smlsd r4, r10, r12, r4\n",
+                "smladx r5, r10, r12, r5\n",
+                "smlsd r8, r11, r12, r8\n",
+                "smladx r9, r11, r12, r9\n",
+                // (acc + 2^14) >> 15 without a clamp (cannot saturate): re in the low half, im bits
+                // 30..15 in the high half.
+                "asr r4, r4, #15\n",
+                "pkhbt r4, r4, r5, lsl #1\n",
+                "asr r8, r8, #15\n",
+                "pkhbt r8, r8, r9, lsl #1\n",
+                "strd r4, r8, [r1]\n",
+                "add r1, r1, r2\n",
+            )
+        };
+    }
 
     /// One line of output pairs. `E` is the byte distance between a window's successive samples as seen by one
     /// output (4: row pass, 8: column pass on the pair-interleaved scratch); the window advances 8 bytes per
@@ -148,62 +247,14 @@ mod asm {
                     asm!(
                         "ldm {tb}, {{r5, r8, r9, r10, r11, r12}}",
                         "push {{r5, r8, r9, r10, r11, r12}}",
+                        // An odd number of pairs enters at the second copy of the unrolled body.
+                        "sub r5, r3, r0",
+                        "tst r5, #8",
+                        "bne 3f",
                         "2:",
-                        // i = 0 and 8: pre-add, then start the accumulators at 2^14 (tap block word 1).
-                        "ldrd r12, lr, [r0, #{c8}]",
-                        "ldrd r10, r11, [r0], #8",
-                        "sadd16 r10, r10, r12",
-                        "sadd16 r11, r11, lr",
-                        "ldrd r12, lr, [sp]",
-                        "smlsd r4, r10, r12, lr",
-                        "smladx r5, r10, r12, lr",
-                        "smlsd r8, r11, r12, lr",
-                        "smladx r9, r11, r12, lr",
-                        // i = 1 and 7.
-                        "ldrd r10, r11, [r0, #{c1}]",
-                        "ldrd r12, lr, [r0, #{c7}]",
-                        "sadd16 r10, r10, r12",
-                        "sadd16 r11, r11, lr",
-                        "ldr r12, [sp, #8]",
-                        "smlsd r4, r10, r12, r4",
-                        "smladx r5, r10, r12, r5",
-                        "smlsd r8, r11, r12, r8",
-                        "smladx r9, r11, r12, r9",
-                        // i = 2 and 6.
-                        "ldrd r10, r11, [r0, #{c2}]",
-                        "ldrd r12, lr, [r0, #{c6}]",
-                        "sadd16 r10, r10, r12",
-                        "sadd16 r11, r11, lr",
-                        "ldr r12, [sp, #12]",
-                        "smlsd r4, r10, r12, r4",
-                        "smladx r5, r10, r12, r5",
-                        "smlsd r8, r11, r12, r8",
-                        "smladx r9, r11, r12, r9",
-                        // i = 3 and 5.
-                        "ldrd r10, r11, [r0, #{c3}]",
-                        "ldrd r12, lr, [r0, #{c5}]",
-                        "sadd16 r10, r10, r12",
-                        "sadd16 r11, r11, lr",
-                        "ldr r12, [sp, #16]",
-                        "smlsd r4, r10, r12, r4",
-                        "smladx r5, r10, r12, r5",
-                        "smlsd r8, r11, r12, r8",
-                        "smladx r9, r11, r12, r9",
-                        // i = 4, the centre.
-                        "ldrd r10, r11, [r0, #{c4}]",
-                        "ldr r12, [sp, #20]",
-                        "smlsd r4, r10, r12, r4",
-                        "smladx r5, r10, r12, r5",
-                        "smlsd r8, r11, r12, r8",
-                        "smladx r9, r11, r12, r9",
-                        // (acc + 2^14) >> 15 without a clamp (cannot saturate): re in the low half, im bits
-                        // 30..15 in the high half.
-                        "asr r4, r4, #15",
-                        "pkhbt r4, r4, r5, lsl #1",
-                        "asr r8, r8, #15",
-                        "pkhbt r8, r8, r9, lsl #1",
-                        "strd r4, r8, [r1]",
-                        "add r1, r1, r2",
+                        pair_body!(),
+                        "3:",
+                        pair_body!(),
                         "cmp r0, r3",
                         "bne 2b",
                         "add sp, sp, #24",

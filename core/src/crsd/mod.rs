@@ -29,7 +29,7 @@ mod arm_dsp;
 mod tests;
 
 #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
-pub use arm_dsp::step_separable_q12_dsp;
+pub use arm_dsp::{Q12Dsp, step_separable_q12_dsp};
 
 use core::fmt;
 
