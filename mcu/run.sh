@@ -2,7 +2,8 @@
 # Builds the Cortex-M4F firmware, runs it under QEMU (mps2-an386) and fails unless it matches the host
 # golden file (mcu/golden.txt, checked on the host by tests/tests/mcu_golden.rs). Installs what is missing:
 # qemu-system-arm (Debian; replaces a newer qemu-utils, see docs/MCU.md) and the thumbv7em-none-eabihf
-# target. Usage: mcu/run.sh [--host]   (--host also runs the host golden test first)
+# target. Usage: mcu/run.sh [--host] [--m7]   (--host also runs the host golden test first; --m7 also builds
+# for target-cpu=cortex-m7, hardware f64, into target/m7 and runs it on QEMU's mps2-an500 Cortex-M7)
 set -euo pipefail
 cd "$(dirname "$0")"
 JOBS="${CARGO_BUILD_JOBS:-$(nproc)}"
@@ -17,7 +18,16 @@ if ! rustup target list --installed | grep -qx thumbv7em-none-eabihf; then
     rustup target add thumbv7em-none-eabihf
 fi
 
-if [ "${1:-}" = "--host" ]; then
+HOST=0
+M7=0
+for a in "$@"; do
+    case "$a" in
+        --host) HOST=1 ;;
+        --m7) M7=1 ;;
+        *) echo "mcu/run.sh: unknown option $a (expected --host, --m7)" >&2; exit 2 ;;
+    esac
+done
+if [ "$HOST" = 1 ]; then
     (cd .. && cargo test -j "$JOBS" -p rph-tests --test mcu_golden)
 fi
 
@@ -33,5 +43,18 @@ set -e
 if [ "$RC" != 0 ] || ! grep -q '^MCU GOLDEN PASS' "$LOG"; then
     echo "mcu/run.sh: QEMU run failed (exit $RC)" >&2
     exit 1
+fi
+if [ "$M7" = 1 ]; then
+    CARGO_TARGET_DIR=target/m7 RUSTFLAGS="-C link-arg=-Tlink.x -C target-cpu=cortex-m7" cargo build --release -j "$JOBS"
+    set +e
+    timeout 120 qemu-system-arm -cpu cortex-m7 -machine mps2-an500 -nographic \
+        -semihosting-config enable=on,target=native -icount shift=0 \
+        -kernel target/m7/thumbv7em-none-eabihf/release/rph-mcu 2>&1 | tee "$LOG"
+    RC="${PIPESTATUS[0]}"
+    set -e
+    if [ "$RC" != 0 ] || ! grep -q '^MCU GOLDEN PASS' "$LOG"; then
+        echo "mcu/run.sh: QEMU Cortex-M7 run failed (exit $RC)" >&2
+        exit 1
+    fi
 fi
 echo "mcu/run.sh: OK"

@@ -104,6 +104,115 @@ fn band_step(taps: &TapsQ15, b: &mut Band) -> (u64, u64, bool) {
     (gen_insn, dsp_insn, a.is_ok() && a == d && b.out == b.out_dsp)
 }
 
+/// Side of the timed 2-D FFT (microfft, f32, hardware FPU): one long-hop tile.
+const FFT_N: usize = 256;
+
+/// 2-D FFT grid (512 KiB) and its column buffer.
+static mut FFT_BUF: [num_complex::Complex32; FFT_N * FFT_N] = [num_complex::Complex32::new(0.0, 0.0); FFT_N * FFT_N];
+static mut FFT_COL: [num_complex::Complex32; FFT_N] = [num_complex::Complex32::new(0.0, 0.0); FFT_N];
+
+/// Instructions of one forward and one inverse 256 x 256 2-D FFT (all rows) and the largest round-trip error.
+fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Complex32]) -> (u64, u64, f32) {
+    use rph_core::longhop::{FftSize, fft2_forward, fft2_inverse};
+    let mut src = [Complex::new(0i16, 0i16); 64];
+    for (i, v) in data.iter_mut().enumerate() {
+        if i % 64 == 0 {
+            workload::fill_random(&mut src, -4096, 4096, i as u64);
+        }
+        let s = src[i % 64];
+        *v = num_complex::Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
+    }
+    let n = FftSize::N256;
+    let (_, fwd) = insns(|| fft2_forward(&n, &n, data, 0..FFT_N, column));
+    let (_, inv) = insns(|| fft2_inverse(&n, &n, data, 0..FFT_N, column));
+    let mut err = 0.0f32;
+    for (i, v) in data.iter().enumerate() {
+        if i % 64 == 0 {
+            workload::fill_random(&mut src, -4096, 4096, i as u64);
+        }
+        let s = src[i % 64];
+        let d = (v.re - s.re as f32 / 4096.0).abs().max((v.im - s.im as f32 / 4096.0).abs());
+        err = err.max(d);
+    }
+    (fwd, inv, err)
+}
+
+/// Frame of the timed pipeline run: 160 x 100, 21 layers, one band (no halo recomputation).
+const PW: usize = 160;
+const PH: usize = 100;
+const PLAYERS: u32 = 21;
+/// Field samples of that geometry (`Geometry::lens().samples()`: (PW + 8)(PH + 8) + PW PH + PW (PH + 8)).
+const PSAMPLES: usize = (PW + 8) * (PH + 8) + PW * PH + PW * (PH + 8);
+
+/// Pipeline buffers (330 KiB): field samples, source-row reals, the front field.
+struct Pipe {
+    samples: [Q12Sample; PSAMPLES],
+    reals: [f32; 2 * PW],
+    front: [num_complex::Complex32; PW * PH],
+}
+
+static mut PIPE: Pipe = Pipe {
+    samples: [Complex::new(0, 0); PSAMPLES],
+    reals: [0.0; 2 * PW],
+    front: [num_complex::Complex32::new(0.0, 0.0); PW * PH],
+};
+
+/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns.
+struct Synthetic;
+
+impl rph_core::pipeline::MpiSource for Synthetic {
+    fn occupied_rows(&self, _: rph_core::optics::Colour, _: u32, _: u32) -> Option<(u32, u32)> {
+        Some((0, PH as u32))
+    }
+    fn read_row(
+        &self,
+        _: rph_core::optics::Colour,
+        _: u32,
+        layer: u32,
+        y: u32,
+        row: rph_core::pipeline::SourceRow<'_>,
+    ) -> Result<(), ()> {
+        for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
+            let x = x as u32;
+            *a = 0.5 + ((3 * x + y + layer) % 8) as f32 / 16.0;
+            *al = ((x + 2 * y + layer) % 4) as f32 / 3.0;
+        }
+        Ok(())
+    }
+}
+
+/// The core pipeline (`rph_core::pipeline::run`) over the 160 x 100, 21-layer frame with arithmetic `C`:
+/// instructions, stats, CRC of the front field (f32 bits).
+fn pipe_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
+    taps: &[TapsQ15],
+    table: &rph_core::phase::PhasorTable,
+    p: &mut Pipe,
+) -> (u64, Option<rph_core::pipeline::PipelineStats>, u32) {
+    use rph_core::pipeline::{Frame, Geometry, run};
+    let Ok(g) = Geometry::new(PW as u32, PH as u32, PLAYERS, 9, PH as u32, true, false) else {
+        return (0, None, 0);
+    };
+    let f = Frame::<C> {
+        colour: rph_core::optics::Colour::Green,
+        frame: 0,
+        phases: rph_core::phase::RandomPhase::new(workload::SEED),
+        table,
+        taps,
+        skip: false,
+    };
+    let (st, n) = insns(|| run(&g, &f, &Synthetic, &mut p.samples, &mut p.reals, &mut p.front).ok());
+    let mut crc = 0xFFFF_FFFFu32;
+    for v in p.front.iter() {
+        for b in v.re.to_bits().to_le_bytes().into_iter().chain(v.im.to_bits().to_le_bytes()) {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = (crc >> 1) ^ (0xEDB8_8320 & (crc & 1).wrapping_neg());
+            }
+        }
+    }
+    (n, st, !crc)
+}
+
 /// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
 /// 21 layers, K = 9 separable, band height `r`, with or without an LAE.
 fn band_working_set(r: u32, lae: bool) -> usize {
@@ -210,7 +319,14 @@ fn main() -> ! {
     #[allow(static_mut_refs)]
     let work: &'static mut Work = unsafe { &mut WORK };
 
-    hprintln!("rph-mcu: Cortex-M4F (QEMU mps2-an386), rph-core {}", env!("CARGO_PKG_VERSION"));
+    // CPUID part number: 0xC24 Cortex-M4, 0xC27 Cortex-M7.
+    let part = (cp.CPUID.base.read() >> 4) & 0xFFF;
+    let core_name = match part {
+        0xC24 => "Cortex-M4F (QEMU mps2-an386)",
+        0xC27 => "Cortex-M7 (QEMU mps2-an500)",
+        _ => "unknown core",
+    };
+    hprintln!("rph-mcu: {}, CPUID part {:#x}, rph-core {}", core_name, part, env!("CARGO_PKG_VERSION"));
     let sp = paint_stack();
     let (kernel, design_insn) = insns(|| Kernel::design(&workload::spec()));
     let design_stack = stack_used(sp);
@@ -222,7 +338,7 @@ fn main() -> ! {
         }
     };
     hprintln!(
-        "kernel design (K = 9 separable band fit, f64 soft-float): {} instructions, {} bytes of stack",
+        "kernel design (K = 9 separable band fit, f64): {} instructions, {} bytes of stack",
         design_insn,
         design_stack
     );
@@ -299,6 +415,49 @@ fn main() -> ! {
             band_working_set(r, true)
         );
     }
+    #[allow(static_mut_refs)]
+    let (fft_buf, fft_col) = unsafe { (&mut FFT_BUF, &mut FFT_COL) };
+    let (fwd, inv, fft_err) = fft_cost(fft_buf, fft_col);
+    let fpx = (FFT_N * FFT_N) as u64;
+    hprintln!(
+        "2-D FFT {}x{} (microfft f32): forward {} ({} per sample), inverse {} ({} per sample), round trip max error {:e}",
+        FFT_N,
+        FFT_N,
+        fwd,
+        fwd / fpx,
+        inv,
+        inv / fpx,
+        fft_err
+    );
+    let pipe_ok = {
+        let gaps = [taps; PLAYERS as usize - 1];
+        let table = rph_core::phase::PhasorTable::new();
+        #[allow(static_mut_refs)]
+        let pipe: &'static mut Pipe = unsafe { &mut PIPE };
+        let (gen_n, gen_st, gen_crc) = pipe_run::<Q12>(&gaps, &table, pipe);
+        let (dsp_n, dsp_st, dsp_crc) = pipe_run::<rph_core::crsd::Q12Dsp>(&gaps, &table, pipe);
+        let ok = gen_st.is_some() && gen_st == dsp_st && gen_crc == dsp_crc;
+        if let Some(st) = dsp_st {
+            let (sd, cd) = (st.step_done.max(1), st.composite_done.max(1));
+            hprintln!(
+                "core pipeline {}x{}, {} layers (K=9 separable Q12, one band): generic {} instructions, DSP {}; \
+                 {} step and {} composite pixel-layers; per step pixel-layer: generic {}, DSP {}; \
+                 saturated {}; identical: {}",
+                PW,
+                PH,
+                PLAYERS,
+                gen_n,
+                dsp_n,
+                st.step_done,
+                cd,
+                gen_n / sd,
+                dsp_n / sd,
+                st.saturated,
+                ok
+            );
+        }
+        ok
+    };
     // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
     let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
     hprintln!(
@@ -355,7 +514,7 @@ fn main() -> ! {
         bad += 1;
         hprintln!("MISMATCH the pipeline with the DSP step differs from the generic one");
     }
-    if dsp_bad != 0 || !dsp_crc_ok || !band_ok {
+    if dsp_bad != 0 || !dsp_crc_ok || !band_ok || !pipe_ok {
         bad += 1;
         hprintln!("MISMATCH the DSP step differs from the generic step");
     }
