@@ -270,7 +270,14 @@ fn same_wh(
 }
 
 /// [`same_wh`] on an n x n output.
-fn same(taps: &TapsQ15, input: &[Q12Sample], scratch: &mut [Q12Sample], o1: &mut [Q12Sample], o2: &mut [Q12Sample], n: usize) -> Option<u32> {
+fn same(
+    taps: &TapsQ15,
+    input: &[Q12Sample],
+    scratch: &mut [Q12Sample],
+    o1: &mut [Q12Sample],
+    o2: &mut [Q12Sample],
+    n: usize,
+) -> Option<u32> {
     same_wh(taps, input, scratch, o1, o2, n, n)
 }
 
@@ -390,8 +397,8 @@ fn main() -> ! {
         dsp_insn / px,
         (dsp_insn % px) * 100 / px
     );
-    let dsp_crc_ok = workload::crsd_step_with(DSP, &taps, work) == res.crsd_sat
-        && workload::crsd_crc(work) == res.crsd_crc;
+    let dsp_crc_ok =
+        workload::crsd_step_with(DSP, &taps, work) == res.crsd_sat && workload::crsd_crc(work) == res.crsd_crc;
     #[allow(static_mut_refs)]
     let band: &'static mut Band = unsafe { &mut BAND };
     let (band_gen, band_dsp, band_ok) = band_step(&taps, band);

@@ -29,7 +29,7 @@
 //! x % 2`), not the generic row-major one, so that the column pass also reads adjacent output pairs with one
 //! `LDRD`; its content is not part of the contract.
 //!
-//! On the host (tests) the same plan runs on a portable model of the instructions ([`Model`]), which the
+//! On the host (tests) the same plan runs on a portable model of the instructions (`model::Model`), which the
 //! unit tests compare with the generic step; on the target the firmware (`mcu/`) compares the assembly.
 
 use num_complex::Complex;
@@ -140,7 +140,13 @@ impl CrsdArith for Q12Dsp {
     fn to_c64(s: Q12Sample) -> num_complex::Complex64 {
         Q12::to_c64(s)
     }
-    fn step(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+    fn step(
+        t: &TapsQ15,
+        input: &[Q12Sample],
+        output: &mut [Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<StepStats, CrsdError> {
         Q12::step(t, input, output, w, h)
     }
     fn step_separable(
@@ -473,7 +479,12 @@ mod tests {
     }
 
     /// Runs the model plan and the generic step; returns (model result, generic result, fast path taken).
-    fn both(t: &TapsQ15, input: &[Q12Sample], w: usize, h: usize) -> (Vec<Q12Sample>, StepStats, Vec<Q12Sample>, StepStats, bool) {
+    fn both(
+        t: &TapsQ15,
+        input: &[Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> (Vec<Q12Sample>, StepStats, Vec<Q12Sample>, StepStats, bool) {
         let (_, ns, no) = tile_lengths(t.k(), w, h).unwrap();
         let (mut s1, mut o1) = (vec![Complex::new(0, 0); ns], vec![Complex::new(0, 0); no]);
         let (mut s2, mut o2) = (s1.clone(), o1.clone());
@@ -580,7 +591,14 @@ mod tests {
         // At L = 65534 the plan refuses, and rightly: forced through the fast passes it differs.
         let t = taps_with_l(65534, -1);
         assert!(!t.wide1 && tap_block(&t).is_none());
-        let tb = TapBlock([pack(t.taps1[0]), 1 << 14, pack(t.taps1[1]), pack(t.taps1[2]), pack(t.taps1[3]), pack(t.taps1[4])]);
+        let tb = TapBlock([
+            pack(t.taps1[0]),
+            1 << 14,
+            pack(t.taps1[1]),
+            pack(t.taps1[2]),
+            pack(t.taps1[3]),
+            pack(t.taps1[4]),
+        ]);
         let (_, ns, no) = tile_lengths(9, w, h).unwrap();
         let (mut s, mut o) = (vec![Complex::new(0, 0); ns], vec![Complex::new(0, 0); no]);
         Model::rows(&tb, &worst, &mut s, w, h + 8);
@@ -589,6 +607,47 @@ mod tests {
         let (mut s2, mut o2) = (s.clone(), o.clone());
         Q12::step_separable(&t, &worst, &mut s2, &mut o2, w, h).unwrap();
         assert_ne!(o, o2, "the pre-add of two 16384s wraps");
+    }
+
+    #[test]
+    fn random_symmetric_taps_up_to_the_bound_match() {
+        // 300 random symmetric complex tap sets scaled to L in [1, 65533] (many near the bound), random even
+        // widths and heights, inputs uniform over the fast range or only its two extremes.
+        let mut s = 42u64;
+        for case in 0..300 {
+            let mut t = recommended();
+            let raw: Vec<(i64, i64)> = (0..5)
+                .map(|_| ((next(&mut s) % 65536) as i64 - 32768, (next(&mut s) % 65536) as i64 - 32768))
+                .collect();
+            let l_raw: i64 =
+                raw.iter().enumerate().map(|(i, c)| (if i < 4 { 2 } else { 1 }) * (c.0.abs() + c.1.abs())).sum();
+            let target = if case % 3 == 0 { 65533 } else { 1 + (next(&mut s) % 65533) as i64 };
+            // Clamping only lowers L, so every set stays within the bound.
+            let sc = |v: i64| (v * target / l_raw.max(1)).clamp(-32768, 32767) as i16;
+            for i in 0..5 {
+                let c = Complex::new(sc(raw[i].0), sc(raw[i].1));
+                t.taps1[i] = c;
+                t.taps1[8 - i] = c;
+            }
+            t.wide1 = super::super::bound_is_wide(t.taps1.iter().take(9));
+            assert!(tap_block(&t).is_some(), "case {case}: L <= {target} qualifies");
+            let (w, h) = (2 * (1 + (next(&mut s) % 12) as usize), 1 + (next(&mut s) % 20) as usize);
+            let n = (w + 8) * (h + 8);
+            let input = if case % 2 == 0 {
+                field(n, -8192, 8191, case)
+            } else {
+                let mut z = case;
+                (0..n)
+                    .map(|_| {
+                        let b = next(&mut z);
+                        Complex::new(if b & 1 == 0 { -8192 } else { 8191 }, if b & 2 == 0 { -8192 } else { 8191 })
+                    })
+                    .collect()
+            };
+            let (o1, a, o2, b, fast) = both(&t, &input, w, h);
+            assert!(fast);
+            assert_eq!((o1, a), (o2, b), "case {case}, {w} x {h}");
+        }
     }
 
     #[test]
