@@ -624,8 +624,8 @@ mod tests {
             let target = if case % 3 == 0 { 65533 } else { 1 + (next(&mut s) % 65533) as i64 };
             // Clamping only lowers L, so every set stays within the bound.
             let sc = |v: i64| (v * target / l_raw.max(1)).clamp(-32768, 32767) as i16;
-            for i in 0..5 {
-                let c = Complex::new(sc(raw[i].0), sc(raw[i].1));
+            for (i, r) in raw.iter().enumerate() {
+                let c = Complex::new(sc(r.0), sc(r.1));
                 t.taps1[i] = c;
                 t.taps1[8 - i] = c;
             }
