@@ -17,11 +17,15 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hprint, hprintln};
+use num_complex::Complex;
 use panic_semihosting as _;
-use rph_core::crsd::{CrsdArith, Q12};
+use rph_core::crsd::{CrsdArith, Q12, Q12Sample, TapsQ15, step_separable_q12_dsp};
 use rph_core::kernel::Kernel;
 
-use workload::{T, Work};
+use workload::{StepFn, T, T0, T1, Work};
+
+/// The Cortex-M4 DSP step (`rph_core::crsd::arm_dsp`).
+const DSP: StepFn = step_separable_q12_dsp;
 
 /// Instructions per SysTick tick under `-icount shift=0` (calibrated in rust-notes section 6).
 const INSN_PER_TICK: u64 = 40;
@@ -72,6 +76,151 @@ impl Write for Buf {
 
 static mut WORK: Work = Work::new();
 
+/// A band of the 1280-wide frame: width and output rows of one C-RSD step.
+const BAND_W: usize = 1280;
+const BAND_R: usize = 16;
+
+/// Buffers of one band-wide step (input, scratch, the generic and the DSP output): 410 KiB.
+struct Band {
+    input: [Q12Sample; (BAND_W + 8) * (BAND_R + 8)],
+    scratch: [Q12Sample; BAND_W * (BAND_R + 8)],
+    out: [Q12Sample; BAND_W * BAND_R],
+    out_dsp: [Q12Sample; BAND_W * BAND_R],
+}
+
+static mut BAND: Band = Band {
+    input: [Complex::new(0, 0); (BAND_W + 8) * (BAND_R + 8)],
+    scratch: [Complex::new(0, 0); BAND_W * (BAND_R + 8)],
+    out: [Complex::new(0, 0); BAND_W * BAND_R],
+    out_dsp: [Complex::new(0, 0); BAND_W * BAND_R],
+};
+
+/// One step over a 1280 x 16 band (unit-range random field), generic and DSP: (generic, DSP) instructions
+/// and whether the outputs and saturation counts agree.
+fn band_step(taps: &TapsQ15, b: &mut Band) -> (u64, u64, bool) {
+    workload::fill_random(&mut b.input, -4096, 4096, 7);
+    let (a, gen_insn) = insns(|| Q12::step_separable(taps, &b.input, &mut b.scratch, &mut b.out, BAND_W, BAND_R));
+    let (d, dsp_insn) = insns(|| DSP(taps, &b.input, &mut b.scratch, &mut b.out_dsp, BAND_W, BAND_R));
+    (gen_insn, dsp_insn, a.is_ok() && a == d && b.out == b.out_dsp)
+}
+
+/// Side of the timed 2-D FFT (microfft, f32, hardware FPU): one long-hop tile.
+const FFT_N: usize = 256;
+
+/// 2-D FFT grid (512 KiB) and its column buffer.
+static mut FFT_BUF: [num_complex::Complex32; FFT_N * FFT_N] = [num_complex::Complex32::new(0.0, 0.0); FFT_N * FFT_N];
+static mut FFT_COL: [num_complex::Complex32; FFT_N] = [num_complex::Complex32::new(0.0, 0.0); FFT_N];
+
+/// Instructions of one forward and one inverse 256 x 256 2-D FFT (all rows) and the largest round-trip error.
+fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Complex32]) -> (u64, u64, f32) {
+    use rph_core::longhop::{FftSize, fft2_forward, fft2_inverse};
+    let mut src = [Complex::new(0i16, 0i16); 64];
+    for (i, v) in data.iter_mut().enumerate() {
+        if i % 64 == 0 {
+            workload::fill_random(&mut src, -4096, 4096, i as u64);
+        }
+        let s = src[i % 64];
+        *v = num_complex::Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
+    }
+    let n = FftSize::N256;
+    let (_, fwd) = insns(|| fft2_forward(&n, &n, data, 0..FFT_N, column));
+    let (_, inv) = insns(|| fft2_inverse(&n, &n, data, 0..FFT_N, column));
+    let mut err = 0.0f32;
+    for (i, v) in data.iter().enumerate() {
+        if i % 64 == 0 {
+            workload::fill_random(&mut src, -4096, 4096, i as u64);
+        }
+        let s = src[i % 64];
+        let d = (v.re - s.re as f32 / 4096.0).abs().max((v.im - s.im as f32 / 4096.0).abs());
+        err = err.max(d);
+    }
+    (fwd, inv, err)
+}
+
+/// Frame of the timed pipeline run: 160 x 100, 21 layers, one band (no halo recomputation).
+const PW: usize = 160;
+const PH: usize = 100;
+const PLAYERS: u32 = 21;
+/// Field samples of that geometry (`Geometry::lens().samples()`: (PW + 8)(PH + 8) + PW PH + PW (PH + 8)).
+const PSAMPLES: usize = (PW + 8) * (PH + 8) + PW * PH + PW * (PH + 8);
+
+/// Pipeline buffers (330 KiB): field samples, source-row reals, the front field.
+struct Pipe {
+    samples: [Q12Sample; PSAMPLES],
+    reals: [f32; 2 * PW],
+    front: [num_complex::Complex32; PW * PH],
+}
+
+static mut PIPE: Pipe = Pipe {
+    samples: [Complex::new(0, 0); PSAMPLES],
+    reals: [0.0; 2 * PW],
+    front: [num_complex::Complex32::new(0.0, 0.0); PW * PH],
+};
+
+/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns.
+struct Synthetic;
+
+impl rph_core::pipeline::MpiSource for Synthetic {
+    fn occupied_rows(&self, _: rph_core::optics::Colour, _: u32, _: u32) -> Option<(u32, u32)> {
+        Some((0, PH as u32))
+    }
+    fn read_row(
+        &self,
+        _: rph_core::optics::Colour,
+        _: u32,
+        layer: u32,
+        y: u32,
+        row: rph_core::pipeline::SourceRow<'_>,
+    ) -> Result<(), ()> {
+        for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
+            let x = x as u32;
+            *a = 0.5 + ((3 * x + y + layer) % 8) as f32 / 16.0;
+            *al = ((x + 2 * y + layer) % 4) as f32 / 3.0;
+        }
+        Ok(())
+    }
+}
+
+/// The core pipeline (`rph_core::pipeline::run`) over the 160 x 100, 21-layer frame with arithmetic `C`:
+/// instructions, stats, CRC of the front field (f32 bits).
+fn pipe_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
+    taps: &[TapsQ15],
+    table: &rph_core::phase::PhasorTable,
+    p: &mut Pipe,
+) -> (u64, Option<rph_core::pipeline::PipelineStats>, u32) {
+    use rph_core::pipeline::{Frame, Geometry, run};
+    let Ok(g) = Geometry::new(PW as u32, PH as u32, PLAYERS, 9, PH as u32, true, false) else {
+        return (0, None, 0);
+    };
+    let f = Frame::<C> {
+        colour: rph_core::optics::Colour::Green,
+        frame: 0,
+        phases: rph_core::phase::RandomPhase::new(workload::SEED),
+        table,
+        taps,
+        skip: false,
+    };
+    let (st, n) = insns(|| run(&g, &f, &Synthetic, &mut p.samples, &mut p.reals, &mut p.front).ok());
+    let mut crc = 0xFFFF_FFFFu32;
+    for v in p.front.iter() {
+        for b in v.re.to_bits().to_le_bytes().into_iter().chain(v.im.to_bits().to_le_bytes()) {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = (crc >> 1) ^ (0xEDB8_8320 & (crc & 1).wrapping_neg());
+            }
+        }
+    }
+    (n, st, !crc)
+}
+
+/// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
+/// 21 layers, K = 9 separable, band height `r`, with or without an LAE.
+fn band_working_set(r: u32, lae: bool) -> usize {
+    rph_core::pipeline::Geometry::new(1280, 800, 21, 9, r, true, lae)
+        .and_then(|g| rph_core::pipeline::working_set_bytes::<Q12>(&g))
+        .unwrap_or(0)
+}
+
 const PAINT: u32 = 0xA5C3_5A3C;
 const PAINT_BYTES: usize = 256 * 1024;
 
@@ -97,6 +246,74 @@ fn stack_used(sp: usize) -> usize {
     sp - a
 }
 
+/// The generic and the DSP step on one `(w + 8) x (h + 8)` input (the first samples of `input`):
+/// `Some(saturation count)` if both give the same outputs and counts, `None` otherwise.
+#[allow(clippy::too_many_arguments)]
+fn same_wh(
+    taps: &TapsQ15,
+    input: &[Q12Sample],
+    scratch: &mut [Q12Sample],
+    o1: &mut [Q12Sample],
+    o2: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> Option<u32> {
+    let input = &input[..(w + 8) * (h + 8)];
+    let (o1, o2) = (&mut o1[..w * h], &mut o2[..w * h]);
+    o2.fill(Complex::new(0x5555, 0x5555));
+    let a = Q12::step_separable(taps, input, scratch, o1, w, h);
+    let b = DSP(taps, input, scratch, o2, w, h);
+    match (a, b) {
+        (Ok(a), Ok(b)) if a == b && o1 == o2 => Some(a.saturated),
+        _ => None,
+    }
+}
+
+/// [`same_wh`] on an n x n output.
+fn same(
+    taps: &TapsQ15,
+    input: &[Q12Sample],
+    scratch: &mut [Q12Sample],
+    o1: &mut [Q12Sample],
+    o2: &mut [Q12Sample],
+    n: usize,
+) -> Option<u32> {
+    same_wh(taps, input, scratch, o1, o2, n, n)
+}
+
+/// Generic vs DSP on the target, bit for bit: the benchmark input, the pipeline's first step, random fields
+/// over the whole fast range and random full-range (saturating) fields. Returns (cases, mismatches,
+/// saturated components seen).
+fn check_dsp(taps: &TapsQ15, table: &rph_core::phase::PhasorTable, work: &mut Work) -> (u32, u32, u32) {
+    let (mut cases, mut bad, mut sat) = (0u32, 0u32, 0u32);
+    let mut tally = |r: Option<u32>| {
+        cases += 1;
+        match r {
+            Some(s) => sat += s,
+            None => bad += 1,
+        }
+    };
+    workload::fill_bench_input(work, table);
+    tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    workload::pipeline_input(table, work);
+    tally(same(taps, &work.a, &mut work.scratch, &mut work.b, &mut work.d, T1));
+    for seed in 0..4u64 {
+        // The fast path's whole input range, then the full Q4.12 range (saturates: generic fallback).
+        workload::fill_random(&mut work.b, -8192, 8191, 100 + seed);
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+        workload::fill_random(&mut work.b, -32768, 32767, 200 + seed);
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    }
+    // Odd pair counts (the unrolled loop's odd entry), the smallest tile, an odd width (generic fallback).
+    for (w, h) in [(30, 31), (2, 1), (6, 5), (31, 8)] {
+        workload::fill_random(&mut work.b, -8192, 8191, 300 + w as u64);
+        tally(same_wh(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, w, h));
+    }
+    let _ = T0;
+    workload::fill_bench_input(work, table);
+    (cases, bad, sat)
+}
+
 #[entry]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap();
@@ -109,7 +326,14 @@ fn main() -> ! {
     #[allow(static_mut_refs)]
     let work: &'static mut Work = unsafe { &mut WORK };
 
-    hprintln!("rph-mcu: Cortex-M4F (QEMU mps2-an386), rph-core {}", env!("CARGO_PKG_VERSION"));
+    // CPUID part number: 0xC24 Cortex-M4, 0xC27 Cortex-M7.
+    let part = (cp.CPUID.base.read() >> 4) & 0xFFF;
+    let core_name = match part {
+        0xC24 => "Cortex-M4F (QEMU mps2-an386)",
+        0xC27 => "Cortex-M7 (QEMU mps2-an500)",
+        _ => "unknown core",
+    };
+    hprintln!("rph-mcu: {}, CPUID part {:#x}, rph-core {}", core_name, part, env!("CARGO_PKG_VERSION"));
     let sp = paint_stack();
     let (kernel, design_insn) = insns(|| Kernel::design(&workload::spec()));
     let design_stack = stack_used(sp);
@@ -121,7 +345,7 @@ fn main() -> ! {
         }
     };
     hprintln!(
-        "kernel design (K = 9 separable band fit, f64 soft-float): {} instructions, {} bytes of stack",
+        "kernel design (K = 9 separable band fit, f64): {} instructions, {} bytes of stack",
         design_insn,
         design_stack
     );
@@ -152,6 +376,95 @@ fn main() -> ! {
         step_insn / px,
         (step_insn % px) * 100 / px
     );
+    let (dsp_cases, dsp_bad, dsp_sat) = check_dsp(&taps, &rph_core::phase::PhasorTable::new(), work);
+    hprintln!(
+        "dsp step vs generic on the target: {} inputs, {} differ (outputs or saturation counts); {} saturated \
+         components in the full-range inputs (generic fallback)",
+        dsp_cases,
+        dsp_bad,
+        dsp_sat
+    );
+    let (_, dsp_insn) = insns(|| {
+        for _ in 0..REPS {
+            core::hint::black_box(workload::crsd_step_with(DSP, core::hint::black_box(&taps), work));
+        }
+    });
+    hprintln!(
+        "crsd separable K=9 Q12 DSP step, {}x{} tile: {} instructions per step, {}.{:02} per output pixel-layer",
+        T,
+        T,
+        dsp_insn / REPS,
+        dsp_insn / px,
+        (dsp_insn % px) * 100 / px
+    );
+    let dsp_crc_ok =
+        workload::crsd_step_with(DSP, &taps, work) == res.crsd_sat && workload::crsd_crc(work) == res.crsd_crc;
+    #[allow(static_mut_refs)]
+    let band: &'static mut Band = unsafe { &mut BAND };
+    let (band_gen, band_dsp, band_ok) = band_step(&taps, band);
+    let bpx = (BAND_W * BAND_R) as u64;
+    hprintln!(
+        "band step {}x{} (K=9, Q12): generic {} ({} per pixel-layer), DSP {} ({}.{:02} per pixel-layer), identical: {}",
+        BAND_W,
+        BAND_R,
+        band_gen,
+        band_gen / bpx,
+        band_dsp,
+        band_dsp / bpx,
+        (band_dsp % bpx) * 100 / bpx,
+        band_ok
+    );
+    for r in [1u32, 8, 16, 32, 64, 800] {
+        hprintln!(
+            "pipeline working set, 1280x800, 21 layers, K=9 separable, band {} rows: {} bytes ({} with LAE)",
+            r,
+            band_working_set(r, false),
+            band_working_set(r, true)
+        );
+    }
+    #[allow(static_mut_refs)]
+    let (fft_buf, fft_col) = unsafe { (&mut FFT_BUF, &mut FFT_COL) };
+    let (fwd, inv, fft_err) = fft_cost(fft_buf, fft_col);
+    let fpx = (FFT_N * FFT_N) as u64;
+    hprintln!(
+        "2-D FFT {}x{} (microfft f32): forward {} ({} per sample), inverse {} ({} per sample), round trip max error {:e}",
+        FFT_N,
+        FFT_N,
+        fwd,
+        fwd / fpx,
+        inv,
+        inv / fpx,
+        fft_err
+    );
+    let pipe_ok = {
+        let gaps = [taps; PLAYERS as usize - 1];
+        let table = rph_core::phase::PhasorTable::new();
+        #[allow(static_mut_refs)]
+        let pipe: &'static mut Pipe = unsafe { &mut PIPE };
+        let (gen_n, gen_st, gen_crc) = pipe_run::<Q12>(&gaps, &table, pipe);
+        let (dsp_n, dsp_st, dsp_crc) = pipe_run::<rph_core::crsd::Q12Dsp>(&gaps, &table, pipe);
+        let ok = gen_st.is_some() && gen_st == dsp_st && gen_crc == dsp_crc;
+        if let Some(st) = dsp_st {
+            let (sd, cd) = (st.step_done.max(1), st.composite_done.max(1));
+            hprintln!(
+                "core pipeline {}x{}, {} layers (K=9 separable Q12, one band): generic {} instructions, DSP {}; \
+                 {} step and {} composite pixel-layers; per step pixel-layer: generic {}, DSP {}; \
+                 saturated {}; identical: {}",
+                PW,
+                PH,
+                PLAYERS,
+                gen_n,
+                dsp_n,
+                st.step_done,
+                cd,
+                gen_n / sd,
+                dsp_n / sd,
+                st.saturated,
+                ok
+            );
+        }
+        ok
+    };
     // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
     let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
     hprintln!(
@@ -169,6 +482,20 @@ fn main() -> ! {
         "pipeline (phase, 2 steps 48->40->32, discard, TI PLM quantise): {} instructions, {} per output pixel",
         pipe_insn,
         pipe_insn / (T * T) as u64
+    );
+    // The same pipeline with the DSP step, stage by stage.
+    let mut r3 = res;
+    let (_, in_insn) = insns(|| workload::pipeline_input(&table, work));
+    let (_, st_insn) = insns(|| workload::pipeline_steps(DSP, &taps, work, &mut r3));
+    let (_, q_insn) = insns(|| workload::pipeline_quantise(&levels, work));
+    workload::pipeline_results(work, &mut r3);
+    hprintln!(
+        "pipeline with the DSP step: input (amplitude x random phase, 48x48) {}, 2 DSP steps {}, discard + \
+         quantise (32x32) {} instructions; {} per output pixel",
+        in_insn,
+        st_insn,
+        q_insn,
+        (in_insn + st_insn + q_insn) / (T * T) as u64
     );
     let (_, table_insn) = insns(|| core::hint::black_box(rph_core::phase::PhasorTable::new()));
     hprintln!("phasor table build: {} instructions", table_insn);
@@ -189,6 +516,14 @@ fn main() -> ! {
     if r2 != res {
         bad += 1;
         hprintln!("MISMATCH the timed pipeline rerun differs from the first run");
+    }
+    if r3 != res {
+        bad += 1;
+        hprintln!("MISMATCH the pipeline with the DSP step differs from the generic one");
+    }
+    if dsp_bad != 0 || !dsp_crc_ok || !band_ok || !pipe_ok {
+        bad += 1;
+        hprintln!("MISMATCH the DSP step differs from the generic step");
     }
     if bad == 0 && checked > 0 {
         hprintln!("MCU GOLDEN PASS ({} values)", checked);
