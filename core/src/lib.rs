@@ -10,7 +10,7 @@
 //!   viewer; light travels from the SLM through layer 0, 1, ... to the last layer.
 //! - Colour channels are indexed red = 0, green = 1, blue = 2 ([`optics::Colour`]).
 #![cfg_attr(not(test), no_std)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // allowed only in `crsd::x86` (SIMD intrinsics), with SAFETY notes
 #![warn(missing_docs)]
 
 pub mod crc;

@@ -25,6 +25,11 @@
 
 #[cfg(test)]
 mod tests;
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+#[cfg(target_arch = "x86_64")]
+pub use x86::{avx2_enabled, set_avx2};
 
 use core::fmt;
 
@@ -323,6 +328,38 @@ fn pass_q<A: Acc>(
     sat
 }
 
+/// The i32-accumulator pass: the SIMD one on x86-64 (bit-identical, see `x86.rs`), else [`pass_q`].
+#[allow(clippy::too_many_arguments)]
+fn pass_i32(
+    taps: &[Complex<i16>],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if x86::taps_fit(taps) {
+        return x86::pass(taps, input, in_row, step, output, w, h);
+    }
+    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+}
+
+/// The scalar pass with the i32 accumulator (the reference the SIMD pass is tested against).
+#[cfg(test)]
+pub(crate) fn pass_scalar_i32(
+    taps: &[Complex<i16>],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+}
+
 impl CrsdArith for Q12 {
     type Sample = Q12Sample;
     type Taps = TapsQ15;
@@ -390,7 +427,7 @@ impl CrsdArith for Q12 {
         let saturated = if t.wide1 {
             pass_q::<i64>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i64>(taps, scratch, w, w, output, w, h)
         } else {
-            pass_q::<i32>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i32>(taps, scratch, w, w, output, w, h)
+            pass_i32(taps, input, iw, 1, scratch, w, ih) + pass_i32(taps, scratch, w, w, output, w, h)
         };
         Ok(StepStats { saturated })
     }

@@ -293,3 +293,56 @@ proptest::proptest! {
         }
     }
 }
+
+/// Random Q1.15 taps whose L1 sum stays under `l1` (real units), with extreme components mixed in.
+#[cfg(target_arch = "x86_64")]
+fn random_taps(k: usize, l1: f64, seed: &mut u64) -> Vec<Complex<i16>> {
+    let raw: Vec<(f64, f64)> = (0..k).map(|_| (rng(seed) * 2.0 - 1.0, rng(seed) * 2.0 - 1.0)).collect();
+    let sum: f64 = raw.iter().map(|(a, b)| a.abs() + b.abs()).sum();
+    let s = l1 / sum * 32768.0;
+    let q = |v: f64| (v * s).clamp(-32767.0, 32767.0) as i16;
+    raw.iter().map(|(a, b)| Complex::new(q(*a), q(*b))).collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+#[allow(unsafe_code)]
+fn simd_pass_is_bit_identical_to_the_scalar_pass() {
+    // Random fields over the full i16 range (so that saturation happens), random taps up to the L1 bound
+    // of the i32 path (L1 just under 2), every width 1..=19 (vector body and scalar tail), row and column
+    // strides, SSE2 and (where the CPU has it) AVX2.
+    let mut seed = 7u64;
+    let avx2 = [false, std::is_x86_feature_detected!("avx2")];
+    let mut saturated = 0u32;
+    for &use_avx2 in &avx2[..if avx2[1] { 2 } else { 1 }] {
+        // SAFETY: true only where the CPU reports AVX2.
+        unsafe { set_avx2(use_avx2) };
+        for k in [1usize, 3, 5, 9, 13] {
+            for w in 1..=19usize {
+                let h = 3;
+                let taps = random_taps(k, 1.999, &mut seed);
+                assert!(!super::bound_is_wide(taps.iter()) && x86::taps_fit(&taps));
+                for (in_row, step) in [(w + k - 1, 1), (w, w)] {
+                    let n = (h - 1) * in_row + w + (k - 1) * step;
+                    let big = rng(&mut seed) < 0.5;
+                    let input: Vec<Q12Sample> = (0..n)
+                        .map(|_| {
+                            let c = |v: f64| if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 };
+                            Complex::new(c(rng(&mut seed)), c(rng(&mut seed)))
+                        })
+                        .collect();
+                    let mut a = vec![Q12Sample::default(); w * h];
+                    let mut b = vec![Q12Sample::default(); w * h];
+                    let sa = x86::pass(&taps, &input, in_row, step, &mut a, w, h);
+                    let sb = pass_scalar_i32(&taps, &input, in_row, step, &mut b, w, h);
+                    assert_eq!(a, b, "k {k} w {w} step {step} avx2 {use_avx2}");
+                    assert_eq!(sa, sb);
+                    saturated += sa;
+                }
+            }
+        }
+    }
+    // SAFETY: switching AVX2 off is always sound.
+    unsafe { set_avx2(false) };
+    assert!(saturated > 0, "the test must exercise saturation");
+}
