@@ -17,6 +17,29 @@ pub trait Fft {
     fn forward(&self, data: &mut [Complex32]) -> Result<(), LongHopError>;
     /// Inverse transform, divided by N; `data.len()` must be [`Fft::len`].
     fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError>;
+
+    /// Transforms every column of a row-major grid `width` wide and [`Fft::len`] tall (`data.len()` is
+    /// `width * len`), forward or inverse. The default gathers one column at a time into `column`
+    /// ([`Fft::len`] samples); an implementation with more memory may transform blocks of columns at once
+    /// (the same transforms, so the same results up to its own rounding).
+    fn columns(
+        &self,
+        data: &mut [Complex32],
+        width: usize,
+        column: &mut [Complex32],
+        inverse: bool,
+    ) -> Result<(), LongHopError> {
+        for x in 0..width {
+            for (c, row) in column.iter_mut().zip(data.chunks_exact(width)) {
+                *c = row[x];
+            }
+            if inverse { self.inverse(column)? } else { self.forward(column)? }
+            for (c, row) in column.iter().zip(data.chunks_exact_mut(width)) {
+                row[x] = *c;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// microfft's fixed-size transforms, 16..=4096 points.
@@ -119,20 +142,7 @@ fn columns(
     column: &mut [Complex32],
     inverse: bool,
 ) -> Result<(), LongHopError> {
-    for x in 0..width {
-        for (c, row) in column.iter_mut().zip(data.chunks_exact(width)) {
-            *c = row[x];
-        }
-        if inverse {
-            fft_y.inverse(column)?
-        } else {
-            fft_y.forward(column)?
-        }
-        for (c, row) in column.iter().zip(data.chunks_exact_mut(width)) {
-            row[x] = *c;
-        }
-    }
-    Ok(())
+    fft_y.columns(data, width, column, inverse)
 }
 
 /// Forward 2-D FFT of a row-major `fft_x.len()` x `fft_y.len()` grid: row FFTs on `rows` only (the caller

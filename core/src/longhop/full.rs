@@ -16,8 +16,8 @@ pub struct FullFrame {
     width: usize,
     height: usize,
     pad: usize,
-    fft_x: FftSize,
-    fft_y: FftSize,
+    grid_w: usize,
+    grid_h: usize,
     left: usize,
     top: usize,
     transfer: Transfer,
@@ -32,40 +32,82 @@ impl FullFrame {
     /// A hop over any distance `z` (metres, negative: towards the SLM) on the optics' frame, pitch and
     /// wavelength; padding `ceil(spread_px(colour, z))` per side.
     pub fn with_distance(optics: &Optics, colour: Colour, z: f64, taper: f64) -> Result<FullFrame, LongHopError> {
+        let (mw, mh, pad) = Self::need(optics, colour, z, taper)?;
+        let grid = (FftSize::at_least(mw)?.points(), FftSize::at_least(mh)?.points());
+        Self::plan(optics, colour, z, taper, pad, grid)
+    }
+
+    /// [`FullFrame::with_distance`] on a grid of the caller's choice (any FFT sizes, e.g. 5-smooth ones
+    /// for a mixed-radix FFT), at least [`FullFrame::min_grid`] on each side; the field sits centred as on
+    /// the power-of-two grid, so only the grid's zero padding differs. [`FullFrame::run`] (microfft) needs
+    /// power-of-two sides; [`FullFrame::run_with`] takes any [`Fft`].
+    pub fn with_grid(
+        optics: &Optics,
+        colour: Colour,
+        z: f64,
+        taper: f64,
+        grid: (usize, usize),
+    ) -> Result<FullFrame, LongHopError> {
+        let (mw, mh, pad) = Self::need(optics, colour, z, taper)?;
+        if grid.0 < mw {
+            return Err(LongHopError::BufferLength { what: "grid width", got: grid.0, expected: mw });
+        }
+        if grid.1 < mh {
+            return Err(LongHopError::BufferLength { what: "grid height", got: grid.1, expected: mh });
+        }
+        Self::plan(optics, colour, z, taper, pad, grid)
+    }
+
+    /// The smallest grid (width, height) a hop over `z` needs: `(W + 2 pad, H + 2 pad)`.
+    pub fn min_grid(optics: &Optics, colour: Colour, z: f64, taper: f64) -> Result<(usize, usize), LongHopError> {
+        Self::need(optics, colour, z, taper).map(|(w, h, _)| (w, h))
+    }
+
+    fn need(optics: &Optics, colour: Colour, z: f64, taper: f64) -> Result<(usize, usize, usize), LongHopError> {
         if !z.is_finite() {
             return Err(LongHopError::Distance(z));
         }
-        let (width, height) = (optics.width() as usize, optics.height() as usize);
         let spread = libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize;
         let margin = if taper > 0.0 { super::halo_margin_px(taper, 1e-4)? } else { 0 };
         let pad = spread.saturating_add(margin);
         let need = |n: usize| n.saturating_add(pad.saturating_mul(2));
-        let fft_x = FftSize::at_least(need(width))?;
-        let fft_y = FftSize::at_least(need(height))?;
-        let (gw, gh) = (fft_x.points(), fft_y.points());
+        Ok((need(optics.width() as usize), need(optics.height() as usize), pad))
+    }
+
+    fn plan(
+        optics: &Optics,
+        colour: Colour,
+        z: f64,
+        taper: f64,
+        pad: usize,
+        (gw, gh): (usize, usize),
+    ) -> Result<FullFrame, LongHopError> {
+        let (width, height) = (optics.width() as usize, optics.height() as usize);
         let transfer = Transfer::new(gw, gh, optics.pitch(), optics.wavelength(colour), z, taper)?;
-        Ok(FullFrame { width, height, pad, fft_x, fft_y, left: (gw - width) / 2, top: (gh - height) / 2, transfer })
+        let (left, top) = ((gw - width) / 2, (gh - height) / 2);
+        Ok(FullFrame { width, height, pad, grid_w: gw, grid_h: gh, left, top, transfer })
     }
 
     /// Padding per side it was planned for, pixels.
     pub fn pad(&self) -> usize {
         self.pad
     }
-    /// The FFT sizes (x, y).
-    pub fn fft_sizes(&self) -> (FftSize, FftSize) {
-        (self.fft_x, self.fft_y)
+    /// microfft's sizes (x, y) of the grid; an error for a grid [`FullFrame::with_grid`] made with a side
+    /// microfft does not have.
+    pub fn fft_sizes(&self) -> Result<(FftSize, FftSize), LongHopError> {
+        Ok((FftSize::new(self.grid_w)?, FftSize::new(self.grid_h)?))
     }
     /// The FFT grid (width, height).
     pub fn grid(&self) -> (usize, usize) {
-        (self.fft_x.points(), self.fft_y.points())
+        (self.grid_w, self.grid_h)
     }
     /// Samples of the work buffer: grid width x grid height.
     pub fn work_len(&self) -> usize {
-        self.fft_x.points() * self.fft_y.points()
+        self.grid_w * self.grid_h
     }
     /// Samples of the column scratch: the grid height.
     pub fn column_len(&self) -> usize {
-        self.fft_y.points()
+        self.grid_h
     }
     /// The transfer function on the grid (for [`Transfer::fill`] of a reusable table).
     pub fn transfer(&self) -> &Transfer {
@@ -81,7 +123,8 @@ impl FullFrame {
         column: &mut [Complex32],
         table: Option<&[Complex32]>,
     ) -> Result<(), LongHopError> {
-        self.run_with(&self.fft_x, &self.fft_y, input, output, work, column, table)
+        let (fx, fy) = self.fft_sizes()?;
+        self.run_with(&fx, &fy, input, output, work, column, table)
     }
 
     /// [`FullFrame::run`] with any FFT of the grid's sizes (`fft_x` along rows, `fft_y` along columns).

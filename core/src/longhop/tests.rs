@@ -163,3 +163,88 @@ fn halo_rule_and_refusals() {
     }
     assert!(FullFrame::with_distance(&o, Colour::Red, f64::INFINITY, 0.1).is_err());
 }
+
+#[test]
+fn transfer_table_is_value_everywhere_on_even_and_odd_grids() {
+    // The table mirrors one quadrant; it must equal the per-bin evaluation bit for bit.
+    for (w, h, taper) in [(8, 6, 0.0), (9, 7, 0.2), (16, 5, 0.1), (1, 1, 0.0), (2, 3, 0.0)] {
+        let t = Transfer::new(w, h, 10.8e-6, 450e-9, -2e-3, taper).unwrap();
+        let mut table = vec![Complex32::new(9.0, 9.0); w * h];
+        t.fill(&mut table).unwrap();
+        for y in 0..h {
+            for x in 0..w {
+                assert_eq!(table[y * w + x], t.value(x, y), "{w}x{h} ({x}, {y})");
+            }
+        }
+    }
+}
+
+#[test]
+fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
+    // The same hop on the minimal grid rounded up to 5-smooth sides (here through the default one-column
+    // trait path on a naive DFT) and on microfft's power-of-two grid: both are the padded linear
+    // convolution; they differ by the grid's frequency sampling and its Matsushima band limit (which
+    // depends on the grid side), measured 1.6e-5 here; the bound is 1e-4, a tenth of the long hop's 1e-3
+    // budget against f64 (tests/tests/longhop.rs checks each grid against the f64 reference itself).
+    struct Dft(usize);
+    impl Fft for Dft {
+        fn len(&self) -> usize {
+            self.0
+        }
+        fn forward(&self, d: &mut [Complex32]) -> Result<(), LongHopError> {
+            dft(d, -1.0);
+            Ok(())
+        }
+        fn inverse(&self, d: &mut [Complex32]) -> Result<(), LongHopError> {
+            dft(d, 1.0);
+            let n = d.len() as f32;
+            d.iter_mut().for_each(|v| *v /= n);
+            Ok(())
+        }
+    }
+    fn dft(d: &mut [Complex32], sign: f64) {
+        let n = d.len();
+        let x: Vec<Complex32> = d.to_vec();
+        for (k, out) in d.iter_mut().enumerate() {
+            let mut acc = (0.0f64, 0.0f64);
+            for (j, v) in x.iter().enumerate() {
+                let (s, c) = libm::sincos(sign * TAU * (j * k % n) as f64 / n as f64);
+                acc.0 += v.re as f64 * c - v.im as f64 * s;
+                acc.1 += v.re as f64 * s + v.im as f64 * c;
+            }
+            *out = Complex32::new(acc.0 as f32, acc.1 as f32);
+        }
+    }
+    let o = optics(40, 24);
+    let z = -2e-3;
+    let (mw, mh) = FullFrame::min_grid(&o, Colour::Blue, z, 0.1).unwrap();
+    let smooth = |mut n: usize| loop {
+        let mut m = n;
+        for p in [2, 3, 5] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        if m == 1 {
+            return n;
+        }
+        n += 1;
+    };
+    let (gw, gh) = (smooth(mw), smooth(mh));
+    let pow2 = FullFrame::with_distance(&o, Colour::Blue, z, 0.1).unwrap();
+    assert!(gw * gh < pow2.work_len(), "{gw}x{gh} vs {:?}", pow2.grid());
+    let mixed = FullFrame::with_grid(&o, Colour::Blue, z, 0.1, (gw, gh)).unwrap();
+    assert!(FullFrame::with_grid(&o, Colour::Blue, z, 0.1, (mw - 1, gh)).is_err());
+    assert!(mixed.fft_sizes().is_err() || gw.is_power_of_two());
+    let x = random_phase_field(40 * 24, 3);
+    let run = |plan: &FullFrame, fx: &dyn Fn(&mut [Complex32], &mut [Complex32], &mut [Complex32])| {
+        let mut out = vec![Complex32::new(0.0, 0.0); x.len()];
+        let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
+        fx(&mut out, &mut work, &mut vec![Complex32::new(0.0, 0.0); plan.column_len()]);
+        out
+    };
+    let a = run(&pow2, &|out, work, col| pow2.run(&x, out, work, col, None).unwrap());
+    let b = run(&mixed, &|out, work, col| mixed.run_with(&Dft(gw), &Dft(gh), &x, out, work, col, None).unwrap());
+    let e = rel_l2(&b, &a);
+    assert!(e < 1e-4, "{e}");
+}

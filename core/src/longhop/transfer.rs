@@ -115,10 +115,25 @@ impl Transfer {
         if out.len() != n {
             return Err(LongHopError::BufferLength { what: "transfer table", got: out.len(), expected: n });
         }
-        for (y, row) in out.chunks_exact_mut(self.width.max(1)).enumerate() {
-            for (x, v) in row.iter_mut().enumerate() {
-                *v = self.value(x, y);
+        if n == 0 {
+            return Ok(());
+        }
+        // H depends on |fx|, |fy| only, and bin k and n - k have frequencies of exactly opposite sign (the
+        // integer k - n is exact in f64), so one quadrant is evaluated and mirrored: the same bits as
+        // `value` everywhere, a quarter of the sqrt/sincos calls.
+        let (w, h) = (self.width, self.height);
+        for y in 0..=h / 2 {
+            let row = &mut out[y * w..(y + 1) * w];
+            for x in 0..=w / 2 {
+                row[x] = self.value(x, y);
             }
+            for x in w / 2 + 1..w {
+                row[x] = row[w - x];
+            }
+        }
+        for y in h / 2 + 1..h {
+            let (top, rest) = out.split_at_mut(y * w);
+            rest[..w].copy_from_slice(&top[(h - y) * w..(h - y + 1) * w]);
         }
         Ok(())
     }
