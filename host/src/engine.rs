@@ -1,5 +1,8 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
-//! full-frame long hop and quantiser, one colour per rayon task (the core is single-threaded per call).
+//! full-frame long hop and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
+//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long
+//! hop's row and column FFTs spread over the pool ([`fft::RustFft`] on a 5-smooth grid), the quantiser
+//! over rows. On x86-64 with AVX2 the core's Q4.12 passes are switched to AVX2 (same bits).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -14,7 +17,7 @@ use rph_core::lae::LaeFile;
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run, working_set_bytes};
+use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
 use rph_core::quantise::{PhaseLevels, phase_of};
 use serde::Serialize;
 
@@ -23,6 +26,20 @@ use crate::holo::Levels;
 use crate::io::holo_dir::HoloSet;
 use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
+
+pub mod fft;
+
+/// The FFT of the long hop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LongHopFft {
+    /// rustfft (f32, mixed radix, AVX where present) on the smallest 5-smooth grid, rows and columns
+    /// spread over the thread pool.
+    #[default]
+    Rustfft,
+    /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
+    Microfft,
+}
 
 /// The C-RSD field arithmetic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
@@ -62,6 +79,11 @@ pub struct EngineOptions {
     pub taper: f64,
     /// A learned linear amplitude encoder (`s * A + b` per layer, frame, colour and pixel); `None`: identity.
     pub lae: Option<Arc<LaeData>>,
+    /// The long hop's FFT.
+    pub long_hop_fft: LongHopFft,
+    /// With `band` covering the frame, cut each colour into one band per thread (the output is
+    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
+    pub split_bands: bool,
 }
 
 impl EngineOptions {
@@ -81,6 +103,8 @@ impl EngineOptions {
             skip: true,
             taper: 0.0,
             lae: None,
+            long_hop_fft: LongHopFft::Rustfft,
+            split_bands: true,
         }
     }
 }
@@ -146,6 +170,14 @@ pub struct EngineReport {
     pub band: u32,
     /// The LAE file applied (its name as given), if any.
     pub lae: Option<String>,
+    /// The long hop's FFT.
+    pub long_hop_fft: LongHopFft,
+    /// The long hop's FFT grid (width, height), the largest over the colours.
+    pub long_hop_grid: (usize, usize),
+    /// Threads in the pool.
+    pub threads: usize,
+    /// Whether the Q4.12 passes ran on AVX2 (else SSE2 on x86-64, scalar elsewhere).
+    pub avx2: bool,
 }
 
 /// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows,
@@ -223,9 +255,9 @@ impl MpiSource for MpiRows<'_> {
 
 /// The gap kernels of a colour (index `l - 1`: the gap before layer `l`).
 pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Vec<Kernel>> {
-    optics
-        .layers()
-        .skip(1)
+    let layers: Vec<_> = optics.layers().skip(1).collect();
+    layers
+        .into_par_iter()
         .map(|layer| {
             let spec = KernelSpec {
                 k: options.kernel_size,
@@ -246,7 +278,11 @@ pub fn front_field<C: CrsdArith>(
     frame: u32,
     kernels: &[Kernel],
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)> {
+) -> Result<(Vec<Complex32>, PipelineStats)>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
     if let Some(lae) = &options.lae {
         lae.check(optics, &[colour], frame + 1)?;
@@ -257,8 +293,19 @@ pub fn front_field<C: CrsdArith>(
 }
 
 fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
-    Geometry::for_optics(optics, options.kernel_size, options.band, options.separable, options.lae.is_some())
+    Geometry::for_optics(optics, options.kernel_size, band_rows(optics, options), options.separable, options.lae.is_some())
         .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
+/// covering the frame, one band per thread.
+fn band_rows(optics: &Optics, options: &EngineOptions) -> u32 {
+    let h = optics.height();
+    if options.split_bands && options.band >= h {
+        h.div_ceil(rayon::current_num_threads().max(1) as u32).max(1)
+    } else {
+        options.band
+    }
 }
 
 fn front_with<C: CrsdArith>(
@@ -269,16 +316,31 @@ fn front_with<C: CrsdArith>(
     taps: &[C::Taps],
     table: &PhasorTable,
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)> {
+) -> Result<(Vec<Complex32>, PipelineStats)>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let g = geometry(optics, options)?;
     let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut samples = vec![C::Sample::default(); lens.samples()];
-    let mut reals = vec![0.0f32; lens.reals];
-    let mut front = vec![Complex32::new(0.0, 0.0); optics.width() as usize * optics.height() as usize];
+    let w = optics.width() as usize;
+    let mut front = vec![Complex32::new(0.0, 0.0); w * optics.height() as usize];
     let f = Frame::<C> { colour, frame, phases: RandomPhase::new(options.seed), table, taps, skip: options.skip };
-    let stats =
-        run::<C, _>(&g, &f, source, &mut samples, &mut reals, &mut front).map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok((front, stats))
+    let stats: Vec<Result<PipelineStats>> = front
+        .par_chunks_mut(w * g.band() as usize)
+        .enumerate()
+        .map(|(b, rows)| {
+            let mut samples = vec![C::Sample::default(); lens.samples()];
+            let mut reals = vec![0.0f32; lens.reals];
+            run_band::<C, _>(&g, &f, source, b as u32, &mut samples, &mut reals, rows)
+                .map_err(|e| anyhow::anyhow!("{e}"))
+        })
+        .collect();
+    let mut total = PipelineStats::default();
+    for s in stats {
+        total.add(&s?);
+    }
+    Ok((front, total))
 }
 
 struct ColourRun {
@@ -287,7 +349,54 @@ struct ColourRun {
     stats: PipelineStats,
     pad: usize,
     hop_bytes: usize,
+    grid: (usize, usize),
     skipped: bool,
+}
+
+/// A colour's long hop: the plan, its FFTs and the transfer table (evaluated once, reused per frame).
+struct Hop {
+    plan: FullFrame,
+    ffts: Option<(fft::RustFft, fft::RustFft)>,
+    table: Vec<Complex32>,
+    work: Vec<Complex32>,
+    column: Vec<Complex32>,
+}
+
+impl Hop {
+    fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
+        let e = |e| anyhow::anyhow!("long hop: {e}");
+        let z = -optics.long_hop_distance();
+        let (plan, ffts) = match options.long_hop_fft {
+            LongHopFft::Microfft => (FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?, None),
+            LongHopFft::Rustfft => {
+                let (mw, mh) = FullFrame::min_grid(optics, colour, z, options.taper).map_err(e)?;
+                let side = |n| fft::smooth_5(n).ok_or_else(|| anyhow::anyhow!("long hop: no FFT size >= {n}"));
+                let grid = (side(mw)?, side(mh)?);
+                let plan = FullFrame::with_grid(optics, colour, z, options.taper, grid).map_err(e)?;
+                let mut planner = rustfft::FftPlanner::new();
+                let ffts = (fft::RustFft::new(&mut planner, grid.0), fft::RustFft::new(&mut planner, grid.1));
+                (plan, Some(ffts))
+            }
+        };
+        let zero = Complex32::new(0.0, 0.0);
+        let mut table = vec![zero; plan.work_len()];
+        plan.transfer().fill(&mut table).map_err(e)?;
+        Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, ffts })
+    }
+
+    fn bytes(&self) -> usize {
+        let grid = self.work.len() * if self.ffts.is_some() { 2 } else { 1 };
+        (grid + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>()
+    }
+
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
+        let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
+        match &self.ffts {
+            Some((fx, fy)) => self.plan.run_with(fx, fy, front, slm, work, column, table),
+            None => self.plan.run(front, slm, work, column, table),
+        }
+        .map_err(|e| anyhow::anyhow!("long hop: {e}"))
+    }
 }
 
 fn run_colour<C: CrsdArith>(
@@ -296,7 +405,11 @@ fn run_colour<C: CrsdArith>(
     colour: Colour,
     options: &EngineOptions,
     progress: &ProgressBar,
-) -> Result<ColourRun> {
+) -> Result<ColourRun>
+where
+    C::Taps: Sync + Send,
+    C::Sample: Send,
+{
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let mut out = ColourRun {
         phases: Vec::new(),
@@ -304,6 +417,7 @@ fn run_colour<C: CrsdArith>(
         stats: PipelineStats::default(),
         pad: 0,
         hop_bytes: 0,
+        grid: (0, 0),
         skipped: false,
     };
     if options.skip && !source.emits(colour) {
@@ -314,14 +428,15 @@ fn run_colour<C: CrsdArith>(
     }
     let t = Instant::now();
     let kernels = gap_kernels(optics, colour, options)?;
-    let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
+    let taps: Vec<C::Taps> = kernels.par_iter().map(C::prepare).collect();
     let table = PhasorTable::new();
     out.stages.kernels = t.elapsed().as_secs_f64();
-    let hop = FullFrame::new(optics, colour, options.taper).map_err(|e| anyhow::anyhow!("long hop: {e}"))?;
-    out.pad = hop.pad();
-    out.hop_bytes = (hop.work_len() + hop.column_len()) * std::mem::size_of::<Complex32>();
-    let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
-    let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+    let t = Instant::now();
+    let mut hop = Hop::new(optics, colour, options)?;
+    out.stages.long_hop += t.elapsed().as_secs_f64();
+    out.pad = hop.plan.pad();
+    out.grid = hop.plan.grid();
+    out.hop_bytes = hop.bytes();
     let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
     let levels = match options.levels {
         Levels::Continuous => None,
@@ -336,14 +451,15 @@ fn run_colour<C: CrsdArith>(
         let t = Instant::now();
         let lit = front.iter().any(|v| *v != Complex32::new(0.0, 0.0));
         if lit || !options.skip {
-            hop.run(&front, &mut slm, &mut work, &mut column, None).map_err(|e| anyhow::anyhow!("long hop: {e}"))?;
+            hop.run(&front, &mut slm)?;
         } else {
             slm.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
         }
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let phases: Vec<f64> = slm
-            .iter()
+            .par_iter()
+            .with_min_len(4096)
             .map(|&v| {
                 let p = phase_of(v);
                 match &levels {
@@ -357,6 +473,19 @@ fn run_colour<C: CrsdArith>(
         progress.inc(1);
     }
     Ok(out)
+}
+
+/// Switches the core's Q4.12 passes to AVX2 where the CPU has it (the same bits; SSE2 otherwise).
+fn detect_simd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU reports AVX2, which is set_avx2's only requirement.
+            unsafe { rph_core::crsd::set_avx2(true) };
+            return true;
+        }
+    }
+    false
 }
 
 /// Runs the core engine for every (colour, frame): colours in parallel, frames in order. Returns the
@@ -374,6 +503,7 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
+    let avx2 = detect_simd();
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
@@ -401,6 +531,9 @@ pub fn core_holograms(
         separable: options.separable,
         band: g.band(),
         lae: options.lae.as_ref().map(|l| l.name().to_string()),
+        long_hop_fft: options.long_hop_fft,
+        threads: rayon::current_num_threads(),
+        avx2,
         ..EngineReport::default()
     };
     let mut all = Vec::with_capacity(runs.len());
@@ -419,6 +552,7 @@ pub fn core_holograms(
         report.saturated += run.stats.saturated;
         report.long_hop_pad_px = report.long_hop_pad_px.max(run.pad);
         report.long_hop_bytes = report.long_hop_bytes.max(run.hop_bytes);
+        report.long_hop_grid = report.long_hop_grid.max(run.grid);
         if run.skipped {
             report.colours_skipped.push(c.name().to_string());
         }

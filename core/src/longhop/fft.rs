@@ -18,6 +18,16 @@ pub trait Fft {
     /// Inverse transform, divided by N; `data.len()` must be [`Fft::len`].
     fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError>;
 
+    /// Transforms the rows `rows` of a row-major grid [`Fft::len`] wide, forward or inverse. The default
+    /// is one row after another; an implementation may spread them over threads (same transforms).
+    fn rows(&self, data: &mut [Complex32], rows: core::ops::Range<usize>, inverse: bool) -> Result<(), LongHopError> {
+        let n = self.len().max(1);
+        for row in data.chunks_exact_mut(n).take(rows.end).skip(rows.start) {
+            if inverse { self.inverse(row)? } else { self.forward(row)? }
+        }
+        Ok(())
+    }
+
     /// Transforms every column of a row-major grid `width` wide and [`Fft::len`] tall (`data.len()` is
     /// `width * len`), forward or inverse. The default gathers one column at a time into `column`
     /// ([`Fft::len`] samples); an implementation with more memory may transform blocks of columns at once
@@ -157,9 +167,7 @@ pub fn fft2_forward(
 ) -> Result<(), LongHopError> {
     let (fx, fy) = (fft_x.len(), fft_y.len());
     check(data, fx, fy, column)?;
-    for row in data.chunks_exact_mut(fx).take(rows.end.min(fy)).skip(rows.start) {
-        fft_x.forward(row)?;
-    }
+    fft_x.rows(data, rows.start..rows.end.min(fy), false)?;
     columns(fft_y, data, fx, column, false)
 }
 
@@ -175,8 +183,5 @@ pub fn fft2_inverse(
     let (fx, fy) = (fft_x.len(), fft_y.len());
     check(data, fx, fy, column)?;
     columns(fft_y, data, fx, column, true)?;
-    for row in data.chunks_exact_mut(fx).take(rows.end.min(fy)).skip(rows.start) {
-        fft_x.inverse(row)?;
-    }
-    Ok(())
+    fft_x.rows(data, rows.start..rows.end.min(fy), true)
 }
