@@ -11,6 +11,7 @@
 
 use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_host::engine::fft::{RustFft, smooth_5};
 use rph_host::grid::Field;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
 
@@ -77,6 +78,21 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         tiled.transfer().fill(&mut table).unwrap();
         tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).unwrap();
         let e_tiled = rel_l2(&out, &want);
+
+        // The host's rustfft on the smallest 5-smooth grid (what `rph holo` runs), same bound.
+        let (mw, mh) = FullFrame::min_grid(&optics, colour, Z, TAPER).unwrap();
+        let grid = (smooth_5(mw).unwrap(), smooth_5(mh).unwrap());
+        let mixed = FullFrame::with_grid(&optics, colour, Z, TAPER, grid).unwrap();
+        let mut planner = rustfft::FftPlanner::new();
+        let (fx, fy) = (RustFft::new(&mut planner, grid.0), RustFft::new(&mut planner, grid.1));
+        let mut work = vec![Complex32::new(0.0, 0.0); mixed.work_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); mixed.column_len()];
+        let mut table = vec![Complex32::new(0.0, 0.0); mixed.work_len()];
+        mixed.transfer().fill(&mut table).unwrap();
+        mixed.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, Some(&table)).unwrap();
+        let e_mixed = rel_l2(&out, &want);
+        println!("{colour:?}: rustfft {grid:?} grid, err {e_mixed:.2e}");
+        assert!(e_mixed <= 1e-3, "{colour:?} rustfft full frame: {e_mixed}");
 
         println!(
             "{colour:?}: full {:?} grid, err {e_full:.2e}; tiled halo {} block {} tiles {:?}, err {e_tiled:.2e}",
