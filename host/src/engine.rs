@@ -84,6 +84,8 @@ pub struct EngineOptions {
     /// With `band` covering the frame, cut each colour into one band per thread (the output is
     /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
     pub split_bands: bool,
+    /// Use AVX2 for the Q4.12 passes where the CPU has it (same bits as SSE2; off: SSE2, for comparison).
+    pub allow_avx2: bool,
 }
 
 impl EngineOptions {
@@ -105,6 +107,7 @@ impl EngineOptions {
             lae: None,
             long_hop_fft: LongHopFft::Rustfft,
             split_bands: true,
+            allow_avx2: true,
         }
     }
 }
@@ -475,17 +478,21 @@ where
     Ok(out)
 }
 
-/// Switches the core's Q4.12 passes to AVX2 where the CPU has it (the same bits; SSE2 otherwise).
-fn detect_simd() -> bool {
+/// Switches the core's Q4.12 passes to AVX2 when allowed and the CPU has it, else to SSE2 (the same bits
+/// either way); returns whether AVX2 is on.
+fn detect_simd(allow: bool) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU reports AVX2, which is set_avx2's only requirement.
-            unsafe { rph_core::crsd::set_avx2(true) };
-            return true;
-        }
+        let on = allow && std::is_x86_feature_detected!("avx2");
+        // SAFETY: `on` only where the CPU reports AVX2, which is set_avx2's only requirement.
+        unsafe { rph_core::crsd::set_avx2(on) };
+        on
     }
-    false
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = allow;
+        false
+    }
 }
 
 /// Runs the core engine for every (colour, frame): colours in parallel, frames in order. Returns the
@@ -503,7 +510,7 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
-    let avx2 = detect_simd();
+    let avx2 = detect_simd(options.allow_avx2);
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;

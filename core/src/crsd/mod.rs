@@ -158,6 +158,22 @@ pub trait CrsdArith {
     fn from_c64(v: Complex64) -> (Self::Sample, bool);
     /// Converts a sample to f64.
     fn to_c64(s: Self::Sample) -> Complex64;
+    /// Occlusion compositing of one sample, `u (1 - a) + (s A + b) a phasor` (`lae` = (s, b), `None`: s = 1,
+    /// b = 0), for alpha `a` in (0, 1]; a non-finite emission amplitude counts as 0. Returns the sample and
+    /// whether it saturated. The default evaluates in f64 and rounds once ([`CrsdArith::from_c64`]); [`Q12`]
+    /// overrides it with integer blending (see [`Q12::blend_q12`]).
+    fn blend(u: Self::Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Self::Sample, bool) {
+        let a = a as f64;
+        let mut e_amp = amp as f64;
+        if let Some((s, b)) = lae {
+            e_amp = s as f64 * e_amp + b as f64;
+        }
+        if !e_amp.is_finite() {
+            e_amp = 0.0;
+        }
+        let e = Complex64::new(phasor.re as f64, phasor.im as f64) * e_amp;
+        Self::from_c64(Self::to_c64(u) * (1.0 - a) + e * a)
+    }
     /// One 2-D step: `input` is `(w + K - 1) x (h + K - 1)`, `output` is `w x h`.
     fn step(
         taps: &Self::Taps,
@@ -328,6 +344,40 @@ fn pass_q<A: Acc>(
     sat
 }
 
+impl Q12 {
+    /// Integer compositing in Q4.12, no f64: alpha becomes `a30 = a 2^30` (exact for an f32 alpha of at
+    /// least 2^-7, else truncated by less than 2^-30), the emission `e = (s A + b) a phasor` is formed in
+    /// f32 and truncated to units of 2^-42 (Q4.12 steps of 2^-30), and each component is
+    /// `(u (2^30 - a30) + e_42 + 2^29) >> 30` in i64, saturated to i16: one rounding to nearest, like the
+    /// f64 path. The value before that rounding is off the exact one by the f32 emission (relative 2^-22:
+    /// at most 2^-7 of a step at |e| = 8, 2^-10 at |e| = 1) plus under 2^-15 of a step (alpha, truncation),
+    /// so the rounded sample differs from the f64 path's by at most one step and only next to a tie
+    /// (measured in the crsd tests).
+    #[inline]
+    pub fn blend_q12(u: Q12Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Q12Sample, bool) {
+        let mut e_amp = amp;
+        if let Some((s, b)) = lae {
+            e_amp = s * e_amp + b;
+        }
+        if !e_amp.is_finite() {
+            e_amp = 0.0;
+        }
+        const ONE: i64 = 1 << 30;
+        let a30 = (a * ONE as f32) as i64;
+        let k = e_amp * a * 4_398_046_511_104.0; // 2^42: Q4.12 samples times 2^30
+        // `as i64` saturates (and an overflowing product saturates the sample below).
+        let (er, ei) = ((k * phasor.re) as i64, (k * phasor.im) as i64);
+        let keep = ONE - a30;
+        let one = |u: i16, e: i64| -> (i16, bool) {
+            let v = (u as i64 * keep).saturating_add(e).saturating_add(ONE / 2) >> 30;
+            sat16(v.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
+        };
+        let (re, sr) = one(u.re, er);
+        let (im, si) = one(u.im, ei);
+        (Complex::new(re, im), sr || si)
+    }
+}
+
 /// The i32-accumulator pass: the SIMD one on x86-64 (bit-identical, see `x86.rs`), else [`pass_q`].
 #[allow(clippy::too_many_arguments)]
 fn pass_i32(
@@ -398,6 +448,11 @@ impl CrsdArith for Q12 {
 
     fn to_c64(s: Q12Sample) -> Complex64 {
         Complex64::new(s.re as f64 / Q12_ONE, s.im as f64 / Q12_ONE)
+    }
+
+    #[inline]
+    fn blend(u: Q12Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Q12Sample, bool) {
+        Q12::blend_q12(u, a, amp, lae, phasor)
     }
 
     fn step(

@@ -346,3 +346,81 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
     unsafe { set_avx2(false) };
     assert!(saturated > 0, "the test must exercise saturation");
 }
+
+#[test]
+fn integer_blend_is_within_one_step_of_the_f64_blend() {
+    // Q12::blend (integer) against the trait's f64 default (one rounding of the exact f64 value) on random
+    // samples, alphas, amplitudes, LAE scale/bias and table phasors: at most one Q4.12 step apart per
+    // component (the bound derived in `blend_q12`), and rarely different at all.
+    struct Exact;
+    impl CrsdArith for Exact {
+        type Sample = Q12Sample;
+        type Taps = TapsQ15;
+        fn prepare(k: &Kernel) -> TapsQ15 {
+            Q12::prepare(k)
+        }
+        fn from_c64(v: Complex64) -> (Q12Sample, bool) {
+            Q12::from_c64(v)
+        }
+        fn to_c64(s: Q12Sample) -> Complex64 {
+            Q12::to_c64(s)
+        }
+        fn step(t: &TapsQ15, i: &[Q12Sample], o: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
+            Q12::step(t, i, o, w, h)
+        }
+        fn step_separable(
+            t: &TapsQ15,
+            i: &[Q12Sample],
+            s: &mut [Q12Sample],
+            o: &mut [Q12Sample],
+            w: usize,
+            h: usize,
+        ) -> Result<StepStats, CrsdError> {
+            Q12::step_separable(t, i, s, o, w, h)
+        }
+    }
+    let table = crate::phase::PhasorTable::new();
+    let mut seed = 11u64;
+    let (mut differ, mut n, mut sat_agree) = (0usize, 0usize, 0usize);
+    let mut worst = 0.0f64;
+    for i in 0..200_000 {
+        let u = Complex::new((rng(&mut seed) * 65535.0 - 32768.0) as i16, (rng(&mut seed) * 65535.0 - 32768.0) as i16);
+        let u = if i % 2 == 0 { Complex::new(u.re / 8, u.im / 8) } else { u };
+        let a = if i % 5 == 0 { 1.0 } else { rng(&mut seed) as f32 };
+        if a == 0.0 {
+            continue;
+        }
+        let amp = (rng(&mut seed) * if i % 3 == 0 { 9.0 } else { 1.0 }) as f32;
+        let lae = if i % 4 == 0 { Some((rng(&mut seed) as f32 * 2.0, rng(&mut seed) as f32 - 0.5)) } else { None };
+        let p = table.phasor((rng(&mut seed) * 65536.0) as u16);
+        let (q, qs) = Q12::blend(u, a, amp, lae, p);
+        let (x, xs) = Exact::blend(u, a, amp, lae, p);
+        let d = ((q.re as i32 - x.re as i32).abs()).max((q.im as i32 - x.im as i32).abs());
+        assert!(d <= 1, "u {u:?} a {a} amp {amp} lae {lae:?}: {q:?} vs {x:?}");
+        // Against the exact value (raw units, unsaturated samples): one rounding, so within 1/2 step plus
+        // the f32 emission's 2^-7 of a step.
+        if !xs {
+            let (ea, es) = lae.map_or((amp as f64, 0.0), |(s, b)| (s as f64 * amp as f64 + b as f64, 0.0));
+            let e = Complex64::new(p.re as f64, p.im as f64) * (ea + es);
+            let exact = Q12::to_c64(u) * (1.0 - a as f64) + e * a as f64;
+            let off = ((q.re as f64 - exact.re * 4096.0).abs()).max((q.im as f64 - exact.im * 4096.0).abs());
+            worst = worst.max(off);
+        }
+        differ += (d > 0) as usize;
+        sat_agree += (qs == xs) as usize;
+        n += 1;
+    }
+    std::println!(
+        "integer blend: {differ} of {n} samples one step off the f64 blend; saturation flags agree on {sat_agree}; \
+         worst |q - exact| = {worst:.5} steps"
+    );
+    assert!(worst <= 0.5 + 1.0 / 128.0, "{worst}");
+    // Flips need the exact value within 2^-7 of a step of a tie: expected well under 1 %.
+    assert!(differ * 100 < n, "{differ} of {n}");
+    assert!(sat_agree * 1000 >= n * 999);
+    // Saturation is counted: a full-scale field plus a full emission.
+    let (v, s) = Q12::blend(Complex::new(i16::MAX, i16::MIN), 0.5, 8.0, None, Complex32::new(1.0, -1.0));
+    assert!(s && v == Complex::new(i16::MAX, i16::MIN));
+    // Non-finite LAE output emits nothing.
+    assert_eq!(Q12::blend(Complex::new(100, -100), 1.0, 1.0, Some((f32::INFINITY, 0.0)), Complex32::new(1.0, 0.0)).0, Complex::new(0, 0));
+}

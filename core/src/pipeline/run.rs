@@ -1,6 +1,6 @@
 //! The overlapped-band pipeline: C-RSD steps and occlusion compositing over one band, then the front rows.
 
-use num_complex::{Complex32, Complex64};
+use num_complex::Complex32;
 
 use super::{Geometry, MpiSource, PipelineError, SourceRow};
 use crate::crsd::CrsdArith;
@@ -215,21 +215,16 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
             let out = &mut field[o..o + w];
             for x in 0..w {
                 let a = alpha[x];
-                let a = if a.is_finite() { a.clamp(0.0, 1.0) as f64 } else { 0.0 };
+                let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 0.0 };
                 if a == 0.0 {
                     continue;
                 }
-                let mut e_amp = amp[x] as f64;
-                if let (Some(s), Some(b)) = (scale.as_deref(), bias.as_deref()) {
-                    e_amp = s[x] as f64 * e_amp + b[x] as f64;
-                }
-                if !e_amp.is_finite() {
-                    e_amp = 0.0;
-                }
+                let lae = match (scale.as_deref(), bias.as_deref()) {
+                    (Some(s), Some(b)) => Some((s[x], b[x])),
+                    _ => None,
+                };
                 let p = f.table.phasor(RandomPhase::index_in(key, x as u32, y as u32));
-                let e = Complex64::new(p.re as f64, p.im as f64) * e_amp;
-                let u = C::to_c64(out[x]) * (1.0 - a) + e * a;
-                let (v, sat) = C::from_c64(u);
+                let (v, sat) = C::blend(out[x], a, amp[x], lae, p);
                 out[x] = v;
                 stats.saturated += sat as u64;
             }
