@@ -141,8 +141,13 @@ pub struct WorkCounts {
 /// What a run measured.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct EngineReport {
-    /// Wall seconds per RGB frame (all requested colours of one time-multiplexed frame).
+    /// Wall seconds per RGB frame (all requested colours of one time-multiplexed frame), setup included.
     pub seconds_per_frame: f64,
+    /// Wall seconds of the once-per-configuration setup (scanning the MPI, designing the kernels,
+    /// planning the FFTs, the transfer tables), all colours in parallel.
+    pub setup_seconds: f64,
+    /// Wall seconds per RGB frame after the setup: what a display computing frame after frame pays.
+    pub steady_seconds_per_frame: f64,
     /// Wall seconds in all.
     pub seconds_total: f64,
     /// Per-stage seconds.
@@ -402,18 +407,26 @@ impl Hop {
     }
 }
 
-fn run_colour<C: CrsdArith>(
+/// What a colour needs before its first frame (kernels, FFT plans, transfer table, levels): the setup,
+/// done once per optics configuration and timed apart from the frames.
+struct Prepared<C: CrsdArith> {
+    colour: Colour,
+    taps: Vec<C::Taps>,
+    table: PhasorTable,
+    hop: Option<Hop>,
+    levels: Option<PhaseLevels>,
+    out: ColourRun,
+}
+
+fn prepare_colour<C: CrsdArith>(
     source: &MpiRows<'_>,
     optics: &Optics,
     colour: Colour,
     options: &EngineOptions,
-    progress: &ProgressBar,
-) -> Result<ColourRun>
+) -> Result<Prepared<C>>
 where
     C::Taps: Sync + Send,
-    C::Sample: Send,
 {
-    let (w, h) = (optics.width() as usize, optics.height() as usize);
     let mut out = ColourRun {
         phases: Vec::new(),
         stages: StageSeconds::default(),
@@ -423,29 +436,48 @@ where
         grid: (0, 0),
         skipped: false,
     };
+    let table = PhasorTable::new();
     if options.skip && !source.emits(colour) {
         out.skipped = true;
-        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
-        progress.inc(options.frames as u64);
-        return Ok(out);
+        return Ok(Prepared { colour, taps: Vec::new(), table, hop: None, levels: None, out });
     }
     let t = Instant::now();
     let kernels = gap_kernels(optics, colour, options)?;
     let taps: Vec<C::Taps> = kernels.par_iter().map(C::prepare).collect();
-    let table = PhasorTable::new();
     out.stages.kernels = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let mut hop = Hop::new(optics, colour, options)?;
+    let hop = Hop::new(optics, colour, options)?;
     out.stages.long_hop += t.elapsed().as_secs_f64();
     out.pad = hop.plan.pad();
     out.grid = hop.plan.grid();
     out.hop_bytes = hop.bytes();
-    let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
     let levels = match options.levels {
         Levels::Continuous => None,
         Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits).map_err(|e| anyhow::anyhow!("{e}"))?),
         Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, colour).map_err(|e| anyhow::anyhow!("{e}"))?),
     };
+    Ok(Prepared { colour, taps, table, hop: Some(hop), levels, out })
+}
+
+fn run_colour<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    p: Prepared<C>,
+    options: &EngineOptions,
+    progress: &ProgressBar,
+) -> Result<ColourRun>
+where
+    C::Taps: Sync + Send,
+    C::Sample: Send,
+{
+    let (w, h) = (optics.width() as usize, optics.height() as usize);
+    let Prepared { colour, taps, table, hop, levels, mut out } = p;
+    let Some(mut hop) = hop else {
+        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
+        progress.inc(options.frames as u64);
+        return Ok(out);
+    };
+    let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
     for frame in 0..options.frames {
         let t = Instant::now();
         let (front, stats) = front_with::<C>(source, optics, colour, frame, &taps, &table, options)?;
@@ -476,6 +508,29 @@ where
         progress.inc(1);
     }
     Ok(out)
+}
+
+/// Setup of every colour in parallel, then their frames in parallel; returns the runs and the setup's
+/// wall seconds.
+fn run_all<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    options: &EngineOptions,
+    progress: &ProgressBar,
+    start: Instant,
+) -> (Vec<Result<ColourRun>>, f64)
+where
+    C::Taps: Sync + Send,
+    C::Sample: Send,
+{
+    let prepared: Vec<Result<Prepared<C>>> =
+        options.colours.par_iter().map(|&c| prepare_colour::<C>(source, optics, c, options)).collect();
+    let setup = start.elapsed().as_secs_f64();
+    let runs = prepared
+        .into_par_iter()
+        .map(|p| p.and_then(|p| run_colour::<C>(source, optics, p, options, progress)))
+        .collect();
+    (runs, setup)
 }
 
 /// Switches the core's Q4.12 passes to AVX2 when allowed and the CPU has it, else to SSE2 (the same bits
@@ -514,17 +569,15 @@ pub fn core_holograms(
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
-    let runs: Vec<Result<ColourRun>> = options
-        .colours
-        .par_iter()
-        .map(|&c| match options.arithmetic {
-            Arithmetic::Fixed => run_colour::<Q12>(&source, optics, c, options, progress),
-            Arithmetic::F32 => run_colour::<F32>(&source, optics, c, options, progress),
-        })
-        .collect();
+    let (runs, setup) = match options.arithmetic {
+        Arithmetic::Fixed => run_all::<Q12>(&source, optics, options, progress, start),
+        Arithmetic::F32 => run_all::<F32>(&source, optics, options, progress, start),
+    };
     let total = start.elapsed().as_secs_f64();
     let mut report = EngineReport {
         seconds_per_frame: total / options.frames as f64,
+        setup_seconds: setup,
+        steady_seconds_per_frame: (total - setup) / options.frames as f64,
         seconds_total: total,
         crsd_halo_rows: g.halo_rows(),
         working_set_bytes: match options.arithmetic {

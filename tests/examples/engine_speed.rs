@@ -7,7 +7,9 @@
 //!
 //! `cargo run --release -p rph-tests --example engine_speed -- [FRAMES] [REPS]` (default 1 frame, 3
 //! repetitions; the minimum is printed, the machine being shared). It also checks that the sparse scene's
-//! holograms are identical with skipping on and off.
+//! holograms are identical with skipping on and off. A third argument `pillars` runs only the first row
+//! (for profiling). CPU seconds (all threads) are printed too: on a shared machine they move less than
+//! wall time.
 
 use std::time::Instant;
 
@@ -52,14 +54,24 @@ fn sparse(optics: &Optics, pillars: &Mpi) -> Mpi {
     Mpi::new(pillars.diopters().to_vec(), layers).expect("sparse MPI")
 }
 
-fn time(mpi: &Mpi, optics: &Optics, o: &EngineOptions, reps: usize) -> (f64, EngineReport) {
-    let mut best: Option<(f64, EngineReport)> = None;
+/// CPU seconds of this process so far (all threads, user + system), from /proc (0 where absent).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+    let tick = |i: usize| fields.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0 // utime, stime in clock ticks (USER_HZ = 100 on Linux)
+}
+
+/// The fastest of `reps` runs: wall seconds per frame, CPU seconds per frame, its report.
+fn time(mpi: &Mpi, optics: &Optics, o: &EngineOptions, reps: usize) -> (f64, f64, EngineReport) {
+    let mut best: Option<(f64, f64, EngineReport)> = None;
     for _ in 0..reps {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_seconds());
         let (_, report) = core_holograms(mpi, optics, o, &ProgressBar::hidden()).expect("core holograms");
         let s = t.elapsed().as_secs_f64() / o.frames as f64;
+        let cpu = (cpu_seconds() - c) / o.frames as f64;
         if best.as_ref().is_none_or(|b| s < b.0) {
-            best = Some((s, report));
+            best = Some((s, cpu, report));
         }
     }
     best.expect("reps >= 1")
@@ -69,6 +81,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let frames: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3).max(1);
+    let only_first = args.get(3).is_some_and(|s| s == "pillars");
     let optics = OpticsParams::default().validate().expect("default optics");
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let pillars = SceneKind::Pillars.generate(&SceneParams { seed: 0, width: w, height: h }, &optics).expect("pillars");
@@ -82,18 +95,26 @@ fn main() {
         ("skipping off", EngineOptions { skip: false, ..base.clone() }),
     ];
     println!("{w} x {h}, {} layers, T = {frames}, min of {reps}", optics.layer_count());
-    println!("| scene | configuration | s per RGB frame | kernels | C-RSD | long hop | quantise | composited / skipped (M pixel-layers) | long-hop grid |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| scene | configuration | s per RGB frame | CPU s per frame | setup s | steady s per frame | kernels | C-RSD | long hop | \
+         quantise | composited / skipped (M pixel-layers) | long-hop grid |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dense_s = 0.0;
     for (name, mpi) in &scenes {
         for (lever, o) in &levers {
             if *name != "pillars" && !matches!(*lever, "all levers" | "skipping off") {
                 continue;
             }
-            let (s, r) = time(mpi, &optics, o, reps);
+            if only_first && !(*name == "pillars" && *lever == "all levers") {
+                continue;
+            }
+            let (s, cpu, r) = time(mpi, &optics, o, reps);
             let st = r.stages;
             println!(
-                "| {name} | {lever} | {s:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} / {:.1} | {} x {} |",
+                "| {name} | {lever} | {s:.3} | {cpu:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} / {:.1} | {} x {} |",
+                r.setup_seconds,
+                r.steady_seconds_per_frame,
                 st.kernels,
                 st.crsd,
                 st.long_hop,
@@ -104,12 +125,15 @@ fn main() {
                 r.long_hop_grid.1
             );
             if *name == "dense" && *lever == "all levers" {
-                dense_s = s;
+                dense_s = r.steady_seconds_per_frame;
             }
             if *name == "sparse" && *lever == "all levers" {
-                println!("| sparse | dense / sparse | {:.1}x | | | | | | |", dense_s / s);
+                println!("| sparse | dense / sparse (steady) | {:.1}x | | | | | | | | | |", dense_s / r.steady_seconds_per_frame);
             }
         }
+    }
+    if only_first {
+        return;
     }
     let (_, sp) = &scenes[2];
     let on = core_holograms(sp, &optics, &base, &ProgressBar::hidden()).expect("skip on").0;

@@ -1,9 +1,9 @@
 //! The long hop's FFT on the host: rustfft (f32, mixed radix, AVX where the CPU has it) behind the core's
 //! [`rph_core::longhop::Fft`] trait, on 5-smooth grids instead of microfft's powers of two.
 //!
-//! 1280 x 800 needs (W + 2 pad) x (H + 2 pad) = 1666 x 1186 .. 1848 x 1368 (pad 193 .. 284 px per colour);
-//! the 5-smooth sides just above that (1680 x 1200 .. 1875 x 1372 rounded) hold 0.49 .. 0.62 of the
-//! 2048 x 2048 samples. Columns are transformed in blocks gathered into contiguous memory, so every 1-D
+//! 1280 x 800 needs (W + 2 pad) x (H + 2 pad) = 1666 x 1186, 1726 x 1246, 1848 x 1368 (pad 193, 223,
+//! 284 px for blue, green, red); the 5-smooth grids just above, 1728 x 1200, 1728 x 1250, 1875 x 1440,
+//! hold 0.49, 0.51, 0.64 of microfft's 2048 x 2048 samples. Columns are transformed in blocks gathered into contiguous memory, so every 1-D
 //! FFT reads consecutive samples; rows and column blocks are spread over rayon's pool.
 
 use std::sync::{Arc, Mutex};
@@ -157,9 +157,10 @@ mod tests {
 
     #[test]
     fn smooth_sizes() {
-        assert_eq!(smooth_5(1666), Some(1680));
+        assert_eq!(smooth_5(1666), Some(1728));
+        assert_eq!(smooth_5(1368), Some(1440));
         assert_eq!(smooth_5(1), Some(1));
-        assert!(is_5_smooth(1875) && !is_5_smooth(1666) && !is_5_smooth(7));
+        assert!(is_5_smooth(1875) && !is_5_smooth(1680) && !is_5_smooth(7) && !is_5_smooth(0));
     }
 
     #[test]
