@@ -316,6 +316,18 @@ fn band_rows(optics: &Optics, options: &EngineOptions) -> u32 {
     }
 }
 
+/// Per-band working sets, kept across frames (allocated and page-faulted once, not per frame).
+struct BandBuffers<C: CrsdArith> {
+    bands: Vec<(Vec<C::Sample>, Vec<f32>)>,
+}
+
+impl<C: CrsdArith> BandBuffers<C> {
+    fn new() -> Self {
+        BandBuffers { bands: Vec::new() }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn front_with<C: CrsdArith>(
     source: &MpiRows<'_>,
     optics: &Optics,
@@ -329,26 +341,49 @@ where
     C::Taps: Sync,
     C::Sample: Send,
 {
+    let mut front = Vec::new();
+    let stats = front_into::<C>(source, optics, colour, frame, taps, table, options, &mut BandBuffers::new(), &mut front)?;
+    Ok((front, stats))
+}
+
+/// The front field of one frame into `front` (resized to W x H), one band per rayon task, reusing `bufs`.
+#[allow(clippy::too_many_arguments)]
+fn front_into<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    colour: Colour,
+    frame: u32,
+    taps: &[C::Taps],
+    table: &PhasorTable,
+    options: &EngineOptions,
+    bufs: &mut BandBuffers<C>,
+    front: &mut Vec<Complex32>,
+) -> Result<PipelineStats>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let g = geometry(optics, options)?;
     let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
     let w = optics.width() as usize;
-    let mut front = vec![Complex32::new(0.0, 0.0); w * optics.height() as usize];
+    front.resize(w * optics.height() as usize, Complex32::new(0.0, 0.0));
+    let bands = g.bands() as usize;
+    bufs.bands.resize_with(bands, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
     let f = Frame::<C> { colour, frame, phases: RandomPhase::new(options.seed), table, taps, skip: options.skip };
+    // run_band clears what it uses of `samples` and overwrites every front row, so nothing is reset here.
     let stats: Vec<Result<PipelineStats>> = front
         .par_chunks_mut(w * g.band() as usize)
+        .zip(bufs.bands.par_iter_mut())
         .enumerate()
-        .map(|(b, rows)| {
-            let mut samples = vec![C::Sample::default(); lens.samples()];
-            let mut reals = vec![0.0f32; lens.reals];
-            run_band::<C, _>(&g, &f, source, b as u32, &mut samples, &mut reals, rows)
-                .map_err(|e| anyhow::anyhow!("{e}"))
+        .map(|(b, (rows, (samples, reals)))| {
+            run_band::<C, _>(&g, &f, source, b as u32, samples, reals, rows).map_err(|e| anyhow::anyhow!("{e}"))
         })
         .collect();
     let mut total = PipelineStats::default();
     for s in stats {
         total.add(&s?);
     }
-    Ok((front, total))
+    Ok(total)
 }
 
 struct ColourRun {
@@ -478,9 +513,10 @@ where
         return Ok(out);
     };
     let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
+    let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
     for frame in 0..options.frames {
         let t = Instant::now();
-        let (front, stats) = front_with::<C>(source, optics, colour, frame, &taps, &table, options)?;
+        let stats = front_into::<C>(source, optics, colour, frame, &taps, &table, options, &mut bufs, &mut front)?;
         out.stats.add(&stats);
         out.stages.crsd += t.elapsed().as_secs_f64();
         let t = Instant::now();
