@@ -301,8 +301,14 @@ where
 }
 
 fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
-    Geometry::for_optics(optics, options.kernel_size, band_rows(optics, options), options.separable, options.lae.is_some())
-        .map_err(|e| anyhow::anyhow!("{e}"))
+    Geometry::for_optics(
+        optics,
+        options.kernel_size,
+        band_rows(optics, options),
+        options.separable,
+        options.lae.is_some(),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
@@ -342,7 +348,8 @@ where
     C::Sample: Send,
 {
     let mut front = Vec::new();
-    let stats = front_into::<C>(source, optics, colour, frame, taps, table, options, &mut BandBuffers::new(), &mut front)?;
+    let stats =
+        front_into::<C>(source, optics, colour, frame, taps, table, options, &mut BandBuffers::new(), &mut front)?;
     Ok((front, stats))
 }
 

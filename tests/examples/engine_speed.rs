@@ -25,9 +25,8 @@ fn dense(optics: &Optics, pillars: &Mpi) -> Mpi {
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let layers = (0..pillars.layer_count())
         .map(|l| {
-            let tex = |c: usize| {
-                Grid::from_fn(w, h, move |x, y| 0.25 + 0.25 * (((x / 7 + y / 5 + l + c) % 4) as f32) / 3.0)
-            };
+            let tex =
+                |c: usize| Grid::from_fn(w, h, move |x, y| 0.25 + 0.25 * (((x / 7 + y / 5 + l + c) % 4) as f32) / 3.0);
             MpiLayer { colour: [tex(0), tex(1), tex(2)], alpha: Grid::new(w, h, 0.5) }
         })
         .collect();
@@ -85,7 +84,8 @@ fn main() {
     let optics = OpticsParams::default().validate().expect("default optics");
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let pillars = SceneKind::Pillars.generate(&SceneParams { seed: 0, width: w, height: h }, &optics).expect("pillars");
-    let scenes = [("pillars", pillars.clone()), ("dense", dense(&optics, &pillars)), ("sparse", sparse(&optics, &pillars))];
+    let scenes =
+        [("pillars", pillars.clone()), ("dense", dense(&optics, &pillars)), ("sparse", sparse(&optics, &pillars))];
     let base = EngineOptions::new(Colour::ALL.to_vec(), frames, 0, Levels::TiPlm);
     let levers: Vec<(&str, EngineOptions)> = vec![
         ("all levers", base.clone()),
@@ -128,7 +128,10 @@ fn main() {
                 dense_s = r.steady_seconds_per_frame;
             }
             if *name == "sparse" && *lever == "all levers" {
-                println!("| sparse | dense / sparse (steady) | {:.1}x | | | | | | | | | |", dense_s / r.steady_seconds_per_frame);
+                println!(
+                    "| sparse | dense / sparse (steady) | {:.1}x | | | | | | | | | |",
+                    dense_s / r.steady_seconds_per_frame
+                );
             }
         }
     }
@@ -137,7 +140,8 @@ fn main() {
     }
     let (_, sp) = &scenes[2];
     let on = core_holograms(sp, &optics, &base, &ProgressBar::hidden()).expect("skip on").0;
-    let off = core_holograms(sp, &optics, &EngineOptions { skip: false, ..base }, &ProgressBar::hidden()).expect("off").0;
+    let off =
+        core_holograms(sp, &optics, &EngineOptions { skip: false, ..base }, &ProgressBar::hidden()).expect("off").0;
     let same = Colour::ALL.iter().all(|&c| on.phases(c) == off.phases(c));
     println!("sparse scene, skipping on vs off: holograms identical = {same}");
     assert!(same);

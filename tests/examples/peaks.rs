@@ -81,9 +81,21 @@ fn main() {
     println!("{cores} cores, AVX2 {avx2}");
     println!("| peak | 1 thread | {cores} threads |");
     println!("|---|---|---|");
-    println!("| i16 MAC, baseline (SSE2) | {:.2} G/s | {:.2} G/s |", best(|| macs(1, false)) / 1e9, best(|| macs(cores, false)) / 1e9);
+    println!(
+        "| i16 MAC, baseline (SSE2) | {:.2} G/s | {:.2} G/s |",
+        best(|| macs(1, false)) / 1e9,
+        best(|| macs(cores, false)) / 1e9
+    );
     if avx2 {
-        println!("| i16 MAC, AVX2 | {:.2} G/s | {:.2} G/s |", best(|| macs(1, true)) / 1e9, best(|| macs(cores, true)) / 1e9);
+        println!(
+            "| i16 MAC, AVX2 | {:.2} G/s | {:.2} G/s |",
+            best(|| macs(1, true)) / 1e9,
+            best(|| macs(cores, true)) / 1e9
+        );
     }
-    println!("| memcpy 256 MiB (read + write) | {:.1} GB/s | {:.1} GB/s |", best(|| copy(1)) / 1e9, best(|| copy(cores)) / 1e9);
+    println!(
+        "| memcpy 256 MiB (read + write) | {:.1} GB/s | {:.1} GB/s |",
+        best(|| copy(1)) / 1e9,
+        best(|| copy(cores)) / 1e9
+    );
 }

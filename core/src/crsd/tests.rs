@@ -327,7 +327,9 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
                     let big = rng(&mut seed) < 0.5;
                     let input: Vec<Q12Sample> = (0..n)
                         .map(|_| {
-                            let c = |v: f64| if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 };
+                            let c = |v: f64| {
+                                if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 }
+                            };
                             Complex::new(c(rng(&mut seed)), c(rng(&mut seed)))
                         })
                         .collect();
@@ -422,5 +424,8 @@ fn integer_blend_is_within_one_step_of_the_f64_blend() {
     let (v, s) = Q12::blend(Complex::new(i16::MAX, i16::MIN), 0.5, 8.0, None, Complex32::new(1.0, -1.0));
     assert!(s && v == Complex::new(i16::MAX, i16::MIN));
     // Non-finite LAE output emits nothing.
-    assert_eq!(Q12::blend(Complex::new(100, -100), 1.0, 1.0, Some((f32::INFINITY, 0.0)), Complex32::new(1.0, 0.0)).0, Complex::new(0, 0));
+    assert_eq!(
+        Q12::blend(Complex::new(100, -100), 1.0, 1.0, Some((f32::INFINITY, 0.0)), Complex32::new(1.0, 0.0)).0,
+        Complex::new(0, 0)
+    );
 }

@@ -43,7 +43,11 @@ pub trait Fft {
             for (c, row) in column.iter_mut().zip(data.chunks_exact(width)) {
                 *c = row[x];
             }
-            if inverse { self.inverse(column)? } else { self.forward(column)? }
+            if inverse {
+                self.inverse(column)?
+            } else {
+                self.forward(column)?
+            }
             for (c, row) in column.iter().zip(data.chunks_exact_mut(width)) {
                 row[x] = *c;
             }

@@ -221,7 +221,7 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
     let smooth = |mut n: usize| loop {
         let mut m = n;
         for p in [2, 3, 5] {
-            while m % p == 0 {
+            while m.is_multiple_of(p) {
                 m /= p;
             }
         }
@@ -237,7 +237,8 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
     assert!(FullFrame::with_grid(&o, Colour::Blue, z, 0.1, (mw - 1, gh)).is_err());
     assert!(mixed.fft_sizes().is_err() || gw.is_power_of_two());
     let x = random_phase_field(40 * 24, 3);
-    let run = |plan: &FullFrame, fx: &dyn Fn(&mut [Complex32], &mut [Complex32], &mut [Complex32])| {
+    type Hop<'a> = &'a dyn Fn(&mut [Complex32], &mut [Complex32], &mut [Complex32]);
+    let run = |plan: &FullFrame, fx: Hop<'_>| {
         let mut out = vec![Complex32::new(0.0, 0.0); x.len()];
         let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
         fx(&mut out, &mut work, &mut vec![Complex32::new(0.0, 0.0); plan.column_len()]);

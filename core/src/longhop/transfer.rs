@@ -124,8 +124,8 @@ impl Transfer {
         let (w, h) = (self.width, self.height);
         for y in 0..=h / 2 {
             let row = &mut out[y * w..(y + 1) * w];
-            for x in 0..=w / 2 {
-                row[x] = self.value(x, y);
+            for (x, v) in row.iter_mut().enumerate().take(w / 2 + 1) {
+                *v = self.value(x, y);
             }
             for x in w / 2 + 1..w {
                 row[x] = row[w - x];

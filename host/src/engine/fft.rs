@@ -9,8 +9,8 @@
 use std::sync::{Arc, Mutex};
 
 use num_complex::Complex32;
-use rph_core::longhop::{Fft, LongHopError};
 use rayon::prelude::*;
+use rph_core::longhop::{Fft, LongHopError};
 use rustfft::FftPlanner;
 
 /// Columns gathered per transpose block: 16 complex f32 = 128 bytes of each row per gather.
@@ -170,7 +170,8 @@ mod tests {
         let mut planner = FftPlanner::new();
         let n = 64;
         let r = RustFft::new(&mut planner, n);
-        let x: Vec<Complex32> = (0..n).map(|i| Complex32::new((i as f32 * 0.37).sin(), (i as f32 * 0.11).cos())).collect();
+        let x: Vec<Complex32> =
+            (0..n).map(|i| Complex32::new((i as f32 * 0.37).sin(), (i as f32 * 0.11).cos())).collect();
         let (mut a, mut b) = (x.clone(), x.clone());
         r.forward(&mut a).unwrap();
         FftSize::N64.forward(&mut b).unwrap();
@@ -181,7 +182,8 @@ mod tests {
         assert!(err < 1e-5, "{err}");
         assert!(r.forward(&mut a[1..]).is_err());
         let width = 37;
-        let grid: Vec<Complex32> = (0..width * n).map(|i| Complex32::new((i as f32).sin(), (i as f32 * 0.5).cos())).collect();
+        let grid: Vec<Complex32> =
+            (0..width * n).map(|i| Complex32::new((i as f32).sin(), (i as f32 * 0.5).cos())).collect();
         let (mut g1, mut g2) = (grid.clone(), grid);
         let mut col = vec![Complex32::new(0.0, 0.0); n];
         r.columns(&mut g1, width, &mut col, false).unwrap();
