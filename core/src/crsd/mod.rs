@@ -20,8 +20,11 @@
 //! `2^15 L + 2^14 <= 2^31 - 1`, `L = sum_t (|tr_t| + |ti_t|)` in raw Q1.15 units, i.e. `L < 2` in real units
 //! (2-D: over the K^2 taps; separable: per pass over the K taps). [`F32`] and the bound are checked in the
 //! tests; designed kernels at 0.25 mm are below it for separable passes and for 2-D up to moderate K.
-//! No shortcut is taken on the symmetry (6 distinct taps of a 5 x 5): folding was not measured (see
-//! `docs/KERNELS.md`).
+//! No shortcut is taken on the symmetry (6 distinct taps of a 5 x 5): folding `x[k] + x[-k]` needs 17
+//! bits, more than the i16 lanes of the SIMD passes, so it was not used (see `docs/KERNELS.md`).
+//!
+//! On x86-64 the i32-accumulator separable passes run as `pmaddwd` (`x86.rs`: SSE2, or AVX2 after
+//! [`set_avx2`]), bit-identical to the scalar passes here, which every other target runs.
 
 #[cfg(test)]
 mod tests;
