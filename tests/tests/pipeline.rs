@@ -102,3 +102,54 @@ fn core_holograms_report_and_unused_colour() {
     assert!(report.seconds_per_frame > 0.0 && report.working_set_bytes > 0 && report.crsd_halo_rows == 80);
     assert!(report.work.step_done > 0);
 }
+
+/// A sparse scene: a rectangle on 10 % of the pixels of 3 of the 21 layers.
+fn sparse(optics: &Optics, like: &Mpi) -> Mpi {
+    use rph_host::grid::Grid;
+    use rph_host::mpi::MpiLayer;
+    let (w, h) = (optics.width() as usize, optics.height() as usize);
+    // 20 x 15 of 64 x 48 = 9.8 %.
+    let inside = |x: usize, y: usize| (22..42).contains(&x) && (16..31).contains(&y);
+    let layers = (0..like.layer_count())
+        .map(|l| {
+            if [5, 10, 15].contains(&l) {
+                let c = Grid::from_fn(w, h, |x, y| if inside(x, y) { 0.6 } else { 0.0 });
+                let a = Grid::from_fn(w, h, |x, y| if inside(x, y) { 1.0 } else { 0.0 });
+                MpiLayer { colour: [c.clone(), c.clone(), c], alpha: a }
+            } else {
+                MpiLayer::transparent(w, h)
+            }
+        })
+        .collect();
+    Mpi::new(like.diopters().to_vec(), layers).unwrap()
+}
+
+#[test]
+fn host_levers_keep_the_holograms() {
+    // Skipping, the per-thread band split, a small band and AVX2 or SSE2, on the pillars and on a sparse
+    // scene: bit-identical holograms (these levers are exact).
+    let (optics, pillars) = small();
+    let hidden = indicatif::ProgressBar::hidden();
+    for mpi in [pillars.clone(), sparse(&optics, &pillars)] {
+        let o = EngineOptions { colours: Colour::ALL.to_vec(), levels: Levels::Uniform(4), ..options() };
+        let (a, ra) = core_holograms(&mpi, &optics, &o, &hidden).unwrap();
+        for ob in [
+            EngineOptions { skip: false, ..o.clone() },
+            EngineOptions { split_bands: false, ..o.clone() },
+            EngineOptions { band: 5, ..o.clone() },
+            EngineOptions { allow_avx2: false, ..o.clone() },
+        ] {
+            let (b, _) = core_holograms(&mpi, &optics, &ob, &hidden).unwrap();
+            for c in Colour::ALL {
+                assert!(a.phases(c) == b.phases(c), "{c:?} {ob:?}");
+            }
+        }
+        // The long-hop FFT is not an exact lever (different grids, hence different zero padding and wrap
+        // of the hard-edged impulse response's tails); its accuracy is tested against the f64 hop in
+        // tests/tests/longhop.rs. Here: the host's default grid is the smaller one.
+        let om = EngineOptions { long_hop_fft: rph_host::engine::LongHopFft::Microfft, ..o.clone() };
+        let (_, rm) = core_holograms(&mpi, &optics, &om, &hidden).unwrap();
+        assert!(rm.long_hop_grid.0 * rm.long_hop_grid.1 > ra.long_hop_grid.0 * ra.long_hop_grid.1);
+        assert!(ra.work.composite_skipped > 0);
+    }
+}
