@@ -1,5 +1,8 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
-//! full-frame long hop and quantiser, one colour per rayon task (the core is single-threaded per call).
+//! full-frame long hop and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
+//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long
+//! hop's row and column FFTs spread over the pool ([`fft::RustFft`] on a 5-smooth grid), the quantiser
+//! over rows. On x86-64 with AVX2 the core's Q4.12 passes are switched to AVX2 (same bits).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -14,7 +17,7 @@ use rph_core::lae::LaeFile;
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run, working_set_bytes};
+use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
 use rph_core::quantise::{PhaseLevels, phase_of};
 use serde::Serialize;
 
@@ -23,6 +26,20 @@ use crate::holo::Levels;
 use crate::io::holo_dir::HoloSet;
 use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
+
+pub mod fft;
+
+/// The FFT of the long hop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LongHopFft {
+    /// rustfft (f32, mixed radix, AVX where present) on the smallest 5-smooth grid, rows and columns
+    /// spread over the thread pool.
+    #[default]
+    Rustfft,
+    /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
+    Microfft,
+}
 
 /// The C-RSD field arithmetic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
@@ -62,6 +79,13 @@ pub struct EngineOptions {
     pub taper: f64,
     /// A learned linear amplitude encoder (`s * A + b` per layer, frame, colour and pixel); `None`: identity.
     pub lae: Option<Arc<LaeData>>,
+    /// The long hop's FFT.
+    pub long_hop_fft: LongHopFft,
+    /// With `band` covering the frame, cut each colour into one band per thread (the output is
+    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
+    pub split_bands: bool,
+    /// Use AVX2 for the Q4.12 passes where the CPU has it (same bits as SSE2; off: SSE2, for comparison).
+    pub allow_avx2: bool,
 }
 
 impl EngineOptions {
@@ -81,6 +105,9 @@ impl EngineOptions {
             skip: true,
             taper: 0.0,
             lae: None,
+            long_hop_fft: LongHopFft::Rustfft,
+            split_bands: true,
+            allow_avx2: true,
         }
     }
 }
@@ -114,8 +141,13 @@ pub struct WorkCounts {
 /// What a run measured.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct EngineReport {
-    /// Wall seconds per RGB frame (all requested colours of one time-multiplexed frame).
+    /// Wall seconds per RGB frame (all requested colours of one time-multiplexed frame), setup included.
     pub seconds_per_frame: f64,
+    /// Wall seconds of the once-per-configuration setup (scanning the MPI, designing the kernels,
+    /// planning the FFTs, the transfer tables), all colours in parallel.
+    pub setup_seconds: f64,
+    /// Wall seconds per RGB frame after the setup: what a display computing frame after frame pays.
+    pub steady_seconds_per_frame: f64,
     /// Wall seconds in all.
     pub seconds_total: f64,
     /// Per-stage seconds.
@@ -146,6 +178,14 @@ pub struct EngineReport {
     pub band: u32,
     /// The LAE file applied (its name as given), if any.
     pub lae: Option<String>,
+    /// The long hop's FFT.
+    pub long_hop_fft: LongHopFft,
+    /// The long hop's FFT grid (width, height), the largest over the colours.
+    pub long_hop_grid: (usize, usize),
+    /// Threads in the pool.
+    pub threads: usize,
+    /// Whether the Q4.12 passes ran on AVX2 (else SSE2 on x86-64, scalar elsewhere).
+    pub avx2: bool,
 }
 
 /// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows,
@@ -223,9 +263,9 @@ impl MpiSource for MpiRows<'_> {
 
 /// The gap kernels of a colour (index `l - 1`: the gap before layer `l`).
 pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Vec<Kernel>> {
-    optics
-        .layers()
-        .skip(1)
+    let layers: Vec<_> = optics.layers().skip(1).collect();
+    layers
+        .into_par_iter()
         .map(|layer| {
             let spec = KernelSpec {
                 k: options.kernel_size,
@@ -246,7 +286,11 @@ pub fn front_field<C: CrsdArith>(
     frame: u32,
     kernels: &[Kernel],
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)> {
+) -> Result<(Vec<Complex32>, PipelineStats)>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
     if let Some(lae) = &options.lae {
         lae.check(optics, &[colour], frame + 1)?;
@@ -257,10 +301,39 @@ pub fn front_field<C: CrsdArith>(
 }
 
 fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
-    Geometry::for_optics(optics, options.kernel_size, options.band, options.separable, options.lae.is_some())
-        .map_err(|e| anyhow::anyhow!("{e}"))
+    Geometry::for_optics(
+        optics,
+        options.kernel_size,
+        band_rows(optics, options),
+        options.separable,
+        options.lae.is_some(),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
+/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
+/// covering the frame, one band per thread.
+fn band_rows(optics: &Optics, options: &EngineOptions) -> u32 {
+    let h = optics.height();
+    if options.split_bands && options.band >= h {
+        h.div_ceil(rayon::current_num_threads().max(1) as u32).max(1)
+    } else {
+        options.band
+    }
+}
+
+/// Per-band working sets, kept across frames (allocated and page-faulted once, not per frame).
+struct BandBuffers<C: CrsdArith> {
+    bands: Vec<(Vec<C::Sample>, Vec<f32>)>,
+}
+
+impl<C: CrsdArith> BandBuffers<C> {
+    fn new() -> Self {
+        BandBuffers { bands: Vec::new() }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn front_with<C: CrsdArith>(
     source: &MpiRows<'_>,
     optics: &Optics,
@@ -269,16 +342,55 @@ fn front_with<C: CrsdArith>(
     taps: &[C::Taps],
     table: &PhasorTable,
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)> {
+) -> Result<(Vec<Complex32>, PipelineStats)>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
+    let mut front = Vec::new();
+    let stats =
+        front_into::<C>(source, optics, colour, frame, taps, table, options, &mut BandBuffers::new(), &mut front)?;
+    Ok((front, stats))
+}
+
+/// The front field of one frame into `front` (resized to W x H), one band per rayon task, reusing `bufs`.
+#[allow(clippy::too_many_arguments)]
+fn front_into<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    colour: Colour,
+    frame: u32,
+    taps: &[C::Taps],
+    table: &PhasorTable,
+    options: &EngineOptions,
+    bufs: &mut BandBuffers<C>,
+    front: &mut Vec<Complex32>,
+) -> Result<PipelineStats>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let g = geometry(optics, options)?;
     let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut samples = vec![C::Sample::default(); lens.samples()];
-    let mut reals = vec![0.0f32; lens.reals];
-    let mut front = vec![Complex32::new(0.0, 0.0); optics.width() as usize * optics.height() as usize];
+    let w = optics.width() as usize;
+    front.resize(w * optics.height() as usize, Complex32::new(0.0, 0.0));
+    let bands = g.bands() as usize;
+    bufs.bands.resize_with(bands, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
     let f = Frame::<C> { colour, frame, phases: RandomPhase::new(options.seed), table, taps, skip: options.skip };
-    let stats =
-        run::<C, _>(&g, &f, source, &mut samples, &mut reals, &mut front).map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok((front, stats))
+    // run_band clears what it uses of `samples` and overwrites every front row, so nothing is reset here.
+    let stats: Vec<Result<PipelineStats>> = front
+        .par_chunks_mut(w * g.band() as usize)
+        .zip(bufs.bands.par_iter_mut())
+        .enumerate()
+        .map(|(b, (rows, (samples, reals)))| {
+            run_band::<C, _>(&g, &f, source, b as u32, samples, reals, rows).map_err(|e| anyhow::anyhow!("{e}"))
+        })
+        .collect();
+    let mut total = PipelineStats::default();
+    for s in stats {
+        total.add(&s?);
+    }
+    Ok(total)
 }
 
 struct ColourRun {
@@ -287,63 +399,145 @@ struct ColourRun {
     stats: PipelineStats,
     pad: usize,
     hop_bytes: usize,
+    grid: (usize, usize),
     skipped: bool,
 }
 
-fn run_colour<C: CrsdArith>(
+/// A colour's long hop: the plan, its FFTs and the transfer table (evaluated once, reused per frame).
+struct Hop {
+    plan: FullFrame,
+    ffts: Option<(fft::RustFft, fft::RustFft)>,
+    table: Vec<Complex32>,
+    work: Vec<Complex32>,
+    column: Vec<Complex32>,
+}
+
+impl Hop {
+    fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
+        let e = |e| anyhow::anyhow!("long hop: {e}");
+        let z = -optics.long_hop_distance();
+        let (plan, ffts) = match options.long_hop_fft {
+            LongHopFft::Microfft => (FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?, None),
+            LongHopFft::Rustfft => {
+                let (mw, mh) = FullFrame::min_grid(optics, colour, z, options.taper).map_err(e)?;
+                let side = |n| fft::smooth_5(n).ok_or_else(|| anyhow::anyhow!("long hop: no FFT size >= {n}"));
+                let grid = (side(mw)?, side(mh)?);
+                let plan = FullFrame::with_grid(optics, colour, z, options.taper, grid).map_err(e)?;
+                let mut planner = rustfft::FftPlanner::new();
+                let ffts = (fft::RustFft::new(&mut planner, grid.0), fft::RustFft::new(&mut planner, grid.1));
+                (plan, Some(ffts))
+            }
+        };
+        let zero = Complex32::new(0.0, 0.0);
+        let mut table = vec![zero; plan.work_len()];
+        plan.transfer().fill(&mut table).map_err(e)?;
+        Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, ffts })
+    }
+
+    fn bytes(&self) -> usize {
+        let grid = self.work.len() * if self.ffts.is_some() { 2 } else { 1 };
+        (grid + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>()
+    }
+
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
+        let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
+        match &self.ffts {
+            Some((fx, fy)) => self.plan.run_with(fx, fy, front, slm, work, column, table),
+            None => self.plan.run(front, slm, work, column, table),
+        }
+        .map_err(|e| anyhow::anyhow!("long hop: {e}"))
+    }
+}
+
+/// What a colour needs before its first frame (kernels, FFT plans, transfer table, levels): the setup,
+/// done once per optics configuration and timed apart from the frames.
+struct Prepared<C: CrsdArith> {
+    colour: Colour,
+    taps: Vec<C::Taps>,
+    table: PhasorTable,
+    hop: Option<Hop>,
+    levels: Option<PhaseLevels>,
+    out: ColourRun,
+}
+
+fn prepare_colour<C: CrsdArith>(
     source: &MpiRows<'_>,
     optics: &Optics,
     colour: Colour,
     options: &EngineOptions,
-    progress: &ProgressBar,
-) -> Result<ColourRun> {
-    let (w, h) = (optics.width() as usize, optics.height() as usize);
+) -> Result<Prepared<C>>
+where
+    C::Taps: Sync + Send,
+{
     let mut out = ColourRun {
         phases: Vec::new(),
         stages: StageSeconds::default(),
         stats: PipelineStats::default(),
         pad: 0,
         hop_bytes: 0,
+        grid: (0, 0),
         skipped: false,
     };
+    let table = PhasorTable::new();
     if options.skip && !source.emits(colour) {
         out.skipped = true;
-        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
-        progress.inc(options.frames as u64);
-        return Ok(out);
+        return Ok(Prepared { colour, taps: Vec::new(), table, hop: None, levels: None, out });
     }
     let t = Instant::now();
     let kernels = gap_kernels(optics, colour, options)?;
-    let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
-    let table = PhasorTable::new();
+    let taps: Vec<C::Taps> = kernels.par_iter().map(C::prepare).collect();
     out.stages.kernels = t.elapsed().as_secs_f64();
-    let hop = FullFrame::new(optics, colour, options.taper).map_err(|e| anyhow::anyhow!("long hop: {e}"))?;
-    out.pad = hop.pad();
-    out.hop_bytes = (hop.work_len() + hop.column_len()) * std::mem::size_of::<Complex32>();
-    let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
-    let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
-    let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
+    let t = Instant::now();
+    let hop = Hop::new(optics, colour, options)?;
+    out.stages.long_hop += t.elapsed().as_secs_f64();
+    out.pad = hop.plan.pad();
+    out.grid = hop.plan.grid();
+    out.hop_bytes = hop.bytes();
     let levels = match options.levels {
         Levels::Continuous => None,
         Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits).map_err(|e| anyhow::anyhow!("{e}"))?),
         Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, colour).map_err(|e| anyhow::anyhow!("{e}"))?),
     };
+    Ok(Prepared { colour, taps, table, hop: Some(hop), levels, out })
+}
+
+fn run_colour<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    p: Prepared<C>,
+    options: &EngineOptions,
+    progress: &ProgressBar,
+) -> Result<ColourRun>
+where
+    C::Taps: Sync + Send,
+    C::Sample: Send,
+{
+    let (w, h) = (optics.width() as usize, optics.height() as usize);
+    let Prepared { colour, taps, table, hop, levels, mut out } = p;
+    let Some(mut hop) = hop else {
+        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
+        progress.inc(options.frames as u64);
+        return Ok(out);
+    };
+    let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
+    let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
     for frame in 0..options.frames {
         let t = Instant::now();
-        let (front, stats) = front_with::<C>(source, optics, colour, frame, &taps, &table, options)?;
+        let stats = front_into::<C>(source, optics, colour, frame, &taps, &table, options, &mut bufs, &mut front)?;
         out.stats.add(&stats);
         out.stages.crsd += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let lit = front.iter().any(|v| *v != Complex32::new(0.0, 0.0));
         if lit || !options.skip {
-            hop.run(&front, &mut slm, &mut work, &mut column, None).map_err(|e| anyhow::anyhow!("long hop: {e}"))?;
+            hop.run(&front, &mut slm)?;
         } else {
             slm.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
         }
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let phases: Vec<f64> = slm
-            .iter()
+            .par_iter()
+            .with_min_len(4096)
             .map(|&v| {
                 let p = phase_of(v);
                 match &levels {
@@ -357,6 +551,46 @@ fn run_colour<C: CrsdArith>(
         progress.inc(1);
     }
     Ok(out)
+}
+
+/// Setup of every colour in parallel, then their frames in parallel; returns the runs and the setup's
+/// wall seconds.
+fn run_all<C: CrsdArith>(
+    source: &MpiRows<'_>,
+    optics: &Optics,
+    options: &EngineOptions,
+    progress: &ProgressBar,
+    start: Instant,
+) -> (Vec<Result<ColourRun>>, f64)
+where
+    C::Taps: Sync + Send,
+    C::Sample: Send,
+{
+    let prepared: Vec<Result<Prepared<C>>> =
+        options.colours.par_iter().map(|&c| prepare_colour::<C>(source, optics, c, options)).collect();
+    let setup = start.elapsed().as_secs_f64();
+    let runs = prepared
+        .into_par_iter()
+        .map(|p| p.and_then(|p| run_colour::<C>(source, optics, p, options, progress)))
+        .collect();
+    (runs, setup)
+}
+
+/// Switches the core's Q4.12 passes to AVX2 when allowed and the CPU has it, else to SSE2 (the same bits
+/// either way); returns whether AVX2 is on.
+fn detect_simd(allow: bool) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let on = allow && std::is_x86_feature_detected!("avx2");
+        // SAFETY: `on` only where the CPU reports AVX2, which is set_avx2's only requirement.
+        unsafe { rph_core::crsd::set_avx2(on) };
+        on
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = allow;
+        false
+    }
 }
 
 /// Runs the core engine for every (colour, frame): colours in parallel, frames in order. Returns the
@@ -374,20 +608,19 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
+    let avx2 = detect_simd(options.allow_avx2);
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
-    let runs: Vec<Result<ColourRun>> = options
-        .colours
-        .par_iter()
-        .map(|&c| match options.arithmetic {
-            Arithmetic::Fixed => run_colour::<Q12>(&source, optics, c, options, progress),
-            Arithmetic::F32 => run_colour::<F32>(&source, optics, c, options, progress),
-        })
-        .collect();
+    let (runs, setup) = match options.arithmetic {
+        Arithmetic::Fixed => run_all::<Q12>(&source, optics, options, progress, start),
+        Arithmetic::F32 => run_all::<F32>(&source, optics, options, progress, start),
+    };
     let total = start.elapsed().as_secs_f64();
     let mut report = EngineReport {
         seconds_per_frame: total / options.frames as f64,
+        setup_seconds: setup,
+        steady_seconds_per_frame: (total - setup) / options.frames as f64,
         seconds_total: total,
         crsd_halo_rows: g.halo_rows(),
         working_set_bytes: match options.arithmetic {
@@ -401,6 +634,9 @@ pub fn core_holograms(
         separable: options.separable,
         band: g.band(),
         lae: options.lae.as_ref().map(|l| l.name().to_string()),
+        long_hop_fft: options.long_hop_fft,
+        threads: rayon::current_num_threads(),
+        avx2,
         ..EngineReport::default()
     };
     let mut all = Vec::with_capacity(runs.len());
@@ -419,6 +655,7 @@ pub fn core_holograms(
         report.saturated += run.stats.saturated;
         report.long_hop_pad_px = report.long_hop_pad_px.max(run.pad);
         report.long_hop_bytes = report.long_hop_bytes.max(run.hop_bytes);
+        report.long_hop_grid = report.long_hop_grid.max(run.grid);
         if run.skipped {
             report.colours_skipped.push(c.name().to_string());
         }

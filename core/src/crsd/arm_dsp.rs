@@ -140,6 +140,16 @@ impl CrsdArith for Q12Dsp {
     fn to_c64(s: Q12Sample) -> num_complex::Complex64 {
         Q12::to_c64(s)
     }
+    /// Q12's integer compositing, so that `Q12Dsp` pipelines are bit-identical to `Q12` ones.
+    fn blend(
+        u: Q12Sample,
+        a: f32,
+        amp: f32,
+        lae: Option<(f32, f32)>,
+        phasor: num_complex::Complex32,
+    ) -> (Q12Sample, bool) {
+        Q12::blend_q12(u, a, amp, lae, phasor)
+    }
     fn step(
         t: &TapsQ15,
         input: &[Q12Sample],

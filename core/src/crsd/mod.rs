@@ -20,13 +20,23 @@
 //! `2^15 L + 2^14 <= 2^31 - 1`, `L = sum_t (|tr_t| + |ti_t|)` in raw Q1.15 units, i.e. `L < 2` in real units
 //! (2-D: over the K^2 taps; separable: per pass over the K taps). [`F32`] and the bound are checked in the
 //! tests; designed kernels at 0.25 mm are below it for separable passes and for 2-D up to moderate K.
-//! No shortcut is taken on the symmetry (6 distinct taps of a 5 x 5): folding was not measured (see
-//! `docs/KERNELS.md`).
+//! The generic and x86 passes take no shortcut on the symmetry: folding `x[k] + x[-k]` needs 17 bits, more
+//! than the i16 lanes of `pmaddwd`. The Cortex-M4 DSP step (`arm_dsp.rs`) does fold, where it can prove the
+//! 16-bit pre-add cannot wrap (every input component in [-8192, 8191]); otherwise it runs the generic step.
+//!
+//! On x86-64 the i32-accumulator separable passes run as `pmaddwd` (`x86.rs`: SSE2, or AVX2 after
+//! [`set_avx2`]), bit-identical to the scalar passes here. On bare-metal ARM, `Q12Dsp` (= `Q12` with the DSP
+//! separable step, `arm_dsp.rs`) is bit-identical too; every other target runs the scalar passes.
 
 #[cfg(any(test, all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
 mod arm_dsp;
 #[cfg(test)]
 mod tests;
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+#[cfg(target_arch = "x86_64")]
+pub use x86::{avx2_enabled, set_avx2};
 
 #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
 pub use arm_dsp::{Q12Dsp, step_separable_q12_dsp};
@@ -158,6 +168,22 @@ pub trait CrsdArith {
     fn from_c64(v: Complex64) -> (Self::Sample, bool);
     /// Converts a sample to f64.
     fn to_c64(s: Self::Sample) -> Complex64;
+    /// Occlusion compositing of one sample, `u (1 - a) + (s A + b) a phasor` (`lae` = (s, b), `None`: s = 1,
+    /// b = 0), for alpha `a` in (0, 1]; a non-finite emission amplitude counts as 0. Returns the sample and
+    /// whether it saturated. The default evaluates in f64 and rounds once ([`CrsdArith::from_c64`]); [`Q12`]
+    /// overrides it with integer blending (see [`Q12::blend_q12`]).
+    fn blend(u: Self::Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Self::Sample, bool) {
+        let a = a as f64;
+        let mut e_amp = amp as f64;
+        if let Some((s, b)) = lae {
+            e_amp = s as f64 * e_amp + b as f64;
+        }
+        if !e_amp.is_finite() {
+            e_amp = 0.0;
+        }
+        let e = Complex64::new(phasor.re as f64, phasor.im as f64) * e_amp;
+        Self::from_c64(Self::to_c64(u) * (1.0 - a) + e * a)
+    }
     /// One 2-D step: `input` is `(w + K - 1) x (h + K - 1)`, `output` is `w x h`.
     fn step(
         taps: &Self::Taps,
@@ -328,6 +354,72 @@ fn pass_q<A: Acc>(
     sat
 }
 
+impl Q12 {
+    /// Integer compositing in Q4.12, no f64: alpha becomes `a30 = a 2^30` (exact for an f32 alpha of at
+    /// least 2^-7, else truncated by less than 2^-30), the emission `e = (s A + b) a phasor` is formed in
+    /// f32 and truncated to units of 2^-42 (Q4.12 steps of 2^-30), and each component is
+    /// `(u (2^30 - a30) + e_42 + 2^29) >> 30` in i64, saturated to i16: one rounding to nearest, like the
+    /// f64 path. The value before that rounding is off the exact one by the f32 emission (relative 2^-22:
+    /// at most 2^-7 of a step at |e| = 8, 2^-10 at |e| = 1) plus under 2^-15 of a step (alpha, truncation),
+    /// so the rounded sample differs from the f64 path's by at most one step and only next to a tie
+    /// (measured in the crsd tests).
+    #[inline]
+    pub fn blend_q12(u: Q12Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Q12Sample, bool) {
+        let mut e_amp = amp;
+        if let Some((s, b)) = lae {
+            e_amp = s * e_amp + b;
+        }
+        if !e_amp.is_finite() {
+            e_amp = 0.0;
+        }
+        const ONE: i64 = 1 << 30;
+        let a30 = (a * ONE as f32) as i64;
+        let k = e_amp * a * 4_398_046_511_104.0; // 2^42: Q4.12 samples times 2^30
+        // `as i64` saturates (and an overflowing product saturates the sample below).
+        let (er, ei) = ((k * phasor.re) as i64, (k * phasor.im) as i64);
+        let keep = ONE - a30;
+        let one = |u: i16, e: i64| -> (i16, bool) {
+            let v = (u as i64 * keep).saturating_add(e).saturating_add(ONE / 2) >> 30;
+            sat16(v.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
+        };
+        let (re, sr) = one(u.re, er);
+        let (im, si) = one(u.im, ei);
+        (Complex::new(re, im), sr || si)
+    }
+}
+
+/// The i32-accumulator pass: the SIMD one on x86-64 (bit-identical, see `x86.rs`), else [`pass_q`].
+#[allow(clippy::too_many_arguments)]
+fn pass_i32(
+    taps: &[Complex<i16>],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if x86::taps_fit(taps) {
+        return x86::pass(taps, input, in_row, step, output, w, h);
+    }
+    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+}
+
+/// The scalar pass with the i32 accumulator (the reference the SIMD pass is tested against).
+#[cfg(test)]
+pub(crate) fn pass_scalar_i32(
+    taps: &[Complex<i16>],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+}
+
 impl CrsdArith for Q12 {
     type Sample = Q12Sample;
     type Taps = TapsQ15;
@@ -368,6 +460,11 @@ impl CrsdArith for Q12 {
         Complex64::new(s.re as f64 / Q12_ONE, s.im as f64 / Q12_ONE)
     }
 
+    #[inline]
+    fn blend(u: Q12Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Q12Sample, bool) {
+        Q12::blend_q12(u, a, amp, lae, phasor)
+    }
+
     fn step(
         t: &TapsQ15,
         input: &[Q12Sample],
@@ -395,7 +492,7 @@ impl CrsdArith for Q12 {
         let saturated = if t.wide1 {
             pass_q::<i64>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i64>(taps, scratch, w, w, output, w, h)
         } else {
-            pass_q::<i32>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i32>(taps, scratch, w, w, output, w, h)
+            pass_i32(taps, input, iw, 1, scratch, w, ih) + pass_i32(taps, scratch, w, w, output, w, h)
         };
         Ok(StepStats { saturated })
     }
