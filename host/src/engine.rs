@@ -263,9 +263,9 @@ impl MpiSource for MpiRows<'_> {
 
 /// The gap kernels of a colour (index `l - 1`: the gap before layer `l`).
 pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Vec<Kernel>> {
-    let layers: Vec<_> = optics.layers().skip(1).collect();
-    layers
-        .into_par_iter()
+    let specs: Vec<(u32, KernelSpec)> = optics
+        .layers()
+        .skip(1)
         .map(|layer| {
             let spec = KernelSpec {
                 k: options.kernel_size,
@@ -273,9 +273,29 @@ pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> 
                 separable: options.separable,
                 ..KernelSpec::recommended(layer.gap_before_m, optics.wavelength(colour), optics.pitch())
             };
-            Kernel::design(&spec).with_context(|| format!("kernel for the gap before layer {}", layer.index))
+            (layer.index, spec)
         })
-        .collect()
+        .collect();
+    // A design is a pure function of its spec, and equal gaps are the rule (the telecentric eyepiece has
+    // one gap for all 20): design each distinct spec once.
+    let mut distinct: Vec<(u32, KernelSpec)> = Vec::new();
+    for (index, spec) in &specs {
+        if !distinct.iter().any(|(_, s)| s == spec) {
+            distinct.push((*index, *spec));
+        }
+    }
+    let designed: Vec<(KernelSpec, Kernel)> = distinct
+        .into_par_iter()
+        .map(|(index, spec)| {
+            Kernel::design(&spec)
+                .map(|k| (spec, k))
+                .with_context(|| format!("kernel for the gap before layer {index}"))
+        })
+        .collect::<Result<_>>()?;
+    Ok(specs
+        .iter()
+        .map(|(_, spec)| designed.iter().find(|(s, _)| s == spec).map(|(_, k)| *k).expect("every spec was designed"))
+        .collect())
 }
 
 /// The front field (just after the last layer) of one colour and frame with the given kernels.
