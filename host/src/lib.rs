@@ -5,6 +5,8 @@
 //! The optical set-up always comes from one validated [`rph_core::optics::Optics`]; [`config`] reads it
 //! from TOML.
 
+pub mod baseline;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod engine;

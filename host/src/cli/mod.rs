@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod bench_cmd;
 mod config_cmd;
 mod demo_cmd;
 mod device_cmd;
@@ -39,6 +40,17 @@ pub enum Command {
     /// them against the target focal stack, and writes mpi/, holo/, sim/, index.html (open it from disk)
     /// and report.json into --out. --quick runs at 320 x 200 in seconds.
     Demo(demo_cmd::DemoArgs),
+    /// Measure seconds per RGB frame against error, over the engine's configurations and baselines.
+    ///
+    /// One run on the same inputs (a dense and a sparse scene at the optics' size; --quick: 160 x 100 and
+    /// a dozen rows): K in 3..13 x kernel design (crop, crop-bounded, band fit; separable and 2-D),
+    /// Q4.12 against f32, the tiled long hop against the full frame, skipping on and off, T = 1, 8, 24,
+    /// and the baselines (f64 reference, Gerchberg-Saxton for one plane, Adam on the focal-stack loss).
+    /// Each row is timed by up to --reps runs (the minimum is reported) and scored against the float64
+    /// pipeline with an exact ASM per gap: relative L2 and RMS wrapped phase of the SLM field, focal-stack
+    /// PSNR against the f64 reconstruction and against the target. Writes bench.csv, bench.svg (time
+    /// against error, Pareto fronts marked), table.md, table.txt and report.json into --out.
+    Bench(bench_cmd::BenchArgs),
     /// Show the resolved optics configuration: the layer table and derived figures.
     ///
     /// Reads the TOML file given with --config (every field optional; unknown keys are errors) or uses the
@@ -92,6 +104,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(a) => demo_cmd::run(&a),
+        Command::Bench(a) => bench_cmd::run(&a),
         Command::Config(a) => config_cmd::run(&a),
         Command::Scene(a) => scene_cmd::run(&a),
         Command::Propagate(a) => propagate_cmd::run(&a),

@@ -14,6 +14,7 @@ pub mod paint;
 pub mod pillars;
 pub mod planes;
 pub mod random;
+pub mod sparse;
 
 use std::fmt;
 use std::str::FromStr;
