@@ -17,6 +17,10 @@ use crate::io::{holo_dir, mpi_dir};
 use crate::scene::{SceneKind, SceneParams};
 use crate::sim::{self, SimOptions, SimResult};
 
+/// The focal sweep animation (APNG) beside index.html, and its frame time.
+const SWEEP: &str = "focal_sweep.png";
+const SWEEP_MS: u16 = 250;
+
 /// Arguments of `rph demo`.
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
@@ -98,7 +102,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     bar.finish_and_clear();
     seconds.push(("viewer simulation", t.elapsed().as_secs_f64()));
     let source = json!({ "scene": scene_name, "frames": args.frames, "seed": args.seed });
-    sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
+    let sim_dir = sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
+    let t = Instant::now();
+    let focal: Vec<PathBuf> =
+        result.planes.iter().map(|p| sim_dir.join(format!("focal_{:02}.png", p.layer.index))).collect();
+    sim::sweep::write_sweep(&focal.iter().map(PathBuf::as_path).collect::<Vec<_>>(), &dir.join(SWEEP), SWEEP_MS)?;
+    seconds.push(("focal sweep (APNG)", t.elapsed().as_secs_f64()));
 
     let command = reproduce_command(args);
     let report = json!({
@@ -111,6 +120,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         "seconds_per_rgb_frame": holo_seconds / args.frames as f64,
         "seconds": seconds.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
         "metrics": "sim/metrics.json",
+        "focal_sweep": SWEEP,
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"]);
@@ -214,7 +224,12 @@ fn html_report(
     }
     let _ = write!(
         h,
-        "</div><h2>Pupil views (focus at layer {}) and parallax</h2><div class=\"row\">\
+        "</div><h2>Focal sweep</h2><div class=\"row\"><figure><img src=\"{SWEEP}\"><figcaption>all {n} focal \
+         planes, far to near, {SWEEP_MS} ms each (animated PNG)</figcaption></figure></div>"
+    );
+    let _ = write!(
+        h,
+        "<h2>Pupil views (focus at layer {}) and parallax</h2><div class=\"row\">\
          <figure><img src=\"sim/view_left.png\"><figcaption>left pupil</figcaption></figure>\
          <figure><img src=\"sim/view_right.png\"><figcaption>right pupil</figcaption></figure>\
          <figure><img src=\"sim/parallax_red_cyan.png\"><figcaption>red: left view, cyan: right view</figcaption></figure></div>",

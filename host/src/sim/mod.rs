@@ -7,6 +7,7 @@
 //! intensity over the target's flat regions.
 
 pub mod report;
+pub mod sweep;
 
 use std::time::Instant;
 

@@ -1,0 +1,199 @@
+//! Criterion benches of the core kernels at the display's size: one C-RSD step of a 1280 x 800 layer
+//! (Q4.12 and f32, separable and 2-D, K = 9), the long hop (one 1024-point overlap-save tile and the
+//! full 2048 x 2048 frame), amplitude discard and quantisation of a frame, and the whole pipeline for one
+//! colour of a 320 x 200, 21-layer frame. Kept short (10 samples, 2 s each) so that `cargo bench -p
+//! rph-core` finishes in a few minutes on 2 cores.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use num_complex::{Complex32, Complex64};
+use rph_core::crsd::{CrsdArith, F32, Q12, tile_lengths};
+use rph_core::kernel::{Kernel, KernelSpec};
+use rph_core::longhop::{FftSize, FullFrame, Tiled};
+use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::pipeline::{Frame, Geometry, MpiSource, SourceRow, run};
+use rph_core::quantise::{PhaseLevels, quantise_field};
+
+const W: usize = 1280;
+const H: usize = 800;
+
+/// A deterministic field of modulus below 1 (so Q4.12 never saturates): a hash per sample.
+fn field(n: usize) -> Vec<Complex64> {
+    (0..n as u64)
+        .map(|i| {
+            let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            let a = (h >> 40) as f64 / (1u64 << 24) as f64;
+            let p = (h & 0xFFFF) as f64 / 65536.0 * std::f64::consts::TAU;
+            Complex64::from_polar(0.5 * a, p)
+        })
+        .collect()
+}
+
+fn kernel(separable: bool) -> Kernel {
+    let spec = KernelSpec { separable, ..KernelSpec::recommended(0.25e-3, 520e-9, 10.8e-6) };
+    Kernel::design(&spec).expect("recommended kernel")
+}
+
+fn step_bench<C: CrsdArith>(c: &mut Criterion, name: &str) {
+    let mut g = c.benchmark_group("crsd_step_1280x800_k9");
+    g.throughput(Throughput::Elements((W * H) as u64));
+    for separable in [true, false] {
+        let taps = C::prepare(&kernel(separable));
+        let (ni, ns, no) = tile_lengths(9, W, H).expect("lengths");
+        let input: Vec<C::Sample> = field(ni).into_iter().map(|v| C::from_c64(v).0).collect();
+        let mut scratch = vec![C::Sample::default(); ns];
+        let mut out = vec![C::Sample::default(); no];
+        let id = BenchmarkId::new(name, if separable { "separable" } else { "2-D" });
+        g.bench_function(id, |b| {
+            b.iter(|| {
+                if separable {
+                    C::step_separable(&taps, black_box(&input), &mut scratch, &mut out, W, H).expect("step")
+                } else {
+                    C::step(&taps, black_box(&input), &mut out, W, H).expect("step")
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+fn crsd(c: &mut Criterion) {
+    step_bench::<Q12>(c, "q4.12");
+    step_bench::<F32>(c, "f32");
+}
+
+fn optics(width: u32, height: u32) -> Optics {
+    OpticsParams { width, height, ..OpticsParams::default() }.validate().expect("optics")
+}
+
+fn long_hop(c: &mut Criterion) {
+    let mut g = c.benchmark_group("long_hop_green");
+    let full = optics(W as u32, H as u32);
+    let input: Vec<Complex32> = field(W * H).into_iter().map(|v| Complex32::new(v.re as f32, v.im as f32)).collect();
+    let mut output = vec![Complex32::new(0.0, 0.0); W * H];
+    let tile = FftSize::new(1024).expect("1024");
+    // One tile: a frame exactly one output block across and down.
+    let probe = Tiled::new(&full, Colour::Green, 0.1, 1e-3, tile).expect("tiled hop");
+    let b = probe.block();
+    let one = optics(b as u32, b as u32);
+    let tiled = Tiled::new(&one, Colour::Green, 0.1, 1e-3, tile).expect("tiled hop");
+    let tin: Vec<Complex32> = input.iter().copied().cycle().take(b * b).collect();
+    let mut tout = vec![Complex32::new(0.0, 0.0); b * b];
+    let (mut buf, mut col) = (vec![Complex32::new(0.0, 0.0); tiled.tile_len()], vec![Complex32::new(0.0, 0.0); 1024]);
+    g.bench_function(format!("one 1024 tile ({b} x {b} block, halo {})", tiled.halo()), |bch| {
+        bch.iter(|| tiled.run(black_box(&tin), &mut tout, &mut buf, &mut col, None).expect("hop"))
+    });
+    let hop = FullFrame::new(&full, Colour::Green, 0.0).expect("full hop");
+    let (gw, gh) = hop.grid();
+    let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
+    let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+    g.bench_function(format!("full frame 1280 x 800 ({gw} x {gh})"), |bch| {
+        bch.iter(|| hop.run(black_box(&input), &mut output, &mut work, &mut column, None).expect("hop"))
+    });
+    g.finish();
+}
+
+fn quantiser(c: &mut Criterion) {
+    let mut g = c.benchmark_group("quantise_1280x800");
+    g.throughput(Throughput::Elements((W * H) as u64));
+    let input: Vec<Complex32> = field(W * H).into_iter().map(|v| Complex32::new(v.re as f32, v.im as f32)).collect();
+    let mut out = vec![0u16; W * H];
+    let plm = PhaseLevels::ti_plm_for(&optics(W as u32, H as u32), Colour::Green).expect("levels");
+    let u8l = PhaseLevels::uniform(8).expect("levels");
+    for (name, levels) in [("TI PLM 16 levels", &plm), ("uniform 256 levels", &u8l)] {
+        g.bench_function(name, |b| b.iter(|| quantise_field(levels, black_box(&input), &mut out).expect("quantise")));
+    }
+    g.finish();
+}
+
+/// A synthetic 21-layer MPI: each layer a band of rows (a fifth of the frame, moving down with depth)
+/// fully covered, amplitude a hash of the pixel; layer 0 fully covered (a wall).
+struct Layers {
+    w: usize,
+    h: usize,
+}
+
+impl MpiSource for Layers {
+    fn occupied_rows(&self, _: Colour, _: u32, layer: u32) -> Option<(u32, u32)> {
+        if layer == 0 {
+            return Some((0, self.h as u32));
+        }
+        let lo = (layer as usize * self.h / 25) as u32;
+        Some((lo, (lo + self.h as u32 / 5).min(self.h as u32)))
+    }
+    fn read_row(&self, c: Colour, f: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
+        let inside = self.occupied_rows(c, f, layer).is_some_and(|(lo, hi)| (lo..hi).contains(&y));
+        for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
+            *a = ((x * 7 + y as usize * 13 + layer as usize * 3) % 17) as f32 / 17.0;
+            *al = if inside { 1.0 } else { 0.0 };
+        }
+        let _ = self.w;
+        Ok(())
+    }
+}
+
+fn pipeline(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pipeline_frame_320x200_21_layers_green");
+    let o = optics(320, 200);
+    let kernels: Vec<Kernel> = o
+        .layers()
+        .skip(1)
+        .map(|l| {
+            Kernel::design(&KernelSpec::recommended(l.gap_before_m, o.wavelength(Colour::Green), o.pitch()))
+                .expect("kernel")
+        })
+        .collect();
+    let src = Layers { w: 320, h: 200 };
+    let table = PhasorTable::new();
+    let hop = FullFrame::new(&o, Colour::Green, 0.0).expect("hop");
+    let levels = PhaseLevels::ti_plm_for(&o, Colour::Green).expect("levels");
+    fn frame<C: CrsdArith>(
+        g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+        name: &str,
+        o: &Optics,
+        kernels: &[Kernel],
+        src: &Layers,
+        table: &PhasorTable,
+        hop: &FullFrame,
+        levels: &PhaseLevels,
+    ) {
+        let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
+        let geo = Geometry::for_optics(o, 9, u32::MAX, true, false).expect("geometry");
+        let lens = geo.lens().expect("lens");
+        let mut samples = vec![C::Sample::default(); lens.samples()];
+        let mut reals = vec![0.0f32; lens.reals];
+        let n = 320 * 200;
+        let (mut front, mut slm) = (vec![Complex32::new(0.0, 0.0); n], vec![Complex32::new(0.0, 0.0); n]);
+        let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
+        let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+        let mut out = vec![0u16; n];
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let f = Frame::<C> {
+                    colour: Colour::Green,
+                    frame: 0,
+                    phases: RandomPhase::new(1),
+                    table,
+                    taps: &taps,
+                    skip: true,
+                };
+                run::<C, _>(&geo, &f, src, &mut samples, &mut reals, &mut front).expect("pipeline");
+                hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
+                quantise_field(levels, &slm, &mut out).expect("quantise");
+            })
+        });
+    }
+    frame::<Q12>(&mut g, "q4.12 separable K9 + long hop + quantise", &o, &kernels, &src, &table, &hop, &levels);
+    frame::<F32>(&mut g, "f32 separable K9 + long hop + quantise", &o, &kernels, &src, &table, &hop, &levels);
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500));
+    targets = crsd, long_hop, quantiser, pipeline
+}
+criterion_main!(benches);
