@@ -150,6 +150,7 @@ fn pipeline(c: &mut Criterion) {
     let table = PhasorTable::new();
     let hop = FullFrame::new(&o, Colour::Green, 0.0).expect("hop");
     let levels = PhaseLevels::ti_plm_for(&o, Colour::Green).expect("levels");
+    #[allow(clippy::too_many_arguments)]
     fn frame<C: CrsdArith>(
         g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
         name: &str,

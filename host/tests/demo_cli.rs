@@ -20,8 +20,19 @@ fn demo_quick_writes_a_complete_report_and_a_focal_sweep() {
         assert!(out.join(src).is_file(), "index.html shows {src}, which is missing");
     }
     for needle in [
-        "PSNR", "SSIM", "speckle", "Time per stage", "step_skipped", "saturated", "working_set_bytes", "Optics",
-        "rph demo --out", "focal_sweep.png", "parallax_red_cyan.png", "view_left.png", "view_right.png",
+        "PSNR",
+        "SSIM",
+        "speckle",
+        "Time per stage",
+        "step_skipped",
+        "saturated",
+        "working_set_bytes",
+        "Optics",
+        "rph demo --out",
+        "focal_sweep.png",
+        "parallax_red_cyan.png",
+        "view_left.png",
+        "view_right.png",
     ] {
         assert!(html.contains(needle), "index.html lacks {needle}");
     }
@@ -31,7 +42,8 @@ fn demo_quick_writes_a_complete_report_and_a_focal_sweep() {
     let reader = png::Decoder::new(std::io::Cursor::new(&bytes)).read_info().unwrap();
     let actl = reader.info().animation_control().copied().expect("an animated PNG");
     assert_eq!((actl.num_frames, actl.num_plays), (21, 0));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["focal_sweep"], "focal_sweep.png");
     assert!(report["engine_report"]["working_set_bytes"].as_u64().unwrap_or(0) > 0);
 }

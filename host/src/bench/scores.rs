@@ -83,7 +83,7 @@ pub fn stack_psnr(recon: &[[Plane; 3]], reference: &[[Plane; 3]], peak_one: bool
     for (r, t) in recon.iter().zip(reference) {
         for c in 0..3 {
             let peak = if peak_one { 1.0 } else { t[c].data().iter().fold(0.0f64, |m, &v| m.max(v)) };
-            if !(peak > 0.0) || t[c].data().iter().all(|&v| v == 0.0) {
+            if peak.is_nan() || peak <= 0.0 || t[c].data().iter().all(|&v| v == 0.0) {
                 continue;
             }
             let p = metrics::psnr_least_squares(&r[c], &t[c], peak)?;

@@ -41,7 +41,7 @@ fn frame(path: &Path) -> Result<(Vec<u8>, usize, usize)> {
     let png = read_png(path)?;
     let (mut w, mut h) = png.rgba.shape();
     let mut px: Vec<[f32; 3]> = png.rgba.data().iter().map(|p| [p[0], p[1], p[2]]).collect();
-    while w > MAX_WIDTH && w >= 2 && h >= 2 {
+    while w > MAX_WIDTH && h >= 2 {
         let (w2, h2) = (w / 2, h / 2);
         let mut half = vec![[0.0f32; 3]; w2 * h2];
         for y in 0..h2 {
