@@ -329,8 +329,9 @@ fn scene_mpi(s: SceneChoice, seed: u64, optics: &Optics) -> Result<Mpi> {
 }
 
 /// Runs every row of `options.plan` on `base` optics resized to the options' frame; `progress` advances
-/// once per scene prepared and once per row.
-pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar) -> Result<BenchResult> {
+/// once per scene prepared and once per row, and `log` gets one line per finished step (for a log file,
+/// where a progress bar does not show).
+pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar, log: &dyn Fn(&str)) -> Result<BenchResult> {
     let started = Instant::now();
     let optics = OpticsParams { width: options.width, height: options.height, ..*base.params() }.validate()?;
     let n = optics.layer_count();
@@ -356,6 +357,11 @@ pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar) -> Res
             .map(|&z| target_plane(&mpi, &optics, z, DEFAULT_PUPIL_FRACTION))
             .collect::<Result<Vec<_>, _>>()?;
         let reference = reference(&ctx.prop, &mpi, &optics, options.seed, frames)?;
+        log(&format!(
+            "f64 reference, {} scene, {frames} frame(s): {:.2} s per RGB frame",
+            s.name(),
+            reference.seconds_per_frame
+        ));
         ctx.scenes.insert(s, Scene { mpi, targets, reference });
         progress.inc(1);
     }
@@ -382,6 +388,15 @@ pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar) -> Res
         if let Err(e) = r {
             row.note = format!("failed: {e:#}");
         }
+        log(&format!(
+            "#{} {}: {} s/frame, rel L2 {}, PSNR vs target {} dB {}",
+            row.id,
+            row.label,
+            row.seconds_per_rgb_frame.map_or("-".into(), |v| format!("{v:.3}")),
+            row.rel_l2_field.map_or("-".into(), |v| format!("{v:.4}")),
+            row.psnr_vs_target_db.map_or("-".into(), |v| format!("{v:.2}")),
+            row.note
+        ));
         rows.push(row);
         progress.inc(1);
     }

@@ -235,11 +235,11 @@ pub fn plot(result: &BenchResult, title: &str) -> String {
             colour(g),
             x + 9.0
         );
-        x += 150.0;
+        x += 135.0;
     }
     let _ = write!(
         s,
-        "<circle cx=\"{x}\" cy=\"{}\" r=\"8\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"2\"/><text x=\"{}\" y=\"{y}\" font-size=\"13\">Pareto front (dashed) over the dense-scene T = 1 rows</text></svg>",
+        "<circle cx=\"{x}\" cy=\"{}\" r=\"8\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"2\"/><text x=\"{}\" y=\"{y}\" font-size=\"13\">Pareto front (dashed; dense scene, T = 1)</text></svg>",
         y - 4.0,
         x + 12.0
     );

@@ -27,6 +27,14 @@ pub struct BenchArgs {
     /// Seed of the scenes and the random phases.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Frame size WxH instead of the optics' (e.g. 640x400 for a shorter run); speed claims are at the
+    /// display's own size.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Only these row groups (comma-separated: default, baseline, kxdesign, arithmetic, longhop,
+    /// skipping, frames); the default row is always run (the baselines start from it).
+    #[arg(long, value_name = "GROUPS", value_delimiter = ',', value_parser = ["default", "baseline", "kxdesign", "arithmetic", "longhop", "skipping", "frames"])]
+    only: Vec<String>,
     /// No progress bar and no table on the terminal.
     #[arg(long)]
     quiet: bool,
@@ -34,6 +42,13 @@ pub struct BenchArgs {
     config: ConfigOpt,
     #[command(flatten)]
     output: OutputOpt,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("{s:?}: expected WIDTHxHEIGHT, e.g. 640x400, each 16..=4096");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (w.trim().parse::<u32>().map_err(|_| bad())?, h.trim().parse::<u32>().map_err(|_| bad())?);
+    if (16..=4096).contains(&w) && (16..=4096).contains(&h) { Ok((w, h)) } else { Err(bad()) }
 }
 
 /// `YYYY-MM-DD HH:MM UTC` of now (days to civil date: Howard Hinnant's algorithm).
@@ -72,24 +87,44 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
     atomic::check_target(&args.out, existing)?;
     let base = crate::config::load_optics(args.config.config.as_deref())?;
-    let (width, height) = if args.quick { (160, 100) } else { (base.width(), base.height()) };
+    let (width, height) = match (args.size, args.quick) {
+        (Some(s), _) => s,
+        (None, true) => (160, 100),
+        (None, false) => (base.width(), base.height()),
+    };
+    let mut plan = bench::plan(args.quick);
+    if !args.only.is_empty() {
+        let key = |g: &str| g.replace(' ', "").to_lowercase();
+        plan.retain(|v| v.group == "default" || args.only.iter().any(|o| *o == key(v.group)));
+    }
     let options = BenchOptions {
         width,
         height,
         seed: args.seed,
         reps: if args.quick { 1 } else { args.reps },
         rep_budget_s: 10.0,
-        plan: bench::plan(args.quick),
+        plan,
     };
     let progress = Progress::new(args.quiet);
     progress.note(&format!("rph bench: {} rows at {width} x {height}", options.plan.len()));
     let bar = progress.bar(0, "bench");
-    let result = bench::run(&base, &options, &bar)?;
+    let quiet = args.quiet;
+    let result = bench::run(&base, &options, &bar, &|line: &str| {
+        if !quiet {
+            bar.suspend(|| eprintln!("{line}"));
+        }
+    })?;
     bar.finish_and_clear();
 
     let mut command = format!("rph bench --out {} --reps {} --seed {}", args.out.display(), args.reps, args.seed);
     if args.quick {
         command.push_str(" --quick");
+    }
+    if let Some((w, h)) = args.size {
+        command.push_str(&format!(" --size {w}x{h}"));
+    }
+    if !args.only.is_empty() {
+        command.push_str(&format!(" --only {}", args.only.join(",")));
     }
     if let Some(c) = &args.config.config {
         command.push_str(&format!(" --config {}", c.display()));

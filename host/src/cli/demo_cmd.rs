@@ -263,10 +263,16 @@ fn html_report(
         h.push_str("</tr>");
     }
     h.push_str("</table><h2>Time per stage</h2><table><tr><th>stage</th><th>seconds</th></tr>");
-    let stages = seconds.iter().map(|(k, v)| (k.to_string(), *v));
+    // The viewer's sub-stages go right under the viewer simulation's row.
     let viewer = result.seconds.iter().map(|(k, v)| (format!("&nbsp;&nbsp;of which {k}"), *v));
-    for (k, v) in stages.chain(viewer) {
+    let mut viewer = Some(viewer);
+    for (k, v) in seconds {
         let _ = write!(h, "<tr><td style=\"text-align:left\">{k}</td><td>{v:.2}</td></tr>");
+        if *k == "viewer simulation" {
+            for (k, v) in viewer.take().into_iter().flatten() {
+                let _ = write!(h, "<tr><td style=\"text-align:left\">{k}</td><td>{v:.2}</td></tr>");
+            }
+        }
     }
     h.push_str("</table>");
     if let Some(fields) = engine.as_object() {
