@@ -310,7 +310,7 @@ impl Ctx<'_> {
                      pattern (its time included)"
                 );
             }
-            Method::Engine => unreachable!("engine rows go to engine_row"),
+            Method::Engine => anyhow::bail!("an engine row is not a baseline"),
         }
         if v.method != Method::Reference {
             row.seconds_per_rgb_frame = Some(start.elapsed().as_secs_f64() + extra);
