@@ -287,9 +287,7 @@ pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> 
     let designed: Vec<(KernelSpec, Kernel)> = distinct
         .into_par_iter()
         .map(|(index, spec)| {
-            Kernel::design(&spec)
-                .map(|k| (spec, k))
-                .with_context(|| format!("kernel for the gap before layer {index}"))
+            Kernel::design(&spec).map(|k| (spec, k)).with_context(|| format!("kernel for the gap before layer {index}"))
         })
         .collect::<Result<_>>()?;
     Ok(specs

@@ -62,7 +62,11 @@ fn colour_run<C: CrsdArith>(
     colour: Colour,
     o: &EngineOptions,
     hop: Hop,
-) -> Result<ColourOut> {
+) -> Result<ColourOut>
+where
+    C::Taps: Sync,
+    C::Sample: Send,
+{
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let zero = Complex32::new(0.0, 0.0);
     if o.skip && !MpiRows::new(mpi).emits(colour) {
