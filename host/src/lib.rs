@@ -18,3 +18,4 @@ pub mod rng;
 pub mod scene;
 pub mod sim;
 pub mod srgb;
+pub mod train;

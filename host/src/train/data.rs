@@ -1,0 +1,128 @@
+//! Training and validation samples: `random` scenes from disjoint seed ranges (3D: the MPI and its target
+//! focal stack; 2D: the scene's all-in-focus composite as one opaque layer), or a folder of PNG images
+//! (2D), each turned into [`Sample`]s of every trained colour.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use rph_core::optics::{Colour, Optics};
+
+use super::model::{LayerInput, Sample};
+use crate::grid::Plane;
+use crate::io::image::{read_png, srgb_to_linear};
+use crate::mpi::Mpi;
+use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, TargetStackParams, target_focal_stack, target_plane};
+use crate::scene::{SceneKind, SceneParams};
+
+/// One scene at every trained colour (same order as the trainer's colours).
+pub type Scene = Vec<Sample>;
+
+/// The layers of an MPI at a colour as the core reads them: amplitude `sqrt(max(c, 0))` in f32, alpha
+/// clamped to [0, 1] (non-finite: 0); a layer with no coverage is `None`.
+pub fn layer_inputs(mpi: &Mpi, colour: Colour) -> Vec<Option<LayerInput>> {
+    mpi.layers()
+        .iter()
+        .map(|l| {
+            let alpha: Vec<f64> =
+                l.alpha.data().iter().map(|&a| if a.is_finite() { a.clamp(0.0, 1.0) as f64 } else { 0.0 }).collect();
+            if alpha.iter().all(|&a| a == 0.0) {
+                return None;
+            }
+            let amp = l.colour[colour.index()].data().iter().map(|&c| c.max(0.0).sqrt() as f64).collect();
+            Some(LayerInput { amp, alpha })
+        })
+        .collect()
+}
+
+/// A 3D sample set: the `random` scene of each seed with its target focal stack at `planes_m`.
+pub fn random_scenes(optics: &Optics, colours: &[Colour], seeds: &[u64], planes_m: &[f64]) -> Result<Vec<Scene>> {
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let mpi = SceneKind::Random
+                .generate(&SceneParams::for_optics(seed, optics), optics)
+                .with_context(|| format!("random scene {seed}"))?;
+            let params =
+                TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
+            let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
+            Ok(colours
+                .iter()
+                .map(|&c| Sample {
+                    layers: layer_inputs(&mpi, c),
+                    targets: stack.planes.iter().map(|p| p[c.index()].data().to_vec()).collect(),
+                })
+                .collect())
+        })
+        .collect()
+}
+
+/// One opaque image layer (linear intensity per colour) as a 2D sample: amplitude `sqrt(I)`, alpha 1,
+/// target `I` at the single focal plane.
+pub fn image_scene(image: &[Plane; 3], colours: &[Colour]) -> Scene {
+    colours
+        .iter()
+        .map(|&c| {
+            let lin = image[c.index()].data();
+            let amp = lin.iter().map(|&v| (v.max(0.0) as f32).sqrt() as f64).collect();
+            Sample {
+                layers: vec![Some(LayerInput { amp, alpha: vec![1.0; lin.len()] })],
+                targets: vec![lin.iter().map(|v| v.max(0.0)).collect()],
+            }
+        })
+        .collect()
+}
+
+/// 2D samples from `random` scenes: each scene's all-in-focus composite (no defocus blur), at the size of
+/// `optics2d` (one layer), generated on the default 21-layer diopter range.
+pub fn random_images(optics2d: &Optics, colours: &[Colour], seeds: &[u64]) -> Result<Vec<Scene>> {
+    let mut p = *optics2d.params();
+    p.layers = None;
+    let optics3d = p.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let mpi = SceneKind::Random.generate(&SceneParams::for_optics(seed, &optics3d), &optics3d)?;
+            let focus = optics3d.layers().last().map_or(0.1, |l| l.distance_m);
+            let img = target_plane(&mpi, &optics3d, focus, 0.0)?;
+            Ok(image_scene(&img, colours))
+        })
+        .collect()
+}
+
+/// Box-resamples an RGBA image (sRGB) to `w x h` linear-intensity planes (alpha ignored).
+fn resample(rgba: &crate::grid::Grid<[f32; 4]>, w: usize, h: usize) -> [Plane; 3] {
+    let (sw, sh) = rgba.shape();
+    [0, 1, 2].map(|c| {
+        Plane::from_fn(w, h, |x, y| {
+            let (x0, x1) = (x * sw / w, ((x + 1) * sw / w).max(x * sw / w + 1).min(sw));
+            let (y0, y1) = (y * sh / h, ((y + 1) * sh / h).max(y * sh / h + 1).min(sh));
+            let mut s = 0.0;
+            for yy in y0..y1 {
+                for xx in x0..x1 {
+                    s += srgb_to_linear(rgba.data()[yy * sw + xx][c]) as f64;
+                }
+            }
+            s / ((x1 - x0) * (y1 - y0)) as f64
+        })
+    })
+}
+
+/// Every `*.png` of a folder (sorted by name), resampled to the optics' frame, as 2D samples.
+pub fn folder_images(dir: &Path, optics: &Optics, colours: &[Colour]) -> Result<Vec<Scene>> {
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .with_context(|| format!("--images {}: cannot list the folder", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("png")))
+        .collect();
+    paths.sort();
+    anyhow::ensure!(!paths.is_empty(), "--images {}: no .png files found (expected at least 2)", dir.display());
+    let (w, h) = (optics.width() as usize, optics.height() as usize);
+    paths
+        .iter()
+        .map(|p| {
+            let img = read_png(p)?;
+            Ok(image_scene(&resample(&img.rgba, w, h), colours))
+        })
+        .collect()
+}

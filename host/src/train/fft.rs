@@ -1,0 +1,135 @@
+//! A zero-padded 2-D FFT grid for a `w x h` frame centred in a `gw x gh` grid (the core long hop's layout),
+//! pruned to the rows that hold data: the forward transform runs its row FFTs on the frame's `h` rows only,
+//! the inverse its row FFTs on the rows it returns.
+
+use std::sync::Arc;
+
+use num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
+
+/// Plans and geometry of one padded grid.
+#[derive(Clone)]
+pub struct PaddedFft {
+    /// Frame width and height.
+    pub w: usize,
+    /// Frame height.
+    pub h: usize,
+    /// Grid width (a power of two, as the core's).
+    pub gw: usize,
+    /// Grid height.
+    pub gh: usize,
+    left: usize,
+    top: usize,
+    row_f: Arc<dyn Fft<f64>>,
+    row_i: Arc<dyn Fft<f64>>,
+    col_f: Arc<dyn Fft<f64>>,
+    col_i: Arc<dyn Fft<f64>>,
+}
+
+impl std::fmt::Debug for PaddedFft {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PaddedFft({}x{} in {}x{})", self.w, self.h, self.gw, self.gh)
+    }
+}
+
+impl PaddedFft {
+    /// A `w x h` frame centred (offset `((gw - w) / 2, (gh - h) / 2)`, as `FullFrame`) in a `gw x gh` grid.
+    pub fn new(w: usize, h: usize, gw: usize, gh: usize) -> Self {
+        let mut p = FftPlanner::new();
+        PaddedFft {
+            w,
+            h,
+            gw,
+            gh,
+            left: (gw - w) / 2,
+            top: (gh - h) / 2,
+            row_f: p.plan_fft_forward(gw),
+            row_i: p.plan_fft_inverse(gw),
+            col_f: p.plan_fft_forward(gh),
+            col_i: p.plan_fft_inverse(gh),
+        }
+    }
+
+    /// Grid samples.
+    pub fn len(&self) -> usize {
+        self.gw * self.gh
+    }
+
+    /// Always false (a grid has at least one sample).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn columns(&self, work: &mut [Complex64], fft: &Arc<dyn Fft<f64>>) {
+        let (gw, gh) = (self.gw, self.gh);
+        // Columns in blocks of 8 so that each gather touches whole cache lines.
+        const B: usize = 8;
+        let mut col = vec![Complex64::new(0.0, 0.0); gh * B];
+        let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let mut x0 = 0;
+        while x0 < gw {
+            let nb = B.min(gw - x0);
+            for y in 0..gh {
+                let row = &work[y * gw + x0..y * gw + x0 + nb];
+                for (b, v) in row.iter().enumerate() {
+                    col[b * gh + y] = *v;
+                }
+            }
+            fft.process_with_scratch(&mut col[..nb * gh], &mut scratch);
+            for y in 0..gh {
+                let row = &mut work[y * gw + x0..y * gw + x0 + nb];
+                for (b, v) in row.iter_mut().enumerate() {
+                    *v = col[b * gh + y];
+                }
+            }
+            x0 += nb;
+        }
+    }
+
+    /// `work = FFT(pad(frame))` (unnormalised); `frame` is `w * h`, row-major.
+    pub fn forward(&self, frame: &[Complex64], work: &mut [Complex64]) {
+        work.fill(Complex64::new(0.0, 0.0));
+        let mut scratch = vec![Complex64::new(0.0, 0.0); self.row_f.get_inplace_scratch_len()];
+        for (y, src) in frame.chunks_exact(self.w).enumerate() {
+            let row = &mut work[(self.top + y) * self.gw..(self.top + y + 1) * self.gw];
+            row[self.left..self.left + self.w].copy_from_slice(src);
+            self.row_f.process_with_scratch(row, &mut scratch);
+        }
+        self.columns(work, &self.col_f);
+    }
+
+    /// `frame = crop(IFFT(work)) / (gw gh)`; `work` is destroyed.
+    pub fn inverse(&self, work: &mut [Complex64], frame: &mut [Complex64]) {
+        self.columns(work, &self.col_i);
+        let mut scratch = vec![Complex64::new(0.0, 0.0); self.row_i.get_inplace_scratch_len()];
+        let norm = 1.0 / (self.gw * self.gh) as f64;
+        for (y, dst) in frame.chunks_exact_mut(self.w).enumerate() {
+            let row = &mut work[(self.top + y) * self.gw..(self.top + y + 1) * self.gw];
+            self.row_i.process_with_scratch(row, &mut scratch);
+            for (d, s) in dst.iter_mut().zip(&row[self.left..self.left + self.w]) {
+                *d = s * norm;
+            }
+        }
+    }
+
+    /// `out = crop(IFFT(H . FFT(pad(frame))))`: a propagation with transfer table `h` (this grid).
+    pub fn propagate(&self, frame: &[Complex64], h: &[Complex64], out: &mut [Complex64], work: &mut [Complex64]) {
+        self.forward(frame, work);
+        work.iter_mut().zip(h).for_each(|(v, h)| *v *= h);
+        self.inverse(work, out);
+    }
+
+    /// The adjoint of [`PaddedFft::propagate`]: the same with `conj(H)` (the FFT pair is unitary up to a
+    /// factor that cancels between forward and inverse).
+    pub fn propagate_adjoint(
+        &self,
+        grad: &[Complex64],
+        h: &[Complex64],
+        out: &mut [Complex64],
+        work: &mut [Complex64],
+    ) {
+        self.forward(grad, work);
+        work.iter_mut().zip(h).for_each(|(v, h)| *v *= h.conj());
+        self.inverse(work, out);
+    }
+}
