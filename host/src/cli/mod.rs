@@ -14,6 +14,7 @@ mod propagate_cmd;
 mod scene_cmd;
 mod show_cmd;
 mod sim_cmd;
+mod train_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
 /// holograms for a phase-only SLM, and simulates what a viewer sees.
@@ -85,6 +86,14 @@ pub enum Command {
     /// exposure and dark time), arms the lasers and starts. --record writes every USB report sent and
     /// received as a capture file (docs/HAL.md). Real hardware has not been tried yet.
     Show(show_cmd::ShowArgs),
+    /// Train linear amplitude encoders (LAE) for the core pipeline (see docs/TRAINING.md).
+    ///
+    /// Learns a per-pixel scale s and bias b of every layer's amplitude, per frame and colour, so that the
+    /// time-averaged focal stack of the amplitude-discarded holograms matches the target focal stack (L1
+    /// with mean colour balance, Adam). The forward model is the core pipeline in f64 (same kernels, phases,
+    /// compositing, long hop), with a hand-written reverse pass. Checkpoints every --checkpoint-every
+    /// steps; --resume continues. Exports lae.rlae for `rph holo --lae` / `rph demo --lae` and .npy.
+    Train(train_cmd::TrainArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
@@ -99,6 +108,7 @@ pub fn main() -> ExitCode {
         Command::Sim(a) => sim_cmd::run(&a),
         Command::Device(a) => device_cmd::run(&a),
         Command::Show(a) => show_cmd::run(&a),
+        Command::Train(a) => train_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

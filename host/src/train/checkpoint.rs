@@ -1,0 +1,103 @@
+//! Checkpoints: the run's settings, step, history and every parameter and Adam moment, written atomically
+//! (`io::atomic`) so that an interruption loses at most one checkpoint interval.
+//!
+//! Layout: `RPHCKPT1`, u64 little-endian JSON length, the JSON ([`Meta`]), then per trained colour the f64
+//! arrays s, b, m_s, v_s, m_b, v_b (little-endian, each `L * T * H * W`).
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::adam::Adam;
+use super::model::Params;
+
+const MAGIC: &[u8; 8] = b"RPHCKPT1";
+
+/// One logged point of the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LogPoint {
+    /// Steps done.
+    pub step: u64,
+    /// Mean training loss since the previous point.
+    pub loss: f64,
+    /// Validation PSNR (dB), when validated at this step.
+    pub val_psnr: Option<f64>,
+    /// Iterations per second since the previous point.
+    pub it_per_s: f64,
+}
+
+/// What a checkpoint records besides the arrays.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Meta {
+    /// The run's settings (compared on resume).
+    pub settings: serde_json::Value,
+    /// Steps done.
+    pub step: u64,
+    /// Loss and validation history.
+    pub history: Vec<LogPoint>,
+    /// Parameters per colour (L * T * H * W).
+    pub len: usize,
+    /// Trained colours.
+    pub colours: usize,
+}
+
+/// Parameters and optimiser state of one colour.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourState {
+    /// s and b.
+    pub params: Params,
+    /// Adam on s.
+    pub adam_s: Adam,
+    /// Adam on b.
+    pub adam_b: Adam,
+}
+
+/// Writes a checkpoint to `path` atomically.
+pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
+    let json = serde_json::to_vec(meta)?;
+    crate::io::atomic::write_file_with(path, |w| {
+        w.write_all(MAGIC)?;
+        w.write_all(&(json.len() as u64).to_le_bytes())?;
+        w.write_all(&json)?;
+        for st in states {
+            for a in [&st.params.s, &st.params.b, &st.adam_s.m, &st.adam_s.v, &st.adam_b.m, &st.adam_b.v] {
+                let mut buf = Vec::with_capacity(a.len() * 8);
+                a.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+                w.write_all(&buf)?;
+            }
+        }
+        Ok(())
+    })
+    .with_context(|| format!("writing the checkpoint {}", path.display()))
+}
+
+/// Reads a checkpoint, checking its structure and lengths.
+pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading the checkpoint {}", path.display()))?;
+    let name = path.display();
+    if bytes.len() < 16 || &bytes[..8] != MAGIC {
+        bail!("{name} is not an rph training checkpoint (expected the magic RPHCKPT1)");
+    }
+    let jl = u64::from_le_bytes(bytes[8..16].try_into().unwrap_or_default()) as usize;
+    let json = bytes.get(16..16usize.saturating_add(jl)).with_context(|| format!("{name}: truncated header"))?;
+    let meta: Meta = serde_json::from_slice(json).with_context(|| format!("{name}: bad header"))?;
+    let body = &bytes[16 + jl..];
+    let expected = meta.colours.checked_mul(6 * 8).and_then(|v| v.checked_mul(meta.len));
+    if expected != Some(body.len()) {
+        bail!("{name}: {} bytes of arrays, expected {:?} (truncated or corrupt)", body.len(), expected);
+    }
+    let mut it = body.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default()));
+    let mut take = || -> Vec<f64> { (&mut it).take(meta.len).collect() };
+    let mut states = Vec::with_capacity(meta.colours);
+    for _ in 0..meta.colours {
+        let (s, b, ms, vs, mb, vb) = (take(), take(), take(), take(), take(), take());
+        states.push(ColourState {
+            params: Params { s, b },
+            adam_s: Adam { m: ms, v: vs },
+            adam_b: Adam { m: mb, v: vb },
+        });
+    }
+    Ok((meta, states))
+}

@@ -1,0 +1,127 @@
+//! Export of trained parameters: the core's LAE format (i16 or i8 codes, `docs/LAE_FORMAT.md`) and `.npy`
+//! (f32, shape `[L, T, C, H, W]`) for Python users; and reading an LAE file back into [`Params`] to score
+//! what the file really holds (quantisation included).
+
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+use rph_core::lae::{LaeHeader, Storage, write};
+use rph_core::optics::Colour;
+
+use super::model::Params;
+use crate::io::lae_file::LaeData;
+use crate::io::npy::{NpyArray, NpyData};
+
+/// Tile side of exported files (clamped to the frame).
+pub const TILE: u32 = 32;
+
+/// The shape of the trained parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shape {
+    /// Layers.
+    pub layers: usize,
+    /// Frames.
+    pub frames: usize,
+    /// Width.
+    pub w: usize,
+    /// Height.
+    pub h: usize,
+}
+
+/// Parameters of `colours[i]` in `params[i]`; a colour below the last trained one that was not trained is
+/// stored as the identity.
+fn colour_params<'a>(colours: &[Colour], params: &'a [Params], c: usize) -> Option<&'a Params> {
+    colours.iter().position(|k| k.index() == c).map(|i| &params[i])
+}
+
+/// Encodes an LAE file (in memory); `colours` counts up to the last trained channel.
+pub fn lae_bytes(shape: Shape, colours: &[Colour], params: &[Params], storage: Storage) -> Result<Vec<u8>> {
+    let ncol = colours.iter().map(|c| c.index() + 1).max().unwrap_or(1) as u32;
+    let header = LaeHeader {
+        storage,
+        layers: shape.layers as u32,
+        frames: shape.frames as u32,
+        colours: ncol,
+        width: shape.w as u32,
+        height: shape.h as u32,
+        tile_width: TILE.min(shape.w as u32),
+        tile_height: TILE.min(shape.h as u32),
+    };
+    let e = |e| anyhow!("encoding the LAE: {e}");
+    let mut buf = vec![0u8; write::file_len(&header).map_err(e)?];
+    write::start(&header, &mut buf).map_err(e)?;
+    let n = shape.w * shape.h;
+    for l in 0..shape.layers {
+        for t in 0..shape.frames {
+            for c in 0..ncol as usize {
+                let Some(p) = colour_params(colours, params, c) else { continue };
+                let o = (l * shape.frames + t) * n;
+                for ty in 0..header.tiles_down() {
+                    for tx in 0..header.tiles_across() {
+                        let (x0, y0) = ((tx * header.tile_width) as usize, (ty * header.tile_height) as usize);
+                        let x1 = (x0 + header.tile_width as usize).min(shape.w);
+                        let y1 = (y0 + header.tile_height as usize).min(shape.h);
+                        let mut s = Vec::with_capacity((x1 - x0) * (y1 - y0));
+                        let mut b = Vec::with_capacity(s.capacity());
+                        for y in y0..y1 {
+                            for x in x0..x1 {
+                                s.push(p.s[o + y * shape.w + x] as f32);
+                                b.push(p.b[o + y * shape.w + x] as f32);
+                            }
+                        }
+                        write::put_tile(&header, &mut buf, (l as u32, t as u32, c as u32), (tx, ty), &s, &b)
+                            .map_err(e)?;
+                    }
+                }
+            }
+        }
+    }
+    write::finish(&header, &mut buf).map_err(e)?;
+    Ok(buf)
+}
+
+/// Reads the planes of `colours` back from an LAE file (what the engine will apply).
+pub fn params_from_lae(lae: &LaeData, colours: &[Colour]) -> Result<Vec<Params>> {
+    let r = lae.to_reference()?;
+    let (w, h) = r.shape();
+    colours
+        .iter()
+        .map(|&c| {
+            let mut p = Params { s: Vec::new(), b: Vec::new() };
+            for l in 0..r.layers() {
+                for t in 0..r.frames() {
+                    let (s, b) = r.get(l, t, c).ok_or_else(|| anyhow!("LAE lacks layer {l} frame {t}"))?;
+                    p.s.extend_from_slice(s.data());
+                    p.b.extend_from_slice(b.data());
+                }
+            }
+            anyhow::ensure!(p.s.len() == r.layers() * r.frames() * w * h, "LAE size");
+            Ok(p)
+        })
+        .collect()
+}
+
+/// Writes `scale.npy` and `bias.npy` (f32, `[L, T, C, H, W]`, C = 3 with untrained colours at identity).
+pub fn write_npy(dir: &Path, shape: Shape, colours: &[Colour], params: &[Params]) -> Result<()> {
+    let n = shape.w * shape.h;
+    for (name, bias) in [("scale.npy", false), ("bias.npy", true)] {
+        let mut data = Vec::with_capacity(shape.layers * shape.frames * 3 * n);
+        for l in 0..shape.layers {
+            for t in 0..shape.frames {
+                for c in 0..3 {
+                    let o = (l * shape.frames + t) * n;
+                    match colour_params(colours, params, c) {
+                        Some(p) => {
+                            let v = if bias { &p.b } else { &p.s };
+                            data.extend(v[o..o + n].iter().map(|&x| x as f32));
+                        }
+                        None => data.extend(std::iter::repeat_n(if bias { 0.0f32 } else { 1.0 }, n)),
+                    }
+                }
+            }
+        }
+        let arr = NpyArray { shape: vec![shape.layers, shape.frames, 3, shape.h, shape.w], data: NpyData::F4(data) };
+        crate::io::npy::write(&dir.join(name), &arr).map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}

@@ -17,14 +17,14 @@
 //! without `A`. The composited field itself is never needed in reverse, so nothing per layer is stored.
 
 use anyhow::{Context, Result};
-use num_complex::Complex64;
+use num_complex::{Complex, Complex64};
 use rph_core::kernel::{Kernel, KernelSpec};
 use rph_core::longhop::{FullFrame, Transfer};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 
 use super::conv::{Taps, step};
-use super::fft::PaddedFft;
+use super::fft::{PaddedFft, Real, to_grid};
 
 /// One layer of a training scene at one colour: amplitude `sqrt(linear colour)` and alpha in [0, 1].
 #[derive(Clone, Debug, PartialEq)]
@@ -62,9 +62,11 @@ impl Params {
     }
 }
 
-/// The model of one colour: kernels, phasors, transfer tables.
+/// The model of one colour: kernels, phasors, transfer tables; `T` is the float type of the FFT grids (f64
+/// for the finite-difference tests, f32 for training: its rounding, ~1e-7 relative, is far below the
+/// core's fixed-point error).
 #[derive(Debug)]
-pub struct ColourModel {
+pub struct ColourModel<T: Real> {
     /// Frame width.
     pub w: usize,
     /// Frame height.
@@ -76,20 +78,20 @@ pub struct ColourModel {
     taps: Vec<Taps>,
     adjoint_taps: Vec<Taps>,
     phasors: Vec<Vec<Complex64>>,
-    fft: PaddedFft,
-    hop: Vec<Complex64>,
+    fft: PaddedFft<T>,
+    hop: Vec<Complex<T>>,
     /// Focal plane distances from the SLM, metres.
     pub planes_m: Vec<f64>,
-    views: Vec<Vec<Complex64>>,
+    views: Vec<Vec<Complex<T>>>,
 }
 
-fn table(t: &Transfer) -> Vec<Complex64> {
+fn table<T: Real>(t: &Transfer) -> Vec<Complex<T>> {
     let (gw, gh) = t.grid();
     let mut v = Vec::with_capacity(gw * gh);
     for y in 0..gh {
         for x in 0..gw {
             let h = t.value(x, y);
-            v.push(Complex64::new(h.re as f64, h.im as f64));
+            v.push(to_grid(Complex64::new(h.re as f64, h.im as f64)));
         }
     }
     v
@@ -108,7 +110,7 @@ pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>> {
         .collect()
 }
 
-impl ColourModel {
+impl<T: Real> ColourModel<T> {
     /// The model of `colour` with `frames` frames, phases of `seed`, the given gap kernels (index `l - 1`) and
     /// focal planes at `planes_m` (metres from the SLM).
     pub fn new(
@@ -118,7 +120,7 @@ impl ColourModel {
         seed: u64,
         kernels: &[Kernel],
         planes_m: &[f64],
-    ) -> Result<ColourModel> {
+    ) -> Result<ColourModel<T>> {
         let (w, h) = (optics.width() as usize, optics.height() as usize);
         let layers = optics.layer_count() as usize;
         anyhow::ensure!(kernels.len() + 1 == layers, "{} kernels for {layers} layers", kernels.len());
@@ -204,7 +206,7 @@ impl ColourModel {
         let u = self.front(sample, params, t);
         let mut v = vec![Complex64::new(0.0, 0.0); self.pixels()];
         if u.iter().any(|z| *z != Complex64::new(0.0, 0.0)) {
-            let mut work = vec![Complex64::new(0.0, 0.0); self.fft.len()];
+            let mut work = vec![Complex::new(T::zero(), T::zero()); self.fft.len()];
             self.fft.propagate(&u, &self.hop, &mut v, &mut work);
         }
         v
@@ -214,11 +216,11 @@ impl ColourModel {
     pub fn forward_frame(&self, sample: &Sample, params: &Params, t: usize, planes: &[usize]) -> FrameState {
         let v = self.slm_field(sample, params, t);
         let p = discard(&v);
-        let mut work = vec![Complex64::new(0.0, 0.0); self.fft.len()];
+        let mut work = vec![Complex::new(T::zero(), T::zero()); self.fft.len()];
         // One FFT of the SLM field serves every plane.
         self.fft.forward(&p, &mut work);
         let mut fields = Vec::with_capacity(planes.len());
-        let mut spec = vec![Complex64::new(0.0, 0.0); self.fft.len()];
+        let mut spec = vec![Complex::new(T::zero(), T::zero()); self.fft.len()];
         for &j in planes {
             spec.iter_mut().zip(&work).zip(&self.views[j]).for_each(|((s, w), h)| *s = w * h);
             let mut f = vec![Complex64::new(0.0, 0.0); self.pixels()];
@@ -244,15 +246,16 @@ impl ColourModel {
         let n = self.pixels();
         let zero = Complex64::new(0.0, 0.0);
         // |W|^2 and the viewer, summed in the spectrum: one inverse FFT for all planes.
-        let mut work = vec![zero; self.fft.len()];
-        let mut spec = vec![zero; self.fft.len()];
+        let gzero = Complex::new(T::zero(), T::zero());
+        let mut work = vec![gzero; self.fft.len()];
+        let mut spec = vec![gzero; self.fft.len()];
         let mut g = vec![zero; n];
         for ((&j, field), di) in planes.iter().zip(&state.fields).zip(d_intensity) {
             for i in 0..n {
                 g[i] = field[i] * (2.0 * di[i]);
             }
             self.fft.forward(&g, &mut work);
-            spec.iter_mut().zip(&work).zip(&self.views[j]).for_each(|((s, w), h)| *s += w * h.conj());
+            spec.iter_mut().zip(&work).zip(&self.views[j]).for_each(|((s, w), h)| *s = *s + w * h.conj());
         }
         let mut gp = vec![zero; n];
         self.fft.inverse(&mut spec, &mut gp);

@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 
 use super::loss::plane_loss;
+use super::fft::Real;
 use super::model::{ColourModel, Params, Sample};
 
 /// Loss and gradients (same layout as [`Params`]).
@@ -18,7 +19,7 @@ pub struct Evaluation {
 }
 
 /// The loss of `sample` at `planes` (indices into the model's planes) and its gradient.
-pub fn evaluate(model: &ColourModel, sample: &Sample, params: &Params, planes: &[usize]) -> Evaluation {
+pub fn evaluate<T: Real>(model: &ColourModel<T>, sample: &Sample, params: &Params, planes: &[usize]) -> Evaluation {
     let n = model.pixels();
     let frames = model.frames;
     let states: Vec<_> =
@@ -58,7 +59,7 @@ pub fn evaluate(model: &ColourModel, sample: &Sample, params: &Params, planes: &
 }
 
 /// The loss alone (for finite differences and validation).
-pub fn loss_only(model: &ColourModel, sample: &Sample, params: &Params, planes: &[usize]) -> f64 {
+pub fn loss_only<T: Real>(model: &ColourModel<T>, sample: &Sample, params: &Params, planes: &[usize]) -> f64 {
     let stack = model.focal_stack(sample, params, planes);
     stack.iter().zip(planes).map(|(i, &j)| plane_loss(i, &sample.targets[j], planes.len()).0).sum()
 }

@@ -28,7 +28,7 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn padded_propagation_adjoint_matches_finite_differences() {
     let (w, h) = (12, 8);
-    let fft = PaddedFft::new(w, h, 32, 16);
+    let fft = PaddedFft::<f64>::new(w, h, 32, 16);
     let hcoef = random_field(32, 16, 9);
     let u = random_field(w, h, 1);
     let c = random_field(w, h, 2);
@@ -79,7 +79,7 @@ fn discard_adjoint_matches_finite_differences_and_is_nan_free_at_zero() {
 
 /// A small random 3-layer problem: random s, b, amplitudes, alphas (one layer partly transparent) and
 /// targets; returns the model, the sample and the parameters.
-fn small_problem(separable: bool) -> (ColourModel, super::model::Sample, Params) {
+fn small_problem(separable: bool) -> (ColourModel<f64>, super::model::Sample, Params) {
     let optics = small_optics(24, 16, 3);
     let colour = Colour::Green;
     let mut kernels = default_kernels(&optics, colour).unwrap();
@@ -145,6 +145,66 @@ fn whole_chain_gradient_matches_finite_differences() {
                 // Entries whose derivative is ~0 (a transparent pixel) are compared absolutely.
                 assert!(rel(fd, g) <= 1e-4 || (fd - g).abs() < 1e-12, "entry {i}/{which}: fd {fd} vs {g}");
             }
+        }
+    }
+}
+
+/// The forward model against the core engine (`rph holo`'s core path) on a small real-geometry run:
+/// 64 x 40 pixels, 21 layers at the default 95-100 mm, a `random` scene, 2 frames, green, with a random
+/// LAE exported to the core's format (i16 codes). The model's discard phase is compared with the engine's
+/// SLM phase by RMS wrapped difference weighted by |V| (pixels where |V| ~ 0 have no defined phase).
+///
+/// Bounds: the engine's f32 arithmetic differs from the f64 model by f32 rounding over 20 steps and an
+/// f32 FFT (measured 1.3e-6 rad; bound 1e-5); its Q4.12 arithmetic adds the documented 5e-4 - 1.4e-3 relative field error
+/// (DESIGN section 4), i.e. ~1e-3 rad of phase (measured 1.5e-3): the issue's ~3e-3 rad bound. The LAE is applied in both
+/// from the same decoded file (the model reads it back with `params_from_lae`).
+#[test]
+fn forward_model_matches_the_core_engine() {
+    use std::sync::Arc;
+
+    use crate::engine::{Arithmetic, EngineOptions, core_holograms};
+    use crate::holo::Levels;
+    use crate::io::lae_file::LaeData;
+    use crate::metrics::phase::{PhaseErrorOptions, PhaseWeighting, field_phase_error};
+    use crate::train::data::layer_inputs;
+    use crate::train::export::{Shape, lae_bytes, params_from_lae};
+    use crate::train::model::Sample;
+
+    let optics = OpticsParams { width: 64, height: 40, ..Default::default() }.validate().unwrap();
+    let colour = Colour::Green;
+    let mpi = crate::scene::SceneKind::Random
+        .generate(&crate::scene::SceneParams::for_optics(3, &optics), &optics)
+        .unwrap();
+    let (frames, seed) = (2usize, 17u64);
+    let shape = Shape { layers: 21, frames, w: 64, h: 40 };
+    let mut r = SplitMix64::new(8);
+    let mut p = Params::identity(21, frames, 64 * 40);
+    p.s.iter_mut().for_each(|v| *v += 0.2 * r.range(-1.0, 1.0));
+    p.b.iter_mut().for_each(|v| *v = 0.1 * r.range(-1.0, 1.0));
+    let bytes = lae_bytes(shape, &[colour], std::slice::from_ref(&p), rph_core::lae::Storage::I16).unwrap();
+    let lae = LaeData::from_bytes("test.rlae", bytes).unwrap();
+    let p = params_from_lae(&lae, &[colour]).unwrap().remove(0);
+    let kernels = default_kernels(&optics, colour).unwrap();
+    let model = ColourModel::<f64>::new(&optics, colour, frames, seed, &kernels, &[]).unwrap();
+    let sample = Sample { layers: layer_inputs(&mpi, colour), targets: Vec::new() };
+    let bar = indicatif::ProgressBar::hidden();
+    for (arith, bound) in [(Arithmetic::F32, 1e-5), (Arithmetic::Fixed, 3e-3)] {
+        let mut opts = EngineOptions::new(vec![colour], frames as u32, seed, Levels::Continuous);
+        opts.arithmetic = arith;
+        opts.lae = Some(Arc::new(lae.clone()));
+        let (set, _) = core_holograms(&mpi, &optics, &opts, &bar).unwrap();
+        for t in 0..frames {
+            let v = model.slm_field(&sample, &p, t);
+            let mine = crate::grid::Field::from_vec(64, 40, v).unwrap();
+            let core = set.phases(colour).unwrap()[t].map(|&ph| Complex64::from_polar(1.0, ph));
+            let e = field_phase_error(
+                &mine,
+                &core,
+                &PhaseErrorOptions { remove_offset: false, weighting: PhaseWeighting::Amplitude },
+            )
+            .unwrap();
+            eprintln!("{arith:?} frame {t}: weighted phase RMS {:.2e} rad", e.rms_rad);
+            assert!(e.rms_rad <= bound, "{arith:?} frame {t}: {} rad > {bound}", e.rms_rad);
         }
     }
 }

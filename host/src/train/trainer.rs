@@ -1,0 +1,386 @@
+//! The training loop: samples, Adam steps over one sample and a random subset of focal planes per step,
+//! validation at every plane of held-out samples, checkpoints, resume, export.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use indicatif::ProgressBar;
+use rph_core::lae::Storage;
+use rph_core::optics::{Colour, Optics};
+use serde::{Deserialize, Serialize};
+
+use super::adam::{Adam, AdamConfig};
+use super::checkpoint::{self, ColourState, LogPoint, Meta};
+use super::data::{self, Scene};
+use super::export::{self, Shape};
+use super::model::{ColourModel, Params, default_kernels};
+use super::step::evaluate;
+use crate::grid::Plane;
+use crate::metrics::psnr::psnr_least_squares;
+use crate::rng::SplitMix64;
+
+/// 2D (one opaque layer, one focal plane) or 3D (the optics' layers and one focal plane per layer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// One layer, one focal plane.
+    TwoD,
+    /// Every layer of the optics.
+    ThreeD,
+}
+
+/// Everything that defines a run (stored in checkpoints; a resume must match it except `steps`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// 2D or 3D.
+    pub mode: Mode,
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Layers (1 in 2D).
+    pub layers: u32,
+    /// Time-multiplexed frames T.
+    pub frames: u32,
+    /// Seed of the random phases (the LAE only works with these phases).
+    pub seed: u64,
+    /// Trained colours (channel indices).
+    pub colours: Vec<usize>,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Focal planes sampled per step (3D; all in 2D).
+    pub planes_per_step: usize,
+    /// First training scene seed and count.
+    pub train_seeds: (u64, u64),
+    /// First validation scene seed and count (disjoint from training).
+    pub val_seeds: (u64, u64),
+    /// Folder of user images (2D), instead of `random` scenes for training.
+    pub images: Option<PathBuf>,
+    /// Steps between checkpoints.
+    pub checkpoint_every: u64,
+    /// Steps between validations.
+    pub validate_every: u64,
+}
+
+impl Settings {
+    /// The trained colours.
+    pub fn colour_list(&self) -> Vec<Colour> {
+        self.colours.iter().filter_map(|&c| Colour::from_index(c)).collect()
+    }
+
+    /// Refuses settings that cannot run (the message names the flag).
+    pub fn check(&self) -> Result<()> {
+        anyhow::ensure!(self.frames >= 1, "--frames {}: expected at least 1", self.frames);
+        anyhow::ensure!(!self.colours.is_empty() && self.colours.iter().all(|&c| c < 3), "--colours: expected r, g, b");
+        anyhow::ensure!(self.lr > 0.0 && self.lr.is_finite(), "--lr {}: expected a positive number", self.lr);
+        anyhow::ensure!(self.planes_per_step >= 1, "--planes-per-step 0: expected at least 1");
+        let (a, n) = self.train_seeds;
+        let (b, m) = self.val_seeds;
+        anyhow::ensure!(n >= 1 && m >= 1, "expected at least one training and one validation scene");
+        if a < b.saturating_add(m) && b < a.saturating_add(n) {
+            bail!("training seeds {a}..{} and validation seeds {b}..{} overlap", a + n, b + m);
+        }
+        anyhow::ensure!(self.checkpoint_every >= 1 && self.validate_every >= 1, "intervals must be >= 1 step");
+        Ok(())
+    }
+}
+
+/// The optics a run trains for: `base` at the run's resolution and layer count (2D: one layer at the
+/// base's nearest layer distance).
+pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics> {
+    let mut p = *base.params();
+    p.width = s.width;
+    p.height = s.height;
+    match s.mode {
+        Mode::TwoD => {
+            p.layers = Some(1);
+            p.far_layer_m = p.near_layer_m;
+            p.diopter_min = p.diopter_max;
+        }
+        Mode::ThreeD => p.layers = Some(s.layers),
+    }
+    p.validate().map_err(|e| anyhow::anyhow!("optics at {}x{}, {} layers: {e}", s.width, s.height, s.layers))
+}
+
+/// Per-plane validation PSNR (dB, linear intensity, least-squares scale, peak 1), averaged over samples and
+/// colours.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    /// Mean over planes.
+    pub mean_db: f64,
+    /// Per plane.
+    pub per_plane_db: Vec<f64>,
+}
+
+/// A prepared run.
+pub struct Trainer {
+    /// The settings.
+    pub settings: Settings,
+    /// The optics of the run.
+    pub optics: Optics,
+    models: Vec<ColourModel<f32>>,
+    train: Vec<Scene>,
+    val: Vec<Scene>,
+    /// Parameters and Adam state per colour.
+    pub states: Vec<ColourState>,
+    /// Steps done.
+    pub step: u64,
+    /// History.
+    pub history: Vec<LogPoint>,
+}
+
+impl Trainer {
+    /// Builds the models and samples; starts from the identity.
+    pub fn new(base: &Optics, settings: Settings) -> Result<Trainer> {
+        settings.check()?;
+        let optics = run_optics(base, &settings)?;
+        let colours = settings.colour_list();
+        let planes_m: Vec<f64> = optics.layers().map(|l| l.distance_m).collect();
+        let models = colours
+            .iter()
+            .map(|&c| {
+                let k = default_kernels(&optics, c)?;
+                ColourModel::new(&optics, c, settings.frames as usize, settings.seed, &k, &planes_m)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let seeds = |(a, n): (u64, u64)| (a..a + n).collect::<Vec<u64>>();
+        let (train, val) = match settings.mode {
+            Mode::ThreeD => (
+                data::random_scenes(&optics, &colours, &seeds(settings.train_seeds), &planes_m)?,
+                data::random_scenes(&optics, &colours, &seeds(settings.val_seeds), &planes_m)?,
+            ),
+            Mode::TwoD => {
+                let val = data::random_images(&optics, &colours, &seeds(settings.val_seeds))?;
+                let train = match &settings.images {
+                    Some(dir) => data::folder_images(dir, &optics, &colours)?,
+                    None => data::random_images(&optics, &colours, &seeds(settings.train_seeds))?,
+                };
+                (train, val)
+            }
+        };
+        let n = models.first().map_or(0, |m| m.layers * m.frames * m.pixels());
+        let states = models
+            .iter()
+            .map(|m| ColourState {
+                params: Params::identity(m.layers, m.frames, m.pixels()),
+                adam_s: Adam::new(n),
+                adam_b: Adam::new(n),
+            })
+            .collect();
+        Ok(Trainer { settings, optics, models, train, val, states, step: 0, history: Vec::new() })
+    }
+
+    /// The parameter shape.
+    pub fn shape(&self) -> Shape {
+        Shape {
+            layers: self.optics.layer_count() as usize,
+            frames: self.settings.frames as usize,
+            w: self.settings.width as usize,
+            h: self.settings.height as usize,
+        }
+    }
+
+    /// Parameters per colour (s and b).
+    pub fn parameter_count(&self) -> usize {
+        self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum()
+    }
+
+    /// One Adam step on training sample `step mod count` and a random plane subset; returns the loss.
+    pub fn step_once(&mut self) -> f64 {
+        let mut rng = SplitMix64::new(self.settings.seed ^ crate::rng::mix64(self.step.wrapping_add(1)));
+        let sample = rng.below(self.train.len());
+        let planes_all = self.models[0].planes_m.len();
+        let k = self.settings.planes_per_step.min(planes_all);
+        let mut planes: Vec<usize> = (0..planes_all).collect();
+        for i in 0..k {
+            let j = i + rng.below(planes_all - i);
+            planes.swap(i, j);
+        }
+        planes.truncate(k);
+        planes.sort_unstable();
+        self.step += 1;
+        let cfg = AdamConfig { lr: self.settings.lr, ..AdamConfig::default() };
+        let mut loss = 0.0;
+        for (ci, model) in self.models.iter().enumerate() {
+            let st = &mut self.states[ci];
+            let e = evaluate(model, &self.train[sample][ci], &st.params, &planes);
+            st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg);
+            st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg);
+            loss += e.loss / self.models.len() as f64;
+        }
+        loss
+    }
+
+    /// Validation PSNR of `params` (one per colour) at every plane.
+    pub fn validate(&self, params: &[Params]) -> Result<Validation> {
+        let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let mut sum = vec![0.0; planes.len()];
+        let mut count = 0.0;
+        for scene in &self.val {
+            for (ci, model) in self.models.iter().enumerate() {
+                let stack = model.focal_stack(&scene[ci], &params[ci], &planes);
+                for (j, i) in stack.into_iter().enumerate() {
+                    let recon = Plane::from_vec(w, h, i).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                    let target =
+                        Plane::from_vec(w, h, scene[ci].targets[j].clone()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                    let p = psnr_least_squares(&recon, &target, 1.0).map_err(|e| anyhow::anyhow!("{e}"))?;
+                    sum[j] += p.db.min(100.0);
+                }
+                count += 1.0;
+            }
+        }
+        let per_plane_db: Vec<f64> = sum.iter().map(|s| s / count).collect();
+        Ok(Validation { mean_db: per_plane_db.iter().sum::<f64>() / per_plane_db.len() as f64, per_plane_db })
+    }
+
+    /// The current parameters per colour.
+    pub fn params(&self) -> Vec<Params> {
+        self.states.iter().map(|s| s.params.clone()).collect()
+    }
+
+    /// Identity parameters (plain amplitude discard with the same phases).
+    pub fn identity(&self) -> Vec<Params> {
+        self.models.iter().map(|m| Params::identity(m.layers, m.frames, m.pixels())).collect()
+    }
+
+    fn meta(&self) -> Result<Meta> {
+        Ok(Meta {
+            settings: serde_json::to_value(&self.settings)?,
+            step: self.step,
+            history: self.history.clone(),
+            len: self.states.first().map_or(0, |s| s.params.s.len()),
+            colours: self.states.len(),
+        })
+    }
+
+    /// Saves a checkpoint.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        checkpoint::save(path, &self.meta()?, &self.states)
+    }
+
+    /// Continues from a checkpoint of the same settings (the step count may differ).
+    pub fn resume(&mut self, path: &Path) -> Result<()> {
+        let (meta, states) = checkpoint::load(path)?;
+        let mut theirs: Settings =
+            serde_json::from_value(meta.settings.clone()).context("the checkpoint's settings")?;
+        theirs.checkpoint_every = self.settings.checkpoint_every;
+        theirs.validate_every = self.settings.validate_every;
+        if theirs != self.settings {
+            bail!(
+                "--resume: the checkpoint {} was made with other settings:\n  checkpoint: {}\n  this run:   {}",
+                path.display(),
+                serde_json::to_string(&theirs)?,
+                serde_json::to_string(&self.settings)?
+            );
+        }
+        let n = self.states.first().map_or(0, |s| s.params.s.len());
+        anyhow::ensure!(meta.len == n && states.len() == self.states.len(), "checkpoint size mismatch");
+        self.states = states;
+        self.step = meta.step;
+        self.history = meta.history;
+        Ok(())
+    }
+}
+
+/// What `rph train` reports at the end (report.json).
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// The settings.
+    pub settings: Settings,
+    /// Steps done.
+    pub steps: u64,
+    /// Wall seconds of this invocation's training steps.
+    pub train_seconds: f64,
+    /// Iterations per second of this invocation.
+    pub it_per_s: f64,
+    /// Trained parameters (s and b over the trained colours).
+    pub parameters: usize,
+    /// Amplitude discard with the same phases.
+    pub baseline: Validation,
+    /// The trained f64 parameters.
+    pub trained: Validation,
+    /// Read back from the exported i16 file.
+    pub exported_i16: Validation,
+    /// Read back from the exported i8 file.
+    pub exported_i8: Validation,
+    /// Bytes of the exported files.
+    pub bytes_i16: usize,
+    /// Bytes of the i8 file.
+    pub bytes_i8: usize,
+    /// Bytes as f32 (s and b).
+    pub bytes_f32: usize,
+    /// Loss and validation history.
+    pub history: Vec<LogPoint>,
+}
+
+/// Runs `steps` total steps (counting those already done), validating, checkpointing into `out` and
+/// exporting at the end.
+pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -> Result<Report> {
+    let ckpt = out.join("checkpoint.bin");
+    let baseline = trainer.validate(&trainer.identity())?;
+    bar.set_length(steps);
+    bar.set_position(trainer.step.min(steps));
+    let start = Instant::now();
+    let first = trainer.step;
+    let (mut acc, mut acc_n, mut mark, mut mark_step) = (0.0, 0u64, Instant::now(), trainer.step);
+    let mut last_val = trainer.history.iter().rev().find_map(|p| p.val_psnr);
+    while trainer.step < steps {
+        acc += trainer.step_once();
+        acc_n += 1;
+        bar.inc(1);
+        let s = trainer.step;
+        let val_now = s % trainer.settings.validate_every == 0 || s == steps;
+        if val_now || s % trainer.settings.checkpoint_every == 0 {
+            let ips = (s - mark_step) as f64 / mark.elapsed().as_secs_f64().max(1e-9);
+            let val = if val_now { Some(trainer.validate(&trainer.params())?.mean_db) } else { None };
+            last_val = val.or(last_val);
+            trainer.history.push(LogPoint { step: s, loss: acc / acc_n.max(1) as f64, val_psnr: val, it_per_s: ips });
+            bar.set_message(format!(
+                "loss {:.4} val {:.2} dB (base {:.2}) {:.2} it/s",
+                acc / acc_n.max(1) as f64,
+                last_val.unwrap_or(f64::NAN),
+                baseline.mean_db,
+                ips
+            ));
+            (acc, acc_n, mark, mark_step) = (0.0, 0, Instant::now(), s);
+        }
+        if s % trainer.settings.checkpoint_every == 0 || s == steps {
+            trainer.save(&ckpt)?;
+        }
+    }
+    let train_seconds = start.elapsed().as_secs_f64();
+    let done = trainer.step - first;
+    let shape = trainer.shape();
+    let colours = trainer.settings.colour_list();
+    let params = trainer.params();
+    let trained = trainer.validate(&params)?;
+    let mut exported = Vec::new();
+    for (storage, name) in [(Storage::I16, "lae.rlae"), (Storage::I8, "lae_i8.rlae")] {
+        let bytes = export::lae_bytes(shape, &colours, &params, storage)?;
+        crate::io::atomic::write_file(&out.join(name), &bytes).with_context(|| format!("writing {name}"))?;
+        let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone())?;
+        let back = export::params_from_lae(&data, &colours)?;
+        exported.push((trainer.validate(&back)?, bytes.len()));
+    }
+    export::write_npy(out, shape, &colours, &params)?;
+    let (e8, b8) = exported.pop().context("i8 export")?;
+    let (e16, b16) = exported.pop().context("i16 export")?;
+    let parameters = trainer.parameter_count();
+    Ok(Report {
+        settings: trainer.settings.clone(),
+        steps: trainer.step,
+        train_seconds,
+        it_per_s: done as f64 / train_seconds.max(1e-9),
+        parameters,
+        baseline,
+        trained,
+        exported_i16: e16,
+        exported_i8: e8,
+        bytes_i16: b16,
+        bytes_i8: b8,
+        bytes_f32: parameters * 4,
+        history: trainer.history.clone(),
+    })
+}

@@ -1,0 +1,172 @@
+//! `rph train`: learn linear amplitude encoders (LAE) for the core pipeline's phases.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::ConfigOpt;
+use super::progress::Progress;
+use crate::train::trainer::{Mode, Settings, Trainer, train};
+
+/// Arguments of `rph train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    config: ConfigOpt,
+    /// Output directory: checkpoint.bin, lae.rlae (i16), lae_i8.rlae, scale.npy, bias.npy, report.json,
+    /// log.csv. Created if missing; an existing checkpoint there is only continued with --resume.
+    #[arg(long, value_name = "PATH")]
+    out: PathBuf,
+    /// Training resolution WxH (the LAE only fits runs at this size).
+    #[arg(long, value_name = "WxH", default_value = "256x160", value_parser = parse_resolution)]
+    resolution: (u32, u32),
+    /// Time-multiplexed frames T, trained jointly.
+    #[arg(long, default_value_t = 8)]
+    frames: u32,
+    /// Layers in 3D (the optics' layer table is rebuilt with this count over the same diopter range).
+    #[arg(long, default_value_t = 21)]
+    layers: u32,
+    /// Total Adam steps (with --resume: including those already done).
+    #[arg(long, default_value_t = 1000)]
+    steps: u64,
+    /// Continue from OUT/checkpoint.bin (same settings; --steps may grow).
+    #[arg(long)]
+    resume: bool,
+    /// 2d: one opaque layer and one focal plane; 3d: every layer, the focal stack at every layer.
+    #[arg(long, default_value = "3d", value_parser = parse_mode)]
+    mode: Mode,
+    /// 2D training images: every .png of this folder, resampled to the resolution (validation stays on
+    /// random scenes).
+    #[arg(long, value_name = "DIR")]
+    images: Option<PathBuf>,
+    /// Seed of the random phases: the LAE is tied to it (use the same --seed in rph holo / demo).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
+    #[arg(long, default_value = "g")]
+    colours: String,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 0.02)]
+    lr: f64,
+    /// Focal planes sampled per step in 3D (validation always uses all).
+    #[arg(long, default_value_t = 3)]
+    planes_per_step: usize,
+    /// Training scenes: `random` seeds FIRST..FIRST+COUNT.
+    #[arg(long, default_value_t = 1000)]
+    train_first: u64,
+    /// Number of training scenes.
+    #[arg(long, default_value_t = 16)]
+    train_count: u64,
+    /// Validation scenes: seeds FIRST..FIRST+COUNT (must not overlap the training seeds).
+    #[arg(long, default_value_t = 9000)]
+    val_first: u64,
+    /// Number of validation scenes.
+    #[arg(long, default_value_t = 2)]
+    val_count: u64,
+    /// Steps between checkpoints (an interruption loses at most this many).
+    #[arg(long, default_value_t = 50)]
+    checkpoint_every: u64,
+    /// Steps between validations.
+    #[arg(long, default_value_t = 100)]
+    validate_every: u64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?}: expected WxH, e.g. 256x160"))?;
+    let p = |v: &str| v.trim().parse::<u32>().ok().filter(|&v| v >= 1);
+    Ok((p(w).ok_or(format!("{s:?}: bad width"))?, p(h).ok_or(format!("{s:?}: bad height"))?))
+}
+
+fn parse_mode(s: &str) -> Result<Mode, String> {
+    match s {
+        "2d" | "2D" => Ok(Mode::TwoD),
+        "3d" | "3D" => Ok(Mode::ThreeD),
+        _ => Err(format!("{s:?}: expected 2d or 3d")),
+    }
+}
+
+fn parse_colours(s: &str) -> Result<Vec<usize>> {
+    let mut v: Vec<usize> = s
+        .chars()
+        .map(|c| match c {
+            'r' | 'R' => Ok(0),
+            'g' | 'G' => Ok(1),
+            'b' | 'B' => Ok(2),
+            _ => anyhow::bail!("--colours {s:?}: expected letters r, g, b"),
+        })
+        .collect::<Result<_>>()?;
+    v.sort_unstable();
+    v.dedup();
+    anyhow::ensure!(!v.is_empty(), "--colours: expected at least one of r, g, b");
+    Ok(v)
+}
+
+/// Runs `rph train`.
+pub fn run(args: &TrainArgs) -> Result<()> {
+    let base = crate::config::load_optics(args.config.config.as_deref())?;
+    let settings = Settings {
+        mode: args.mode,
+        width: args.resolution.0,
+        height: args.resolution.1,
+        layers: if args.mode == Mode::TwoD { 1 } else { args.layers },
+        frames: args.frames,
+        seed: args.seed,
+        colours: parse_colours(&args.colours)?,
+        lr: args.lr,
+        planes_per_step: args.planes_per_step,
+        train_seeds: (args.train_first, args.train_count),
+        val_seeds: (args.val_first, args.val_count),
+        images: args.images.clone(),
+        checkpoint_every: args.checkpoint_every,
+        validate_every: args.validate_every,
+    };
+    settings.check()?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let ckpt = args.out.join("checkpoint.bin");
+    if ckpt.exists() && !args.resume {
+        anyhow::bail!(
+            "{} already holds a checkpoint: pass --resume to continue it, or choose another --out",
+            args.out.display()
+        );
+    }
+    let progress = Progress::new(args.quiet);
+    progress.note("preparing scenes, targets and models ...");
+    let mut trainer = Trainer::new(&base, settings)?;
+    if args.resume {
+        trainer.resume(&ckpt)?;
+        progress.note(&format!("resumed at step {}", trainer.step));
+    }
+    progress.note(&format!(
+        "{} parameters ({} layers x {} frames x {} colours x {}x{} x 2)",
+        trainer.parameter_count(),
+        trainer.shape().layers,
+        trainer.shape().frames,
+        trainer.states.len(),
+        trainer.shape().w,
+        trainer.shape().h
+    ));
+    let bar = progress.bar(args.steps, "training");
+    let report = train(&mut trainer, args.steps, &args.out, &bar)?;
+    bar.finish();
+    let mut csv = String::from("step,loss,val_psnr_db,it_per_s\n");
+    for p in &report.history {
+        let v = p.val_psnr.map_or(String::new(), |v| format!("{v:.4}"));
+        csv += &format!("{},{:.6},{},{:.4}\n", p.step, p.loss, v, p.it_per_s);
+    }
+    crate::io::atomic::write_file(&args.out.join("log.csv"), csv.as_bytes())?;
+    crate::io::atomic::write_file(&args.out.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
+    println!(
+        "validation PSNR: amplitude discard {:.2} dB, LAE {:.2} dB (gain {:+.2} dB); i16 file {:.2} dB, i8 file {:.2} dB",
+        report.baseline.mean_db,
+        report.trained.mean_db,
+        report.trained.mean_db - report.baseline.mean_db,
+        report.exported_i16.mean_db,
+        report.exported_i8.mean_db
+    );
+    println!("{} steps in {:.1} s ({:.3} it/s); wrote {}", report.steps, report.train_seconds, report.it_per_s, args.out.display());
+    Ok(())
+}
