@@ -1,13 +1,61 @@
-//! The LAE file layout (version 1): constants, the header and its geometry. See `docs/LAE_FORMAT.md`.
+//! The LAE file layout (versions 1 and 2): constants, the header and its geometry. See
+//! `docs/LAE_FORMAT.md`. Version 2 adds a 16-byte binding (phase seed and optics fingerprint) after the
+//! 40 bytes of version 1, so that a run can refuse an LAE trained for other phases or other optics.
 
 use super::LaeError;
 
 /// The first four bytes.
 pub const MAGIC: [u8; 4] = *b"RLAE";
-/// The format version this crate reads and writes.
-pub const VERSION: u16 = 1;
-/// Header bytes.
+/// The format version this crate writes when a binding is given (it reads 1 and 2).
+pub const VERSION: u16 = 2;
+/// Header bytes of version 1 (no binding).
 pub const HEADER_LEN: usize = 40;
+/// Header bytes of version 2 (version 1's plus the binding).
+pub const HEADER_LEN_V2: usize = 56;
+
+/// What an LAE was trained for besides its dimensions (version 2): the random-phase seed and a
+/// fingerprint of the optics ([`optics_fingerprint`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LaeBinding {
+    /// Seed of the counter-based random phases.
+    pub seed: u64,
+    /// [`optics_fingerprint`] of the optics it was trained with.
+    pub optics: u64,
+}
+
+/// FNV-1a (64-bit) of every optics parameter (frame, pitch, wavelengths, diopter range and step, layer
+/// count, eyepiece model, distances): equal for equal configurations, different for any changed field with
+/// probability 1 - 2^-64. Lengths are hashed rounded to 1 pm and diopters to 1e-9 D, so that a
+/// configuration written to TOML in mm / um / nm and read back (a last-bit change) keeps its fingerprint.
+pub fn optics_fingerprint(optics: &crate::optics::Optics) -> u64 {
+    let p = optics.params();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: u64| {
+        for b in v.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(p.width as u64);
+    eat(p.height as u64);
+    let metres = |v: f64| libm::round(v * 1e12) as i64 as u64;
+    let diopters = |v: f64| libm::round(v * 1e9) as i64 as u64;
+    eat(metres(p.pitch_m));
+    for w in p.wavelengths_m {
+        eat(metres(w));
+    }
+    eat(diopters(p.diopter_min));
+    eat(diopters(p.diopter_max));
+    eat(diopters(p.max_diopter_step));
+    eat(optics.layer_count() as u64);
+    eat(match p.eyepiece {
+        crate::optics::EyepieceModel::Telecentric => 1,
+        crate::optics::EyepieceModel::ThinLens => 2,
+    });
+    eat(metres(p.far_layer_m));
+    eat(metres(p.near_layer_m));
+    h
+}
 /// Trailer bytes (the CRC-32).
 pub const TRAILER_LEN: usize = 4;
 /// Bytes of a tile record before its codes: the f32 scale step and the f32 bias step.
@@ -72,6 +120,8 @@ pub struct LaeHeader {
     pub tile_width: u32,
     /// Tile height, pixels.
     pub tile_height: u32,
+    /// Version 2's binding; `None`: a version 1 file.
+    pub binding: Option<LaeBinding>,
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -83,6 +133,14 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
 }
 
 impl LaeHeader {
+    /// Header bytes: [`HEADER_LEN`] (version 1) or [`HEADER_LEN_V2`] (with a binding).
+    pub fn header_len(&self) -> usize {
+        if self.binding.is_some() { HEADER_LEN_V2 } else { HEADER_LEN }
+    }
+    /// The file version: 1 without a binding, 2 with one.
+    pub fn version(&self) -> u16 {
+        if self.binding.is_some() { 2 } else { 1 }
+    }
     /// Tiles across.
     pub fn tiles_across(&self) -> u32 {
         self.width.div_ceil(self.tile_width.max(1))
@@ -135,7 +193,7 @@ impl LaeHeader {
             .ok_or(too_big)?;
         let total = tiles
             .checked_mul(record)
-            .and_then(|v| v.checked_add((HEADER_LEN + TRAILER_LEN) as u64))
+            .and_then(|v| v.checked_add((self.header_len() + TRAILER_LEN) as u64))
             .filter(|&v| v <= usize::MAX as u64)
             .ok_or(too_big)?;
         Ok((tiles as usize, total as usize))
@@ -155,11 +213,15 @@ impl LaeHeader {
         Ok((plane * self.tiles_down() as usize + ty as usize) * self.tiles_across() as usize + tx as usize)
     }
 
-    /// Writes the 40 header bytes.
-    pub fn encode(&self) -> [u8; HEADER_LEN] {
-        let mut h = [0u8; HEADER_LEN];
+    /// Writes the header bytes (the first [`LaeHeader::header_len`] of the array are used).
+    pub fn encode(&self) -> [u8; HEADER_LEN_V2] {
+        let mut h = [0u8; HEADER_LEN_V2];
         h[0..4].copy_from_slice(&MAGIC);
-        h[4..6].copy_from_slice(&VERSION.to_le_bytes());
+        h[4..6].copy_from_slice(&self.version().to_le_bytes());
+        if let Some(b) = self.binding {
+            h[40..48].copy_from_slice(&b.seed.to_le_bytes());
+            h[48..56].copy_from_slice(&b.optics.to_le_bytes());
+        }
         h[6] = self.storage.code();
         for (i, v) in
             [self.layers, self.frames, self.colours, self.width, self.height, self.tile_width, self.tile_height]
@@ -180,9 +242,21 @@ impl LaeHeader {
             return Err(LaeError::Magic);
         }
         let version = u16::from_le_bytes([bytes[4], bytes[5]]);
-        if version != VERSION {
-            return Err(LaeError::Version(version));
-        }
+        let binding = match version {
+            1 => None,
+            2 => {
+                if bytes.len() < HEADER_LEN_V2 {
+                    return Err(LaeError::Truncated { got: bytes.len(), expected: HEADER_LEN_V2 });
+                }
+                let u64_at = |at: usize| {
+                    let mut v = [0u8; 8];
+                    v.copy_from_slice(&bytes[at..at + 8]);
+                    u64::from_le_bytes(v)
+                };
+                Some(LaeBinding { seed: u64_at(40), optics: u64_at(48) })
+            }
+            _ => return Err(LaeError::Version(version)),
+        };
         let storage = Storage::from_code(bytes[6])?;
         if bytes[7] != 0 || u32_at(bytes, 36) != 0 {
             return Err(LaeError::Header("reserved bytes must be zero"));
@@ -196,6 +270,7 @@ impl LaeHeader {
             height: u32_at(bytes, 24),
             tile_width: u32_at(bytes, 28),
             tile_height: u32_at(bytes, 32),
+            binding,
         };
         header.geometry()?;
         Ok(header)

@@ -1,7 +1,7 @@
 //! The validating, zero-copy reader.
 
 use super::format::TILE_PREFIX_LEN;
-use super::{HEADER_LEN, LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
 
 /// The largest quantisation step a tile may store: codes reach 32768, so scales and biases stay below
 /// 3.3e10, far beyond any useful encoder and far inside the f32 range.
@@ -55,7 +55,7 @@ impl<'a> LaeFile<'a> {
         }
         let record = header.tile_record_len();
         for tile in 0..tiles {
-            let at = HEADER_LEN + tile * record;
+            let at = header.header_len() + tile * record;
             for step in [f32_at(data, at), f32_at(data, at + 4)] {
                 // Bounded so that `1 + code * step` and `s * A + b` stay finite for any stored code
                 // (found by fuzzing: steps near f32::MAX gave infinite scales and NaN outputs).
@@ -77,7 +77,7 @@ impl<'a> LaeFile<'a> {
         let h = &self.header;
         let index = h.tile_index(layer, frame, colour, tx, ty)?;
         let record = h.tile_record_len();
-        let at = HEADER_LEN + index * record;
+        let at = self.header.header_len() + index * record;
         let plane = h.tile_samples() * h.storage.bytes();
         let codes = self.data.get(at + TILE_PREFIX_LEN..at + record).ok_or(LaeError::OutOfRange)?;
         let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);

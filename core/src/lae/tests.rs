@@ -5,7 +5,7 @@ use std::vec::Vec;
 use super::*;
 
 fn header(storage: Storage) -> LaeHeader {
-    LaeHeader { storage, layers: 2, frames: 3, colours: 3, width: 10, height: 7, tile_width: 4, tile_height: 4 }
+    LaeHeader { storage, layers: 2, frames: 3, colours: 3, width: 10, height: 7, tile_width: 4, tile_height: 4, binding: None }
 }
 
 fn value(l: u32, t: u32, c: u32, x: u32, y: u32) -> (f32, f32) {
@@ -127,8 +127,12 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
     bad[0] = b'X';
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Magic));
     let mut bad = good.clone();
+    bad[4] = 3;
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(3)));
+    // A v1 file relabelled v2 is refused: its length no longer fits the 56-byte header (or its CRC).
+    let mut bad = good.clone();
     bad[4] = 2;
-    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(2)));
+    assert!(LaeFile::parse(&bad).is_err());
     let mut bad = good.clone();
     bad[6] = 3;
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Storage(3)));
@@ -175,4 +179,42 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
     assert_eq!(write::put_tile(&h, &mut buf, (0, 0, 0), (0, 0), &[f32::NAN; 16], &[0.0; 16]), Err(LaeError::NotFinite));
     assert!(write::put_tile(&h, &mut buf, (0, 0, 0), (0, 0), &[1.0; 15], &[0.0; 16]).is_err());
     assert!(write::start(&h, &mut buf[1..]).is_err());
+}
+
+#[test]
+fn version_2_carries_the_binding_and_round_trips() {
+    use super::{HEADER_LEN_V2, LaeBinding};
+    let binding = LaeBinding { seed: 0x0123_4567_89ab_cdef, optics: 42 };
+    let h = LaeHeader { binding: Some(binding), ..header(Storage::I16) };
+    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
+    assert_eq!(buf.len(), write::file_len(&header(Storage::I16)).unwrap() + (HEADER_LEN_V2 - HEADER_LEN));
+    write::start(&h, &mut buf).unwrap();
+    let s: Vec<f32> = (0..16).map(|i| 1.0 + i as f32 / 100.0).collect();
+    let b: Vec<f32> = (0..16).map(|i| -(i as f32) / 50.0).collect();
+    write::put_tile(&h, &mut buf, (1, 2, 0), (0, 0), &s, &b).unwrap();
+    write::finish(&h, &mut buf).unwrap();
+    assert_eq!(u16::from_le_bytes([buf[4], buf[5]]), 2);
+    let f = LaeFile::parse(&buf).unwrap();
+    assert_eq!(f.header().binding, Some(binding));
+    let t = f.tile(1, 2, 0, 0, 0).unwrap();
+    // i16: within max|s - 1| / 65534 = 2.3e-6 (plus f32 rounding).
+    assert!((t.scale(3, 2) - s[11]).abs() < 3e-6 && (t.bias(3, 2) - b[11]).abs() < 1e-5);
+    // Truncated inside the binding.
+    assert_eq!(LaeFile::parse(&buf[..50]).err(), Some(LaeError::Truncated { got: 50, expected: HEADER_LEN_V2 }));
+}
+
+#[test]
+fn optics_fingerprint_tells_configurations_apart() {
+    use super::optics_fingerprint;
+    use crate::optics::OpticsParams;
+    let a = OpticsParams::default().validate().unwrap();
+    assert_eq!(optics_fingerprint(&a), optics_fingerprint(&OpticsParams::default().validate().unwrap()));
+    for p in [
+        OpticsParams { width: 640, ..Default::default() },
+        OpticsParams { pitch_m: 8e-6, ..Default::default() },
+        OpticsParams { near_layer_m: 0.101, ..Default::default() },
+        OpticsParams { wavelengths_m: [660e-9, 532e-9, 450e-9], ..Default::default() },
+    ] {
+        assert_ne!(optics_fingerprint(&a), optics_fingerprint(&p.validate().unwrap()));
+    }
 }

@@ -5,7 +5,7 @@
 //! rounding): `max|s - 1| / 254` for i8 and `/ 65534` for i16. Identity tiles (s = 1, b = 0) are exact.
 
 use super::format::TILE_PREFIX_LEN;
-use super::{HEADER_LEN, LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
 
 /// Total bytes of a file with this header.
 pub fn file_len(header: &LaeHeader) -> Result<usize, LaeError> {
@@ -25,7 +25,8 @@ fn check_len(header: &LaeHeader, buf: &[u8]) -> Result<(), LaeError> {
 pub fn start(header: &LaeHeader, buf: &mut [u8]) -> Result<(), LaeError> {
     check_len(header, buf)?;
     buf.fill(0);
-    buf[..HEADER_LEN].copy_from_slice(&header.encode());
+    let n = header.header_len();
+    buf[..n].copy_from_slice(&header.encode()[..n]);
     Ok(())
 }
 
@@ -68,7 +69,7 @@ pub fn put_tile(
         return Err(LaeError::NotFinite);
     }
     let record = header.tile_record_len();
-    let at = HEADER_LEN + index * record;
+    let at = header.header_len() + index * record;
     let rec = &mut buf[at..at + record];
     rec.fill(0);
     let plane = header.tile_samples() * header.storage.bytes();

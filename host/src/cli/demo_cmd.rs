@@ -45,6 +45,10 @@ pub struct DemoArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+    /// A trained LAE (rph train's lae.rlae): the report then shows target / amplitude discard / LAE side by
+    /// side. It must fit the run: size, layers, frames, --seed and optics (use the optics.toml beside it).
+    #[arg(long, value_name = "PATH")]
+    lae: Option<PathBuf>,
     #[command(flatten)]
     config: ConfigOpt,
     #[command(flatten)]
@@ -61,6 +65,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     if args.quick {
         optics = OpticsParams { width: 320, height: 200, ..*optics.params() }.validate()?;
     }
+    let lae = args.lae.as_deref().map(|p| super::demo_lae::load(p, &optics, args.frames, args.seed)).transpose()?;
     let mut seconds = Vec::new();
 
     let t = Instant::now();
@@ -100,8 +105,16 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let source = json!({ "scene": scene_name, "frames": args.frames, "seed": args.seed });
     sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
 
+    let mut lae_section = (String::new(), serde_json::Value::Null);
+    if let Some(lae) = &lae {
+        let bar = progress.bar(0, "LAE holograms + simulation");
+        let run = (args.frames, args.seed, args.levels);
+        lae_section = super::demo_lae::compare(&dir, &mpi, &optics, lae, &args.engine, run, &result, &bar)?;
+        bar.finish_and_clear();
+    }
     let command = reproduce_command(args);
     let report = json!({
+        "lae": lae_section.1,
         "command": command,
         "scene": scene_name,
         "width": optics.width(), "height": optics.height(), "layers": optics.layer_count(),
@@ -113,7 +126,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         "metrics": "sim/metrics.json",
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"]);
+    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"])
+        .replace("</body>", &format!("{}</body>", lae_section.0));
     atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
     let out = dir.commit().context("moving the demo into place")?;
     progress.note(&format!(
@@ -143,6 +157,9 @@ fn reproduce_command(args: &DemoArgs) -> String {
         args.levels,
         args.engine
     );
+    if let Some(l) = &args.lae {
+        c.push_str(&format!(" --lae {}", l.display()));
+    }
     if args.quick {
         c.push_str(" --quick");
     }

@@ -133,7 +133,9 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let lae = match &args.lae {
         Some(path) => {
             let lae = LaeData::load(path)?;
-            lae.check(&optics, &options.colours, options.frames)?;
+            if let Some(note) = lae.check_run(&optics, &options.colours, options.frames, options.seed)? {
+                eprintln!("{note}");
+            }
             Some(Arc::new(lae))
         }
         None => None,

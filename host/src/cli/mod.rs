@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod config_cmd;
 mod demo_cmd;
+mod demo_lae;
 mod device_cmd;
 mod holo_cmd;
 pub mod progress;

@@ -37,6 +37,7 @@ pub(crate) fn lae_with(
         height: optics.height(),
         tile_width: 16,
         tile_height: 12,
+        binding: None,
     };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use rph_core::lae::{LaeError, LaeFile, LaeHeader};
+use rph_core::lae::{LaeError, LaeFile, LaeHeader, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
 
 use crate::grid::Plane;
@@ -77,6 +77,44 @@ impl LaeData {
             bail!("the LAE file {name} has height = {} but the optics frame height is {}", h.height, optics.height());
         }
         Ok(())
+    }
+
+    /// [`LaeData::check`] plus, for a version 2 file, its binding: the phase seed and the optics
+    /// fingerprint must be the run's (an LAE only corrects the phases and optics it was trained for).
+    /// Returns a note for a version 1 file, whose seed and optics cannot be checked.
+    pub fn check_run(&self, optics: &Optics, colours: &[Colour], frames: u32, seed: u64) -> Result<Option<String>> {
+        self.check(optics, colours, frames)?;
+        let name = &self.name;
+        match self.header.binding {
+            None => Ok(Some(format!(
+                "note: the LAE file {name} is format version 1 (no seed or optics binding): seed and optics not checked"
+            ))),
+            Some(b) => {
+                if self.header.frames != frames {
+                    bail!(
+                        "the LAE file {name} was trained jointly over {} frames but this run has --frames {frames}: \
+                         the frames' encoders only work together",
+                        self.header.frames
+                    );
+                }
+                if b.seed != seed {
+                    bail!(
+                        "the LAE file {name} was trained for phase seed {} but this run uses --seed {seed}: \
+                         an LAE only corrects the phases it was trained with",
+                        b.seed
+                    );
+                }
+                let ours = optics_fingerprint(optics);
+                if b.optics != ours {
+                    bail!(
+                        "the LAE file {name} was trained for other optics (fingerprint {:016x}, this run's \
+                         configuration gives {ours:016x}): use the optics.toml written next to it by rph train",
+                        b.optics
+                    );
+                }
+                Ok(None)
+            }
+        }
     }
 
     /// Fills `scale` and `bias` (each `width` long) with row `y` of (layer, frame, colour index).

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use rph_core::lae::{LaeHeader, Storage, write};
+use rph_core::lae::{LaeBinding, LaeHeader, Storage, write};
 use rph_core::optics::Colour;
 
 use super::model::Params;
@@ -34,9 +34,16 @@ fn colour_params<'a>(colours: &[Colour], params: &'a [Params], c: usize) -> Opti
     colours.iter().position(|k| k.index() == c).map(|i| &params[i])
 }
 
-/// Encodes an LAE file (in memory); `colours` counts up to the last trained channel.
-pub fn lae_bytes(shape: Shape, colours: &[Colour], params: &[Params], storage: Storage) -> Result<Vec<u8>> {
-    let ncol = colours.iter().map(|c| c.index() + 1).max().unwrap_or(1) as u32;
+/// Encodes an LAE file (in memory) with all three colours, untrained ones as the identity (so that an RGB
+/// run can use it; those colours are plain amplitude discard).
+pub fn lae_bytes(
+    shape: Shape,
+    colours: &[Colour],
+    params: &[Params],
+    storage: Storage,
+    binding: Option<LaeBinding>,
+) -> Result<Vec<u8>> {
+    let ncol = 3u32;
     let header = LaeHeader {
         storage,
         layers: shape.layers as u32,
@@ -46,6 +53,7 @@ pub fn lae_bytes(shape: Shape, colours: &[Colour], params: &[Params], storage: S
         height: shape.h as u32,
         tile_width: TILE.min(shape.w as u32),
         tile_height: TILE.min(shape.h as u32),
+        binding,
     };
     let e = |e| anyhow!("encoding the LAE: {e}");
     let mut buf = vec![0u8; write::file_len(&header).map_err(e)?];

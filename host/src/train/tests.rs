@@ -181,7 +181,7 @@ fn forward_model_matches_the_core_engine() {
     let mut p = Params::identity(21, frames, 64 * 40);
     p.s.iter_mut().for_each(|v| *v += 0.2 * r.range(-1.0, 1.0));
     p.b.iter_mut().for_each(|v| *v = 0.1 * r.range(-1.0, 1.0));
-    let bytes = lae_bytes(shape, &[colour], std::slice::from_ref(&p), rph_core::lae::Storage::I16).unwrap();
+    let bytes = lae_bytes(shape, &[colour], std::slice::from_ref(&p), rph_core::lae::Storage::I16, None).unwrap();
     let lae = LaeData::from_bytes("test.rlae", bytes).unwrap();
     let p = params_from_lae(&lae, &[colour]).unwrap().remove(0);
     let kernels = default_kernels(&optics, colour).unwrap();

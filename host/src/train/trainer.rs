@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use rph_core::lae::Storage;
+use rph_core::lae::{LaeBinding, Storage, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
 use serde::{Deserialize, Serialize};
 
@@ -358,13 +358,16 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let trained = trainer.validate(&params)?;
     let mut exported = Vec::new();
     for (storage, name) in [(Storage::I16, "lae.rlae"), (Storage::I8, "lae_i8.rlae")] {
-        let bytes = export::lae_bytes(shape, &colours, &params, storage)?;
+        let binding = LaeBinding { seed: trainer.settings.seed, optics: optics_fingerprint(&trainer.optics) };
+        let bytes = export::lae_bytes(shape, &colours, &params, storage, Some(binding))?;
         crate::io::atomic::write_file(&out.join(name), &bytes).with_context(|| format!("writing {name}"))?;
         let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone())?;
         let back = export::params_from_lae(&data, &colours)?;
         exported.push((trainer.validate(&back)?, bytes.len()));
     }
     export::write_npy(out, shape, &colours, &params)?;
+    let toml = crate::config::ConfigFile::from_params(trainer.optics.params()).to_toml();
+    crate::io::atomic::write_file(&out.join("optics.toml"), toml.as_bytes()).context("writing optics.toml")?;
     let (e8, b8) = exported.pop().context("i8 export")?;
     let (e16, b16) = exported.pop().context("i16 export")?;
     let parameters = trainer.parameter_count();
