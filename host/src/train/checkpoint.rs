@@ -41,6 +41,9 @@ pub struct Meta {
     pub len: usize,
     /// Trained colours.
     pub colours: usize,
+    /// Validation of the identity (amplitude discard), once computed.
+    #[serde(default)]
+    pub baseline: Option<super::trainer::Validation>,
 }
 
 /// Parameters and optimiser state of one colour.

@@ -128,6 +128,8 @@ pub struct Trainer {
     pub step: u64,
     /// History.
     pub history: Vec<LogPoint>,
+    /// Validation of plain amplitude discard (computed once, kept in checkpoints).
+    pub baseline: Option<Validation>,
 }
 
 impl Trainer {
@@ -168,7 +170,7 @@ impl Trainer {
                 adam_b: Adam::new(n),
             })
             .collect();
-        Ok(Trainer { settings, optics, models, train, val, states, step: 0, history: Vec::new() })
+        Ok(Trainer { settings, optics, models, train, val, states, step: 0, history: Vec::new(), baseline: None })
     }
 
     /// The parameter shape.
@@ -252,6 +254,7 @@ impl Trainer {
             history: self.history.clone(),
             len: self.states.first().map_or(0, |s| s.params.s.len()),
             colours: self.states.len(),
+            baseline: self.baseline.clone(),
         })
     }
 
@@ -280,6 +283,7 @@ impl Trainer {
         self.states = states;
         self.step = meta.step;
         self.history = meta.history;
+        self.baseline = meta.baseline;
         Ok(())
     }
 }
@@ -319,7 +323,11 @@ pub struct Report {
 /// exporting at the end.
 pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -> Result<Report> {
     let ckpt = out.join("checkpoint.bin");
-    let baseline = trainer.validate(&trainer.identity())?;
+    let baseline = match &trainer.baseline {
+        Some(b) => b.clone(),
+        None => trainer.validate(&trainer.identity())?,
+    };
+    trainer.baseline = Some(baseline.clone());
     bar.set_length(steps);
     bar.set_position(trainer.step.min(steps));
     let start = Instant::now();

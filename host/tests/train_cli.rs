@@ -1,0 +1,88 @@
+//! `rph train` end to end: a tiny run, its checkpoint and resume, the exported files, and `rph holo --lae`
+//! accepting the LAE for its own run and refusing it for another seed, frame count, size or optics.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn rph(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr)
+}
+
+fn failed(out: &Output) -> String {
+    assert!(!out.status.success(), "rph should have failed; stdout:\n{}", String::from_utf8_lossy(&out.stdout));
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// 32 x 24 px, 3 layers 4.5-5 mm from the SLM: a 64 x 64 long-hop grid, so a step takes milliseconds.
+const TINY: &str = "[slm]\nwidth = 32\nheight = 24\n[volume]\nlayers = 3\nfar_layer_mm = 4.5\nnear_layer_mm = 5.0\n";
+
+fn report(d: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(d.join("run/report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn train_resume_export_and_holo_lae() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
+    let train = |steps: &str, extra: &[&str]| {
+        let mut a = vec![
+            "train", "--config", "tiny.toml", "--out", "run", "--resolution", "32x24", "--layers", "3", "--frames",
+            "2", "--steps", steps, "--train-count", "1", "--val-count", "1", "--lr", "0.05", "--planes-per-step",
+            "3", "--checkpoint-every", "5", "--validate-every", "5",
+        ];
+        a.extend(extra);
+        rph(&a, d)
+    };
+    ok(&train("20", &[]));
+    let r = report(d);
+    let hist = r["history"].as_array().unwrap();
+    assert_eq!(hist.len(), 4, "{hist:?}");
+    // One training scene, so the loss must fall: Adam at lr 0.05 on an identity start, 20 steps.
+    let (first, last) = (hist[0]["loss"].as_f64().unwrap(), hist[3]["loss"].as_f64().unwrap());
+    assert!(last < 0.95 * first, "loss {first} -> {last}");
+    assert_eq!(r["steps"], 20);
+    for f in ["checkpoint.bin", "lae.rlae", "lae_i8.rlae", "scale.npy", "bias.npy", "optics.toml", "log.csv"] {
+        assert!(d.join("run").join(f).is_file(), "{f} missing");
+    }
+    // The f32 and file-read scores agree to the quantisation (i16: < 0.05 dB here).
+    let (t, e) = (r["trained"]["mean_db"].as_f64().unwrap(), r["exported_i16"]["mean_db"].as_f64().unwrap());
+    assert!((t - e).abs() < 0.05, "{t} vs {e}");
+
+    // An existing checkpoint is not overwritten without --resume; --resume continues from step 20.
+    assert!(failed(&train("30", &[])).contains("--resume"));
+    let out = ok(&train("30", &["--resume"]));
+    assert!(out.contains("resumed at step 20"), "{out}");
+    let r = report(d);
+    assert_eq!(r["steps"], 30);
+    let steps: Vec<u64> = r["history"].as_array().unwrap().iter().map(|p| p["step"].as_u64().unwrap()).collect();
+    assert_eq!(steps, vec![5, 10, 15, 20, 25, 30]);
+    // Other settings are refused on resume.
+    assert!(failed(&train("40", &["--resume", "--seed", "5"])).contains("other settings"));
+
+    // The exported LAE drives rph holo for its own run and is refused for any other.
+    ok(&rph(&["scene", "random", "--out", "mpi", "--config", "tiny.toml", "--seed", "4"], d));
+    let holo = |out: &str, cfg: &str, extra: &[&str]| {
+        let mut a = vec!["holo", "mpi", "--out", out, "--config", cfg, "--lae", "run/lae.rlae", "--quiet"];
+        a.extend(extra);
+        rph(&a, d)
+    };
+    ok(&holo("h_ok", "run/optics.toml", &["--frames", "2", "--seed", "1"]));
+    assert!(failed(&holo("h1", "run/optics.toml", &["--frames", "2", "--seed", "2"])).contains("seed"));
+    assert!(failed(&holo("h2", "run/optics.toml", &["--frames", "1", "--seed", "1"])).contains("frames"));
+    std::fs::write(d.join("other.toml"), TINY.replace("near_layer_mm = 5.0", "near_layer_mm = 5.5")).unwrap();
+    let e = failed(&holo("h3", "other.toml", &["--frames", "2", "--seed", "1"]));
+    assert!(e.contains("other optics"), "{e}");
+    std::fs::write(d.join("wide.toml"), TINY.replace("width = 32", "width = 40")).unwrap();
+    ok(&rph(&["scene", "random", "--out", "mpi40", "--config", "wide.toml"], d));
+    let e = failed(&rph(
+        &["holo", "mpi40", "--out", "h4", "--config", "wide.toml", "--lae", "run/lae.rlae", "--frames", "2", "--seed", "1"],
+        d,
+    ));
+    assert!(e.contains("width"), "{e}");
+}
