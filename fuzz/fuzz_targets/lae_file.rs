@@ -1,10 +1,11 @@
 //! `LaeFile::parse` on arbitrary bytes (optionally with the CRC fixed up), then arbitrary tile queries,
 //! `scale`/`bias` at any coordinate and `apply` with right and wrong buffer lengths. Never panics; every
-//! decoded scale and bias is finite (steps are checked finite and codes are bounded).
+//! decoded scale and bias is finite (steps are checked finite and codes are bounded). Version 1 and 2
+//! headers (2: with the seed / optics binding) both re-encode to the bytes they were parsed from.
 #![no_main]
 use arbitrary::{Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
-use rph_core::lae::{LaeError, LaeFile};
+use rph_core::lae::{LaeError, LaeFile, LaeHeader};
 
 #[derive(Arbitrary, Debug)]
 struct Query {
@@ -31,6 +32,10 @@ fuzz_target!(|data: &[u8]| {
     }
     let Ok(lae) = LaeFile::parse(&file) else { return };
     let hd = *lae.header();
+    let n = hd.header_len();
+    assert_eq!(hd.version(), u16::from_le_bytes([file[4], file[5]]));
+    assert_eq!(&hd.encode()[..n], &file[..n], "header round trip");
+    assert_eq!(LaeHeader::decode(&file[..n]), Ok(hd));
     let mut u = Unstructured::new(&data[3 + flen..]);
     for _ in 0..8 {
         let Ok(mut q) = Query::arbitrary(&mut u) else { break };

@@ -24,7 +24,17 @@ const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
 /// only, bias `b`; tiles 16 x 12.
 fn write_lae(path: &Path, (layers, frames, colours, width, height): (u32, u32, u32, u32, u32), s: f32, b: f32) {
     use rph_core::lae::{LaeHeader, Storage, write};
-    let h = LaeHeader { storage: Storage::I8, layers, frames, colours, width, height, tile_width: 16, tile_height: 12, binding: None };
+    let h = LaeHeader {
+        storage: Storage::I8,
+        layers,
+        frames,
+        colours,
+        width,
+        height,
+        tile_width: 16,
+        tile_height: 12,
+        binding: None,
+    };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();
     for l in 0..layers {

@@ -32,9 +32,31 @@ fn train_resume_export_and_holo_lae() {
     std::fs::write(d.join("tiny.toml"), TINY).unwrap();
     let train = |steps: &str, extra: &[&str]| {
         let mut a = vec![
-            "train", "--config", "tiny.toml", "--out", "run", "--resolution", "32x24", "--layers", "3", "--frames",
-            "2", "--steps", steps, "--train-count", "1", "--val-count", "1", "--lr", "0.05", "--planes-per-step",
-            "3", "--checkpoint-every", "5", "--validate-every", "5",
+            "train",
+            "--config",
+            "tiny.toml",
+            "--out",
+            "run",
+            "--resolution",
+            "32x24",
+            "--layers",
+            "3",
+            "--frames",
+            "2",
+            "--steps",
+            steps,
+            "--train-count",
+            "1",
+            "--val-count",
+            "1",
+            "--lr",
+            "0.05",
+            "--planes-per-step",
+            "3",
+            "--checkpoint-every",
+            "5",
+            "--validate-every",
+            "5",
         ];
         a.extend(extra);
         rph(&a, d)
@@ -81,7 +103,20 @@ fn train_resume_export_and_holo_lae() {
     std::fs::write(d.join("wide.toml"), TINY.replace("width = 32", "width = 40")).unwrap();
     ok(&rph(&["scene", "random", "--out", "mpi40", "--config", "wide.toml"], d));
     let e = failed(&rph(
-        &["holo", "mpi40", "--out", "h4", "--config", "wide.toml", "--lae", "run/lae.rlae", "--frames", "2", "--seed", "1"],
+        &[
+            "holo",
+            "mpi40",
+            "--out",
+            "h4",
+            "--config",
+            "wide.toml",
+            "--lae",
+            "run/lae.rlae",
+            "--frames",
+            "2",
+            "--seed",
+            "1",
+        ],
         d,
     ));
     assert!(e.contains("width"), "{e}");

@@ -5,7 +5,17 @@ use std::vec::Vec;
 use super::*;
 
 fn header(storage: Storage) -> LaeHeader {
-    LaeHeader { storage, layers: 2, frames: 3, colours: 3, width: 10, height: 7, tile_width: 4, tile_height: 4, binding: None }
+    LaeHeader {
+        storage,
+        layers: 2,
+        frames: 3,
+        colours: 3,
+        width: 10,
+        height: 7,
+        tile_width: 4,
+        tile_height: 4,
+        binding: None,
+    }
 }
 
 fn value(l: u32, t: u32, c: u32, x: u32, y: u32) -> (f32, f32) {

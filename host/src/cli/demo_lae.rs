@@ -91,5 +91,8 @@ pub fn compare(
     let per_plane: Vec<_> = (0..n.min(discard.planes.len()))
         .map(|i| json!({"layer": result.planes[i].layer.index, "discard_db": plane_psnr(discard, i), "lae_db": plane_psnr(&result, i)}))
         .collect();
-    Ok((h, json!({ "file": lae.name(), "discard_mean_db": a, "lae_mean_db": b, "per_plane": per_plane, "metrics": "sim_lae/metrics.json" })))
+    Ok((
+        h,
+        json!({ "file": lae.name(), "discard_mean_db": a, "lae_mean_db": b, "per_plane": per_plane, "metrics": "sim_lae/metrics.json" }),
+    ))
 }

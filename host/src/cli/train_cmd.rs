@@ -167,6 +167,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         report.exported_i16.mean_db,
         report.exported_i8.mean_db
     );
-    println!("{} steps in {:.1} s ({:.3} it/s); wrote {}", report.steps, report.train_seconds, report.it_per_s, args.out.display());
+    println!(
+        "{} steps in {:.1} s ({:.3} it/s); wrote {}",
+        report.steps,
+        report.train_seconds,
+        report.it_per_s,
+        args.out.display()
+    );
     Ok(())
 }

@@ -30,7 +30,9 @@ impl Taps {
     pub fn adjoint(&self) -> Taps {
         match self {
             Taps::Separable(g) => Taps::Separable(g.iter().rev().map(|v| v.conj()).collect()),
-            Taps::Full(t) => Taps::Full(t.iter().rev().map(|row| row.iter().rev().map(|v| v.conj()).collect()).collect()),
+            Taps::Full(t) => {
+                Taps::Full(t.iter().rev().map(|row| row.iter().rev().map(|v| v.conj()).collect()).collect())
+            }
         }
     }
 }

@@ -43,8 +43,7 @@ pub fn random_scenes(optics: &Optics, colours: &[Colour], seeds: &[u64], planes_
             let mpi = SceneKind::Random
                 .generate(&SceneParams::for_optics(seed, optics), optics)
                 .with_context(|| format!("random scene {seed}"))?;
-            let params =
-                TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
+            let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
             let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
             Ok(colours
                 .iter()

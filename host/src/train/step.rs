@@ -3,8 +3,8 @@
 
 use rayon::prelude::*;
 
-use super::loss::plane_loss;
 use super::fft::Real;
+use super::loss::plane_loss;
 use super::model::{ColourModel, Params, Sample};
 
 /// Loss and gradients (same layout as [`Params`]).
@@ -22,8 +22,7 @@ pub struct Evaluation {
 pub fn evaluate<T: Real>(model: &ColourModel<T>, sample: &Sample, params: &Params, planes: &[usize]) -> Evaluation {
     let n = model.pixels();
     let frames = model.frames;
-    let states: Vec<_> =
-        (0..frames).into_par_iter().map(|t| model.forward_frame(sample, params, t, planes)).collect();
+    let states: Vec<_> = (0..frames).into_par_iter().map(|t| model.forward_frame(sample, params, t, planes)).collect();
     let mut loss = 0.0;
     let mut d_intensity = Vec::with_capacity(planes.len());
     for (k, &j) in planes.iter().enumerate() {

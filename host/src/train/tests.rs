@@ -16,9 +16,16 @@ use crate::rng::SplitMix64;
 
 /// A small display: 24 x 16 pixels, 3 layers 4.5-5 mm from the SLM (0.25 mm gaps, a 64 x 64 hop grid).
 pub(crate) fn small_optics(w: u32, h: u32, layers: u32) -> Optics {
-    OpticsParams { width: w, height: h, layers: Some(layers), far_layer_m: 4.5e-3, near_layer_m: 5e-3, ..Default::default() }
-        .validate()
-        .expect("valid small optics")
+    OpticsParams {
+        width: w,
+        height: h,
+        layers: Some(layers),
+        far_layer_m: 4.5e-3,
+        near_layer_m: 5e-3,
+        ..Default::default()
+    }
+    .validate()
+    .expect("valid small optics")
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -100,7 +107,17 @@ fn small_problem(separable: bool) -> (ColourModel<f64>, super::model::Sample, Pa
         .map(|l| {
             Some(super::model::LayerInput {
                 amp: (0..n).map(|_| r.next_f64()).collect(),
-                alpha: (0..n).map(|_| if l == 0 { 1.0 } else if r.chance(0.3) { 0.0 } else { r.next_f64() }).collect(),
+                alpha: (0..n)
+                    .map(|_| {
+                        if l == 0 {
+                            1.0
+                        } else if r.chance(0.3) {
+                            0.0
+                        } else {
+                            r.next_f64()
+                        }
+                    })
+                    .collect(),
             })
         })
         .collect();
@@ -138,7 +155,11 @@ fn whole_chain_gradient_matches_finite_differences() {
                 let g = if which == 0 { e.gs[i] } else { e.gb[i] };
                 let at = |sign: f64| {
                     let mut q = p.clone();
-                    if which == 0 { q.s[i] += sign * h } else { q.b[i] += sign * h }
+                    if which == 0 {
+                        q.s[i] += sign * h
+                    } else {
+                        q.b[i] += sign * h
+                    }
                     loss_only(&model, &sample, &q, &planes)
                 };
                 let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
@@ -172,9 +193,8 @@ fn forward_model_matches_the_core_engine() {
 
     let optics = OpticsParams { width: 64, height: 40, ..Default::default() }.validate().unwrap();
     let colour = Colour::Green;
-    let mpi = crate::scene::SceneKind::Random
-        .generate(&crate::scene::SceneParams::for_optics(3, &optics), &optics)
-        .unwrap();
+    let mpi =
+        crate::scene::SceneKind::Random.generate(&crate::scene::SceneParams::for_optics(3, &optics), &optics).unwrap();
     let (frames, seed) = (2usize, 17u64);
     let shape = Shape { layers: 21, frames, w: 64, h: 40 };
     let mut r = SplitMix64::new(8);
