@@ -233,6 +233,7 @@ impl<T: Real> ColourModel<T> {
     /// Reverse for one frame: from `dL/dI_j` of each plane in `planes` (the mean over frames included by
     /// the caller's `1 / T`) to the gradients of this frame's s and b, added into `gs`, `gb`
     /// (`layers` planes of `w * h`, this frame's slice order `l`).
+    #[allow(clippy::too_many_arguments)]
     pub fn backward_frame(
         &self,
         sample: &Sample,

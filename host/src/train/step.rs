@@ -7,6 +7,9 @@ use super::fft::Real;
 use super::loss::plane_loss;
 use super::model::{ColourModel, Params, Sample};
 
+/// One frame's (dL/ds, dL/db) per layer.
+type FrameGrads = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
 /// Loss and gradients (same layout as [`Params`]).
 #[derive(Clone, Debug)]
 pub struct Evaluation {
@@ -35,7 +38,7 @@ pub fn evaluate<T: Real>(model: &ColourModel<T>, sample: &Sample, params: &Param
         d.iter_mut().for_each(|v| *v /= frames as f64);
         d_intensity.push(d);
     }
-    let grads: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)> = states
+    let grads: Vec<FrameGrads> = states
         .par_iter()
         .enumerate()
         .map(|(t, st)| {

@@ -339,8 +339,8 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         acc_n += 1;
         bar.inc(1);
         let s = trainer.step;
-        let val_now = s % trainer.settings.validate_every == 0 || s == steps;
-        if val_now || s % trainer.settings.checkpoint_every == 0 {
+        let val_now = s.is_multiple_of(trainer.settings.validate_every) || s == steps;
+        if val_now || s.is_multiple_of(trainer.settings.checkpoint_every) {
             let ips = (s - mark_step) as f64 / mark.elapsed().as_secs_f64().max(1e-9);
             let val = if val_now { Some(trainer.validate(&trainer.params())?.mean_db) } else { None };
             last_val = val.or(last_val);
@@ -354,7 +354,7 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
             ));
             (acc, acc_n, mark, mark_step) = (0.0, 0, Instant::now(), s);
         }
-        if s % trainer.settings.checkpoint_every == 0 || s == steps {
+        if s.is_multiple_of(trainer.settings.checkpoint_every) || s == steps {
             trainer.save(&ckpt)?;
         }
     }
