@@ -125,3 +125,29 @@ pub fn folder_images(dir: &Path, optics: &Optics, colours: &[Colour]) -> Result<
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+    use crate::io::image::{Encoding, write_rgb8};
+    use rph_core::optics::OpticsParams;
+
+    #[test]
+    fn folder_images_resample_to_linear_amplitude_and_refuse_an_empty_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let optics = OpticsParams { width: 4, height: 2, ..Default::default() }.validate().unwrap();
+        let e = folder_images(tmp.path(), &optics, &[Colour::Green]).unwrap_err().to_string();
+        assert!(e.contains("no .png"), "{e}");
+        // 8 x 4, left half linear 0.25, right half 1: box-resampled to 4 x 2 each output pixel is one half.
+        let g = Grid::from_fn(8, 4, |x, _| if x < 4 { 0.25f32 } else { 1.0 });
+        write_rgb8(&tmp.path().join("a.png"), [&g, &g, &g], Encoding::Linear).unwrap();
+        let s = folder_images(tmp.path(), &optics, &[Colour::Green]).unwrap();
+        assert_eq!(s.len(), 1);
+        let t = &s[0][0].targets[0];
+        // 8-bit sRGB rounding of 0.25 linear: within 0.5 / 255 in sRGB, ~2e-3 in linear.
+        assert!((t[0] - 0.25).abs() < 3e-3 && (t[3] - 1.0).abs() < 1e-6, "{t:?}");
+        let l = s[0][0].layers[0].as_ref().unwrap();
+        assert!((l.amp[0] - t[0].sqrt()).abs() < 1e-6 && l.alpha.iter().all(|&a| a == 1.0));
+    }
+}
