@@ -430,6 +430,17 @@ struct Hop {
     column: Vec<Complex32>,
 }
 
+/// The long hop `rph holo` runs by default (`LongHopFft::Rustfft`): the core's full-frame hop on the smallest
+/// 5-smooth grid that holds the frame and its padding. The LAE training model uses the same plan, so that
+/// it computes what the engine computes.
+pub fn rustfft_long_hop(optics: &Optics, colour: Colour, taper: f64) -> Result<FullFrame> {
+    let e = |e| anyhow::anyhow!("long hop: {e}");
+    let z = -optics.long_hop_distance();
+    let (mw, mh) = FullFrame::min_grid(optics, colour, z, taper).map_err(e)?;
+    let side = |n| fft::smooth_5(n).ok_or_else(|| anyhow::anyhow!("long hop: no FFT size >= {n}"));
+    FullFrame::with_grid(optics, colour, z, taper, (side(mw)?, side(mh)?)).map_err(e)
+}
+
 impl Hop {
     fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
         let e = |e| anyhow::anyhow!("long hop: {e}");
@@ -437,10 +448,8 @@ impl Hop {
         let (plan, ffts) = match options.long_hop_fft {
             LongHopFft::Microfft => (FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?, None),
             LongHopFft::Rustfft => {
-                let (mw, mh) = FullFrame::min_grid(optics, colour, z, options.taper).map_err(e)?;
-                let side = |n| fft::smooth_5(n).ok_or_else(|| anyhow::anyhow!("long hop: no FFT size >= {n}"));
-                let grid = (side(mw)?, side(mh)?);
-                let plan = FullFrame::with_grid(optics, colour, z, options.taper, grid).map_err(e)?;
+                let plan = rustfft_long_hop(optics, colour, options.taper)?;
+                let grid = plan.grid();
                 let mut planner = rustfft::FftPlanner::new();
                 let ffts = (fft::RustFft::new(&mut planner, grid.0), fft::RustFft::new(&mut planner, grid.1));
                 (plan, Some(ffts))

@@ -41,7 +41,7 @@ pub struct PaddedFft<T: Real> {
     pub w: usize,
     /// Frame height.
     pub h: usize,
-    /// Grid width (a power of two, as the core's).
+    /// Grid width (the engine's long-hop grid: 5-smooth).
     pub gw: usize,
     /// Grid height.
     pub gh: usize,

@@ -5,7 +5,7 @@
 //! U = 0
 //! for l in 0..L:  U = step_l(U) (l > 0, the core's gap kernel, zero outside the frame)
 //!                 U = U (1 - a_l) + (s A_l + b) phasor(seed, c, t, l, x, y) a_l   (pixels with a_l > 0)
-//! V = crop(IFFT(H_hop FFT(pad U)))      the core's full-frame long hop grid and transfer table
+//! V = crop(IFFT(H_hop FFT(pad U)))      the engine's long hop grid (5-smooth) and the core's transfer table
 //! p = V / |V|                           amplitude discard (p = 1 where V = 0, as `phase_of`)
 //! W_j = crop(IFFT(H_j FFT(pad p)))      the viewer at focal plane j, on the same grid
 //! I_j = mean_t |W_j|^2
@@ -19,7 +19,7 @@
 use anyhow::{Context, Result};
 use num_complex::{Complex, Complex64};
 use rph_core::kernel::{Kernel, KernelSpec};
-use rph_core::longhop::{FullFrame, Transfer};
+use rph_core::longhop::Transfer;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 
@@ -124,7 +124,7 @@ impl<T: Real> ColourModel<T> {
         let (w, h) = (optics.width() as usize, optics.height() as usize);
         let layers = optics.layer_count() as usize;
         anyhow::ensure!(kernels.len() + 1 == layers, "{} kernels for {layers} layers", kernels.len());
-        let hop = FullFrame::new(optics, colour, 0.0).map_err(|e| anyhow::anyhow!("long hop: {e}"))?;
+        let hop = crate::engine::rustfft_long_hop(optics, colour, 0.0)?;
         let (gw, gh) = hop.grid();
         let fft = PaddedFft::new(w, h, gw, gh);
         let views = planes_m
