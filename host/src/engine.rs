@@ -89,7 +89,7 @@ pub struct EngineOptions {
 }
 
 impl EngineOptions {
-    /// The defaults: `KernelSpec::recommended` (separable crop-bounded, K = 9), Q4.12, one band, skipping on.
+    /// The defaults: `KernelSpec::recommended` (separable band fit, K = 9), Q4.12, one band, skipping on.
     pub fn new(colours: Vec<Colour>, frames: u32, seed: u64, levels: Levels) -> Self {
         let r = KernelSpec::recommended(0.0, 520e-9, 10.8e-6);
         EngineOptions {

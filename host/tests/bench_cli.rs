@@ -104,7 +104,7 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
                     && r["method"] == "rph one-step"
                     && r["long_hop"] == "full"
                     && r["k"] == "9"
-                    && r["design"] == "crop-bounded"
+                    && r["design"] == "band-fit"
                     && r["arithmetic"] == "q4.12"
             })
             .unwrap();

@@ -345,7 +345,7 @@ fn main() -> ! {
         }
     };
     hprintln!(
-        "kernel design (K = 9 separable crop-bounded, f64): {} instructions, {} bytes of stack",
+        "kernel design (K = 9 separable band fit, f64): {} instructions, {} bytes of stack",
         design_insn,
         design_stack
     );

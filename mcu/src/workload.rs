@@ -1,7 +1,7 @@
 //! The computation that the firmware runs on the Cortex-M4F and the host test (`tests/tests/mcu_golden.rs`)
 //! runs on the host, from the same source, so that their results can be compared bit for bit.
 //!
-//! (a) C-RSD: one Q12 separable step of the recommended K = 9 kernel (separable crop-bounded; 0.25 mm, 520 nm, 10.8 um) on a
+//! (a) C-RSD: one Q12 separable step of the recommended K = 9 band-fit kernel (0.25 mm, 520 nm, 10.8 um) on a
 //!     32 x 32 tile of unit random phasors.
 //! (b) Whole tile: target amplitude x counter-based random phase (Q1.15 phasor table) -> two C-RSD steps
 //!     (48 x 48 -> 40 x 40 -> 32 x 32) -> amplitude discard -> nearest of the TI PLM's 16 levels.

@@ -1,4 +1,4 @@
-//! The C-RSD approximation itself: the core pipeline (Q4.12, default kernel: separable crop-bounded K = 9) with
+//! The C-RSD approximation itself: the core pipeline (Q4.12, default kernel: separable band fit K = 9) with
 //! the core's full-frame long hop, against the host's exact f64 reference (`composite`: band-limited ASM per
 //! gap, same phases, same hard-edged long hop, spread padding), on a dense and a sparse scene.
 //!
@@ -24,7 +24,7 @@ fn main() {
         OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }.validate().expect("optics");
     let prop = AsmPropagator::new();
     println!(
-        "{w} x {h}, {} layers; core Q4.12 separable crop-bounded K = 9 vs exact per-gap ASM (f64)",
+        "{w} x {h}, {} layers; core Q4.12 separable band-fit K = 9 vs exact per-gap ASM (f64)",
         optics.layer_count()
     );
     println!("scene    coverage  colour  SLM-field rel L2  SLM phase RMS (rad)");

@@ -142,7 +142,7 @@ fn main() {
         let t_ref = t.elapsed().as_secs_f64();
         let e = errors(&fft, &core, &exact, w, h, pitch);
         let cover = coverage(&pillars) * 100.0;
-        println!("scene pillars (coverage {cover:.1} %), default kernel (crop-bounded K = 9, separable)");
+        println!("scene pillars (coverage {cover:.1} %), default kernel (band-fit K = 9, separable)");
         println!(
             "whole rel L2 {:.4}, whole phase RMS {:.3} rad, in-band rel L2 {:.4}, in-band phase RMS {:.3} rad",
             e[0], e[1], e[2], e[3]

@@ -121,16 +121,11 @@ pub struct KernelSpec {
 }
 
 impl KernelSpec {
-    /// The recommended kernel for one gap: separable crop-bounded (full-band least squares with max |G| <= 1),
-    /// K = 9, not renormalised (`band` 0.8 is kept for reports). Chosen from `rph bench` (docs/BENCHMARKS.md):
-    /// at the same cost as the band fit it reconstructs the focal stack 3.9 dB closer to the exact pipeline
-    /// (640 x 400, 36.1 against 32.2 dB) and halves the whole-band SLM-field error (0.27 against 0.50), while
-    /// keeping the gain bound that chained steps need; the band fit stays better only inside 0.8 Nyquist on
-    /// sparse scenes (docs/ACCURACY.md).
+    /// The recommended kernel for one gap: separable band fit, K = 9, band 0.8, not renormalised.
     pub fn recommended(gap_m: f64, wavelength_m: f64, pitch_m: f64) -> Self {
         KernelSpec {
             k: 9,
-            design: Design::CropBounded,
+            design: Design::BandFit,
             separable: true,
             band: DEFAULT_BAND,
             renormalise: false,

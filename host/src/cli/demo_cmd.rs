@@ -42,7 +42,7 @@ pub struct DemoArgs {
     /// SLM phase levels: none, plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "plm")]
     levels: Levels,
-    /// Which engine makes the holograms: core (rph-core: Q4.12 C-RSD, separable crop-bounded K = 9, f32 long
+    /// Which engine makes the holograms: core (rph-core: Q4.12 C-RSD, separable band-fit K = 9, f32 long
     /// hop) or reference (float64, an exact angular-spectrum hop for every gap; slow).
     #[arg(long, default_value = "core", value_parser = ["core", "reference"])]
     engine: String,
@@ -153,7 +153,7 @@ fn engine_name(engine: &str) -> &'static str {
     if engine == "reference" {
         "float64 reference pipeline (exact angular-spectrum hop for every gap)"
     } else {
-        "rph-core (Q4.12 fixed-point C-RSD, separable crop-bounded K = 9, f32 long hop)"
+        "rph-core (Q4.12 fixed-point C-RSD, separable band-fit K = 9, f32 microfft long hop)"
     }
 }
 
