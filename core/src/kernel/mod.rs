@@ -121,7 +121,9 @@ pub struct KernelSpec {
 }
 
 impl KernelSpec {
-    /// The recommended kernel for one gap: separable band fit, K = 9, band 0.8, not renormalised.
+    /// The recommended kernel for one gap: separable band fit, K = 9, band 0.8, not renormalised. Chosen from
+    /// `rph bench` (docs/ACCURACY.md, "The default"): averaged over T frames its focal stack is the closest to
+    /// the exact pipeline's against the target, and its taps fit the i32 SIMD accumulator.
     pub fn recommended(gap_m: f64, wavelength_m: f64, pitch_m: f64) -> Self {
         KernelSpec {
             k: 9,

@@ -46,7 +46,9 @@ pub struct HoloArgs {
     /// C-RSD kernel side K (odd, 3..=13).
     #[arg(long, default_value_t = 9, value_parser = parse_kernel_size)]
     kernel_size: u32,
-    /// C-RSD kernel design: crop, bounded (crop scaled to max |G| <= 1) or band-fit.
+    /// C-RSD kernel design: band-fit (least squares inside 0.8 Nyquist, max |G| <= 1; the default, chosen by
+    /// `rph bench`), crop-bounded (full-band least squares with max |G| <= 1: closer per frame, twice as slow)
+    /// or crop (plain crop of the impulse response; gain > 1).
     #[arg(long, default_value = "band-fit", value_parser = parse_design)]
     kernel_design: Design,
     /// Separable kernels (two 1-D passes); `--separable false` for full 2-D kernels.
