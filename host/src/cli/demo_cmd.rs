@@ -153,7 +153,7 @@ fn engine_name(engine: &str) -> &'static str {
     if engine == "reference" {
         "float64 reference pipeline (exact angular-spectrum hop for every gap)"
     } else {
-        "rph-core (Q4.12 fixed-point C-RSD, separable band-fit K = 9, f32 microfft long hop)"
+        "rph-core (Q4.12 fixed-point C-RSD, separable band-fit K = 9, f32 long hop on a 5-smooth rustfft grid)"
     }
 }
 
