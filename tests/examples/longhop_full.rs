@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics};
+use rph_host::engine::fft::RustFft;
 use rph_host::grid::Field;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
 
@@ -69,6 +70,49 @@ fn main() {
         tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).expect("tiled");
         let t_tiled = t.elapsed().as_secs_f64();
         let e_tiled = err(&out);
+        // The engine's default: the smallest 5-smooth grid of at least (W + pad) x (H + pad), rustfft.
+        let mut smooth = |taper: f64| {
+            let plan = rph_host::engine::rustfft_long_hop(&optics, colour, taper).expect("5-smooth plan");
+            let (gw, gh) = plan.grid();
+            let mut planner = rustfft::FftPlanner::new();
+            let (fx, fy) = (RustFft::new(&mut planner, gw), RustFft::new(&mut planner, gh));
+            let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
+            let mut column = vec![Complex32::new(0.0, 0.0); plan.column_len()];
+            plan.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, None).expect("5-smooth hop");
+            (plan.grid(), out.clone())
+        };
+        let (grid_s, out_s) = smooth(TAPER);
+        let e_smooth = err(&out_s);
+        println!("{:>5}: engine 5-smooth grid {grid_s:?} taper {TAPER}: err {e_smooth:.2e}", colour.name());
+        if colour == Colour::Green {
+            let untapered = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: 0.0 };
+            let reference0 = asm.propagate(&field, &optics, colour, z, &untapered).expect("reference");
+            let (grid0, out0) = smooth(0.0);
+            let (mut num, mut den) = (0.0, 0.0);
+            for (g, r) in out0.iter().zip(reference0.data()) {
+                num += (g.re as f64 - r.re).powi(2) + (g.im as f64 - r.im).powi(2);
+                den += r.norm_sqr();
+            }
+            println!("{:>5}: engine 5-smooth grid {grid0:?} no taper: err {:.2e}", colour.name(), (num / den).sqrt());
+            let (mw, mh) = FullFrame::min_grid(&optics, colour, z, 0.0).unwrap();
+            let (pw, ph) = (mw - w, mh - h);
+            let sm = |n| rph_host::engine::fft::smooth_5(n).unwrap();
+            // The hard edge on a grid of only W + pad (what a taper allows): the 1/x tail wraps.
+            for (gw, gh) in [(sm(w + pw / 2), sm(h + ph / 2))] {
+                let plan = FullFrame::with_grid(&optics, colour, z, 0.0, (gw, gh)).unwrap();
+                let mut planner = rustfft::FftPlanner::new();
+                let (fx, fy) = (RustFft::new(&mut planner, gw), RustFft::new(&mut planner, gh));
+                let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
+                let mut column = vec![Complex32::new(0.0, 0.0); plan.column_len()];
+                plan.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, None).expect("hop");
+                let (mut num, mut den) = (0.0, 0.0);
+                for (g, r) in out.iter().zip(reference0.data()) {
+                    num += (g.re as f64 - r.re).powi(2) + (g.im as f64 - r.im).powi(2);
+                    den += r.norm_sqr();
+                }
+                println!("{:>5}: grid ({gw}, {gh}) = W + pad, no taper: err {:.2e}", colour.name(), (num / den).sqrt());
+            }
+        }
         println!(
             "{:>5}: full {:?} pad {} err {e_full:.2e} {:.0} ms ({:.0} ms with a stored H) | tiled {} halo {} block {} tiles {:?} err {e_tiled:.2e} {:.0} ms (stored H) | f64 reference {:.0} ms",
             colour.name(),

@@ -6,11 +6,18 @@ use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
 use crate::optics::{Colour, Optics};
 
 /// A full-frame long hop: the `W` x `H` field sits centred in a power-of-two grid of at least
-/// `(W + 2 pad) x (H + 2 pad)`, `pad` the diffraction spread over the distance
+/// `(W + pad) x (H + pad)` with a band-edge taper (`(W + 2 pad) x (H + 2 pad)` with the hard edge), `pad` the diffraction spread over the distance
 /// ([`Optics::long_hop_padding_px`] for the long hop) plus, with a taper, the taper's tail margin for 1e-4
-/// ([`super::halo_margin_px`]), so the circular convolution does not wrap within the impulse response.
-/// (With the spread alone, a 96 x 64 field at 5 mm on a 128 x 128 grid was 1.4e-3 off a wider grid.)
-/// 1280 x 800 at 100 mm: 2048 x 2048 for every colour (32 MiB of work buffer).
+/// ([`super::halo_margin_px`]).
+///
+/// **Why `W + pad` and not `W + 2 pad` (with a taper).** The hop only returns the `W x H` window it was given. On a grid
+/// of side `N` the circular convolution adds to output `x` the impulse response at `x - x' +- N`; for input
+/// and output both in `[0, W)` that offset is at least `N - W + 1` in size, so `N >= W + pad` keeps every
+/// wrapped term beyond the `pad` the response reaches. (The light that spreads outside the window, which
+/// would need `W + 2 pad`, is discarded anyway.) Without a taper the response has no end (its tail falls
+/// off like 1/x), and the grid keeps `pad` on both sides. With the spread alone and no margin, a 96 x 64 field at
+/// 5 mm on a 128 x 128 grid was 1.4e-3 off a wider grid. 1280 x 800 at 100 mm: 2048 x 2048 for every
+/// colour on microfft's powers of two; the host's 5-smooth grids are 1600 x 1125 and smaller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FullFrame {
     width: usize,
@@ -58,7 +65,8 @@ impl FullFrame {
         Self::plan(optics, colour, z, taper, pad, grid)
     }
 
-    /// The smallest grid (width, height) a hop over `z` needs: `(W + 2 pad, H + 2 pad)`.
+    /// The smallest grid (width, height) a hop over `z` needs: `(W + pad, H + pad)` with a taper,
+    /// `(W + 2 pad, H + 2 pad)` without (see the type's docs).
     pub fn min_grid(optics: &Optics, colour: Colour, z: f64, taper: f64) -> Result<(usize, usize), LongHopError> {
         Self::need(optics, colour, z, taper).map(|(w, h, _)| (w, h))
     }
@@ -70,7 +78,13 @@ impl FullFrame {
         let spread = libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize;
         let margin = if taper > 0.0 { super::halo_margin_px(taper, 1e-4)? } else { 0 };
         let pad = spread.saturating_add(margin);
-        let need = |n: usize| n.saturating_add(pad.saturating_mul(2));
+        // A taper bounds the impulse response's tail beyond `pad` by the margin's 1e-4, so the window's
+        // output needs `W + pad`; the hard edge's tail falls off like 1/x (at 1280 x 800, 100 mm, green:
+        // 2.0e-2 relative L2 with `W + pad` against 9.2e-3 with `W + 2 pad`, both against an f64 hop
+        // padded 2x the spread; `cargo run --release -p rph-tests --example longhop_full`), so it keeps
+        // `pad` on both sides of the window.
+        let sides = if taper > 0.0 { 1 } else { 2 };
+        let need = |n: usize| n.saturating_add(pad.saturating_mul(sides));
         Ok((need(optics.width() as usize), need(optics.height() as usize), pad))
     }
 

@@ -184,8 +184,11 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
     // The same hop on the minimal grid rounded up to 5-smooth sides (here through the default one-column
     // trait path on a naive DFT) and on microfft's power-of-two grid: both are the padded linear
     // convolution; they differ by the grid's frequency sampling and its Matsushima band limit (which
-    // depends on the grid side), measured 1.6e-5 here; the bound is 1e-4, a tenth of the long hop's 1e-3
-    // budget against f64 (tests/tests/longhop.rs checks each grid against the f64 reference itself).
+    // depends on the grid side), measured 1.6e-5 here on grids of W + 2 pad, and by the taper's tail
+    // beyond `pad`, which the minimal grid of W + pad wraps back into the window: the margin bounds that
+    // tail by 1e-4 ([`halo_margin_px`]), once along x and once along y, so the bound is 2e-4 + 0.5e-4
+    // (measured 1.8e-4), a quarter of the long hop's 1e-3 budget against f64 (tests/tests/longhop.rs
+    // checks each grid against the f64 reference itself).
     struct Dft(usize);
     impl Fft for Dft {
         fn len(&self) -> usize {
@@ -247,5 +250,5 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
     let a = run(&pow2, &|out, work, col| pow2.run(&x, out, work, col, None).unwrap());
     let b = run(&mixed, &|out, work, col| mixed.run_with(&Dft(gw), &Dft(gh), &x, out, work, col, None).unwrap());
     let e = rel_l2(&b, &a);
-    assert!(e < 1e-4, "{e}");
+    assert!(e < 2.5e-4, "{e}");
 }

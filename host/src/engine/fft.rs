@@ -1,7 +1,7 @@
 //! The long hop's FFT on the host: rustfft (f32, mixed radix, AVX where the CPU has it) behind the core's
 //! [`rph_core::longhop::Fft`] trait, on 5-smooth grids instead of microfft's powers of two.
 //!
-//! 1280 x 800 needs (W + 2 pad) x (H + 2 pad) = 1666 x 1186, 1726 x 1246, 1848 x 1368 (pad 193, 223,
+//! 1280 x 800 needs, with the hard edge (taper 0), (W + 2 pad) x (H + 2 pad) = 1666 x 1186, 1726 x 1246, 1848 x 1368 (pad 193, 223,
 //! 284 px for blue, green, red); the 5-smooth grids just above, 1728 x 1200, 1728 x 1250, 1875 x 1440,
 //! hold 0.49, 0.51, 0.64 of microfft's 2048 x 2048 samples. Columns are transformed in blocks gathered into contiguous memory, so every 1-D
 //! FFT reads consecutive samples; rows and column blocks are spread over rayon's pool.
