@@ -94,24 +94,6 @@ fn main() {
                 den += r.norm_sqr();
             }
             println!("{:>5}: engine 5-smooth grid {grid0:?} no taper: err {:.2e}", colour.name(), (num / den).sqrt());
-            let (mw, mh) = FullFrame::min_grid(&optics, colour, z, 0.0).unwrap();
-            let (pw, ph) = (mw - w, mh - h);
-            let sm = |n| rph_host::engine::fft::smooth_5(n).unwrap();
-            // The hard edge on a grid of only W + pad (what a taper allows): the 1/x tail wraps.
-            for (gw, gh) in [(sm(w + pw / 2), sm(h + ph / 2))] {
-                let plan = FullFrame::with_grid(&optics, colour, z, 0.0, (gw, gh)).unwrap();
-                let mut planner = rustfft::FftPlanner::new();
-                let (fx, fy) = (RustFft::new(&mut planner, gw), RustFft::new(&mut planner, gh));
-                let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
-                let mut column = vec![Complex32::new(0.0, 0.0); plan.column_len()];
-                plan.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, None).expect("hop");
-                let (mut num, mut den) = (0.0, 0.0);
-                for (g, r) in out.iter().zip(reference0.data()) {
-                    num += (g.re as f64 - r.re).powi(2) + (g.im as f64 - r.im).powi(2);
-                    den += r.norm_sqr();
-                }
-                println!("{:>5}: grid ({gw}, {gh}) = W + pad, no taper: err {:.2e}", colour.name(), (num / den).sqrt());
-            }
         }
         println!(
             "{:>5}: full {:?} pad {} err {e_full:.2e} {:.0} ms ({:.0} ms with a stored H) | tiled {} halo {} block {} tiles {:?} err {e_tiled:.2e} {:.0} ms (stored H) | f64 reference {:.0} ms",

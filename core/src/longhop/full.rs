@@ -81,7 +81,8 @@ impl FullFrame {
         // A taper bounds the impulse response's tail beyond `pad` by the margin's 1e-4, so the window's
         // output needs `W + pad`; the hard edge's tail falls off like 1/x (at 1280 x 800, 100 mm, green:
         // 2.0e-2 relative L2 with `W + pad` against 9.2e-3 with `W + 2 pad`, both against an f64 hop
-        // padded 2x the spread; `cargo run --release -p rph-tests --example longhop_full`), so it keeps
+        // padded 2x the spread, measured with `cargo run --release -p rph-tests --example longhop_full`
+        // while this rule was `W + pad` for both), so it keeps
         // `pad` on both sides of the window.
         let sides = if taper > 0.0 { 1 } else { 2 };
         let need = |n: usize| n.saturating_add(pad.saturating_mul(sides));
