@@ -75,7 +75,8 @@ pub struct EngineOptions {
     pub band: u32,
     /// Skip zero fields and transparent rows (bit-identical output).
     pub skip: bool,
-    /// Band-edge taper of the long hop (0: hard edge, as the reference's default).
+    /// Band-edge taper of the long hop, a fraction of the band ([`DEFAULT_TAPER`]; 0: hard edge, as the
+    /// reference's default).
     pub taper: f64,
     /// A learned linear amplitude encoder (`s * A + b` per layer, frame, colour and pixel); `None`: identity.
     pub lae: Option<Arc<LaeData>>,
@@ -87,6 +88,13 @@ pub struct EngineOptions {
     /// Use AVX2 for the Q4.12 passes where the CPU has it (same bits as SSE2; off: SSE2, for comparison).
     pub allow_avx2: bool,
 }
+
+/// The long hop's default band-edge taper: 10 % raised cosine (DESIGN section 3). With it the
+/// impulse response ends, so the cropped window needs a grid of only `W + pad` per side
+/// ([`FullFrame::min_grid`]): 1600 x 1125 instead of 1728 x 1250 at 520 nm, 1280 x 800, 100 mm, at 1.5e-5
+/// relative L2 against the f64 hop with the same taper (the hard edge is 9e-3 off an f64 hop on
+/// another padding: its result depends on the grid).
+pub const DEFAULT_TAPER: f64 = 0.1;
 
 impl EngineOptions {
     /// The defaults: `KernelSpec::recommended` (separable band fit, K = 9), Q4.12, one band, skipping on.
@@ -103,7 +111,7 @@ impl EngineOptions {
             arithmetic: Arithmetic::Fixed,
             band: u32::MAX,
             skip: true,
-            taper: 0.0,
+            taper: DEFAULT_TAPER,
             lae: None,
             long_hop_fft: LongHopFft::Rustfft,
             split_bands: true,

@@ -124,7 +124,7 @@ impl<T: Real> ColourModel<T> {
         let (w, h) = (optics.width() as usize, optics.height() as usize);
         let layers = optics.layer_count() as usize;
         anyhow::ensure!(kernels.len() + 1 == layers, "{} kernels for {layers} layers", kernels.len());
-        let hop = crate::engine::rustfft_long_hop(optics, colour, 0.0)?;
+        let hop = crate::engine::rustfft_long_hop(optics, colour, crate::engine::DEFAULT_TAPER)?;
         let (gw, gh) = hop.grid();
         let fft = PaddedFft::new(w, h, gw, gh);
         let views = planes_m
