@@ -180,6 +180,7 @@ fn pipeline(c: &mut Criterion) {
                     table,
                     taps: &taps,
                     skip: true,
+                    merged: &[],
                 };
                 run::<C, _>(&geo, &f, src, &mut samples, &mut reals, &mut front).expect("pipeline");
                 hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");

@@ -191,8 +191,8 @@ fuzz_target!(|inp: Input| {
     let q_taps: Vec<_> = kernels.iter().map(Q12::prepare).collect();
     let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();
     let phases = RandomPhase::new(inp.seed);
-    let fq = |skip| Frame::<Q12> { colour, frame: inp.frame as u32, phases, table: &table, taps: &q_taps, skip };
-    let ff = |skip| Frame::<F32> { colour, frame: inp.frame as u32, phases, table: &table, taps: &f_taps, skip };
+    let fq = |skip| Frame::<Q12> { colour, frame: inp.frame as u32, phases, table: &table, taps: &q_taps, skip, merged: &[] };
+    let ff = |skip| Frame::<F32> { colour, frame: inp.frame as u32, phases, table: &table, taps: &f_taps, skip, merged: &[] };
 
     // Typed refusals of short buffers, a wrong front length and a band past the end.
     let lens = g.lens().expect("a built geometry has lengths");

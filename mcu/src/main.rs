@@ -199,6 +199,7 @@ fn pipe_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
         table,
         taps,
         skip: false,
+        merged: &[],
     };
     let (st, n) = insns(|| run(&g, &f, &Synthetic, &mut p.samples, &mut p.reals, &mut p.front).ok());
     let mut crc = 0xFFFF_FFFFu32;

@@ -46,6 +46,15 @@ pub enum PipelineError {
         /// Row.
         row: u32,
     },
+    /// A merged step does not span at least two gaps inside the frame's layers.
+    Merged {
+        /// Its first layer.
+        from: u32,
+        /// Its last layer.
+        to: u32,
+        /// Layers in the frame.
+        layers: u32,
+    },
     /// A C-RSD step refused its tiles (kernel size or separability differ from the geometry).
     Step(CrsdError),
 }
@@ -61,6 +70,11 @@ impl fmt::Display for PipelineError {
             PipelineError::Kernels { expected, got } => write!(f, "{got} gap kernels, {expected} required"),
             PipelineError::Band { band, bands } => write!(f, "band {band} of a frame of {bands} bands"),
             PipelineError::Source { layer, row } => write!(f, "the MPI source failed at layer {layer}, row {row}"),
+            PipelineError::Merged { from, to, layers } => write!(
+                f,
+                "merged step from layer {from} to {to}: needs from + 2 <= to <= {} ({layers} layers)",
+                layers.saturating_sub(1)
+            ),
             PipelineError::Step(e) => write!(f, "C-RSD step: {e}"),
         }
     }

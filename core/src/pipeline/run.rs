@@ -22,6 +22,25 @@ pub struct Frame<'a, C: CrsdArith> {
     pub taps: &'a [C::Taps],
     /// Skip work on zero fields and transparent rows (the output is bit-identical either way).
     pub skip: bool,
+    /// Merged steps across runs of transparent layers, used only with `skip` (empty: none, and the output
+    /// is bit-identical to `skip` off). Where several start at the same layer, the first whose layers in
+    /// between are all transparent for this colour and frame is taken.
+    pub merged: &'a [MergedStep<C::Taps>],
+}
+
+/// One C-RSD step across a run of transparent layers: from the field just after layer `from` straight to
+/// layer `to` (`from + 2 <= to <= layers - 1`), with taps designed for the sum of the gaps in between
+/// ([`crate::kernel::Kernel::merged`], gain-constrained), instead of `to - from` steps with the gap
+/// kernels. It is an approximation (the merged kernel is not the product of the gap kernels): its error
+/// against chaining and against exact ASM is in docs/ACCURACY.md ("Merged kernels").
+#[derive(Clone, Copy, Debug)]
+pub struct MergedStep<T> {
+    /// The layer the step starts after.
+    pub from: u32,
+    /// The layer the step lands on (composited as usual).
+    pub to: u32,
+    /// Prepared taps of the merged kernel (same K and shape as the gap kernels).
+    pub taps: T,
 }
 
 /// Work counters of a run (pixel-layers, band halos included) and saturations.
@@ -37,6 +56,10 @@ pub struct PipelineStats {
     pub composite_skipped: u64,
     /// Saturated samples: step components ([`crate::crsd::StepStats`]) plus composited samples.
     pub saturated: u64,
+    /// Pixel-layers a merged step passed over (also counted in `step_skipped` and `composite_skipped`).
+    pub merged_over: u64,
+    /// Merged steps taken (each also counted in `step_done` with its rows).
+    pub merged_steps: u64,
 }
 
 impl PipelineStats {
@@ -47,6 +70,8 @@ impl PipelineStats {
         self.composite_done += o.composite_done;
         self.composite_skipped += o.composite_skipped;
         self.saturated += o.saturated;
+        self.merged_over += o.merged_over;
+        self.merged_steps += o.merged_steps;
     }
 }
 
@@ -115,6 +140,9 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
     if f.taps.len() != n - 1 {
         return Err(PipelineError::Kernels { expected: n - 1, got: f.taps.len() });
     }
+    if let Some(m) = f.merged.iter().find(|m| m.from.saturating_add(2) > m.to || m.to as usize >= n) {
+        return Err(PipelineError::Merged { from: m.from, to: m.to, layers: n as u32 });
+    }
     let lens = g.lens()?;
     if samples.len() < lens.samples() {
         return Err(PipelineError::Buffer { what: "field samples", expected: lens.samples(), got: samples.len() });
@@ -155,13 +183,30 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
 
     let mut stats = PipelineStats::default();
     let mut lit: Rows = (0, 0);
+    // A merged step in flight: the layer it lands on and its taps.
+    let mut jump: Option<(usize, &C::Taps)> = None;
     for l in 0..n {
         let t = target(l);
         let wide = |rows: usize| (rows * w) as u64;
+        if let Some((to, _)) = jump
+            && l < to
+        {
+            // Passed over: transparent, and the field stays that of layer `from` until `to`.
+            stats.step_skipped += wide(len(t));
+            stats.composite_skipped += wide(len(t));
+            stats.merged_over += wide(len(t));
+            continue;
+        }
+        // The gap's taps, or those of the merged step landing here (layer 0 has no step).
+        let taps = match jump.take() {
+            Some((_, taps)) => {
+                stats.merged_steps += 1;
+                Some(taps)
+            }
+            None => l.checked_sub(1).and_then(|i| f.taps.get(i)),
+        };
         // 1. Propagate the rows that can be non-zero.
-        let stepped: Rows = if l == 0 {
-            (0, 0)
-        } else {
+        let stepped: Rows = if let Some(taps) = taps {
             let s = if !f.skip {
                 t
             } else if len(lit) == 0 {
@@ -173,7 +218,6 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
             if hs > 0 {
                 let input = &field[(s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw];
                 let out = &mut stepbuf[..w * hs];
-                let taps = &f.taps[l - 1];
                 let st = if g.separable() {
                     C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
                 } else {
@@ -188,6 +232,8 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
             stats.step_done += wide(hs);
             stats.step_skipped += wide(len(t) - hs);
             s
+        } else {
+            (0, 0)
         };
         // 2. Composite the rows the layer covers.
         let c = if f.skip {
@@ -232,6 +278,17 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
         stats.composite_done += wide(len(c));
         stats.composite_skipped += wide(len(t) - len(c));
         lit = if f.skip { hull(stepped, c) } else { t };
+        // 3. Take a merged step from here if the layers it passes over are transparent.
+        if f.skip {
+            let clear = |from: usize, to: usize| {
+                (from + 1..to).all(|j| source.occupied_rows(f.colour, f.frame, j as u32).is_none())
+            };
+            jump = f
+                .merged
+                .iter()
+                .find(|m| m.from as usize == l && clear(l, m.to as usize))
+                .map(|m| (m.to as usize, &m.taps));
+        }
     }
     for (i, dst) in front_rows.chunks_exact_mut(w).enumerate() {
         let o = frow(y0 + i) * pw + r;

@@ -20,10 +20,21 @@ struct Planes {
 impl Planes {
     /// Layers `occupied` hold a disc of radius 5 at a layer-dependent centre; the others are empty.
     fn new(w: usize, h: usize, n: usize, occupied: &[usize]) -> Planes {
+        Planes::with_centres(w, h, n, occupied, |l| ((3 + 5 * l) % w, (2 + 3 * l) % h))
+    }
+
+    /// The same with the disc of layer `l` centred at `centre(l)`.
+    fn with_centres(
+        w: usize,
+        h: usize,
+        n: usize,
+        occupied: &[usize],
+        centre: impl Fn(usize) -> (usize, usize),
+    ) -> Planes {
         let mut amp = vec![vec![0.0; w * h]; n];
         let mut alpha = vec![vec![0.0; w * h]; n];
         for &l in occupied {
-            let (cx, cy) = ((3 + 5 * l) % w, (2 + 3 * l) % h);
+            let (cx, cy) = centre(l);
             for y in 0..h {
                 for x in 0..w {
                     let d2 = (x as i64 - cx as i64).pow(2) + (y as i64 - cy as i64).pow(2);
@@ -64,7 +75,15 @@ fn taps<C: CrsdArith>(n: usize) -> Vec<C::Taps> {
 fn front<C: CrsdArith>(g: &Geometry, src: &Planes, skip: bool, slack: usize) -> (Vec<Complex32>, PipelineStats) {
     let table = PhasorTable::new();
     let t = taps::<C>(g.layers() as usize);
-    let f = Frame::<C> { colour: Colour::Green, frame: 0, phases: RandomPhase::new(3), table: &table, taps: &t, skip };
+    let f = Frame::<C> {
+        colour: Colour::Green,
+        frame: 0,
+        phases: RandomPhase::new(3),
+        table: &table,
+        taps: &t,
+        skip,
+        merged: &[],
+    };
     let lens = g.lens().unwrap();
     let mut samples = vec![C::Sample::default(); lens.samples() + slack];
     let mut reals = vec![0.0f32; lens.reals];
@@ -129,6 +148,7 @@ fn exact_working_set_and_short_buffers() {
         table: &table,
         taps: &t,
         skip: true,
+        merged: &[],
     };
     let mut out = vec![Complex32::new(0.0, 0.0); 16 * 12];
     let mut s = vec![Default::default(); lens.samples() - 1];
@@ -164,4 +184,106 @@ fn bad_geometry_is_an_error() {
     assert!(Geometry::new(4, 4, 0, 5, 1, true, false).is_err());
     assert!(Geometry::new(4, 4, 2, 5, 0, true, false).is_err());
     assert_eq!(Geometry::new(4, 4, 2, 5, 9, true, false).unwrap().band(), 4);
+}
+
+/// A K = 9 separable kernel whose 1-D taps are `g[0..=r]` (zero beyond).
+fn kernel_9(g: &[num_complex::Complex64]) -> Kernel {
+    use crate::kernel::MAX_R;
+    let mut taps = [num_complex::Complex64::new(0.0, 0.0); MAX_R + 1];
+    taps[..g.len()].copy_from_slice(g);
+    let spec = KernelSpec { k: 9, ..KernelSpec::recommended(0.25e-3, 520e-9, 10.8e-6) };
+    Kernel::from_parts(spec, [num_complex::Complex64::new(0.0, 0.0); crate::kernel::MAX_DISTINCT], Some(taps))
+}
+
+#[test]
+fn merged_steps_equal_chained_steps_when_their_kernel_is_the_product() {
+    // Gap kernel: the designed K = 5 taps inside a K = 9 kernel (outer taps zero). Merged kernel over two
+    // gaps: its exact square, the 1-D self-convolution (radius 4, still separable and symmetric), so the
+    // merged step computes the same linear map as two gap steps and only f32 rounding differs.
+    use num_complex::Complex64;
+    let k5 = Kernel::design(&KernelSpec { k: 5, ..KernelSpec::recommended(0.25e-3, 520e-9, 10.8e-6) }).unwrap();
+    let g: Vec<Complex64> = (0..=2).map(|d| k5.tap_1d(d).unwrap()).collect();
+    let g1 = |d: i32| if d.unsigned_abs() <= 2 { g[d.unsigned_abs() as usize] } else { Complex64::new(0.0, 0.0) };
+    let g2: Vec<Complex64> = (0..=4).map(|d| (-2..=2).map(|j| g1(j) * g1(d - j)).sum()).collect();
+    let (gap, two) = (kernel_9(&g), kernel_9(&g2));
+    // Content on layers 1, 5 and 6: runs of empty layers 2-4 (1 -> 5: four gaps) and 7-8 (6 -> 8: two).
+    // The discs (radius 5) sit near the centre and the field spreads 2 px per gap, so it stays 5 + 7 x 2
+    // + 3 = 22 px from the centre, inside the 60 x 52 frame: the chained steps, which drop what leaves
+    // the frame after every step, and the merged ones, which do not, see the same field.
+    let (w, h, n) = (60usize, 52usize, 9u32);
+    let src = Planes::with_centres(w, h, n as usize, &[1, 5, 6], |l| (27 + l / 2, 24 + l / 3));
+    let taps: Vec<_> = (1..n).map(|_| F32::prepare(&gap)).collect();
+    let merged: Vec<MergedStep<_>> = [(1, 3), (3, 5), (6, 8)]
+        .into_iter()
+        .map(|(from, to)| MergedStep { from, to, taps: F32::prepare(&two) })
+        .collect();
+    let table = PhasorTable::new();
+    let run_with = |band: u32, merged: &[MergedStep<_>], skip: bool| {
+        let g = Geometry::new(w as u32, h as u32, n, 9, band, true, false).unwrap();
+        let f = Frame::<F32> {
+            colour: Colour::Blue,
+            frame: 2,
+            phases: RandomPhase::new(5),
+            table: &table,
+            taps: &taps,
+            skip,
+            merged,
+        };
+        let lens = g.lens().unwrap();
+        let (mut s, mut r) = (vec![Default::default(); lens.samples()], vec![0.0f32; lens.reals]);
+        let mut out = vec![Complex32::new(0.0, 0.0); w * h];
+        let stats = run::<F32, _>(&g, &f, &src, &mut s, &mut r, &mut out).unwrap();
+        (out, stats)
+    };
+    let (chained, sc) = run_with(64, &[], true);
+    let den: f32 = chained.iter().map(|v| v.norm_sqr()).sum();
+    assert!(den > 1.0, "{den}");
+    assert_eq!(sc.merged_steps, 0);
+    // Merging is off without skipping (and then bit-identical to no merged steps).
+    assert_eq!(run_with(64, &merged, false).0, run_with(64, &[], false).0);
+    for band in [64, 5, 2] {
+        let (m, s) = run_with(band, &merged, true);
+        let num: f32 = m.iter().zip(&chained).map(|(a, b)| (a - b).norm_sqr()).sum();
+        assert!((num / den).sqrt() < 1e-6, "band {band}: {}", (num / den).sqrt());
+        let bands = h.div_ceil(band.min(h as u32) as usize) as u64;
+        assert_eq!(s.merged_steps, 3 * bands, "band {band}: {s:?}");
+        // Passed over per band: layers 2, 4 and 7 over their target rows (the whole frame at one band).
+        if band == 64 {
+            assert_eq!(s.merged_over, 3 * (w * h) as u64);
+            // Every pixel-layer is either stepped or skipped, and the merged run steps fewer.
+            assert_eq!(s.step_done + s.step_skipped, sc.step_done + sc.step_skipped);
+            assert!(s.step_done < sc.step_done, "{s:?} vs {sc:?}");
+        }
+    }
+    // A merged step is not taken where a layer it would pass over has content (layer 5 of 4 -> 6).
+    let (m, s) = run_with(64, &[MergedStep { from: 4, to: 6, taps: F32::prepare(&two) }], true);
+    assert_eq!((m, s.merged_steps), (chained, 0));
+}
+
+#[test]
+fn merged_steps_outside_the_layers_are_refused() {
+    let src = Planes::new(16, 12, 4, &[0]);
+    let g = Geometry::new(16, 12, 4, 5, 12, true, false).unwrap();
+    let t = taps::<Q12>(4);
+    let table = PhasorTable::new();
+    let lens = g.lens().unwrap();
+    let (mut s, mut r) = (vec![Default::default(); lens.samples()], vec![0.0f32; lens.reals]);
+    let mut out = vec![Complex32::new(0.0, 0.0); 16 * 12];
+    for (from, to) in [(0, 1), (1, 4), (2, 2), (3, 1), (u32::MAX, 3)] {
+        let merged = [MergedStep { from, to, taps: t[0] }];
+        let f = Frame::<Q12> {
+            colour: Colour::Red,
+            frame: 0,
+            phases: RandomPhase::new(1),
+            table: &table,
+            taps: &t,
+            skip: true,
+            merged: &merged,
+        };
+        assert_eq!(
+            run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out),
+            Err(PipelineError::Merged { from, to, layers: 4 }),
+            "{from} -> {to}"
+        );
+    }
 }
