@@ -17,7 +17,9 @@ use rph_core::lae::LaeFile;
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
+use rph_core::pipeline::{
+    Frame, Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes,
+};
 use rph_core::quantise::{PhaseLevels, phase_of};
 use serde::Serialize;
 
@@ -75,6 +77,10 @@ pub struct EngineOptions {
     pub band: u32,
     /// Skip zero fields and transparent rows (bit-identical output).
     pub skip: bool,
+    /// Most gaps one merged step may cross over a run of transparent layers (with `skip`); 1: no merged
+    /// steps (the default: bit-identical to no skipping). Merging is an approximation whose error is in
+    /// docs/ACCURACY.md ("Merged kernels"); [`merge_plan`] says where the steps go.
+    pub merge_gaps: u32,
     /// Band-edge taper of the long hop, a fraction of the band ([`DEFAULT_TAPER`]; 0: hard edge, as the
     /// reference's default).
     pub taper: f64,
@@ -111,6 +117,7 @@ impl EngineOptions {
             arithmetic: Arithmetic::Fixed,
             band: u32::MAX,
             skip: true,
+            merge_gaps: 1,
             taper: DEFAULT_TAPER,
             lae: None,
             long_hop_fft: LongHopFft::Rustfft,
@@ -144,6 +151,10 @@ pub struct WorkCounts {
     pub composite_done: u64,
     /// Pixel-layers whose compositing was skipped.
     pub composite_skipped: u64,
+    /// Pixel-layers passed over by merged steps (inside the two skipped counts).
+    pub merged_over: u64,
+    /// Merged steps taken (band by band).
+    pub merged_steps: u64,
 }
 
 /// What a run measured.
@@ -304,6 +315,78 @@ pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> 
         .collect())
 }
 
+/// Where merged steps go: every run of transparent layers after the first layer with content (what comes
+/// before it is skipped anyway) up to the next layer with content or to the last layer, cut from its start
+/// into steps of at most `max_gaps` gaps; a last piece of one gap keeps the gap kernel. `occupied[l]`:
+/// whether layer `l` has content. Returns `(from, to)` pairs, each `to - from >= 2`.
+pub fn merge_plan(occupied: &[bool], max_gaps: u32) -> Vec<(u32, u32)> {
+    let n = occupied.len();
+    let mut plan = Vec::new();
+    let Some(first) = occupied.iter().position(|&o| o) else {
+        return plan;
+    };
+    if max_gaps < 2 {
+        return plan;
+    }
+    let mut from = first;
+    while from + 1 < n {
+        // The run ends at the next layer with content, or at the last layer.
+        let end = (from + 1..n).find(|&l| occupied[l]).unwrap_or(n - 1);
+        let mut a = from;
+        while end - a >= 2 {
+            let b = (a + max_gaps as usize).min(end);
+            plan.push((a as u32, b as u32));
+            a = b;
+        }
+        from = end;
+    }
+    plan
+}
+
+/// A colour's prepared taps: one set per gap and the merged steps of the scene ([`merge_plan`]).
+pub struct GapTaps<C: CrsdArith> {
+    /// Index `l - 1`: the gap before layer `l`.
+    pub gaps: Vec<C::Taps>,
+    /// Merged steps (empty unless [`EngineOptions::merge_gaps`] >= 2 and the scene has empty runs).
+    pub merged: Vec<MergedStep<C::Taps>>,
+}
+
+impl<C: CrsdArith> GapTaps<C> {
+    /// Prepares the gap kernels and designs and prepares the merged kernels of `plan` (each distinct gap
+    /// sum designed once: equal gaps are the rule).
+    pub fn new(optics: &Optics, colour: Colour, kernels: &[Kernel], plan: &[(u32, u32)]) -> Result<Self>
+    where
+        C::Taps: Send,
+    {
+        let gaps = kernels.par_iter().map(C::prepare).collect();
+        let mut designed: Vec<(u64, Kernel)> = Vec::new();
+        let mut merged = Vec::with_capacity(plan.len());
+        for &(from, to) in plan {
+            let spec = *kernels
+                .get(to as usize - 1)
+                .with_context(|| format!("merged step {from} -> {to}: no gap kernel before layer {to}"))?
+                .spec();
+            let gap: f64 = (from + 1..=to).filter_map(|i| optics.layer(i)).map(|l| l.gap_before_m).sum();
+            let kernel = match designed.iter().find(|(g, _)| *g == gap.to_bits()) {
+                Some((_, k)) => *k,
+                None => {
+                    let k = Kernel::merged(optics, colour, from, to, &spec)
+                        .map_err(|e| anyhow::anyhow!("merged kernel for layers {from} -> {to}: {e}"))?;
+                    designed.push((gap.to_bits(), k));
+                    k
+                }
+            };
+            merged.push(MergedStep { from, to, taps: C::prepare(&kernel) });
+        }
+        Ok(GapTaps { gaps, merged })
+    }
+}
+
+/// Which layers of `source` have content (for [`merge_plan`]).
+fn occupied_layers(source: &impl MpiSource, colour: Colour, layers: u32) -> Vec<bool> {
+    (0..layers).map(|l| source.occupied_rows(colour, 0, l).is_some()).collect()
+}
+
 /// The front field (just after the last layer) of one colour and frame with the given kernels.
 pub fn front_field<C: CrsdArith>(
     mpi: &Mpi,
@@ -314,15 +397,16 @@ pub fn front_field<C: CrsdArith>(
     options: &EngineOptions,
 ) -> Result<(Vec<Complex32>, PipelineStats)>
 where
-    C::Taps: Sync,
+    C::Taps: Sync + Send,
     C::Sample: Send,
 {
-    let taps: Vec<C::Taps> = kernels.iter().map(C::prepare).collect();
     if let Some(lae) = &options.lae {
         lae.check(optics, &[colour], frame + 1)?;
     }
     let table = PhasorTable::new();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
+    let plan = merge_plan(&occupied_layers(&source, colour, optics.layer_count()), options.merge_gaps);
+    let taps = GapTaps::<C>::new(optics, colour, kernels, &plan)?;
     front_with::<C>(&source, optics, colour, frame, &taps, &table, options)
 }
 
@@ -365,7 +449,7 @@ fn front_with<C: CrsdArith>(
     optics: &Optics,
     colour: Colour,
     frame: u32,
-    taps: &[C::Taps],
+    taps: &GapTaps<C>,
     table: &PhasorTable,
     options: &EngineOptions,
 ) -> Result<(Vec<Complex32>, PipelineStats)>
@@ -386,7 +470,7 @@ fn front_into<C: CrsdArith>(
     optics: &Optics,
     colour: Colour,
     frame: u32,
-    taps: &[C::Taps],
+    taps: &GapTaps<C>,
     table: &PhasorTable,
     options: &EngineOptions,
     bufs: &mut BandBuffers<C>,
@@ -402,7 +486,15 @@ where
     front.resize(w * optics.height() as usize, Complex32::new(0.0, 0.0));
     let bands = g.bands() as usize;
     bufs.bands.resize_with(bands, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
-    let f = Frame::<C> { colour, frame, phases: RandomPhase::new(options.seed), table, taps, skip: options.skip };
+    let f = Frame::<C> {
+        colour,
+        frame,
+        phases: RandomPhase::new(options.seed),
+        table,
+        taps: &taps.gaps,
+        skip: options.skip,
+        merged: &taps.merged,
+    };
     // run_band clears what it uses of `samples` and overwrites every front row, so nothing is reset here.
     let stats: Vec<Result<PipelineStats>> = front
         .par_chunks_mut(w * g.band() as usize)
@@ -488,7 +580,7 @@ impl Hop {
 /// done once per optics configuration and timed apart from the frames.
 struct Prepared<C: CrsdArith> {
     colour: Colour,
-    taps: Vec<C::Taps>,
+    taps: GapTaps<C>,
     table: PhasorTable,
     hop: Option<Hop>,
     levels: Option<PhaseLevels>,
@@ -516,11 +608,17 @@ where
     let table = PhasorTable::new();
     if options.skip && !source.emits(colour) {
         out.skipped = true;
-        return Ok(Prepared { colour, taps: Vec::new(), table, hop: None, levels: None, out });
+        let taps = GapTaps { gaps: Vec::new(), merged: Vec::new() };
+        return Ok(Prepared { colour, taps, table, hop: None, levels: None, out });
     }
     let t = Instant::now();
     let kernels = gap_kernels(optics, colour, options)?;
-    let taps: Vec<C::Taps> = kernels.par_iter().map(C::prepare).collect();
+    let plan = if options.skip {
+        merge_plan(&occupied_layers(source, colour, optics.layer_count()), options.merge_gaps)
+    } else {
+        Vec::new()
+    };
+    let taps = GapTaps::<C>::new(optics, colour, &kernels, &plan)?;
     out.stages.kernels = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let hop = Hop::new(optics, colour, options)?;
@@ -687,6 +785,8 @@ pub fn core_holograms(
         wk.step_skipped += run.stats.step_skipped;
         wk.composite_done += run.stats.composite_done;
         wk.composite_skipped += run.stats.composite_skipped;
+        wk.merged_over += run.stats.merged_over;
+        wk.merged_steps += run.stats.merged_steps;
         report.saturated += run.stats.saturated;
         report.long_hop_pad_px = report.long_hop_pad_px.max(run.pad);
         report.long_hop_bytes = report.long_hop_bytes.max(run.hop_bytes);
@@ -709,9 +809,14 @@ pub fn core_holograms(
     if let Some(lae) = &options.lae {
         description += &format!(", LAE {}", lae.name());
     }
+    if options.skip && options.merge_gaps >= 2 {
+        description += &format!(", merged steps of up to {} gaps over empty layers", options.merge_gaps);
+    }
     let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }
 
 #[cfg(test)]
 mod lae_tests;
+#[cfg(test)]
+mod merge_tests;

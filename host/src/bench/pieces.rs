@@ -64,7 +64,7 @@ fn colour_run<C: CrsdArith>(
     hop: Hop,
 ) -> Result<ColourOut>
 where
-    C::Taps: Sync,
+    C::Taps: Sync + Send,
     C::Sample: Send,
 {
     let (w, h) = (optics.width() as usize, optics.height() as usize);

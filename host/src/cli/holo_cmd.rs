@@ -67,6 +67,12 @@ pub struct HoloArgs {
     /// Compute zero fields and transparent rows too (the output is the same; for timing).
     #[arg(long)]
     no_skip: bool,
+    /// Cross runs of transparent layers in merged steps of at most this many gaps (1: off, exact). Faster
+    /// on scenes with empty layers, at a measured error (docs/ACCURACY.md, "Merged kernels": 2 gaps
+    /// at K = 9 adds about a fifth to the C-RSD error against exact ASM over those gaps).
+    #[arg(long, value_name = "GAPS", default_value_t = 1, conflicts_with = "no_skip",
+          value_parser = clap::value_parser!(u32).range(1..=20))]
+    merge_gaps: u32,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -166,6 +172,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             arithmetic: args.arithmetic,
             band: args.band.unwrap_or(u32::MAX),
             skip: !args.no_skip,
+            merge_gaps: args.merge_gaps,
             lae: lae.clone(),
             ..EngineOptions::new(options.colours.clone(), options.frames, options.seed, options.levels)
         };
