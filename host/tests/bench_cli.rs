@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::process::Command;
 
-const COLUMNS: &str = "id,group,method,scene,k,design,separable,arithmetic,long_hop,skip,frames,\
+const COLUMNS: &str = "id,group,method,scene,k,design,separable,arithmetic,long_hop,skip,merge_gaps,frames,\
 seconds_per_rgb_frame,reps,rel_l2_field,phase_rms_rad,psnr_vs_f64_db,psnr_vs_target_db,saturated,steps_skipped,pareto,note";
 
 /// Splits one CSV line (quoted cells may hold commas).
@@ -63,7 +63,7 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
             })
             .collect(),
     };
-    assert_eq!(csv.rows.len(), 12);
+    assert_eq!(csv.rows.len(), 13);
 
     // Every one-step row: finite time and errors, field error between 0 and 1 (a sane fast path).
     for r in csv.rows.iter().filter(|r| r["method"] == "rph one-step") {
@@ -100,6 +100,7 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
             .find(|r| {
                 r["scene"] == scene
                     && r["skip"] == "true"
+                    && r["merge_gaps"] == "1"
                     && r["frames"] == "1"
                     && r["method"] == "rph one-step"
                     && r["long_hop"] == "full"
@@ -115,6 +116,15 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
     let sparse = csv.row("skipping", |r| r["scene"] == "sparse" && r["skip"] == "true");
     // The field is zero before the middle layer (layer 10 of 21): at least the first 10 of the 20 steps.
     assert!(num(sparse, "steps_skipped") >= 0.5, "sparse scene skipped {}", sparse["steps_skipped"]);
+    // Merged steps over the sparse scene's empty layers skip more steps and are not exact.
+    let merged = csv.row("merging", |r| r["scene"] == "sparse" && r["merge_gaps"] == "3");
+    assert!(
+        num(merged, "steps_skipped") > num(sparse, "steps_skipped"),
+        "{} vs {}",
+        merged["steps_skipped"],
+        sparse["steps_skipped"]
+    );
+    assert_ne!(merged["rel_l2_field"], sparse["rel_l2_field"]);
     // Four frames average speckle: closer to the target than one.
     let t4 = csv.row("frames", |_| true);
     assert!(num(t4, "psnr_vs_target_db") > num(default, "psnr_vs_target_db") + 1.0);
@@ -128,7 +138,7 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
     assert!(svg.starts_with("<svg") && svg.ends_with("</svg>") && svg.contains("Pareto front"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    assert_eq!(json["rows"].as_array().map(Vec::len), Some(12));
+    assert_eq!(json["rows"].as_array().map(Vec::len), Some(13));
     assert!(json["machine"]["cores"].as_u64().unwrap_or(0) >= 1);
 }
 

@@ -8,7 +8,7 @@ use super::run::{BenchResult, Row};
 use crate::engine::Arithmetic;
 
 /// The CSV header, in column order.
-pub const CSV_COLUMNS: [&str; 21] = [
+pub const CSV_COLUMNS: [&str; 22] = [
     "id",
     "group",
     "method",
@@ -19,6 +19,7 @@ pub const CSV_COLUMNS: [&str; 21] = [
     "arithmetic",
     "long_hop",
     "skip",
+    "merge_gaps",
     "frames",
     "seconds_per_rgb_frame",
     "reps",
@@ -72,6 +73,7 @@ pub fn csv(result: &BenchResult) -> String {
             arith(v.arithmetic).to_string(),
             v.hop.name(),
             v.skip.to_string(),
+            v.merge_gaps.to_string(),
             v.frames.to_string(),
             opt(r.seconds_per_rgb_frame, 4),
             r.reps.to_string(),

@@ -105,6 +105,8 @@ pub struct Variant {
     pub hop: Hop,
     /// Skip zero fields and transparent rows.
     pub skip: bool,
+    /// Most gaps per merged step over empty layers (1: none).
+    pub merge_gaps: u32,
     /// Time-multiplexed frames.
     pub frames: u32,
 }
@@ -127,6 +129,7 @@ impl Variant {
             arithmetic: Arithmetic::Fixed,
             hop: Hop::Full,
             skip: true,
+            merge_gaps: 1,
             frames: 1,
         }
     }
@@ -135,7 +138,7 @@ impl Variant {
     pub fn label(&self) -> String {
         match self.method {
             Method::Engine => format!(
-                "K{} {} {} {} {}{} T{} {}",
+                "K{} {} {} {} {}{}{} T{} {}",
                 self.kernel_size,
                 self.design.name(),
                 if self.separable { "sep" } else { "2-D" },
@@ -145,6 +148,7 @@ impl Variant {
                 },
                 self.hop.name(),
                 if self.skip { " skip" } else { " noskip" },
+                if self.merge_gaps > 1 { format!(" merge{}", self.merge_gaps) } else { String::new() },
                 self.frames,
                 self.scene.name()
             ),
@@ -186,6 +190,10 @@ pub fn plan(quick: bool) -> Vec<Variant> {
             v.scene = SceneChoice::Sparse;
             v.skip = false;
         }));
+        rows.push(with("merging", &|v| {
+            v.scene = SceneChoice::Sparse;
+            v.merge_gaps = 3;
+        }));
         rows.push(with("frames", &|v| v.frames = 4));
         return rows;
     }
@@ -212,6 +220,12 @@ pub fn plan(quick: bool) -> Vec<Variant> {
         v.scene = SceneChoice::Sparse;
         v.skip = false;
     }));
+    for m in [2, 3, 4] {
+        rows.push(with("merging", &|v| {
+            v.scene = SceneChoice::Sparse;
+            v.merge_gaps = m;
+        }));
+    }
     for t in [8, 24] {
         rows.push(with("frames", &|v| v.frames = t));
         rows.push(with("frames", &|v| {

@@ -188,6 +188,7 @@ impl Ctx<'_> {
         o.separable = v.separable;
         o.arithmetic = v.arithmetic;
         o.skip = v.skip;
+        o.merge_gaps = v.merge_gaps;
         o
     }
 

@@ -22,6 +22,7 @@ fn colour(group: &str) -> &'static str {
         "arithmetic" => "#ff7f0e",
         "long hop" => "#2ca02c",
         "skipping" => "#9467bd",
+        "merging" => "#e377c2",
         "frames" => "#8c564b",
         _ => "#7f7f7f",
     }
@@ -227,7 +228,7 @@ pub fn plot(result: &BenchResult, title: &str) -> String {
     // Legend.
     let mut x = LEFT;
     let y = 2.0 * PANEL_H + 30.0;
-    for g in ["default", "K x design", "arithmetic", "long hop", "skipping", "frames", "baseline"] {
+    for g in ["default", "K x design", "arithmetic", "long hop", "skipping", "merging", "frames", "baseline"] {
         let _ = write!(
             s,
             "<circle cx=\"{x}\" cy=\"{}\" r=\"5\" fill=\"{}\"/><text x=\"{}\" y=\"{y}\" font-size=\"13\">{g}</text>",

@@ -32,8 +32,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     size: Option<(u32, u32)>,
     /// Only these row groups (comma-separated: default, baseline, kxdesign, arithmetic, longhop,
-    /// skipping, frames); the default row is always run (the baselines start from it).
-    #[arg(long, value_name = "GROUPS", value_delimiter = ',', value_parser = ["default", "baseline", "kxdesign", "arithmetic", "longhop", "skipping", "frames"])]
+    /// skipping, merging, frames); the default row is always run (the baselines start from it).
+    #[arg(long, value_name = "GROUPS", value_delimiter = ',', value_parser = ["default", "baseline", "kxdesign", "arithmetic", "longhop", "skipping", "merging", "frames"])]
     only: Vec<String>,
     /// No progress bar and no table on the terminal.
     #[arg(long)]
