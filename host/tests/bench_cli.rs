@@ -68,6 +68,8 @@ fn bench_quick_writes_a_table_whose_numbers_hang_together() {
     // Every one-step row: finite time and errors, field error between 0 and 1 (a sane fast path).
     for r in csv.rows.iter().filter(|r| r["method"] == "rph one-step") {
         assert!(r["note"].is_empty() || !r["note"].starts_with("failed"), "row {}: {}", r["id"], r["note"]);
+        // The SLM field the bench rebuilds from the engine's pieces is the engine's (same phases).
+        assert!(!r["note"].contains("differs from the engine"), "row {}: {}", r["id"], r["note"]);
         assert!(num(r, "seconds_per_rgb_frame") > 0.0);
         let e = num(r, "rel_l2_field");
         assert!(e > 0.0 && e < 1.0, "row {}: rel L2 {e}", r["id"]);

@@ -7,7 +7,10 @@
 //!
 //! `cargo run --profile test -p rph-tests --example pipeline_table -j 1` (the table, 256 x 160);
 //! `cargo run --profile test -p rph-tests --example pipeline_table -j 1 -- full` (one row at 1280 x 800:
-//! default kernel, green, pillars, with the time of the core and of the reference).
+//! default kernel, green, pillars, with the time of the core and of the reference);
+//! `cargo run --profile test -p rph-tests --example pipeline_table -j 1 -- merge` (the default kernel with
+//! merged steps of up to 1-4 gaps over empty layers, pillars and the bench's sparse scene, 256 x 160; add
+//! `full` for 1280 x 800).
 
 use std::time::Instant;
 
@@ -16,6 +19,7 @@ use rph_core::crsd::Q12;
 use rph_core::kernel::Design;
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_core::pipeline::PipelineStats;
 use rph_core::quantise::phase_of;
 use rph_host::engine::{EngineOptions, front_field, gap_kernels};
 use rph_host::grid::Grid;
@@ -101,14 +105,51 @@ fn errors(fft: &Fft2, core: &[Complex32], exact: &[Complex64], w: usize, h: usiz
 
 /// The core's SLM-plane field for one kernel choice.
 fn core_slm(mpi: &Mpi, optics: &Optics, o: &EngineOptions) -> Vec<Complex32> {
+    core_slm_stats(mpi, optics, o).0
+}
+
+/// [`core_slm`] and the pipeline's work counters.
+fn core_slm_stats(mpi: &Mpi, optics: &Optics, o: &EngineOptions) -> (Vec<Complex32>, PipelineStats) {
     let kernels = gap_kernels(optics, COLOUR, o).expect("kernels");
-    let (front, _) = front_field::<Q12>(mpi, optics, COLOUR, 0, &kernels, o).expect("pipeline");
+    let (front, stats) = front_field::<Q12>(mpi, optics, COLOUR, 0, &kernels, o).expect("pipeline");
     let hop = FullFrame::new(optics, COLOUR, 0.0).expect("hop");
     let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
     let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
     let mut slm = vec![Complex32::new(0.0, 0.0); mpi.width() * mpi.height()];
     hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
-    slm
+    (slm, stats)
+}
+
+/// The default kernel with merged steps of up to 1 (none), 2, 3 and 4 gaps, on pillars and the bench's
+/// sparse scene: error against the exact f64 pipeline and the C-RSD steps done.
+fn merge_table(prop: &AsmPropagator, fft: &Fft2, optics: &Optics, scenes: &[(&str, &Mpi)]) {
+    let (w, h, pitch) = (optics.width() as usize, optics.height() as usize, optics.pitch());
+    println!(
+        "| scene | merged gaps at most | C-RSD pixel-layers stepped (M) | merged steps | whole rel L2 | in-band rel L2 | in-band phase RMS (rad) | core s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, mpi) in scenes {
+        let exact = exact_slm(prop, mpi, optics);
+        for m in 1..=4 {
+            let o = EngineOptions {
+                merge_gaps: m,
+                split_bands: false,
+                ..EngineOptions::new(vec![COLOUR], 1, SEED, Levels::Continuous)
+            };
+            let t = Instant::now();
+            let (slm, stats) = core_slm_stats(mpi, optics, &o);
+            let secs = t.elapsed().as_secs_f64();
+            let e = errors(fft, &slm, &exact, w, h, pitch);
+            println!(
+                "| {name} | {m} | {:.2} | {} | {:.4} | {:.4} | {:.3} | {secs:.2} |",
+                stats.step_done as f64 / 1e6,
+                stats.merged_steps,
+                e[0],
+                e[2],
+                e[3]
+            );
+        }
+    }
 }
 
 fn exact_slm(prop: &AsmPropagator, mpi: &Mpi, optics: &Optics) -> Vec<Complex64> {
@@ -132,6 +173,12 @@ fn main() {
         optics.layer_count(),
         COLOUR.name()
     );
+    if std::env::args().any(|a| a == "merge") {
+        let p = SceneParams { seed: 1, width: w, height: h };
+        let sparse = rph_host::scene::sparse::sparse(&p, &optics).expect("sparse scene");
+        merge_table(&prop, &fft, &optics, &[("pillars", &pillars), ("sparse", &sparse)]);
+        return;
+    }
     if full {
         let o = EngineOptions::new(vec![COLOUR], 1, SEED, Levels::Continuous);
         let t = Instant::now();

@@ -12,7 +12,8 @@ use rph_core::optics::{Colour, Optics};
 use rph_core::quantise::phase_of;
 
 use super::plan::{Hop, TILE_TAPER, TILE_TOLERANCE};
-use crate::engine::{Arithmetic, EngineOptions, MpiRows, front_field, gap_kernels};
+use crate::engine::fft::RustFft;
+use crate::engine::{Arithmetic, EngineOptions, MpiRows, front_field, gap_kernels, rustfft_long_hop};
 use crate::grid::Plane;
 use crate::mpi::Mpi;
 
@@ -26,7 +27,8 @@ pub struct ColourOut {
 }
 
 enum HopRun {
-    Full(FullFrame, Vec<Complex32>, Vec<Complex32>),
+    /// The engine's default full-frame hop: its 5-smooth grid on rustfft (`engine::rustfft_long_hop`).
+    Full(FullFrame, (RustFft, RustFft), Vec<Complex32>, Vec<Complex32>),
     Tiled(Tiled, Vec<Complex32>, Vec<Complex32>),
 }
 
@@ -35,8 +37,10 @@ impl HopRun {
         let zero = Complex32::new(0.0, 0.0);
         Ok(match hop {
             Hop::Full => {
-                let h = FullFrame::new(optics, colour, taper).map_err(|e| anyhow!("full-frame long hop: {e}"))?;
-                HopRun::Full(h, vec![zero; h.work_len()], vec![zero; h.column_len()])
+                let h = rustfft_long_hop(optics, colour, taper)?;
+                let mut planner = rustfft::FftPlanner::new();
+                let ffts = (RustFft::new(&mut planner, h.grid().0), RustFft::new(&mut planner, h.grid().1));
+                HopRun::Full(h, ffts, vec![zero; h.work_len()], vec![zero; h.column_len()])
             }
             Hop::Tiled(t) => {
                 let size = FftSize::new(t).map_err(|e| anyhow!("tile {t}: {e}"))?;
@@ -49,7 +53,7 @@ impl HopRun {
 
     fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
         match self {
-            HopRun::Full(h, work, column) => h.run(front, slm, work, column, None),
+            HopRun::Full(h, (fx, fy), work, column) => h.run_with(fx, fy, front, slm, work, column, None),
             HopRun::Tiled(h, buf, column) => h.run(front, slm, buf, column, None),
         }
         .map_err(|e| anyhow!("long hop: {e}"))
