@@ -4,7 +4,8 @@
 //! Checks: no panic; geometry and buffer refusals are typed; a failing or lying source gives a typed
 //! error or a result, never a panic; every band height gives the whole-frame result bit for bit; skipping on
 //! and off give the same output bit for bit when the source reports its occupied rows truthfully; F32 output
-//! is finite for sane rows; and **every saturation is counted**: when Q12 reports none, its front field is
+//! is finite for sane rows; merged steps out of range are refused, and in range keep bands bit-identical;
+//! and **every saturation is counted**: when Q12 reports none, its front field is
 //! within the derived rounding bound of the F32 run (an uncounted overflow would land far outside it).
 #![no_main]
 use std::cell::Cell;
@@ -16,7 +17,7 @@ use rph_core::crsd::{CrsdArith, F32, Q12};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::Colour;
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineError, SourceRow, run, run_band};
+use rph_core::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, SourceRow, run, run_band};
 use rph_fuzz::{k_of, kernel_file};
 
 #[derive(Arbitrary, Debug)]
@@ -41,6 +42,9 @@ struct Input {
     lie: Option<(u8, u8, u8)>,
     /// The `read_row` call (counted from 0) that fails.
     fail_at: Option<u16>,
+    /// Merged steps (from, to), taken modulo `layers + 2` (so some are out of range), with the taps of
+    /// the gap before `to` (or the first gap).
+    merged: Vec<(u8, u8)>,
 }
 
 /// An MPI from the fuzzer's values: layer l covers rows `[lo, hi)` (or nothing), alpha and amplitude per pixel.
@@ -143,6 +147,19 @@ fn designed(k: u32, separable: bool) -> Kernel {
     })
 }
 
+/// Up to six merged steps from the fuzzer's pairs, taken modulo `n + 2` (some out of range), each with the
+/// taps of the gap before its `to` (clamped to the gaps there are).
+fn merged_steps<T: Copy>(pairs: &[(u8, u8)], n: u32, taps: &[T]) -> Vec<MergedStep<T>> {
+    pairs
+        .iter()
+        .take(6)
+        .map(|&(a, b)| {
+            let (from, to) = (a as u32 % (n + 2), b as u32 % (n + 2));
+            MergedStep { from, to, taps: taps[(to.max(1) as usize - 1).min(taps.len() - 1)] }
+        })
+        .collect()
+}
+
 /// Runs the whole frame with `band`-row bands; `Err` as the pipeline gives it.
 fn frame<C: CrsdArith>(
     g: &Geometry,
@@ -191,8 +208,52 @@ fuzz_target!(|inp: Input| {
     let q_taps: Vec<_> = kernels.iter().map(Q12::prepare).collect();
     let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();
     let phases = RandomPhase::new(inp.seed);
-    let fq = |skip| Frame::<Q12> { colour, frame: inp.frame as u32, phases, table: &table, taps: &q_taps, skip, merged: &[] };
-    let ff = |skip| Frame::<F32> { colour, frame: inp.frame as u32, phases, table: &table, taps: &f_taps, skip, merged: &[] };
+    let fq = |skip| Frame::<Q12> {
+        colour,
+        frame: inp.frame as u32,
+        phases,
+        table: &table,
+        taps: &q_taps,
+        skip,
+        merged: &[],
+    };
+    let ff = |skip| Frame::<F32> {
+        colour,
+        frame: inp.frame as u32,
+        phases,
+        table: &table,
+        taps: &f_taps,
+        skip,
+        merged: &[],
+    };
+
+    // Merged steps: a typed refusal when one is out of range; otherwise a result (or a source error), bands
+    // bit-identical to one band, and no merged step without skipping.
+    if !q_taps.is_empty() && !inp.merged.is_empty() {
+        let (qm, fm) = (merged_steps(&inp.merged, n, &q_taps), merged_steps(&inp.merged, n, &f_taps));
+        let valid = qm.iter().all(|m| m.from + 2 <= m.to && m.to < n);
+        let fqm = Frame::<Q12> { merged: &qm, ..fq(true) };
+        let q = frame(&g, &fqm, &src);
+        if !valid {
+            assert!(matches!(q, Err(PipelineError::Merged { .. })), "{q:?}");
+        } else if let Ok((qf, qs)) = q {
+            if lie.is_none() && inp.fail_at.is_none() {
+                let (q1, q1s) = frame(&whole, &fqm, &src).expect("the one-band merged run");
+                assert!(q1 == qf, "band {band} differs from the whole frame with merged steps (Q12)");
+                assert_eq!(qs.merged_steps > 0, q1s.merged_steps > 0);
+                let (f1, _) = frame(&whole, &Frame::<F32> { merged: &fm, ..ff(true) }, &src).expect("F32 merged");
+                if !inp.raw_values {
+                    assert!(f1.iter().all(|v| v.re.is_finite() && v.im.is_finite()), "F32 merged output not finite");
+                }
+            }
+            let off = frame(&g, &Frame::<Q12> { merged: &qm, ..fq(false) }, &src);
+            if let (Ok((a, s)), Ok((b, _))) = (off, frame(&g, &fq(false), &src)) {
+                assert!(a == b && s.merged_steps == 0, "merged steps taken without skipping");
+            }
+        } else {
+            assert!(matches!(q, Err(PipelineError::Source { .. })), "{q:?}");
+        }
+    }
 
     // Typed refusals of short buffers, a wrong front length and a band past the end.
     let lens = g.lens().expect("a built geometry has lengths");

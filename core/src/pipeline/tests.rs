@@ -241,8 +241,11 @@ fn merged_steps_equal_chained_steps_when_their_kernel_is_the_product() {
     assert_eq!(sc.merged_steps, 0);
     // Merging is off without skipping (and then bit-identical to no merged steps).
     assert_eq!(run_with(64, &merged, false).0, run_with(64, &[], false).0);
+    let (whole, _) = run_with(64, &merged, true);
     for band in [64, 5, 2] {
         let (m, s) = run_with(band, &merged, true);
+        // Bands compute the same rows from the same rows: bit-identical to one band, merged or not.
+        assert_eq!(m, whole, "band {band}");
         let num: f32 = m.iter().zip(&chained).map(|(a, b)| (a - b).norm_sqr()).sum();
         assert!((num / den).sqrt() < 1e-6, "band {band}: {}", (num / den).sqrt());
         let bands = h.div_ceil(band.min(h as u32) as usize) as u64;
