@@ -7,7 +7,8 @@ use clap::Args;
 
 use super::ConfigOpt;
 use super::progress::Progress;
-use crate::train::trainer::{Mode, Settings, Trainer, train};
+use crate::train::schedule::Decay;
+use crate::train::trainer::{Mode, Sampling, Settings, Trainer, train};
 
 /// Arguments of `rph train`.
 #[derive(Args, Debug)]
@@ -46,23 +47,48 @@ pub struct TrainArgs {
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
     #[arg(long, default_value = "g")]
     colours: String,
-    /// Adam learning rate.
+    /// Peak Adam learning rate (after --warmup; then --decay).
     #[arg(long, default_value_t = 0.02)]
     lr: f64,
+    /// Steps of linear learning-rate warm-up.
+    #[arg(long, default_value_t = 50)]
+    warmup: u64,
+    /// After the warm-up: cosine (to --lr-final x --lr at --schedule-steps) or constant.
+    #[arg(long, default_value = "cosine", value_parser = parse_decay)]
+    decay: Decay,
+    /// The step at which the cosine reaches its floor (default: --steps). A resume keeps the checkpoint's,
+    /// so a run cut short and resumed follows its original plan.
+    #[arg(long)]
+    schedule_steps: Option<u64>,
+    /// The cosine's floor as a fraction of --lr.
+    #[arg(long, default_value_t = 0.05)]
+    lr_final: f64,
+    /// Learning rate of the bias b as a multiple of --lr (s and b have different units: s multiplies an
+    /// amplitude in [0, 1], b adds to it).
+    #[arg(long, default_value_t = 1.0)]
+    lr_bias_scale: f64,
+    /// Decoupled weight decay towards the identity (s -> 1, b -> 0) per unit learning rate: a regulariser
+    /// against fitting single scenes.
+    #[arg(long, default_value_t = 0.0)]
+    weight_decay: f64,
+    /// fresh: a new random scene at every step (seeds --train-first + step mod --train-count), so no scene
+    /// repeats; pool: --train-count scenes prepared once and drawn at random (--images is always a pool).
+    #[arg(long, default_value = "fresh", value_parser = parse_sampling)]
+    sampling: Sampling,
     /// Focal planes sampled per step in 3D (validation always uses all).
     #[arg(long, default_value_t = 3)]
     planes_per_step: usize,
     /// Training scenes: `random` seeds FIRST..FIRST+COUNT.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 100_000)]
     train_first: u64,
-    /// Number of training scenes.
-    #[arg(long, default_value_t = 16)]
+    /// Number of training scenes (with --sampling fresh, the seeds cycle after this many steps).
+    #[arg(long, default_value_t = 1_000_000)]
     train_count: u64,
     /// Validation scenes: seeds FIRST..FIRST+COUNT (must not overlap the training seeds).
     #[arg(long, default_value_t = 9000)]
     val_first: u64,
-    /// Number of validation scenes.
-    #[arg(long, default_value_t = 2)]
+    /// Number of validation scenes (the same seeds for every run, so runs compare).
+    #[arg(long, default_value_t = 12)]
     val_count: u64,
     /// Steps between checkpoints (an interruption loses at most this many).
     #[arg(long, default_value_t = 50)]
@@ -86,6 +112,22 @@ fn parse_mode(s: &str) -> Result<Mode, String> {
         "2d" | "2D" => Ok(Mode::TwoD),
         "3d" | "3D" => Ok(Mode::ThreeD),
         _ => Err(format!("{s:?}: expected 2d or 3d")),
+    }
+}
+
+fn parse_decay(s: &str) -> Result<Decay, String> {
+    match s {
+        "cosine" => Ok(Decay::Cosine),
+        "constant" => Ok(Decay::Constant),
+        _ => Err(format!("{s:?}: expected cosine or constant")),
+    }
+}
+
+fn parse_sampling(s: &str) -> Result<Sampling, String> {
+    match s {
+        "fresh" => Ok(Sampling::Fresh),
+        "pool" => Ok(Sampling::Pool),
+        _ => Err(format!("{s:?}: expected fresh or pool")),
     }
 }
 
@@ -123,6 +165,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         images: args.images.clone(),
         checkpoint_every: args.checkpoint_every,
         validate_every: args.validate_every,
+        sampling: args.sampling,
+        warmup: args.warmup,
+        decay: args.decay,
+        schedule_steps: args.schedule_steps.unwrap_or(args.steps),
+        lr_final: args.lr_final,
+        lr_bias_scale: args.lr_bias_scale,
+        weight_decay: args.weight_decay,
     };
     settings.check()?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -149,6 +198,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         trainer.shape().w,
         trainer.shape().h
     ));
+    let grids: Vec<String> = trainer.grids().iter().map(|(w, h)| format!("{w}x{h}")).collect();
+    progress.note(&format!("long-hop / viewer FFT grid per colour: {}", grids.join(", ")));
     let bar = progress.bar(args.steps, "training");
     let report = train(&mut trainer, args.steps, &args.out, &bar)?;
     bar.finish();

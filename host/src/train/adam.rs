@@ -20,11 +20,15 @@ pub struct AdamConfig {
     pub beta2: f64,
     /// Denominator guard.
     pub eps: f64,
+    /// Decoupled weight decay (AdamW) towards an anchor: after the Adam step `x -= lr decay (x - anchor)`.
+    /// The LAE anchors at the identity (s = 1, b = 0), so decay pulls per-pixel freedom back to plain
+    /// amplitude discard unless the data keeps asking for it.
+    pub decay: f64,
 }
 
 impl Default for AdamConfig {
     fn default() -> Self {
-        AdamConfig { lr: 1e-2, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+        AdamConfig { lr: 1e-2, beta1: 0.9, beta2: 0.999, eps: 1e-8, decay: 0.0 }
     }
 }
 
@@ -34,9 +38,11 @@ impl Adam {
         Adam { m: vec![0.0; n], v: vec![0.0; n] }
     }
 
-    /// One update of `x` with gradient `g` at step `t` (1-based, for the bias correction). Non-finite
-    /// gradient entries are treated as 0 so that one bad sample cannot poison the parameters.
-    pub fn update(&mut self, x: &mut [f64], g: &[f64], t: u64, c: &AdamConfig) {
+    /// One update of `x` with gradient `g` at step `t` (1-based, for the bias correction), decaying towards
+    /// `anchor` by `c.decay`. Non-finite gradient entries are treated as 0 so that one bad sample cannot
+    /// poison the parameters.
+    pub fn update(&mut self, x: &mut [f64], g: &[f64], t: u64, c: &AdamConfig, anchor: f64) {
+        let shrink = c.lr * c.decay;
         let b1t = 1.0 - c.beta1.powi(t.min(i32::MAX as u64) as i32);
         let b2t = 1.0 - c.beta2.powi(t.min(i32::MAX as u64) as i32);
         for (((x, &g), m), v) in x.iter_mut().zip(g).zip(&mut self.m).zip(&mut self.v) {
@@ -44,6 +50,7 @@ impl Adam {
             *m = c.beta1 * *m + (1.0 - c.beta1) * g;
             *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
             *x -= c.lr * (*m / b1t) / ((*v / b2t).sqrt() + c.eps);
+            *x -= shrink * (*x - anchor);
         }
     }
 }
@@ -60,10 +67,23 @@ mod tests {
         let c = AdamConfig { lr: 0.1, ..AdamConfig::default() };
         for t in 1..=500 {
             let g: Vec<f64> = x.iter().enumerate().map(|(i, v)| 2.0 * (v - i as f64)).collect();
-            a.update(&mut x, &g, t, &c);
+            a.update(&mut x, &g, t, &c, 0.0);
         }
         for (i, v) in x.iter().enumerate() {
             assert!((v - i as f64).abs() < 1e-3, "{i}: {v}");
         }
+    }
+
+    #[test]
+    fn decay_pulls_towards_the_anchor_geometrically() {
+        // Zero gradient: the Adam term is exactly 0, so x_t - anchor = (x_0 - anchor) (1 - lr decay)^t.
+        let mut x = vec![3.0, -1.0];
+        let mut a = Adam::new(2);
+        let c = AdamConfig { lr: 0.1, decay: 0.5, ..AdamConfig::default() };
+        for t in 1..=10 {
+            a.update(&mut x, &[0.0, 0.0], t, &c, 1.0);
+        }
+        let f = 0.95f64.powi(10);
+        assert!((x[0] - (1.0 + 2.0 * f)).abs() < 1e-12 && (x[1] - (1.0 - 2.0 * f)).abs() < 1e-12, "{x:?}");
     }
 }

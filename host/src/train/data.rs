@@ -35,25 +35,25 @@ pub fn layer_inputs(mpi: &Mpi, colour: Colour) -> Vec<Option<LayerInput>> {
         .collect()
 }
 
-/// A 3D sample set: the `random` scene of each seed with its target focal stack at `planes_m`.
-pub fn random_scenes(optics: &Optics, colours: &[Colour], seeds: &[u64], planes_m: &[f64]) -> Result<Vec<Scene>> {
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let mpi = SceneKind::Random
-                .generate(&SceneParams::for_optics(seed, optics), optics)
-                .with_context(|| format!("random scene {seed}"))?;
-            let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
-            let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
-            Ok(colours
-                .iter()
-                .map(|&c| Sample {
-                    layers: layer_inputs(&mpi, c),
-                    targets: stack.planes.iter().map(|p| p[c.index()].data().to_vec()).collect(),
-                })
-                .collect())
+/// The 3D sample of one seed: the `random` scene's MPI and its target focal stack at `planes_m`.
+pub fn random_scene(optics: &Optics, colours: &[Colour], seed: u64, planes_m: &[f64]) -> Result<Scene> {
+    let mpi = SceneKind::Random
+        .generate(&SceneParams::for_optics(seed, optics), optics)
+        .with_context(|| format!("random scene {seed}"))?;
+    let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
+    let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
+    Ok(colours
+        .iter()
+        .map(|&c| Sample {
+            layers: layer_inputs(&mpi, c),
+            targets: stack.planes.iter().map(|p| p[c.index()].data().to_vec()).collect(),
         })
-        .collect()
+        .collect())
+}
+
+/// A 3D sample set: [`random_scene`] of each seed.
+pub fn random_scenes(optics: &Optics, colours: &[Colour], seeds: &[u64], planes_m: &[f64]) -> Result<Vec<Scene>> {
+    seeds.par_iter().map(|&seed| random_scene(optics, colours, seed, planes_m)).collect()
 }
 
 /// One opaque image layer (linear intensity per colour) as a 2D sample: amplitude `sqrt(I)`, alpha 1,
@@ -72,21 +72,23 @@ pub fn image_scene(image: &[Plane; 3], colours: &[Colour]) -> Scene {
         .collect()
 }
 
-/// 2D samples from `random` scenes: each scene's all-in-focus composite (no defocus blur), at the size of
+/// The 2D sample of one seed: the `random` scene's all-in-focus composite (no defocus blur), at the size of
 /// `optics2d` (one layer), generated on the default 21-layer diopter range.
-pub fn random_images(optics2d: &Optics, colours: &[Colour], seeds: &[u64]) -> Result<Vec<Scene>> {
+pub fn random_image(optics2d: &Optics, colours: &[Colour], seed: u64) -> Result<Scene> {
     let mut p = *optics2d.params();
     p.layers = None;
     let optics3d = p.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let mpi = SceneKind::Random.generate(&SceneParams::for_optics(seed, &optics3d), &optics3d)?;
-            let focus = optics3d.layers().last().map_or(0.1, |l| l.distance_m);
-            let img = target_plane(&mpi, &optics3d, focus, 0.0)?;
-            Ok(image_scene(&img, colours))
-        })
-        .collect()
+    let mpi = SceneKind::Random
+        .generate(&SceneParams::for_optics(seed, &optics3d), &optics3d)
+        .with_context(|| format!("random scene {seed}"))?;
+    let focus = optics3d.layers().last().map_or(0.1, |l| l.distance_m);
+    let img = target_plane(&mpi, &optics3d, focus, 0.0)?;
+    Ok(image_scene(&img, colours))
+}
+
+/// 2D samples: [`random_image`] of each seed.
+pub fn random_images(optics2d: &Optics, colours: &[Colour], seeds: &[u64]) -> Result<Vec<Scene>> {
+    seeds.par_iter().map(|&seed| random_image(optics2d, colours, seed)).collect()
 }
 
 /// Box-resamples an RGBA image (sRGB) to `w x h` linear-intensity planes (alpha ignored).

@@ -16,6 +16,7 @@ pub mod export;
 pub mod fft;
 pub mod loss;
 pub mod model;
+pub mod schedule;
 pub mod step;
 pub mod trainer;
 

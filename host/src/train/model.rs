@@ -167,6 +167,11 @@ impl<T: Real> ColourModel<T> {
         })
     }
 
+    /// The FFT grid of the long hop and the viewer (width, height).
+    pub fn grid(&self) -> (usize, usize) {
+        (self.fft.gw, self.fft.gh)
+    }
+
     /// Pixels per frame.
     pub fn pixels(&self) -> usize {
         self.w * self.h

@@ -15,6 +15,7 @@ use super::checkpoint::{self, ColourState, LogPoint, Meta};
 use super::data::{self, Scene};
 use super::export::{self, Shape};
 use super::model::{ColourModel, Params, default_kernels};
+use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
 use crate::grid::Plane;
 use crate::metrics::psnr::psnr_least_squares;
@@ -28,6 +29,22 @@ pub enum Mode {
     TwoD,
     /// Every layer of the optics.
     ThreeD,
+}
+
+/// Where training samples come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampling {
+    /// A new `random` scene every step (seed `first + (step - 1) mod count`): no scene is seen twice within
+    /// `count` steps, so the per-pixel parameters cannot fit one scene's speckle.
+    Fresh,
+    /// The `count` scenes prepared once and drawn at random (a `--images` folder is always a pool).
+    #[default]
+    Pool,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Everything that defines a run (stored in checkpoints; a resume must match it except `steps`).
@@ -61,6 +78,27 @@ pub struct Settings {
     pub checkpoint_every: u64,
     /// Steps between validations.
     pub validate_every: u64,
+    /// Fresh scenes per step or a fixed pool.
+    #[serde(default)]
+    pub sampling: Sampling,
+    /// Linear warm-up steps of the learning rate.
+    #[serde(default)]
+    pub warmup: u64,
+    /// Decay of the learning rate after the warm-up.
+    #[serde(default)]
+    pub decay: Decay,
+    /// The step at which the cosine reaches its floor (the planned length; a resume keeps the checkpoint's).
+    #[serde(default)]
+    pub schedule_steps: u64,
+    /// The cosine's floor as a fraction of `lr`.
+    #[serde(default)]
+    pub lr_final: f64,
+    /// The bias's learning rate as a multiple of `lr`.
+    #[serde(default = "one")]
+    pub lr_bias_scale: f64,
+    /// Decoupled weight decay towards the identity (s = 1, b = 0), per unit learning rate.
+    #[serde(default)]
+    pub weight_decay: f64,
 }
 
 impl Settings {
@@ -82,7 +120,33 @@ impl Settings {
             bail!("training seeds {a}..{} and validation seeds {b}..{} overlap", a + n, b + m);
         }
         anyhow::ensure!(self.checkpoint_every >= 1 && self.validate_every >= 1, "intervals must be >= 1 step");
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&self.lr_final),
+            "--lr-final {}: expected a fraction of --lr in [0, 1]",
+            self.lr_final
+        );
+        anyhow::ensure!(
+            self.lr_bias_scale > 0.0 && self.lr_bias_scale.is_finite(),
+            "--lr-bias-scale {}: expected a positive number",
+            self.lr_bias_scale
+        );
+        anyhow::ensure!(
+            self.weight_decay >= 0.0 && self.weight_decay * self.lr < 1.0,
+            "--weight-decay {}: expected >= 0 with weight-decay x lr < 1 (otherwise one step overshoots the identity)",
+            self.weight_decay
+        );
         Ok(())
+    }
+
+    /// The learning-rate schedule.
+    pub fn schedule(&self) -> Schedule {
+        Schedule {
+            peak: self.lr,
+            warmup: self.warmup,
+            decay: self.decay,
+            total: self.schedule_steps,
+            final_fraction: self.lr_final,
+        }
     }
 }
 
@@ -147,16 +211,18 @@ impl Trainer {
             })
             .collect::<Result<Vec<_>>>()?;
         let seeds = |(a, n): (u64, u64)| (a..a + n).collect::<Vec<u64>>();
+        let pool = settings.sampling == Sampling::Pool;
+        let train_seeds = if pool { seeds(settings.train_seeds) } else { Vec::new() };
         let (train, val) = match settings.mode {
             Mode::ThreeD => (
-                data::random_scenes(&optics, &colours, &seeds(settings.train_seeds), &planes_m)?,
+                data::random_scenes(&optics, &colours, &train_seeds, &planes_m)?,
                 data::random_scenes(&optics, &colours, &seeds(settings.val_seeds), &planes_m)?,
             ),
             Mode::TwoD => {
                 let val = data::random_images(&optics, &colours, &seeds(settings.val_seeds))?;
                 let train = match &settings.images {
                     Some(dir) => data::folder_images(dir, &optics, &colours)?,
-                    None => data::random_images(&optics, &colours, &seeds(settings.train_seeds))?,
+                    None => data::random_images(&optics, &colours, &train_seeds)?,
                 };
                 (train, val)
             }
@@ -183,15 +249,40 @@ impl Trainer {
         }
     }
 
+    /// The FFT grid of each trained colour's model.
+    pub fn grids(&self) -> Vec<(usize, usize)> {
+        self.models.iter().map(|m| m.grid()).collect()
+    }
+
     /// Parameters per colour (s and b).
     pub fn parameter_count(&self) -> usize {
         self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum()
     }
 
-    /// One Adam step on training sample `step mod count` and a random plane subset; returns the loss.
-    pub fn step_once(&mut self) -> f64 {
+    /// The fresh training scene of the coming step (`None` with a pool).
+    fn fresh_sample(&self) -> Result<Option<Scene>> {
+        if !self.train.is_empty() {
+            return Ok(None);
+        }
+        let (first, count) = self.settings.train_seeds;
+        let seed = first + self.step % count.max(1);
+        let colours = self.settings.colour_list();
+        let scene = match self.settings.mode {
+            Mode::ThreeD => data::random_scene(&self.optics, &colours, seed, &self.models[0].planes_m)?,
+            Mode::TwoD => data::random_image(&self.optics, &colours, seed)?,
+        };
+        Ok(Some(scene))
+    }
+
+    /// One Adam step on one training sample (fresh, or drawn from the pool) and a random plane subset;
+    /// returns the loss.
+    pub fn step_once(&mut self) -> Result<f64> {
         let mut rng = SplitMix64::new(self.settings.seed ^ crate::rng::mix64(self.step.wrapping_add(1)));
-        let sample = rng.below(self.train.len());
+        let fresh = self.fresh_sample()?;
+        let sample = match &fresh {
+            Some(scene) => scene,
+            None => &self.train[rng.below(self.train.len())],
+        };
         let planes_all = self.models[0].planes_m.len();
         let k = self.settings.planes_per_step.min(planes_all);
         let mut planes: Vec<usize> = (0..planes_all).collect();
@@ -202,16 +293,18 @@ impl Trainer {
         planes.truncate(k);
         planes.sort_unstable();
         self.step += 1;
-        let cfg = AdamConfig { lr: self.settings.lr, ..AdamConfig::default() };
+        let lr = self.settings.schedule().rate(self.step);
+        let cfg_s = AdamConfig { lr, decay: self.settings.weight_decay, ..AdamConfig::default() };
+        let cfg_b = AdamConfig { lr: lr * self.settings.lr_bias_scale, ..cfg_s };
         let mut loss = 0.0;
         for (ci, model) in self.models.iter().enumerate() {
             let st = &mut self.states[ci];
-            let e = evaluate(model, &self.train[sample][ci], &st.params, &planes);
-            st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg);
-            st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg);
+            let e = evaluate(model, &sample[ci], &st.params, &planes);
+            st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg_s, 1.0);
+            st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg_b, 0.0);
             loss += e.loss / self.models.len() as f64;
         }
-        loss
+        Ok(loss)
     }
 
     /// Validation PSNR of `params` (one per colour) at every plane.
@@ -270,6 +363,8 @@ impl Trainer {
             serde_json::from_value(meta.settings.clone()).context("the checkpoint's settings")?;
         theirs.checkpoint_every = self.settings.checkpoint_every;
         theirs.validate_every = self.settings.validate_every;
+        // The schedule's length is the original plan's: a resume that extends or cuts the run keeps it.
+        self.settings.schedule_steps = theirs.schedule_steps;
         if theirs != self.settings {
             bail!(
                 "--resume: the checkpoint {} was made with other settings:\n  checkpoint: {}\n  this run:   {}",
@@ -335,7 +430,7 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let (mut acc, mut acc_n, mut mark, mut mark_step) = (0.0, 0u64, Instant::now(), trainer.step);
     let mut last_val = trainer.history.iter().rev().find_map(|p| p.val_psnr);
     while trainer.step < steps {
-        acc += trainer.step_once();
+        acc += trainer.step_once()?;
         acc_n += 1;
         bar.inc(1);
         let s = trainer.step;
