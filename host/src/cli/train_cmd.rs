@@ -218,6 +218,21 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         report.exported_i16.mean_db,
         report.exported_i8.mean_db
     );
+    let (a, b) = (report.split_baseline, report.split_trained);
+    println!(
+        "targets blurred by the SLM aperture's intensity PSF (the many-frame limit of random phases): {:.2} dB",
+        report.incoherent_limit_db
+    );
+    println!(
+        "error split (PSNR of each part alone): amplitude discard smooth {:.2} / fine {:.2} dB, LAE smooth {:.2} / \
+         fine {:.2} dB (smooth: {}x{} px box; see maps.png)",
+        a.smooth_db,
+        a.fine_db,
+        b.smooth_db,
+        b.fine_db,
+        2 * crate::train::maps::SMOOTH_RADIUS + 1,
+        2 * crate::train::maps::SMOOTH_RADIUS + 1
+    );
     println!(
         "{} steps in {:.1} s ({:.3} it/s); wrote {}",
         report.steps,

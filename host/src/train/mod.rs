@@ -15,6 +15,7 @@ pub mod data;
 pub mod export;
 pub mod fft;
 pub mod loss;
+pub mod maps;
 pub mod model;
 pub mod schedule;
 pub mod step;

@@ -14,6 +14,7 @@ use super::adam::{Adam, AdamConfig};
 use super::checkpoint::{self, ColourState, LogPoint, Meta};
 use super::data::{self, Scene};
 use super::export::{self, Shape};
+use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
 use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
@@ -330,6 +331,88 @@ impl Trainer {
         Ok(Validation { mean_db: per_plane_db.iter().sum::<f64>() / per_plane_db.len() as f64, per_plane_db })
     }
 
+    /// The mean smooth / fine error split (`maps::split_error`) over validation scenes, planes and colours.
+    pub fn error_split(&self, params: &[Params]) -> ErrorSplit {
+        let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let (mut t, mut sm, mut f, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for scene in &self.val {
+            for (ci, model) in self.models.iter().enumerate() {
+                for (j, i) in model.focal_stack(&scene[ci], &params[ci], &planes).iter().enumerate() {
+                    let e = maps::split_error(i, &scene[ci].targets[j], w, h);
+                    (t, sm, f, n) = (t + e.total_db, sm + e.smooth_db, f + e.fine_db, n + 1.0);
+                }
+            }
+        }
+        ErrorSplit { total_db: t / n, smooth_db: sm / n, fine_db: f / n }
+    }
+
+    /// Mean PSNR (dB) over validation scenes, planes and colours of each target blurred by the SLM
+    /// aperture's intensity PSF (`maps::incoherent_blur`): the level that averaging random-phase frames
+    /// approaches without discard error, a resolution limit of the frame size.
+    pub fn incoherent_limit(&self) -> Result<f64> {
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let colours = self.settings.colour_list();
+        let (mut sum, mut n) = (0.0, 0.0f64);
+        for scene in &self.val {
+            for (ci, &c) in colours.iter().enumerate() {
+                let lambda = self.optics.wavelength(c);
+                for (j, &z) in self.models[ci].planes_m.iter().enumerate() {
+                    let kx = maps::aperture_psf(w, self.optics.pitch(), lambda, z, 24);
+                    let ky = maps::aperture_psf(h, self.optics.pitch(), lambda, z, 24);
+                    let t = &scene[ci].targets[j];
+                    let blurred = maps::plane(w, h, maps::incoherent_blur(t, w, h, &kx, &ky))?;
+                    let p = psnr_least_squares(&blurred, &maps::plane(w, h, t.clone())?, 1.0)
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    (sum, n) = (sum + p.db.min(100.0), n + 1.0);
+                }
+            }
+        }
+        Ok(sum / n.max(1.0))
+    }
+
+    /// `maps.png` in `dir`: for the first validation scene, first trained colour and nearest focal plane,
+    /// row 1 target, amplitude discard, LAE (each after its least-squares scale, same grey range) and
+    /// row 2 |error| of both (same range), `s` and `b` of the nearest layer, frame 0.
+    pub fn write_maps(&self, params: &[Params], dir: &Path) -> Result<()> {
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let (Some(scene), Some(model)) = (self.val.first(), self.models.first()) else { return Ok(()) };
+        let j = model.planes_m.len() - 1;
+        let target = &scene[0].targets[j];
+        let recon = |p: &Params| -> Vec<f64> {
+            let i = model.focal_stack(&scene[0], p, &[j]).remove(0);
+            let e = maps::scaled_error(&i, target);
+            e.iter().zip(target).map(|(e, t)| e + t).collect()
+        };
+        let (base, lae) = (recon(&self.identity()[0]), recon(&params[0]));
+        let err = |r: &[f64]| -> Vec<f64> { r.iter().zip(target).map(|(a, b)| (a - b).abs()).collect() };
+        let (eb, el) = (err(&base), err(&lae));
+        let (_, hi) = maps::robust_range(target);
+        let (_, ehi) = maps::robust_range(&eb);
+        let l = model.layers - 1;
+        let o = (l * model.frames) * w * h;
+        let (sv, bv) = (&params[0].s[o..o + w * h], &params[0].b[o..o + w * h]);
+        let (slo, shi) = maps::robust_range(sv);
+        let (blo, bhi) = maps::robust_range(bv);
+        let tiles = [
+            Tile { values: target, lo: 0.0, hi },
+            Tile { values: &base, lo: 0.0, hi },
+            Tile { values: &lae, lo: 0.0, hi },
+            Tile { values: &eb, lo: 0.0, hi: ehi },
+            Tile { values: &el, lo: 0.0, hi: ehi },
+            Tile { values: sv, lo: slo, hi: shi },
+            Tile { values: bv, lo: blo, hi: bhi },
+        ];
+        maps::write_sheet(&dir.join("maps.png"), &tiles, w, h, 3)?;
+        let note = format!(
+            "maps.png: scene {} plane {j}, colour {}; row 1 target, amplitude discard, LAE (grey 0..{hi:.4}); \
+             row 2 |error| AD, |error| LAE (0..{ehi:.4}), s of layer {l} frame 0 ({slo:.3}..{shi:.3}); \
+             row 3 b of layer {l} frame 0 ({blo:.3}..{bhi:.3})\n",
+            self.settings.val_seeds.0, self.settings.colours[0]
+        );
+        crate::io::atomic::write_file(&dir.join("maps.txt"), note.as_bytes()).context("writing maps.txt")
+    }
+
     /// The current parameters per colour.
     pub fn params(&self) -> Vec<Params> {
         self.states.iter().map(|s| s.params.clone()).collect()
@@ -412,6 +495,12 @@ pub struct Report {
     pub bytes_f32: usize,
     /// Loss and validation history.
     pub history: Vec<LogPoint>,
+    /// The error split of amplitude discard (smooth: contrast / vignetting; fine: speckle).
+    pub split_baseline: ErrorSplit,
+    /// The error split with the trained LAE.
+    pub split_trained: ErrorSplit,
+    /// Validation PSNR of the targets blurred by the SLM aperture (`Trainer::incoherent_limit`).
+    pub incoherent_limit_db: f64,
 }
 
 /// Runs `steps` total steps (counting those already done), validating, checkpointing into `out` and
@@ -471,6 +560,9 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     export::write_npy(out, shape, &colours, &params)?;
     let toml = crate::config::ConfigFile::from_params(trainer.optics.params()).to_toml();
     crate::io::atomic::write_file(&out.join("optics.toml"), toml.as_bytes()).context("writing optics.toml")?;
+    let split_baseline = trainer.error_split(&trainer.identity());
+    let split_trained = trainer.error_split(&params);
+    trainer.write_maps(&params, out)?;
     let (e8, b8) = exported.pop().context("i8 export")?;
     let (e16, b16) = exported.pop().context("i16 export")?;
     let parameters = trainer.parameter_count();
@@ -488,5 +580,8 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         bytes_i8: b8,
         bytes_f32: parameters * 4,
         history: trainer.history.clone(),
+        split_baseline,
+        split_trained,
+        incoherent_limit_db: trainer.incoherent_limit()?,
     })
 }
