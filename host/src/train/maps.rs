@@ -71,7 +71,8 @@ pub fn split_error(recon: &[f64], target: &[f64], w: usize, h: usize) -> ErrorSp
 /// (normalised sinc), truncated at +-`radius` and normalised to sum 1.
 pub fn aperture_psf(n: usize, pitch_m: f64, wavelength_m: f64, z_m: f64, radius: usize) -> Vec<f64> {
     let k = n as f64 * pitch_m * pitch_m / (wavelength_m * z_m);
-    let sinc2 = |u: f64| if u == 0.0 { 1.0 } else { ((std::f64::consts::PI * u).sin() / (std::f64::consts::PI * u)).powi(2) };
+    let sinc2 =
+        |u: f64| if u == 0.0 { 1.0 } else { ((std::f64::consts::PI * u).sin() / (std::f64::consts::PI * u)).powi(2) };
     let v: Vec<f64> = (0..=2 * radius).map(|i| sinc2((i as f64 - radius as f64) * k)).collect();
     let s: f64 = v.iter().sum();
     v.into_iter().map(|x| x / s).collect()
