@@ -14,7 +14,9 @@ use super::adam::{Adam, AdamConfig};
 use super::checkpoint::{self, ColourState, LogPoint, Meta};
 use super::data::{self, Scene};
 use super::export::{self, Shape};
+use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
+use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
 use crate::grid::Plane;
 use crate::metrics::psnr::psnr_least_squares;
@@ -28,6 +30,22 @@ pub enum Mode {
     TwoD,
     /// Every layer of the optics.
     ThreeD,
+}
+
+/// Where training samples come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampling {
+    /// A new `random` scene every step (seed `first + (step - 1) mod count`): no scene is seen twice within
+    /// `count` steps, so the per-pixel parameters cannot fit one scene's speckle.
+    Fresh,
+    /// The `count` scenes prepared once and drawn at random (a `--images` folder is always a pool).
+    #[default]
+    Pool,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Everything that defines a run (stored in checkpoints; a resume must match it except `steps`).
@@ -61,6 +79,27 @@ pub struct Settings {
     pub checkpoint_every: u64,
     /// Steps between validations.
     pub validate_every: u64,
+    /// Fresh scenes per step or a fixed pool.
+    #[serde(default)]
+    pub sampling: Sampling,
+    /// Linear warm-up steps of the learning rate.
+    #[serde(default)]
+    pub warmup: u64,
+    /// Decay of the learning rate after the warm-up.
+    #[serde(default)]
+    pub decay: Decay,
+    /// The step at which the cosine reaches its floor (the planned length; a resume keeps the checkpoint's).
+    #[serde(default)]
+    pub schedule_steps: u64,
+    /// The cosine's floor as a fraction of `lr`.
+    #[serde(default)]
+    pub lr_final: f64,
+    /// The bias's learning rate as a multiple of `lr`.
+    #[serde(default = "one")]
+    pub lr_bias_scale: f64,
+    /// Decoupled weight decay towards the identity (s = 1, b = 0), per unit learning rate.
+    #[serde(default)]
+    pub weight_decay: f64,
 }
 
 impl Settings {
@@ -82,7 +121,33 @@ impl Settings {
             bail!("training seeds {a}..{} and validation seeds {b}..{} overlap", a + n, b + m);
         }
         anyhow::ensure!(self.checkpoint_every >= 1 && self.validate_every >= 1, "intervals must be >= 1 step");
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&self.lr_final),
+            "--lr-final {}: expected a fraction of --lr in [0, 1]",
+            self.lr_final
+        );
+        anyhow::ensure!(
+            self.lr_bias_scale > 0.0 && self.lr_bias_scale.is_finite(),
+            "--lr-bias-scale {}: expected a positive number",
+            self.lr_bias_scale
+        );
+        anyhow::ensure!(
+            self.weight_decay >= 0.0 && self.weight_decay * self.lr < 1.0,
+            "--weight-decay {}: expected >= 0 with weight-decay x lr < 1 (otherwise one step overshoots the identity)",
+            self.weight_decay
+        );
         Ok(())
+    }
+
+    /// The learning-rate schedule.
+    pub fn schedule(&self) -> Schedule {
+        Schedule {
+            peak: self.lr,
+            warmup: self.warmup,
+            decay: self.decay,
+            total: self.schedule_steps,
+            final_fraction: self.lr_final,
+        }
     }
 }
 
@@ -147,16 +212,18 @@ impl Trainer {
             })
             .collect::<Result<Vec<_>>>()?;
         let seeds = |(a, n): (u64, u64)| (a..a + n).collect::<Vec<u64>>();
+        let pool = settings.sampling == Sampling::Pool;
+        let train_seeds = if pool { seeds(settings.train_seeds) } else { Vec::new() };
         let (train, val) = match settings.mode {
             Mode::ThreeD => (
-                data::random_scenes(&optics, &colours, &seeds(settings.train_seeds), &planes_m)?,
+                data::random_scenes(&optics, &colours, &train_seeds, &planes_m)?,
                 data::random_scenes(&optics, &colours, &seeds(settings.val_seeds), &planes_m)?,
             ),
             Mode::TwoD => {
                 let val = data::random_images(&optics, &colours, &seeds(settings.val_seeds))?;
                 let train = match &settings.images {
                     Some(dir) => data::folder_images(dir, &optics, &colours)?,
-                    None => data::random_images(&optics, &colours, &seeds(settings.train_seeds))?,
+                    None => data::random_images(&optics, &colours, &train_seeds)?,
                 };
                 (train, val)
             }
@@ -183,15 +250,40 @@ impl Trainer {
         }
     }
 
+    /// The FFT grid of each trained colour's model.
+    pub fn grids(&self) -> Vec<(usize, usize)> {
+        self.models.iter().map(|m| m.grid()).collect()
+    }
+
     /// Parameters per colour (s and b).
     pub fn parameter_count(&self) -> usize {
         self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum()
     }
 
-    /// One Adam step on training sample `step mod count` and a random plane subset; returns the loss.
-    pub fn step_once(&mut self) -> f64 {
+    /// The fresh training scene of the coming step (`None` with a pool).
+    fn fresh_sample(&self) -> Result<Option<Scene>> {
+        if !self.train.is_empty() {
+            return Ok(None);
+        }
+        let (first, count) = self.settings.train_seeds;
+        let seed = first + self.step % count.max(1);
+        let colours = self.settings.colour_list();
+        let scene = match self.settings.mode {
+            Mode::ThreeD => data::random_scene(&self.optics, &colours, seed, &self.models[0].planes_m)?,
+            Mode::TwoD => data::random_image(&self.optics, &colours, seed)?,
+        };
+        Ok(Some(scene))
+    }
+
+    /// One Adam step on one training sample (fresh, or drawn from the pool) and a random plane subset;
+    /// returns the loss.
+    pub fn step_once(&mut self) -> Result<f64> {
         let mut rng = SplitMix64::new(self.settings.seed ^ crate::rng::mix64(self.step.wrapping_add(1)));
-        let sample = rng.below(self.train.len());
+        let fresh = self.fresh_sample()?;
+        let sample = match &fresh {
+            Some(scene) => scene,
+            None => &self.train[rng.below(self.train.len())],
+        };
         let planes_all = self.models[0].planes_m.len();
         let k = self.settings.planes_per_step.min(planes_all);
         let mut planes: Vec<usize> = (0..planes_all).collect();
@@ -202,16 +294,18 @@ impl Trainer {
         planes.truncate(k);
         planes.sort_unstable();
         self.step += 1;
-        let cfg = AdamConfig { lr: self.settings.lr, ..AdamConfig::default() };
+        let lr = self.settings.schedule().rate(self.step);
+        let cfg_s = AdamConfig { lr, decay: self.settings.weight_decay, ..AdamConfig::default() };
+        let cfg_b = AdamConfig { lr: lr * self.settings.lr_bias_scale, ..cfg_s };
         let mut loss = 0.0;
         for (ci, model) in self.models.iter().enumerate() {
             let st = &mut self.states[ci];
-            let e = evaluate(model, &self.train[sample][ci], &st.params, &planes);
-            st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg);
-            st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg);
+            let e = evaluate(model, &sample[ci], &st.params, &planes);
+            st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg_s, 1.0);
+            st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg_b, 0.0);
             loss += e.loss / self.models.len() as f64;
         }
-        loss
+        Ok(loss)
     }
 
     /// Validation PSNR of `params` (one per colour) at every plane.
@@ -235,6 +329,88 @@ impl Trainer {
         }
         let per_plane_db: Vec<f64> = sum.iter().map(|s| s / count).collect();
         Ok(Validation { mean_db: per_plane_db.iter().sum::<f64>() / per_plane_db.len() as f64, per_plane_db })
+    }
+
+    /// The mean smooth / fine error split (`maps::split_error`) over validation scenes, planes and colours.
+    pub fn error_split(&self, params: &[Params]) -> ErrorSplit {
+        let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let (mut t, mut sm, mut f, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for scene in &self.val {
+            for (ci, model) in self.models.iter().enumerate() {
+                for (j, i) in model.focal_stack(&scene[ci], &params[ci], &planes).iter().enumerate() {
+                    let e = maps::split_error(i, &scene[ci].targets[j], w, h);
+                    (t, sm, f, n) = (t + e.total_db, sm + e.smooth_db, f + e.fine_db, n + 1.0);
+                }
+            }
+        }
+        ErrorSplit { total_db: t / n, smooth_db: sm / n, fine_db: f / n }
+    }
+
+    /// Mean PSNR (dB) over validation scenes, planes and colours of each target blurred by the SLM
+    /// aperture's intensity PSF (`maps::incoherent_blur`): the level that averaging random-phase frames
+    /// approaches without discard error, a resolution limit of the frame size.
+    pub fn incoherent_limit(&self) -> Result<f64> {
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let colours = self.settings.colour_list();
+        let (mut sum, mut n) = (0.0, 0.0f64);
+        for scene in &self.val {
+            for (ci, &c) in colours.iter().enumerate() {
+                let lambda = self.optics.wavelength(c);
+                for (j, &z) in self.models[ci].planes_m.iter().enumerate() {
+                    let kx = maps::aperture_psf(w, self.optics.pitch(), lambda, z, 24);
+                    let ky = maps::aperture_psf(h, self.optics.pitch(), lambda, z, 24);
+                    let t = &scene[ci].targets[j];
+                    let blurred = maps::plane(w, h, maps::incoherent_blur(t, w, h, &kx, &ky))?;
+                    let p = psnr_least_squares(&blurred, &maps::plane(w, h, t.clone())?, 1.0)
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    (sum, n) = (sum + p.db.min(100.0), n + 1.0);
+                }
+            }
+        }
+        Ok(sum / n.max(1.0))
+    }
+
+    /// `maps.png` in `dir`: for the first validation scene, first trained colour and nearest focal plane,
+    /// row 1 target, amplitude discard, LAE (each after its least-squares scale, same grey range) and
+    /// row 2 |error| of both (same range), `s` and `b` of the nearest layer, frame 0.
+    pub fn write_maps(&self, params: &[Params], dir: &Path) -> Result<()> {
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let (Some(scene), Some(model)) = (self.val.first(), self.models.first()) else { return Ok(()) };
+        let j = model.planes_m.len() - 1;
+        let target = &scene[0].targets[j];
+        let recon = |p: &Params| -> Vec<f64> {
+            let i = model.focal_stack(&scene[0], p, &[j]).remove(0);
+            let e = maps::scaled_error(&i, target);
+            e.iter().zip(target).map(|(e, t)| e + t).collect()
+        };
+        let (base, lae) = (recon(&self.identity()[0]), recon(&params[0]));
+        let err = |r: &[f64]| -> Vec<f64> { r.iter().zip(target).map(|(a, b)| (a - b).abs()).collect() };
+        let (eb, el) = (err(&base), err(&lae));
+        let (_, hi) = maps::robust_range(target);
+        let (_, ehi) = maps::robust_range(&eb);
+        let l = model.layers - 1;
+        let o = (l * model.frames) * w * h;
+        let (sv, bv) = (&params[0].s[o..o + w * h], &params[0].b[o..o + w * h]);
+        let (slo, shi) = maps::robust_range(sv);
+        let (blo, bhi) = maps::robust_range(bv);
+        let tiles = [
+            Tile { values: target, lo: 0.0, hi },
+            Tile { values: &base, lo: 0.0, hi },
+            Tile { values: &lae, lo: 0.0, hi },
+            Tile { values: &eb, lo: 0.0, hi: ehi },
+            Tile { values: &el, lo: 0.0, hi: ehi },
+            Tile { values: sv, lo: slo, hi: shi },
+            Tile { values: bv, lo: blo, hi: bhi },
+        ];
+        maps::write_sheet(&dir.join("maps.png"), &tiles, w, h, 3)?;
+        let note = format!(
+            "maps.png: scene {} plane {j}, colour {}; row 1 target, amplitude discard, LAE (grey 0..{hi:.4}); \
+             row 2 |error| AD, |error| LAE (0..{ehi:.4}), s of layer {l} frame 0 ({slo:.3}..{shi:.3}); \
+             row 3 b of layer {l} frame 0 ({blo:.3}..{bhi:.3})\n",
+            self.settings.val_seeds.0, self.settings.colours[0]
+        );
+        crate::io::atomic::write_file(&dir.join("maps.txt"), note.as_bytes()).context("writing maps.txt")
     }
 
     /// The current parameters per colour.
@@ -270,6 +446,8 @@ impl Trainer {
             serde_json::from_value(meta.settings.clone()).context("the checkpoint's settings")?;
         theirs.checkpoint_every = self.settings.checkpoint_every;
         theirs.validate_every = self.settings.validate_every;
+        // The schedule's length is the original plan's: a resume that extends or cuts the run keeps it.
+        self.settings.schedule_steps = theirs.schedule_steps;
         if theirs != self.settings {
             bail!(
                 "--resume: the checkpoint {} was made with other settings:\n  checkpoint: {}\n  this run:   {}",
@@ -317,6 +495,12 @@ pub struct Report {
     pub bytes_f32: usize,
     /// Loss and validation history.
     pub history: Vec<LogPoint>,
+    /// The error split of amplitude discard (smooth: contrast / vignetting; fine: speckle).
+    pub split_baseline: ErrorSplit,
+    /// The error split with the trained LAE.
+    pub split_trained: ErrorSplit,
+    /// Validation PSNR of the targets blurred by the SLM aperture (`Trainer::incoherent_limit`).
+    pub incoherent_limit_db: f64,
 }
 
 /// Runs `steps` total steps (counting those already done), validating, checkpointing into `out` and
@@ -335,7 +519,7 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let (mut acc, mut acc_n, mut mark, mut mark_step) = (0.0, 0u64, Instant::now(), trainer.step);
     let mut last_val = trainer.history.iter().rev().find_map(|p| p.val_psnr);
     while trainer.step < steps {
-        acc += trainer.step_once();
+        acc += trainer.step_once()?;
         acc_n += 1;
         bar.inc(1);
         let s = trainer.step;
@@ -376,6 +560,9 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     export::write_npy(out, shape, &colours, &params)?;
     let toml = crate::config::ConfigFile::from_params(trainer.optics.params()).to_toml();
     crate::io::atomic::write_file(&out.join("optics.toml"), toml.as_bytes()).context("writing optics.toml")?;
+    let split_baseline = trainer.error_split(&trainer.identity());
+    let split_trained = trainer.error_split(&params);
+    trainer.write_maps(&params, out)?;
     let (e8, b8) = exported.pop().context("i8 export")?;
     let (e16, b16) = exported.pop().context("i16 export")?;
     let parameters = trainer.parameter_count();
@@ -393,5 +580,8 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         bytes_i8: b8,
         bytes_f32: parameters * 4,
         history: trainer.history.clone(),
+        split_baseline,
+        split_trained,
+        incoherent_limit_db: trainer.incoherent_limit()?,
     })
 }
