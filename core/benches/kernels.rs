@@ -15,7 +15,7 @@ use rph_core::longhop::{FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Frame, Geometry, MpiSource, SourceRow, run};
-use rph_core::quantise::{PhaseLevels, quantise_field};
+use rph_core::quantise::{PhaseLevels, quantise_field, quantise_field_fast};
 
 const W: usize = 1280;
 const H: usize = 800;
@@ -60,8 +60,49 @@ fn step_bench<C: CrsdArith>(c: &mut Criterion, name: &str) {
     g.finish();
 }
 
+/// The Q4.12 separable step on each x86 SIMD pass the CPU has (the same bits; the default above is SSE2,
+/// the host switches the wider ones on after detecting them).
+#[cfg(target_arch = "x86_64")]
+fn simd_bench(c: &mut Criterion) {
+    use rph_core::crsd::{set_avx2, set_avx512};
+    let avx2 = std::is_x86_feature_detected!("avx2");
+    let avx512 = std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512bw")
+        && std::is_x86_feature_detected!("avx512vnni");
+    let mut g = c.benchmark_group("crsd_step_1280x800_k9");
+    g.throughput(Throughput::Elements((W * H) as u64));
+    let taps = Q12::prepare(&kernel(true));
+    let (ni, ns, no) = tile_lengths(9, W, H).expect("lengths");
+    let input: Vec<_> = field(ni).into_iter().map(|v| Q12::from_c64(v).0).collect();
+    let mut scratch = vec![Default::default(); ns];
+    let mut out = vec![Default::default(); no];
+    for (name, on2, on512) in [("q4.12 avx2", true, false), ("q4.12 avx-512 vnni", true, true)] {
+        if (on2 && !avx2) || (on512 && !avx512) {
+            continue;
+        }
+        // SAFETY: each switch is on only where the CPU reports its features.
+        unsafe {
+            set_avx2(on2);
+            set_avx512(on512);
+        }
+        g.bench_function(BenchmarkId::new(name, "separable"), |b| {
+            b.iter(|| Q12::step_separable(&taps, black_box(&input), &mut scratch, &mut out, W, H).expect("step"))
+        });
+    }
+    // SAFETY: switching SIMD off is always sound.
+    unsafe {
+        set_avx2(false);
+        set_avx512(false);
+    }
+    g.finish();
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn simd_bench(_: &mut Criterion) {}
+
 fn crsd(c: &mut Criterion) {
     step_bench::<Q12>(c, "q4.12");
+    simd_bench(c);
     step_bench::<F32>(c, "f32");
 }
 
@@ -105,6 +146,10 @@ fn quantiser(c: &mut Criterion) {
     let u8l = PhaseLevels::uniform(8).expect("levels");
     for (name, levels) in [("TI PLM 16 levels", &plm), ("uniform 256 levels", &u8l)] {
         g.bench_function(name, |b| b.iter(|| quantise_field(levels, black_box(&input), &mut out).expect("quantise")));
+        // The polynomial phase (no atan2) and the reduced nearest level (no fmod): what the host engine runs.
+        g.bench_function(format!("{name}, fast phase"), |b| {
+            b.iter(|| quantise_field_fast(levels, black_box(&input), &mut out).expect("quantise"))
+        });
     }
     g.finish();
 }

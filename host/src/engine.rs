@@ -18,7 +18,7 @@ use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
-use rph_core::quantise::{PhaseLevels, phase_of};
+use rph_core::quantise::{PhaseLevels, phase_fast};
 use serde::Serialize;
 
 use crate::grid::Plane;
@@ -28,6 +28,7 @@ use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
 
 pub mod fft;
+pub mod hop;
 
 /// The FFT of the long hop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
@@ -85,8 +86,11 @@ pub struct EngineOptions {
     /// With `band` covering the frame, cut each colour into one band per thread (the output is
     /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
     pub split_bands: bool,
-    /// Use AVX2 for the Q4.12 passes where the CPU has it (same bits as SSE2; off: SSE2, for comparison).
+    /// Use AVX2 (and, with [`EngineOptions::allow_avx512`], AVX-512) for the Q4.12 passes where the CPU has
+    /// it (same bits as SSE2; off: SSE2, for comparison).
     pub allow_avx2: bool,
+    /// Use AVX-512 VNNI (`vpdpwssd`) for the Q4.12 passes where the CPU has it (same bits; off: AVX2).
+    pub allow_avx512: bool,
 }
 
 /// The long hop's default band-edge taper: 10 % raised cosine (DESIGN section 3). With it the
@@ -116,6 +120,7 @@ impl EngineOptions {
             long_hop_fft: LongHopFft::Rustfft,
             split_bands: true,
             allow_avx2: true,
+            allow_avx512: true,
         }
     }
 }
@@ -172,7 +177,7 @@ pub struct EngineReport {
     pub long_hop_pad_px: usize,
     /// Pipeline working-set bytes per colour task (the formula of `rph_core::pipeline`).
     pub working_set_bytes: usize,
-    /// Long-hop buffer bytes per colour task (FFT grid and column).
+    /// Long-hop buffer bytes per colour task (its grids or row and column buffers, the transfer table).
     pub long_hop_bytes: usize,
     /// The arithmetic.
     pub arithmetic: Arithmetic,
@@ -194,6 +199,8 @@ pub struct EngineReport {
     pub threads: usize,
     /// Whether the Q4.12 passes ran on AVX2 (else SSE2 on x86-64, scalar elsewhere).
     pub avx2: bool,
+    /// Whether the Q4.12 passes ran on AVX-512 VNNI (over AVX2).
+    pub avx512: bool,
 }
 
 /// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows,
@@ -216,15 +223,16 @@ impl<'a> MpiRows<'a> {
         Ok(rows)
     }
 
-    /// Scans the layers' alpha for their occupied rows.
+    /// Scans the layers' alpha for their occupied rows (layers over the pool; each row tested without a
+    /// branch per pixel, so that the test vectorises: it reads the whole alpha of an empty layer).
     pub fn new(mpi: &'a Mpi) -> Self {
         let occupied = mpi
             .layers()
-            .iter()
+            .par_iter()
             .map(|l| {
-                let mut rows = (0..mpi.height()).filter(|&y| l.alpha.row(y).iter().any(|&a| a != 0.0));
-                let first = rows.next()?;
-                let last = rows.next_back().unwrap_or(first);
+                let covered = |y: &usize| row_is_covered(l.alpha.row(*y));
+                let first = (0..mpi.height()).find(covered)?;
+                let last = (first..mpi.height()).rev().find(covered).unwrap_or(first);
                 Some((first as u32, last as u32 + 1))
             })
             .collect();
@@ -242,6 +250,12 @@ impl<'a> MpiRows<'a> {
             .iter()
             .any(|l| l.alpha.data().iter().zip(l.colour[colour.index()].data()).any(|(&a, &c)| a != 0.0 && c != 0.0))
     }
+}
+
+/// Whether any alpha of a row is non-zero (`a != 0.0`: NaN counts, either zero does not), as an OR over
+/// the magnitude bits.
+fn row_is_covered(row: &[f32]) -> bool {
+    row.iter().fold(0u32, |acc, a| acc | (a.to_bits() & 0x7fff_ffff)) != 0
 }
 
 impl MpiSource for MpiRows<'_> {
@@ -429,10 +443,11 @@ struct ColourRun {
     skipped: bool,
 }
 
-/// A colour's long hop: the plan, its FFTs and the transfer table (evaluated once, reused per frame).
+/// A colour's long hop: the plan and either the fused rustfft passes ([`hop::FusedHop`], the default) or
+/// microfft with a transfer table (evaluated once, reused per frame).
 struct Hop {
     plan: FullFrame,
-    ffts: Option<(fft::RustFft, fft::RustFft)>,
+    fused: Option<hop::FusedHop>,
     table: Vec<Complex32>,
     work: Vec<Complex32>,
     column: Vec<Complex32>,
@@ -453,32 +468,32 @@ impl Hop {
     fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
         let e = |e| anyhow::anyhow!("long hop: {e}");
         let z = -optics.long_hop_distance();
-        let (plan, ffts) = match options.long_hop_fft {
-            LongHopFft::Microfft => (FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?, None),
+        let (w, h) = (optics.width() as usize, optics.height() as usize);
+        let zero = Complex32::new(0.0, 0.0);
+        match options.long_hop_fft {
+            LongHopFft::Microfft => {
+                let plan = FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?;
+                let mut table = vec![zero; plan.work_len()];
+                plan.transfer().fill(&mut table).map_err(e)?;
+                Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, fused: None })
+            }
             LongHopFft::Rustfft => {
                 let plan = rustfft_long_hop(optics, colour, options.taper)?;
-                let grid = plan.grid();
-                let mut planner = rustfft::FftPlanner::new();
-                let ffts = (fft::RustFft::new(&mut planner, grid.0), fft::RustFft::new(&mut planner, grid.1));
-                (plan, Some(ffts))
+                let fused = hop::FusedHop::new(&plan, w, h).map_err(e)?;
+                Ok(Hop { plan, fused: Some(fused), table: Vec::new(), work: Vec::new(), column: Vec::new() })
             }
-        };
-        let zero = Complex32::new(0.0, 0.0);
-        let mut table = vec![zero; plan.work_len()];
-        plan.transfer().fill(&mut table).map_err(e)?;
-        Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, ffts })
+        }
     }
 
     fn bytes(&self) -> usize {
-        let grid = self.work.len() * if self.ffts.is_some() { 2 } else { 1 };
-        (grid + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>()
+        let own = (self.work.len() + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>();
+        own + self.fused.as_ref().map_or(0, hop::FusedHop::bytes)
     }
 
     fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
-        let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
-        match &self.ffts {
-            Some((fx, fy)) => self.plan.run_with(fx, fy, front, slm, work, column, table),
-            None => self.plan.run(front, slm, work, column, table),
+        match &mut self.fused {
+            Some(f) => f.run(front, slm),
+            None => self.plan.run(front, slm, &mut self.work, &mut self.column, Some(&self.table[..])),
         }
         .map_err(|e| anyhow::anyhow!("long hop: {e}"))
     }
@@ -555,6 +570,10 @@ where
         return Ok(out);
     };
     let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
+    let level_phase: Vec<f64> = match &levels {
+        Some(l) => (0..l.len()).map(|i| l.level(i as u16).unwrap_or(0.0) as f64).collect(),
+        None => Vec::new(),
+    };
     let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
     for frame in 0..options.frames {
         let t = Instant::now();
@@ -570,23 +589,36 @@ where
         }
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let phases: Vec<f64> = slm
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&v| {
-                let p = phase_of(v);
-                match &levels {
-                    Some(l) => l.level(l.nearest(p)).unwrap_or(0.0) as f64,
-                    None => p as f64,
-                }
-            })
-            .collect();
+        let phases = quantise_plane(&slm, levels.as_ref(), &level_phase);
         out.phases.push(Plane::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
         out.stages.quantise += t.elapsed().as_secs_f64();
         progress.inc(1);
     }
     Ok(out)
 }
+
+/// Amplitude discard and quantisation of one SLM field, rows over the pool: the phase by
+/// [`phase_fast`] (no `atan2`; within 1e-6 rad), the nearest level by [`PhaseLevels::nearest_reduced`], as
+/// the level's phase (`level_phase`); continuous phases without levels.
+fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0f64; slm.len()];
+    out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each(|(o, s)| match levels {
+        Some(l) => {
+            for (o, &v) in o.iter_mut().zip(s) {
+                *o = level_phase.get(l.nearest_reduced(phase_fast(v)) as usize).copied().unwrap_or(0.0);
+            }
+        }
+        None => {
+            for (o, &v) in o.iter_mut().zip(s) {
+                *o = phase_fast(v) as f64;
+            }
+        }
+    });
+    out
+}
+
+/// Samples per quantiser task (a few rows: enough to amortise a task, small enough to balance).
+const QUANTISE_CHUNK: usize = 8192;
 
 /// Setup of every colour in parallel, then their frames in parallel; returns the runs and the setup's
 /// wall seconds.
@@ -611,20 +643,28 @@ where
     (runs, setup)
 }
 
-/// Switches the core's Q4.12 passes to AVX2 when allowed and the CPU has it, else to SSE2 (the same bits
-/// either way); returns whether AVX2 is on.
-fn detect_simd(allow: bool) -> bool {
+/// Switches the core's Q4.12 passes to AVX-512 VNNI or AVX2 when allowed and the CPU has them, else to
+/// SSE2 (the same bits every way); returns whether AVX2 and AVX-512 are on.
+fn detect_simd(allow_avx2: bool, allow_avx512: bool) -> (bool, bool) {
     #[cfg(target_arch = "x86_64")]
     {
-        let on = allow && std::is_x86_feature_detected!("avx2");
-        // SAFETY: `on` only where the CPU reports AVX2, which is set_avx2's only requirement.
-        unsafe { rph_core::crsd::set_avx2(on) };
-        on
+        let avx2 = allow_avx2 && std::is_x86_feature_detected!("avx2");
+        let avx512 = allow_avx2
+            && allow_avx512
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512vnni");
+        // SAFETY: each switch is on only where the CPU reports its features, their only requirement.
+        unsafe {
+            rph_core::crsd::set_avx2(avx2);
+            rph_core::crsd::set_avx512(avx512);
+        }
+        (avx2, avx512)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = allow;
-        false
+        let _ = (allow_avx2, allow_avx512);
+        (false, false)
     }
 }
 
@@ -643,7 +683,7 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
-    let avx2 = detect_simd(options.allow_avx2);
+    let (avx2, avx512) = detect_simd(options.allow_avx2, options.allow_avx512);
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
@@ -672,6 +712,7 @@ pub fn core_holograms(
         long_hop_fft: options.long_hop_fft,
         threads: rayon::current_num_threads(),
         avx2,
+        avx512,
         ..EngineReport::default()
     };
     let mut all = Vec::with_capacity(runs.len());

@@ -8,7 +8,7 @@
 //! `cargo run --release -p rph-tests --example engine_speed -- [FRAMES] [REPS]` (default 1 frame, 3
 //! repetitions; the minimum is printed, the machine being shared). It also checks that the sparse scene's
 //! holograms are identical with skipping on and off. A third argument `pillars` runs only the first row
-//! (for profiling). CPU seconds (all threads) are printed too: on a shared machine they move less than
+//! (for profiling; only that scene is built). CPU seconds (all threads) are printed too: on a shared machine they move less than
 //! wall time.
 
 use std::time::Instant;
@@ -84,11 +84,15 @@ fn main() {
     let optics = OpticsParams::default().validate().expect("default optics");
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let pillars = SceneKind::Pillars.generate(&SceneParams { seed: 0, width: w, height: h }, &optics).expect("pillars");
-    let scenes =
-        [("pillars", pillars.clone()), ("dense", dense(&optics, &pillars)), ("sparse", sparse(&optics, &pillars))];
+    let mut scenes = vec![("pillars", pillars.clone())];
+    if !only_first {
+        scenes.push(("dense", dense(&optics, &pillars)));
+        scenes.push(("sparse", sparse(&optics, &pillars)));
+    }
     let base = EngineOptions::new(Colour::ALL.to_vec(), frames, 0, Levels::TiPlm);
     let levers: Vec<(&str, EngineOptions)> = vec![
         ("all levers", base.clone()),
+        ("no AVX-512 (AVX2 passes)", EngineOptions { allow_avx512: false, ..base.clone() }),
         ("no AVX2 (SSE2 passes)", EngineOptions { allow_avx2: false, ..base.clone() }),
         ("one band per colour", EngineOptions { split_bands: false, ..base.clone() }),
         ("microfft 2048^2 long hop", EngineOptions { long_hop_fft: LongHopFft::Microfft, ..base.clone() }),

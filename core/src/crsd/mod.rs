@@ -4,7 +4,8 @@
 //! side, row-major, no padding between rows) and writes a `w x h` output tile:
 //! `out(x, y) = sum_{dx, dy in -r..=r} tap(dx, dy) in(x + r - dx, y + r - dy)` (a true convolution; the
 //! designed kernels are symmetric, so it is also a correlation). The separable step runs the 1-D kernel
-//! along rows into a caller-provided `w x (h + K - 1)` scratch buffer, then along columns.
+//! along rows into a caller-provided `w x (h + K - 1)` scratch buffer, then along columns, strip by strip
+//! ([`STRIP`] output rows: the scratch rows a strip needs stay in cache between the two passes).
 //!
 //! [`CrsdArith`] makes the pipeline generic over the arithmetic:
 //! - [`Q12`]: the field is `Complex<i16>` in Q4.12 (re and im interleaved, `#[repr(C)]` order re, im;
@@ -36,7 +37,7 @@ mod tests;
 mod x86;
 
 #[cfg(target_arch = "x86_64")]
-pub use x86::{avx2_enabled, set_avx2};
+pub use x86::{avx2_enabled, avx512_enabled, set_avx2, set_avx512};
 
 #[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
 pub use arm_dsp::{Q12Dsp, step_separable_q12_dsp};
@@ -486,16 +487,50 @@ impl CrsdArith for Q12 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        let (iw, ih) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
+        let (iw, _) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
         let taps = &t.taps1[..t.k];
-        let scratch = &mut scratch[..w * ih];
         let saturated = if t.wide1 {
-            pass_q::<i64>(taps, input, iw, 1, scratch, w, ih) + pass_q::<i64>(taps, scratch, w, w, output, w, h)
+            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
         } else {
-            pass_i32(taps, input, iw, 1, scratch, w, ih) + pass_i32(taps, scratch, w, w, output, w, h)
+            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| pass_i32(taps, i, r, st, o, w, rows))
         };
         Ok(StepStats { saturated })
     }
+}
+
+/// Output rows per strip of the separable step: the row pass fills a scratch of `STRIP + K - 1` rows
+/// (200 KB at W = 1280, K = 9, Q4.12: it stays in L2) that the column pass reads straight back.
+pub const STRIP: usize = 32;
+
+/// The separable step strip-mined: for each strip of [`STRIP`] output rows, the row pass
+/// (`pass(input, in_row, 1, out, rows)`) computes the scratch rows the strip adds, the column pass
+/// (`pass(scratch, w, w, out, rows)`) writes the strip's output, and the last `K - 1` scratch rows move to
+/// the top for the next strip. Every scratch row is computed once, with the same arithmetic as a
+/// whole-tile row pass, so the output and the saturation count are the same bits; only the first
+/// `w (STRIP + K - 1)` samples of `scratch` are used.
+#[allow(clippy::too_many_arguments)]
+fn strips<S: Copy>(
+    k: usize,
+    input: &[S],
+    iw: usize,
+    scratch: &mut [S],
+    output: &mut [S],
+    w: usize,
+    h: usize,
+    mut pass: impl FnMut(&[S], usize, usize, &mut [S], usize) -> u32,
+) -> u32 {
+    let mut sat = 0u32;
+    let (mut y, mut have) = (0usize, 0usize);
+    while y < h {
+        let n = STRIP.min(h - y);
+        let need = n + k - 1;
+        sat += pass(&input[(y + have) * iw..], iw, 1, &mut scratch[have * w..need * w], need - have);
+        sat += pass(&scratch[..need * w], w, w, &mut output[y * w..(y + n) * w], n);
+        scratch.copy_within((need - (k - 1)) * w..need * w, 0);
+        have = k - 1;
+        y += n;
+    }
+    sat
 }
 
 /// Checks a separable step's buffers and returns the input tile's (width, height); shared by both
@@ -604,11 +639,12 @@ impl CrsdArith for F32 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        let (iw, ih) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
+        let (iw, _) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
         let taps = &t.taps1[..t.k];
-        let scratch = &mut scratch[..w * ih];
-        pass_f(taps, input, iw, 1, scratch, w, ih);
-        pass_f(taps, scratch, w, w, output, w, h);
+        strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| {
+            pass_f(taps, i, r, st, o, w, rows);
+            0
+        });
         Ok(StepStats::default())
     }
 }

@@ -309,16 +309,23 @@ fn random_taps(k: usize, l1: f64, seed: &mut u64) -> Vec<Complex<i16>> {
 #[allow(unsafe_code)]
 fn simd_pass_is_bit_identical_to_the_scalar_pass() {
     // Random fields over the full i16 range (so that saturation happens), random taps up to the L1 bound
-    // of the i32 path (L1 just under 2), every width 1..=19 (vector body and scalar tail), row and column
-    // strides, SSE2 and (where the CPU has it) AVX2.
+    // of the i32 path (L1 just under 2), every width 1..=35 and 64, 77, 130 (vector bodies of 4, 8, 16
+    // and 4 x 16, scalar tails), row and column strides, SSE2 and (where the CPU has them) AVX2 and AVX-512 VNNI.
     let mut seed = 7u64;
-    let avx2 = [false, std::is_x86_feature_detected!("avx2")];
+    let avx2 = std::is_x86_feature_detected!("avx2");
+    let avx512 = std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512bw")
+        && std::is_x86_feature_detected!("avx512vnni");
+    let modes = [(false, false), (true, false), (false, true)];
     let mut saturated = 0u32;
-    for &use_avx2 in &avx2[..if avx2[1] { 2 } else { 1 }] {
-        // SAFETY: true only where the CPU reports AVX2.
-        unsafe { set_avx2(use_avx2) };
+    for &(use_avx2, use_avx512) in modes.iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)) {
+        // SAFETY: true only where the CPU reports the features.
+        unsafe {
+            set_avx2(use_avx2);
+            set_avx512(use_avx512);
+        }
         for k in [1usize, 3, 5, 9, 13] {
-            for w in 1..=19usize {
+            for w in (1..=35usize).chain([64, 77, 130]) {
                 let h = 3;
                 let taps = random_taps(k, 1.999, &mut seed);
                 assert!(!super::bound_is_wide(taps.iter()) && x86::taps_fit(&taps));
@@ -337,15 +344,19 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
                     let mut b = vec![Q12Sample::default(); w * h];
                     let sa = x86::pass(&taps, &input, in_row, step, &mut a, w, h);
                     let sb = pass_scalar_i32(&taps, &input, in_row, step, &mut b, w, h);
-                    assert_eq!(a, b, "k {k} w {w} step {step} avx2 {use_avx2}");
+                    assert_eq!(a, b, "k {k} w {w} step {step} avx2 {use_avx2} avx512 {use_avx512}");
                     assert_eq!(sa, sb);
                     saturated += sa;
                 }
             }
         }
     }
-    // SAFETY: switching AVX2 off is always sound.
-    unsafe { set_avx2(false) };
+    std::println!("SIMD passes checked: SSE2, AVX2 {avx2}, AVX-512 VNNI {avx512}");
+    // SAFETY: switching SIMD off is always sound.
+    unsafe {
+        set_avx2(false);
+        set_avx512(false);
+    }
     assert!(saturated > 0, "the test must exercise saturation");
 }
 
@@ -428,4 +439,57 @@ fn integer_blend_is_within_one_step_of_the_f64_blend() {
         Q12::blend(Complex::new(100, -100), 1.0, 1.0, Some((f32::INFINITY, 0.0)), Complex32::new(1.0, 0.0)).0,
         Complex::new(0, 0)
     );
+}
+
+/// The strip-mined separable step against the two whole-tile passes it replaces (scalar, same
+/// accumulator), bit for bit, saturation counts included: heights around the strip size, K = 3, 9, 13,
+/// full-range fields (so that the scratch and the output saturate), the i32 and the i64 accumulator,
+/// and f32.
+#[test]
+fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
+    let mut seed = 11u64;
+    let mut saturated = 0u32;
+    for k in [3usize, 9, 13] {
+        let kern = Kernel::design(&spec(k as u32, Design::BandFit, true, 520e-9)).unwrap();
+        let narrow = Q12::prepare(&kern);
+        // The same kernel scaled up past the i32 bound: the i64 accumulator.
+        let mut wide = narrow;
+        for t in wide.taps1.iter_mut().take(k) {
+            *t = Complex::new(t.re.saturating_mul(3), t.im.saturating_mul(3));
+        }
+        wide.wide1 = super::bound_is_wide(wide.taps1.iter().take(k));
+        let ft = F32::prepare(&kern);
+        for h in [1usize, 2, STRIP - 1, STRIP, STRIP + 1, 2 * STRIP + 5, 100] {
+            let w = 37;
+            let (iw, ih) = (w + k - 1, h + k - 1);
+            let input: Vec<Q12Sample> = (0..iw * ih)
+                .map(|_| Complex::new((rng(&mut seed) * 65535.0 - 32768.0) as i16, (rng(&mut seed) * 65535.0 - 32768.0) as i16))
+                .collect();
+            for t in [&narrow, &wide] {
+                let taps = &t.taps1[..k];
+                let mut scratch = vec![Q12Sample::default(); w * ih];
+                let mut out = vec![Q12Sample::default(); w * h];
+                let st = Q12::step_separable(t, &input, &mut scratch, &mut out, w, h).unwrap();
+                let (mut s2, mut o2) = (vec![Q12Sample::default(); w * ih], vec![Q12Sample::default(); w * h]);
+                let want = if t.wide1 {
+                    pass_q::<i64>(taps, &input, iw, 1, &mut s2, w, ih) + pass_q::<i64>(taps, &s2, w, w, &mut o2, w, h)
+                } else {
+                    pass_q::<i32>(taps, &input, iw, 1, &mut s2, w, ih) + pass_q::<i32>(taps, &s2, w, w, &mut o2, w, h)
+                };
+                assert_eq!(out, o2, "k {k} h {h} wide {}", t.wide1);
+                assert_eq!(st.saturated, want, "k {k} h {h} wide {}", t.wide1);
+                saturated += want;
+            }
+            let fin: Vec<Complex32> = input.iter().map(|v| Complex32::new(v.re as f32, v.im as f32)).collect();
+            let mut scratch = vec![Complex32::default(); w * ih];
+            let mut out = vec![Complex32::default(); w * h];
+            F32::step_separable(&ft, &fin, &mut scratch, &mut out, w, h).unwrap();
+            let (mut s2, mut o2) = (vec![Complex32::default(); w * ih], vec![Complex32::default(); w * h]);
+            pass_f(&ft.taps1[..k], &fin, iw, 1, &mut s2, w, ih);
+            pass_f(&ft.taps1[..k], &s2, w, w, &mut o2, w, h);
+            assert_eq!(out, o2, "f32 k {k} h {h}");
+        }
+        assert!(wide.wide1 && !narrow.wide1, "k {k}: both accumulators must be exercised");
+    }
+    assert!(saturated > 0, "the test must exercise saturation");
 }

@@ -8,6 +8,8 @@
 //! every product is exact, i32 addition wraps (the same modular sum in any order), and the caller only
 //! comes here when the L1 bound keeps the true sum and its rounding constant inside i32 (so the scalar's
 //! saturating add never saturates). Taps with `ti = -32768` (whose negation has no i16) stay scalar.
+//! With AVX-512 VNNI ([`set_avx512`]) `vpdpwssd` fuses the multiply and both adds: sixteen samples per
+//! instruction pair per tap.
 
 #![allow(unsafe_code)] // SIMD intrinsics; every block states why it is sound
 
@@ -20,6 +22,7 @@ use super::Q12Sample;
 use crate::kernel::MAX_K;
 
 static AVX2: AtomicBool = AtomicBool::new(false);
+static AVX512: AtomicBool = AtomicBool::new(false);
 
 /// Lets the Q4.12 passes use AVX2 (eight samples per instruction instead of four). Call it only after
 /// checking that the CPU has AVX2 (`is_x86_feature_detected!("avx2")` on the host); the results are the
@@ -34,6 +37,23 @@ pub unsafe fn set_avx2(on: bool) {
 /// Whether [`set_avx2`] switched AVX2 on.
 pub fn avx2_enabled() -> bool {
     AVX2.load(Ordering::Relaxed)
+}
+
+/// Lets the Q4.12 passes use AVX-512 with VNNI: `vpdpwssd` multiplies the i16 pairs and adds both
+/// products into the i32 accumulator in one instruction, sixteen samples wide (one instruction per tap and
+/// component where AVX2 needs two per eight samples). It takes precedence over [`set_avx2`]. The results are
+/// the same bits (`vpdpwssd`, unlike `vpdpwssds`, wraps like the modular sum).
+///
+/// # Safety
+/// Passing `true` on a CPU without AVX-512F, AVX-512BW and AVX-512 VNNI makes later steps execute illegal
+/// instructions.
+pub unsafe fn set_avx512(on: bool) {
+    AVX512.store(on, Ordering::Relaxed);
+}
+
+/// Whether [`set_avx512`] switched AVX-512 on.
+pub fn avx512_enabled() -> bool {
+    AVX512.load(Ordering::Relaxed)
 }
 
 /// Whether these taps can take the vector path (every `-ti` representable).
@@ -92,6 +112,10 @@ pub(super) fn pass(
     let last = (h - 1) * in_row + (w - 1) + (k - 1) * step;
     assert!(last < input.len() && w * h <= output.len());
     let (tre, tim) = tap_words(taps);
+    if avx512_enabled() {
+        // SAFETY: set_avx512's contract: AVX-512F, BW and VNNI are present; the bounds are asserted above.
+        return unsafe { pass_avx512(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) };
+    }
     if avx2_enabled() {
         // SAFETY: set_avx2's contract: AVX2 is present; the bounds are asserted above.
         return unsafe { pass_avx2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) };
@@ -225,6 +249,99 @@ unsafe fn pass_avx2(
                 output[y * w + x] = v;
                 sat += s;
             }
+        }
+        sat
+    }
+}
+
+/// The AVX-512 pass: the accumulators start at the rounding constant (the same modular sum as adding it
+/// last), one `vpdpwssd` per tap and component. Four blocks of sixteen outputs run side by side: each
+/// accumulator is a chain of K dependent `vpdpwssd` (latency ~5 cycles), so eight independent chains keep
+/// the multiplier busy where two would leave it waiting.
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn pass_avx512(
+    taps: &[Complex<i16>],
+    tre: &[i32],
+    tim: &[i32],
+    input: &[Q12Sample],
+    in_row: usize,
+    step: usize,
+    output: &mut [Q12Sample],
+    w: usize,
+    h: usize,
+) -> u32 {
+    // SAFETY: the callers checked every index against the slices (see `pass`).
+    unsafe {
+        let k = tre.len();
+        let mut vre = [_mm512_setzero_si512(); MAX_K];
+        let mut vim = [_mm512_setzero_si512(); MAX_K];
+        for i in 0..k {
+            vre[i] = _mm512_set1_epi32(tre[i]);
+            vim[i] = _mm512_set1_epi32(tim[i]);
+        }
+        let (vre, vim) = (&vre[..k], &vim[..k]);
+        let src = input.as_ptr() as *const i32;
+        let dst = output.as_mut_ptr() as *mut i32;
+        let mut sat = 0u32;
+        let (wide, full) = (w / 64 * 64, w / 16 * 16);
+        for y in 0..h {
+            let row = y * in_row;
+            let mut x = 0;
+            while x < wide {
+                sat += block_avx512::<4>(vre, vim, src.add(row + x), step, dst.add(y * w + x));
+                x += 64;
+            }
+            while x < full {
+                sat += block_avx512::<1>(vre, vim, src.add(row + x), step, dst.add(y * w + x));
+                x += 16;
+            }
+            for x in full..w {
+                let (v, s) = scalar_one(taps, input, row + x, step);
+                output[y * w + x] = v;
+                sat += s;
+            }
+        }
+        sat
+    }
+}
+
+/// `N` blocks of sixteen outputs from `src` (tap `i` at `src + i step`, block `b` at `src + 16 b`) into
+/// `dst`; returns the saturated components.
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+#[inline]
+unsafe fn block_avx512<const N: usize>(
+    vre: &[__m512i],
+    vim: &[__m512i],
+    src: *const i32,
+    step: usize,
+    dst: *mut i32,
+) -> u32 {
+    // SAFETY: `pass_avx512` only passes blocks inside the bounds `pass` asserted.
+    unsafe {
+        let round = _mm512_set1_epi32(1 << 14);
+        let (mut ar, mut ai) = ([round; N], [round; N]);
+        let mut p = src;
+        for (tr, ti) in vre.iter().zip(vim) {
+            for b in 0..N {
+                let v = _mm512_loadu_si512(p.add(16 * b) as *const __m512i);
+                ar[b] = _mm512_dpwssd_epi32(ar[b], v, *tr);
+                ai[b] = _mm512_dpwssd_epi32(ai[b], v, *ti);
+            }
+            p = p.add(step);
+        }
+        let mut sat = 0u32;
+        for b in 0..N {
+            let r = _mm512_srai_epi32(ar[b], 15);
+            let i = _mm512_srai_epi32(ai[b], 15);
+            let ext_r = _mm512_srai_epi32(_mm512_slli_epi32(r, 16), 16);
+            let ext_i = _mm512_srai_epi32(_mm512_slli_epi32(i, 16), 16);
+            sat += (_mm512_cmpneq_epi32_mask(ext_r, r) as u32).count_ones()
+                + (_mm512_cmpneq_epi32_mask(ext_i, i) as u32).count_ones();
+            // Per 128-bit lane, as in the AVX2 pass: lane j holds samples 4j..4j + 4 in memory order.
+            let lo = _mm512_unpacklo_epi32(r, i);
+            let hi = _mm512_unpackhi_epi32(r, i);
+            _mm512_storeu_si512(dst.add(16 * b) as *mut __m512i, _mm512_packs_epi32(lo, hi));
         }
         sat
     }

@@ -116,6 +116,11 @@ impl FullFrame {
     pub fn grid(&self) -> (usize, usize) {
         (self.grid_w, self.grid_h)
     }
+    /// Where the `W x H` window sits in the grid: (left, top), the grid samples before its first column
+    /// and row (for a host that runs the hop's passes itself).
+    pub fn offset(&self) -> (usize, usize) {
+        (self.left, self.top)
+    }
     /// Samples of the work buffer: grid width x grid height.
     pub fn work_len(&self) -> usize {
         self.grid_w * self.grid_h

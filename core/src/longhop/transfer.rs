@@ -86,26 +86,37 @@ impl Transfer {
 
     /// H at FFT bin (x, y); 0 outside the grid.
     pub fn value(&self, x: usize, y: usize) -> Complex32 {
+        match self.weight_phase(x, y) {
+            Some((weight, phase)) => {
+                let (s, c) = libm::sincos(phase);
+                Complex32::new((weight * c) as f32, (weight * s) as f32)
+            }
+            None => Complex32::new(0.0, 0.0),
+        }
+    }
+
+    /// H at FFT bin (x, y) as (weight, phase), f64: `H = weight exp(i phase)`; `None` where H is 0 (outside
+    /// the grid, the band or the propagating circle). [`Transfer::value`] is this through `sincos`; a host
+    /// with a faster `sincos` evaluates the same definition through it.
+    pub fn weight_phase(&self, x: usize, y: usize) -> Option<(f64, f64)> {
         if x >= self.width || y >= self.height {
-            return Complex32::new(0.0, 0.0);
+            return None;
         }
         let fx = Self::freq(x, self.width, self.pitch);
         let fy = Self::freq(y, self.height, self.pitch);
         let weight =
             edge_weight(libm::fabs(fx), self.edge_x, self.taper) * edge_weight(libm::fabs(fy), self.edge_y, self.taper);
         if weight == 0.0 {
-            return Complex32::new(0.0, 0.0);
+            return None;
         }
         let (sx, sy) = (self.wavelength * fx, self.wavelength * fy);
         let s2 = sx * sx + sy * sy;
         if s2 >= 1.0 {
-            return Complex32::new(0.0, 0.0); // evanescent
+            return None; // evanescent
         }
         let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper);
         let kz = TAU * self.z / self.wavelength;
-        let phase = kz % TAU - kz * s2 / (1.0 + libm::sqrt(1.0 - s2));
-        let (s, c) = libm::sincos(phase);
-        Complex32::new((weight * c) as f32, (weight * s) as f32)
+        Some((weight, kz % TAU - kz * s2 / (1.0 + libm::sqrt(1.0 - s2))))
     }
 
     /// Writes H for the whole grid, row-major, into `out` (`width * height` samples): a table to reuse

@@ -36,7 +36,30 @@ struct Sorted {
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
     Uniform { bits: u32 },
-    Table { levels: Vec<f32, MAX_TABLE_LEVELS>, sorted: Vec<Sorted, MAX_TABLE_LEVELS> },
+    Table { levels: Vec<f32, MAX_TABLE_LEVELS>, sorted: Vec<Sorted, MAX_TABLE_LEVELS>, start: [u16; BUCKETS] },
+}
+
+/// Buckets of [0, 2 pi) for the table search: bucket `j` holds the number of boundaries at or below
+/// every phase that falls into it, so the search starts there and steps past the few boundaries inside
+/// the bucket instead of bisecting the whole table (a chain of dependent, unpredictable compares).
+const BUCKETS: usize = 1024;
+
+/// The bucket of a phase in [0, 2 pi).
+#[inline(always)]
+fn bucket(p: f32) -> usize {
+    ((p * (BUCKETS as f64 / TAU) as f32) as usize).min(BUCKETS - 1)
+}
+
+/// `start[j]`: boundaries `<=` the lowest phase that [`bucket`] maps to `j`, taken a hundredth of a
+/// bucket below `j`'s edge (the f32 product in [`bucket`] is off by under 1e-4 bucket), so that every
+/// boundary counted lies at or below every phase of the bucket.
+fn bucket_starts(sorted: &[Sorted]) -> [u16; BUCKETS] {
+    let mut start = [0u16; BUCKETS];
+    for (j, s) in start.iter_mut().enumerate() {
+        let lowest = ((j as f64 - 0.01) * TAU / BUCKETS as f64).max(0.0);
+        *s = sorted.partition_point(|b| (b.upper as f64) <= lowest) as u16;
+    }
+    start
 }
 
 /// The phase levels an SLM can show: `2^bits` uniform levels or a table of up to [`MAX_TABLE_LEVELS`].
@@ -100,7 +123,8 @@ impl PhaseLevels {
             let next = if k + 1 < n { reduced[k + 1].0 } else { reduced[0].0 + TAU };
             let _ = sorted.push(Sorted { index, upper: (0.5 * (here + next)) as f32 });
         }
-        Ok(PhaseLevels { kind: Kind::Table { levels: stored, sorted } })
+        let start = bucket_starts(&sorted);
+        Ok(PhaseLevels { kind: Kind::Table { levels: stored, sorted, start } })
     }
 
     /// The TI PLM table at `wavelength_m`: `TI_PLM_FRACTIONS * 15/16 * 2 pi * design / wavelength` (the
@@ -156,17 +180,37 @@ impl PhaseLevels {
         if p >= tau {
             p = 0.0;
         }
+        self.nearest_in_circle(p)
+    }
+
+    /// [`PhaseLevels::nearest`] for a phase already in [0, 2 pi) (what [`super::phase_of`] and
+    /// [`super::phase_fast`] return): the same index, without the `fmod`; other values take the general
+    /// path.
+    #[inline]
+    pub fn nearest_reduced(&self, phase: f32) -> u16 {
+        if (0.0..TAU as f32).contains(&phase) { self.nearest_in_circle(phase) } else { self.nearest(phase) }
+    }
+
+    /// The nearest level of `p` in [0, 2 pi).
+    #[inline]
+    fn nearest_in_circle(&self, p: f32) -> u16 {
+        let tau = TAU as f32;
         match &self.kind {
             Kind::Uniform { bits } => {
                 let n = 1u32 << bits;
                 let x = libm::roundf(p * (n as f32 / tau));
                 ((x as u32) % n) as u16
             }
-            Kind::Table { sorted, .. } => {
+            Kind::Table { sorted, start, .. } => {
                 // Boundaries ascend; the level owning p is the first whose upper boundary lies above p.
                 // Below the last level's boundary wrapped past 2 pi, p belongs to the last level; above
-                // every boundary (all below 2 pi), to the first level across 2 pi.
-                let k = sorted.partition_point(|s| s.upper <= p);
+                // every boundary (all below 2 pi), to the first level across 2 pi. The bucket's start
+                // counts boundaries known to be <= p; the scan steps past the rest (the same index as a
+                // bisection of the whole table).
+                let mut k = start[bucket(p)] as usize;
+                while sorted.get(k).is_some_and(|s| s.upper <= p) {
+                    k += 1;
+                }
                 let (first, last) = match (sorted.first(), sorted.last()) {
                     (Some(f), Some(l)) => (f, l),
                     _ => return 0,
