@@ -18,7 +18,7 @@ use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
-use rph_core::quantise::{PhaseLevels, phase_fast};
+use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field_fast};
 use serde::Serialize;
 
 use crate::grid::Plane;
@@ -597,23 +597,31 @@ where
     Ok(out)
 }
 
-/// Amplitude discard and quantisation of one SLM field, rows over the pool: the phase by
-/// [`phase_fast`] (no `atan2`; within 1e-6 rad), the nearest level by [`PhaseLevels::nearest_reduced`], as
-/// the level's phase (`level_phase`); continuous phases without levels.
+/// Amplitude discard and quantisation of one SLM field, rows over the pool: the core's
+/// [`quantise_field_fast`] (the phase without `atan2`, within 1e-6 rad; the level by a bucketed search)
+/// into level indices, stored as the level's phase (`level_phase`); continuous phases without levels.
 fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0f64; slm.len()];
-    out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each(|(o, s)| match levels {
-        Some(l) => {
-            for (o, &v) in o.iter_mut().zip(s) {
-                *o = level_phase.get(l.nearest_reduced(phase_fast(v)) as usize).copied().unwrap_or(0.0);
+    out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each_init(
+        || (vec![0u16; QUANTISE_CHUNK], vec![0.0f32; QUANTISE_CHUNK]),
+        |(index, phase), (o, s)| {
+            let (index, phase) = (&mut index[..s.len()], &mut phase[..s.len()]);
+            // The buffers have the chunk's length, the only thing either call checks.
+            match levels {
+                Some(l) if quantise_field_fast(l, s, index).is_ok() => {
+                    for (o, &i) in o.iter_mut().zip(index.iter()) {
+                        *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
+                    }
+                }
+                None if phases_fast(s, phase).is_ok() => {
+                    for (o, &p) in o.iter_mut().zip(phase.iter()) {
+                        *o = p as f64;
+                    }
+                }
+                _ => o.fill(0.0),
             }
-        }
-        None => {
-            for (o, &v) in o.iter_mut().zip(s) {
-                *o = phase_fast(v) as f64;
-            }
-        }
-    });
+        },
+    );
     out
 }
 

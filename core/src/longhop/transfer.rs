@@ -43,6 +43,9 @@ pub struct Transfer {
     taper: f64,
     edge_x: f64,
     edge_y: f64,
+    /// `kz = 2 pi z / lambda` and `kz mod 2 pi`, evaluated once instead of per bin.
+    kz: f64,
+    kz_mod: f64,
 }
 
 impl Transfer {
@@ -65,7 +68,8 @@ impl Transfer {
         let nyquist = 1.0 / (2.0 * pitch);
         let edge_x = nyquist.min(band_limit(wavelength, z, width as f64 * pitch));
         let edge_y = nyquist.min(band_limit(wavelength, z, height as f64 * pitch));
-        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y })
+        let kz = TAU * z / wavelength;
+        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y, kz, kz_mod: kz % TAU })
     }
 
     /// Grid (width, height).
@@ -115,8 +119,7 @@ impl Transfer {
             return None; // evanescent
         }
         let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper);
-        let kz = TAU * self.z / self.wavelength;
-        Some((weight, kz % TAU - kz * s2 / (1.0 + libm::sqrt(1.0 - s2))))
+        Some((weight, self.kz_mod - self.kz * s2 / (1.0 + libm::sqrt(1.0 - s2))))
     }
 
     /// Writes H for the whole grid, row-major, into `out` (`width * height` samples): a table to reuse

@@ -37,7 +37,8 @@ pub fn phase_fast(v: Complex32) -> f32 {
     let (x, y) = (v.re, v.im);
     let (ax, ay) = (x.abs(), y.abs());
     let (mx, mn) = (ax.max(ay), ax.min(ay));
-    let ok = x.is_finite() && y.is_finite() && mx > 0.0;
+    // `&`, not `&&`: no branches, so that a loop over samples vectorises.
+    let ok = x.is_finite() & y.is_finite() & (mx > 0.0);
     // t in [0, 1]; the select keeps a 0/0 out of the arithmetic (its lane is discarded below).
     let t = if ok { mn / mx } else { 0.0 };
     let s = t * t;
@@ -50,7 +51,7 @@ pub fn phase_fast(v: Complex32) -> f32 {
     let a = if x < 0.0 { PI - a } else { a };
     let a = if y < 0.0 { TAU - a } else { a };
     // -tiny + 2 pi rounds to 2 pi, which is 0 on the circle.
-    if ok && a < TAU { a } else { 0.0 }
+    if ok & (a < TAU) { a } else { 0.0 }
 }
 
 /// Level indices of every sample's [`phase_fast`] into `out` (same length).
@@ -58,11 +59,22 @@ pub fn quantise_field_fast(levels: &PhaseLevels, field: &[Complex32], out: &mut 
     if out.len() != field.len() {
         return Err(QuantiseError::BufferLength { got: out.len(), expected: field.len() });
     }
-    for (o, &v) in out.iter_mut().zip(field) {
-        *o = levels.nearest_reduced(phase_fast(v));
+    // Phases a block at a time (a vectorised loop), then the level search per sample.
+    let mut phase = [0.0f32; BLOCK];
+    for (o, f) in out.chunks_mut(BLOCK).zip(field.chunks(BLOCK)) {
+        let phase = &mut phase[..f.len()];
+        for (p, &v) in phase.iter_mut().zip(f) {
+            *p = phase_fast(v);
+        }
+        for (o, &p) in o.iter_mut().zip(phase.iter()) {
+            *o = levels.nearest_reduced(p);
+        }
     }
     Ok(())
 }
+
+/// Samples per block of [`quantise_field_fast`] (1 KiB of phases on the stack).
+const BLOCK: usize = 256;
 
 /// [`phase_fast`] of every sample into `out` (same length): continuous phases, no levels.
 pub fn phases_fast(field: &[Complex32], out: &mut [f32]) -> Result<(), QuantiseError> {

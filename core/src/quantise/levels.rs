@@ -47,7 +47,8 @@ const BUCKETS: usize = 1024;
 /// The bucket of a phase in [0, 2 pi).
 #[inline(always)]
 fn bucket(p: f32) -> usize {
-    ((p * (BUCKETS as f64 / TAU) as f32) as usize).min(BUCKETS - 1)
+    // p in [0, 2 pi): the product is in [0, 1024]; i32 is the cheapest conversion (saturating anyway).
+    ((p * (BUCKETS as f64 / TAU) as f32) as i32).clamp(0, BUCKETS as i32 - 1) as usize
 }
 
 /// `start[j]`: boundaries `<=` the lowest phase that [`bucket`] maps to `j`, taken a hundredth of a

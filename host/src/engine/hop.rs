@@ -179,10 +179,8 @@ impl FusedHop {
 }
 
 /// H at the quadrant's bins, times `1 / (gw gh)` (both FFTs unnormalised), column-major, columns over
-/// the pool: [`Transfer::weight_phase`] (the core's definition, f64), the phase reduced to [-pi, pi] in f64
-/// (exact to ~1e-11 rad for the |phase| < 1e6 rad of any hop here) and std's `sin_cos` (the platform
-/// libm, 2-3x faster than the core's portable `libm::sincos`); the same H as [`Transfer::value`] to f32
-/// rounding (tested).
+/// the pool: [`Transfer::weight_phase`] (the core's definition, f64), then [`sin_cos`] of the phase, the
+/// same H as [`Transfer::value`] to f32 rounding (tested).
 fn quadrant(t: &Transfer, gw: usize, gh: usize) -> Vec<Complex32> {
     let qh = gh / 2 + 1;
     let scale = 1.0 / (gw as f64 * gh as f64);
@@ -191,8 +189,7 @@ fn quadrant(t: &Transfer, gw: usize, gh: usize) -> Vec<Complex32> {
         for (y, v) in col.iter_mut().enumerate() {
             *v = match t.weight_phase(x, y) {
                 Some((w, p)) => {
-                    let tau = std::f64::consts::TAU;
-                    let (s, c) = (p - (p / tau).round() * tau).sin_cos();
+                    let (s, c) = sin_cos(p);
                     let w = w * scale;
                     Complex32::new((w * c) as f32, (w * s) as f32)
                 }
@@ -201,6 +198,32 @@ fn quadrant(t: &Transfer, gw: usize, gh: usize) -> Vec<Complex32> {
         }
     });
     q
+}
+
+/// (sin, cos) of `p` to ~1e-9 absolute: enough for an f32 result (H is stored in f32;
+/// its relative rounding is 6e-8) and no libm call. `p` is reduced by the nearest multiple of pi/2 (the
+/// integer by the 1.5 * 2^52 rounding trick, plain f64 adds), leaving |t| <= pi/4 + 1e-11 for |p| <
+/// 1e6 rad (`k HI` is exact for |k| < 2^20; beyond, std's `sin_cos`), and the Taylor series of sin to t^11 and
+/// of cos to t^12 (truncation below 1e-11 at pi/4) pick the quadrant.
+fn sin_cos(p: f64) -> (f64, f64) {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: x + ROUND - ROUND rounds x to an integer
+    // pi/2 in two parts (the high part has 33 significant bits, so k * HI is exact for |k| < 2^20).
+    const HI: f64 = 1.570_796_326_734_125_614_166_259_765_625;
+    const LO: f64 = 6.077_100_506_506_192_6e-11;
+    if !(p.abs() < 1.0e6) {
+        return p.sin_cos(); // beyond the exact k * HI (and NaN): the platform's
+    }
+    let k = (p * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
+    let t = (p - k * HI) - k * LO;
+    let t2 = t * t;
+    let s = t * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362_880.0 + t2 * (-1.0 / 39_916_800.0))))));
+    let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40_320.0 + t2 * (-1.0 / 3_628_800.0 + t2 / 479_001_600.0)))));
+    match (k as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
 }
 
 #[cfg(test)]
@@ -291,6 +314,15 @@ mod tests {
             }
         }
         assert!(worst < 3e-7, "{worst}");
+        // sin_cos against std over the phases a hop sees (|p| up to 1e6 rad) and the quadrant edges.
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            let p = (i as f64 - 100_000.0) * 9.999_37 + (i % 7) as f64 * std::f64::consts::FRAC_PI_4;
+            let p = if i % 1000 == 0 { p * 100.0 } else { p };
+            let ((s, c), (s0, c0)) = (sin_cos(p), p.sin_cos());
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 1e-9, "{worst}");
         // Wrong buffer lengths are refused.
         let plan = FullFrame::with_grid(&optics, Colour::Green, z, taper, (400, 300)).unwrap();
         let mut fused = FusedHop::new(&plan, w, h).unwrap();
