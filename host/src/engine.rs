@@ -18,7 +18,7 @@ use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes};
-use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field_fast};
+use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field, quantise_field_fast};
 use serde::Serialize;
 
 use crate::grid::Plane;
@@ -35,9 +35,12 @@ pub mod hop;
 #[serde(rename_all = "lowercase")]
 pub enum LongHopFft {
     /// rustfft (f32, mixed radix, AVX where present) on the smallest 5-smooth grid, rows and columns
-    /// spread over the thread pool.
+    /// spread over the thread pool, the passes fused ([`hop::FusedHop`]: three passes over memory).
     #[default]
     Rustfft,
+    /// The same FFTs through the core's unfused [`FullFrame::run_with`] (zeroed grid, transposed column
+    /// passes, a full transfer table): the path before the fusion, kept for comparison.
+    RustfftUnfused,
     /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
     Microfft,
 }
@@ -91,6 +94,9 @@ pub struct EngineOptions {
     pub allow_avx2: bool,
     /// Use AVX-512 VNNI (`vpdpwssd`) for the Q4.12 passes where the CPU has it (same bits; off: AVX2).
     pub allow_avx512: bool,
+    /// Quantise with the polynomial phase ([`quantise_field_fast`], within 1e-6 rad of `atan2`); off: the
+    /// core's `atan2` per pixel ([`quantise_field`]), for comparison. Continuous phases always use it.
+    pub fast_phase: bool,
 }
 
 /// The long hop's default band-edge taper: 10 % raised cosine (DESIGN section 3). With it the
@@ -121,6 +127,7 @@ impl EngineOptions {
             split_bands: true,
             allow_avx2: true,
             allow_avx512: true,
+            fast_phase: true,
         }
     }
 }
@@ -451,6 +458,7 @@ struct Hop {
     table: Vec<Complex32>,
     work: Vec<Complex32>,
     column: Vec<Complex32>,
+    unfused: Option<(fft::RustFft, fft::RustFft)>,
 }
 
 /// The long hop `rph holo` runs by default (`LongHopFft::Rustfft`): the core's full-frame hop on the smallest
@@ -475,25 +483,41 @@ impl Hop {
                 let plan = FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?;
                 let mut table = vec![zero; plan.work_len()];
                 plan.transfer().fill(&mut table).map_err(e)?;
-                Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, fused: None })
+                let (work, column) = (vec![zero; plan.work_len()], vec![zero; plan.column_len()]);
+                Ok(Hop { table, work, column, plan, fused: None, unfused: None })
+            }
+            LongHopFft::RustfftUnfused => {
+                let plan = rustfft_long_hop(optics, colour, options.taper)?;
+                let mut table = vec![zero; plan.work_len()];
+                plan.transfer().fill(&mut table).map_err(e)?;
+                let mut planner = rustfft::FftPlanner::new();
+                let (gw, gh) = plan.grid();
+                let ffts = (fft::RustFft::new(&mut planner, gw), fft::RustFft::new(&mut planner, gh));
+                let (work, column) = (vec![zero; plan.work_len()], vec![zero; plan.column_len()]);
+                Ok(Hop { table, work, column, plan, fused: None, unfused: Some(ffts) })
             }
             LongHopFft::Rustfft => {
                 let plan = rustfft_long_hop(optics, colour, options.taper)?;
                 let fused = hop::FusedHop::new(&plan, w, h).map_err(e)?;
-                Ok(Hop { plan, fused: Some(fused), table: Vec::new(), work: Vec::new(), column: Vec::new() })
+                let none = Vec::new;
+                Ok(Hop { plan, fused: Some(fused), table: none(), work: none(), column: none(), unfused: None })
             }
         }
     }
 
     fn bytes(&self) -> usize {
-        let own = (self.work.len() + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>();
+        let transposed = if self.unfused.is_some() { self.work.len() } else { 0 };
+        let own =
+            (self.work.len() + transposed + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>();
         own + self.fused.as_ref().map_or(0, hop::FusedHop::bytes)
     }
 
     fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
-        match &mut self.fused {
-            Some(f) => f.run(front, slm),
-            None => self.plan.run(front, slm, &mut self.work, &mut self.column, Some(&self.table[..])),
+        let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
+        match (&mut self.fused, &self.unfused) {
+            (Some(f), _) => f.run(front, slm),
+            (None, Some((fx, fy))) => self.plan.run_with(fx, fy, front, slm, work, column, table),
+            (None, None) => self.plan.run(front, slm, work, column, table),
         }
         .map_err(|e| anyhow::anyhow!("long hop: {e}"))
     }
@@ -589,7 +613,7 @@ where
         }
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let phases = quantise_plane(&slm, levels.as_ref(), &level_phase);
+        let phases = quantise_plane(&slm, levels.as_ref(), &level_phase, options.fast_phase);
         out.phases.push(Plane::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
         out.stages.quantise += t.elapsed().as_secs_f64();
         progress.inc(1);
@@ -600,7 +624,7 @@ where
 /// Amplitude discard and quantisation of one SLM field, rows over the pool: the core's
 /// [`quantise_field_fast`] (the phase without `atan2`, within 1e-6 rad; the level by a bucketed search)
 /// into level indices, stored as the level's phase (`level_phase`); continuous phases without levels.
-fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f64]) -> Vec<f64> {
+fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f64], fast: bool) -> Vec<f64> {
     let mut out = vec![0.0f64; slm.len()];
     out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each_init(
         || (vec![0u16; QUANTISE_CHUNK], vec![0.0f32; QUANTISE_CHUNK]),
@@ -608,7 +632,9 @@ fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: 
             let (index, phase) = (&mut index[..s.len()], &mut phase[..s.len()]);
             // The buffers have the chunk's length, the only thing either call checks.
             match levels {
-                Some(l) if quantise_field_fast(l, s, index).is_ok() => {
+                Some(l)
+                    if if fast { quantise_field_fast(l, s, index) } else { quantise_field(l, s, index) }.is_ok() =>
+                {
                     for (o, &i) in o.iter_mut().zip(index.iter()) {
                         *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
                     }

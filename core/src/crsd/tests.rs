@@ -463,7 +463,12 @@ fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
             let w = 37;
             let (iw, ih) = (w + k - 1, h + k - 1);
             let input: Vec<Q12Sample> = (0..iw * ih)
-                .map(|_| Complex::new((rng(&mut seed) * 65535.0 - 32768.0) as i16, (rng(&mut seed) * 65535.0 - 32768.0) as i16))
+                .map(|_| {
+                    Complex::new(
+                        (rng(&mut seed) * 65535.0 - 32768.0) as i16,
+                        (rng(&mut seed) * 65535.0 - 32768.0) as i16,
+                    )
+                })
                 .collect();
             for t in [&narrow, &wide] {
                 let taps = &t.taps1[..k];

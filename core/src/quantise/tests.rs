@@ -257,7 +257,11 @@ fn fast_quantiser_picks_the_f64_level_except_next_to_a_boundary() {
     }
     for bits in [4u32, 8] {
         let n = 1usize << bits;
-        cases.push(("uniform", PhaseLevels::uniform(bits).unwrap(), (0..n).map(|k| k as f64 * tau / n as f64).collect()));
+        cases.push((
+            "uniform",
+            PhaseLevels::uniform(bits).unwrap(),
+            (0..n).map(|k| k as f64 * tau / n as f64).collect(),
+        ));
     }
     // A decision may flip where the two nearest distances differ by at most twice the phase error
     // plus the boundary's rounding to f32 (half an ulp below 4 pi, 2.4e-7) and the f32 phase's own.
@@ -281,7 +285,9 @@ fn fast_quantiser_picks_the_f64_level_except_next_to_a_boundary() {
                 assert!(d[got] - best <= margin, "{name}: {v} level {got} vs {exact}, {} rad apart", d[got] - best);
             }
         }
-        std::println!("{name}: {differ} of {total} samples at another level than f64 (all within {margin:.1e} rad of a tie)");
+        std::println!(
+            "{name}: {differ} of {total} samples at another level than f64 (all within {margin:.1e} rad of a tie)"
+        );
         assert!(differ * 10_000 < total, "{name}: {differ} of {total}");
     }
     assert!(quantise_field_fast(&cases[0].1, &[Complex32::new(1.0, 0.0)], &mut []).is_err());
@@ -318,8 +324,9 @@ fn bucketed_search_equals_a_full_bisection() {
             red.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             red.dedup_by(|b, a| a.0 == b.0);
             let m = red.len();
-            let upper: std::vec::Vec<f32> =
-                (0..m).map(|k| (0.5 * (red[k].0 + if k + 1 < m { red[k + 1].0 } else { red[0].0 + tau })) as f32).collect();
+            let upper: std::vec::Vec<f32> = (0..m)
+                .map(|k| (0.5 * (red[k].0 + if k + 1 < m { red[k + 1].0 } else { red[0].0 + tau })) as f32)
+                .collect();
             for step in 0..300_000u32 {
                 let p = step as f32 * (TAU / 300_000.0);
                 let k = upper.partition_point(|&b| b <= p);

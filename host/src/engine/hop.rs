@@ -216,8 +216,14 @@ fn sin_cos(p: f64) -> (f64, f64) {
     let k = (p * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
     let t = (p - k * HI) - k * LO;
     let t2 = t * t;
-    let s = t * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362_880.0 + t2 * (-1.0 / 39_916_800.0))))));
-    let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40_320.0 + t2 * (-1.0 / 3_628_800.0 + t2 / 479_001_600.0)))));
+    let s = t
+        * (1.0
+            + t2 * (-1.0 / 6.0
+                + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362_880.0 + t2 * (-1.0 / 39_916_800.0))))));
+    let c = 1.0
+        + t2 * (-0.5
+            + t2 * (1.0 / 24.0
+                + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40_320.0 + t2 * (-1.0 / 3_628_800.0 + t2 / 479_001_600.0)))));
     match (k as i64) & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -250,9 +256,8 @@ mod tests {
     #[test]
     fn fused_hop_matches_the_unfused_hop_and_the_f64_reference() {
         let (w, h, z, taper) = (203usize, 77usize, -15e-3, 0.1);
-        let optics: Optics = OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }
-            .validate()
-            .unwrap();
+        let optics: Optics =
+            OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }.validate().unwrap();
         let mut s = 0x5EED_u64;
         let x: Vec<Complex32> = (0..w * h)
             .map(|_| {
@@ -298,7 +303,9 @@ mod tests {
                 .map(|v| (v.re, v.im))
                 .collect();
             let (e_fused, e_ref) = (rel_l2(&a, &want), rel_l2(&b, &want));
-            println!("{colour:?} {grid:?}: fused vs unfused {e_unfused:.2e}, vs f64 {e_fused:.2e} (unfused {e_ref:.2e})");
+            println!(
+                "{colour:?} {grid:?}: fused vs unfused {e_unfused:.2e}, vs f64 {e_fused:.2e} (unfused {e_ref:.2e})"
+            );
             assert!(e_unfused <= 1e-6, "{colour:?}: {e_unfused}");
             assert!(e_fused <= 1e-3 && e_ref <= 1e-3, "{colour:?}: {e_fused} {e_ref}");
         }
