@@ -19,16 +19,8 @@ pub const FAST_PHASE_MAX_ERROR: f32 = 1.0e-6;
 
 /// atan(t) ~ t P(t^2) on [0, 1], P of degree 7: a minimax fit (Lawson-weighted least squares in f64,
 /// coefficients rounded to f32), max error 7.1e-8 in exact arithmetic.
-const ATAN: [f32; 8] = [
-    9.999_993_443e-1,
-    -3.332_985_938e-1,
-    1.994_656_622e-1,
-    -1.390_862_912e-1,
-    9.642_197_192e-2,
-    -5.591_231_957e-2,
-    2.186_295_390e-2,
-    -4.054_565_914e-3,
-];
+const ATAN: [f32; 8] =
+    [0.99999934, -0.3332986, 0.19946566, -0.13908629, 0.09642197, -0.05591232, 0.021862954, -0.004054566];
 
 /// The phase of a sample in [0, 2 pi) within [`FAST_PHASE_MAX_ERROR`] of `atan2`; 0 for a zero or
 /// non-finite sample (as [`super::phase_of`]).

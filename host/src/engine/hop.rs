@@ -12,7 +12,7 @@
 //! The transfer function is stored as one quadrant (H depends on `|fx|`, `|fy|` only; [`Transfer::fill`]
 //! mirrors it the same way), with the FFTs' `1 / (gw gh)` folded in: a quarter of the table's bytes and no
 //! separate normalisation pass. Per colour it holds `H x gw` + `gw x H` samples and the quadrant (red at
-//! 1280 x 800: 12 + 12 + 5.4 MB) where the unfused hop holds three full grids (65 MB).
+//! 1280 x 800 on 1728 x 1152: 11 + 11 + 4 MB) where the unfused hop holds three full grids (48 MB).
 
 use std::sync::Arc;
 
@@ -22,7 +22,7 @@ use rph_core::longhop::{FullFrame, LongHopError, Transfer};
 use rustfft::FftPlanner;
 
 /// Columns per block of the column pass: 16 complex f32 = 128 bytes of each row per gather, and a
-/// block of 16 x gh samples (184 KB at gh = 1440) stays in L2 through both transforms.
+/// block of 16 x gh samples (147 KB at gh = 1152) stays in L2 through both transforms.
 pub const BLOCK: usize = 16;
 /// Rows per task of the row passes (8 samples = one 64-byte cache line of a column-major column).
 pub const LINES: usize = 8;
@@ -208,9 +208,9 @@ fn quadrant(t: &Transfer, gw: usize, gh: usize) -> Vec<Complex32> {
 fn sin_cos(p: f64) -> (f64, f64) {
     const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: x + ROUND - ROUND rounds x to an integer
     // pi/2 in two parts (the high part has 33 significant bits, so k * HI is exact for |k| < 2^20).
-    const HI: f64 = 1.570_796_326_734_125_614_166_259_765_625;
-    const LO: f64 = 6.077_100_506_506_192_6e-11;
-    if !(p.abs() < 1.0e6) {
+    const HI: f64 = 1.570_796_326_734_125_6; // 0x1.921fb544p+0
+    const LO: f64 = 6.077_100_506_506_192e-11;
+    if p.is_nan() || p.abs() >= 1.0e6 {
         return p.sin_cos(); // beyond the exact k * HI (and NaN): the platform's
     }
     let k = (p * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
