@@ -86,8 +86,11 @@ pub struct EngineOptions {
     pub lae: Option<Arc<LaeData>>,
     /// The long hop's FFT.
     pub long_hop_fft: LongHopFft,
-    /// With `band` covering the frame, cut each colour into one band per thread (the output is
-    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
+    /// With `band` covering the frame and fewer colours than threads, cut each colour into
+    /// `threads / colours` bands, so that the pool has work (the output is bit-identical; each band
+    /// recomputes its halo, `(N - 1)(K - 1) / 2` rows per side, 1.2x the pixel-layers for two bands at
+    /// 1280 x 800). With as many colours as threads the colours alone fill the pool and the halo would
+    /// be wasted work. An explicit `band` below the frame height is always honoured.
     pub split_bands: bool,
     /// Use AVX2 (and, with [`EngineOptions::allow_avx512`], AVX-512) for the Q4.12 passes where the CPU has
     /// it (same bits as SSE2; off: SSE2, for comparison).
@@ -358,12 +361,13 @@ fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
     .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
-/// covering the frame, one band per thread.
+/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`], a band
+/// covering the frame and fewer colours than threads, `threads / colours` bands per colour.
 fn band_rows(optics: &Optics, options: &EngineOptions) -> u32 {
     let h = optics.height();
-    if options.split_bands && options.band >= h {
-        h.div_ceil(rayon::current_num_threads().max(1) as u32).max(1)
+    let per_colour = (rayon::current_num_threads() / options.colours.len().max(1)).max(1) as u32;
+    if options.split_bands && options.band >= h && per_colour > 1 {
+        h.div_ceil(per_colour).max(1)
     } else {
         options.band
     }

@@ -95,6 +95,7 @@ fn main() {
         ("no AVX-512 (AVX2 passes)", EngineOptions { allow_avx512: false, ..base.clone() }),
         ("no AVX2 (SSE2 passes)", EngineOptions { allow_avx2: false, ..base.clone() }),
         ("one band per colour", EngineOptions { split_bands: false, ..base.clone() }),
+        ("two bands per colour (band 400)", EngineOptions { band: 400, ..base.clone() }),
         ("atan2 quantiser", EngineOptions { fast_phase: false, ..base.clone() }),
         ("unfused long hop", EngineOptions { long_hop_fft: LongHopFft::RustfftUnfused, ..base.clone() }),
         ("microfft 2048^2 long hop", EngineOptions { long_hop_fft: LongHopFft::Microfft, ..base.clone() }),
