@@ -21,7 +21,7 @@ use rph_core::pipeline::{Frame, Geometry, MpiSource, PipelineStats, SourceRow, r
 use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field, quantise_field_fast};
 use serde::Serialize;
 
-use crate::grid::Plane;
+use crate::grid::Grid;
 use crate::holo::Levels;
 use crate::io::holo_dir::HoloSet;
 use crate::io::lae_file::LaeData;
@@ -445,7 +445,7 @@ where
 }
 
 struct ColourRun {
-    phases: Vec<Plane>,
+    phases: Vec<Grid<f32>>,
     stages: StageSeconds,
     stats: PipelineStats,
     pad: usize,
@@ -593,13 +593,13 @@ where
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let Prepared { colour, taps, table, hop, levels, mut out } = p;
     let Some(mut hop) = hop else {
-        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
+        out.phases = vec![Grid::new(w, h, 0.0f32); options.frames as usize];
         progress.inc(options.frames as u64);
         return Ok(out);
     };
     let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
-    let level_phase: Vec<f64> = match &levels {
-        Some(l) => (0..l.len()).map(|i| l.level(i as u16).unwrap_or(0.0) as f64).collect(),
+    let level_phase: Vec<f32> = match &levels {
+        Some(l) => (0..l.len()).map(|i| l.level(i as u16).unwrap_or(0.0)).collect(),
         None => Vec::new(),
     };
     let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
@@ -618,7 +618,7 @@ where
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let phases = quantise_plane(&slm, levels.as_ref(), &level_phase, options.fast_phase);
-        out.phases.push(Plane::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
+        out.phases.push(Grid::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
         out.stages.quantise += t.elapsed().as_secs_f64();
         progress.inc(1);
     }
@@ -628,27 +628,30 @@ where
 /// Amplitude discard and quantisation of one SLM field, rows over the pool: the core's
 /// [`quantise_field_fast`] (the phase without `atan2`, within 1e-6 rad; the level by a bucketed search)
 /// into level indices, stored as the level's phase (`level_phase`); continuous phases without levels.
-fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f64], fast: bool) -> Vec<f64> {
-    let mut out = vec![0.0f64; slm.len()];
+/// f32 out: the phases are f32 values, and the pattern is half the memory to allocate and fault in.
+fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f32], fast: bool) -> Vec<f32> {
+    let mut out = vec![0.0f32; slm.len()];
     out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each_init(
-        || (vec![0u16; QUANTISE_CHUNK], vec![0.0f32; QUANTISE_CHUNK]),
-        |(index, phase), (o, s)| {
-            let (index, phase) = (&mut index[..s.len()], &mut phase[..s.len()]);
-            // The buffers have the chunk's length, the only thing either call checks.
+        || vec![0u16; QUANTISE_CHUNK],
+        |index, (o, s)| {
+            let index = &mut index[..s.len()];
+            // The buffers have the chunk's length, the only thing these calls check.
             match levels {
-                Some(l)
-                    if if fast { quantise_field_fast(l, s, index) } else { quantise_field(l, s, index) }.is_ok() =>
-                {
-                    for (o, &i) in o.iter_mut().zip(index.iter()) {
-                        *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
+                Some(l) => {
+                    let r = if fast { quantise_field_fast(l, s, index) } else { quantise_field(l, s, index) };
+                    if r.is_ok() {
+                        for (o, &i) in o.iter_mut().zip(index.iter()) {
+                            *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
+                        }
+                    } else {
+                        o.fill(0.0);
                     }
                 }
-                None if phases_fast(s, phase).is_ok() => {
-                    for (o, &p) in o.iter_mut().zip(phase.iter()) {
-                        *o = p as f64;
+                None => {
+                    if phases_fast(s, o).is_err() {
+                        o.fill(0.0);
                     }
                 }
-                _ => o.fill(0.0),
             }
         },
     );
@@ -788,7 +791,7 @@ pub fn core_holograms(
     if let Some(lae) = &options.lae {
         description += &format!(", LAE {}", lae.name());
     }
-    let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
+    let set = HoloSet::from_f32(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }
 

@@ -20,13 +20,15 @@
 //!   loader reads `npy` when given (lossless), else `png`, and checks that every (colour, frame) appears
 //!   exactly once and that the wavelength and colour index agree with the optics.
 
+use std::borrow::Cow;
 use std::path::Path;
+use std::sync::OnceLock;
 
 use rph_core::optics::{Colour, Optics};
 use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigFile;
-use crate::grid::Plane;
+use crate::grid::{Grid, Plane};
 use crate::io::atomic::{self, AtomicDir, Existing};
 use crate::io::{image, npy};
 
@@ -101,62 +103,105 @@ fn err<T>(origin: impl AsRef<Path>, problem: impl std::fmt::Display) -> Result<T
 }
 
 /// A validated set of phase patterns: for each colour present, `frames` patterns at the SLM resolution,
-/// every phase finite. Only [`HoloSet::new`] and [`load_holo`] build one.
-#[derive(Clone, Debug, PartialEq)]
+/// every phase finite. Only [`HoloSet::new`], [`HoloSet::from_f32`] and [`load_holo`] build one.
+#[derive(Clone, Debug)]
 pub struct HoloSet {
     optics: Optics,
     frames: usize,
     colours: Vec<Colour>,
     /// Colour-major: pattern of (colours[i], t) at `i * frames + t`.
-    phases: Vec<Plane>,
+    patterns: Patterns,
     description: String,
     quantisation: String,
+}
+
+/// The patterns as given: f64 planes, or f32 ones (what the core engine computes: its phases are f32
+/// values, so nothing is lost, and a pattern takes 4 MB instead of 8 MB at 1280 x 800, which is what a
+/// run of T frames allocates and page-faults 3T times).
+#[derive(Clone, Debug)]
+enum Patterns {
+    F64(Vec<Plane>),
+    /// The f32 patterns and their f64 view, made on the first [`HoloSet::phases`] call.
+    F32(Vec<Grid<f32>>, OnceLock<Vec<Plane>>),
+}
+
+/// Checks `phases[i][t]` against the colours and the SLM's shape; returns the frames per colour.
+fn check_patterns<T>(
+    optics: &Optics,
+    colours: &[Colour],
+    phases: &[Vec<Grid<T>>],
+    finite: impl Fn(&T) -> bool,
+) -> Result<usize, String> {
+    if colours.is_empty() || colours.len() != phases.len() {
+        return Err(format!("{} colours for {} pattern lists; need at least one colour", colours.len(), phases.len()));
+    }
+    for (i, c) in colours.iter().enumerate() {
+        if colours[..i].contains(c) {
+            return Err(format!("colour {} listed twice", c.name()));
+        }
+    }
+    let frames = phases[0].len();
+    if frames == 0 || frames > MAX_FRAMES {
+        return Err(format!("{frames} frames: expected 1..={MAX_FRAMES}"));
+    }
+    let shape = (optics.width() as usize, optics.height() as usize);
+    for (c, list) in colours.iter().zip(phases) {
+        if list.len() != frames {
+            return Err(format!("{}: {} frames, expected {frames} like {}", c.name(), list.len(), colours[0].name()));
+        }
+        for (t, p) in list.iter().enumerate() {
+            if p.shape() != shape {
+                return Err(format!(
+                    "{} frame {t}: {:?}, expected the SLM's {shape:?} (width, height)",
+                    c.name(),
+                    p.shape()
+                ));
+            }
+            if !p.data().iter().all(&finite) {
+                return Err(format!("{} frame {t}: a phase is NaN or infinite", c.name()));
+            }
+        }
+    }
+    Ok(frames)
+}
+
+impl PartialEq for HoloSet {
+    /// Same optics, colours, frames, texts and phase values (f32 patterns compare by their f64 values).
+    fn eq(&self, other: &Self) -> bool {
+        self.optics == other.optics
+            && self.frames == other.frames
+            && self.colours == other.colours
+            && self.description == other.description
+            && self.quantisation == other.quantisation
+            && self.colours.iter().all(|&c| self.phases(c) == other.phases(c))
+    }
 }
 
 impl HoloSet {
     /// Validates and wraps `phases[i][t]`, the pattern of `colours[i]` at frame `t` (radians).
     pub fn new(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Plane>>) -> Result<Self, String> {
-        if colours.is_empty() || colours.len() != phases.len() {
-            return Err(format!(
-                "{} colours for {} pattern lists; need at least one colour",
-                colours.len(),
-                phases.len()
-            ));
+        let frames = check_patterns(&optics, &colours, &phases, |v| v.is_finite())?;
+        let patterns = Patterns::F64(phases.into_iter().flatten().collect());
+        Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
+    }
+
+    /// [`HoloSet::new`] with f32 patterns, kept as f32 (the f64 view of [`HoloSet::phases`] is made when
+    /// first asked for; [`save_holo`] writes without it).
+    pub fn from_f32(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Grid<f32>>>) -> Result<Self, String> {
+        let frames = check_patterns(&optics, &colours, &phases, |v| v.is_finite())?;
+        let patterns = Patterns::F32(phases.into_iter().flatten().collect(), OnceLock::new());
+        Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
+    }
+
+    /// Pattern `k` (colour-major) as f64, borrowed where an f64 copy exists.
+    fn pattern(&self, k: usize) -> Option<Cow<'_, Plane>> {
+        match &self.patterns {
+            Patterns::F64(p) => p.get(k).map(Cow::Borrowed),
+            Patterns::F32(p, view) => match view.get() {
+                Some(v) => v.get(k).map(Cow::Borrowed),
+                None => p.get(k).map(|g| Cow::Owned(g.map(|&v| v as f64))),
+            },
         }
-        for (i, c) in colours.iter().enumerate() {
-            if colours[..i].contains(c) {
-                return Err(format!("colour {} listed twice", c.name()));
-            }
-        }
-        let frames = phases[0].len();
-        if frames == 0 || frames > MAX_FRAMES {
-            return Err(format!("{frames} frames: expected 1..={MAX_FRAMES}"));
-        }
-        let shape = (optics.width() as usize, optics.height() as usize);
-        for (c, list) in colours.iter().zip(&phases) {
-            if list.len() != frames {
-                return Err(format!(
-                    "{}: {} frames, expected {frames} like {}",
-                    c.name(),
-                    list.len(),
-                    colours[0].name()
-                ));
-            }
-            for (t, p) in list.iter().enumerate() {
-                if p.shape() != shape {
-                    return Err(format!(
-                        "{} frame {t}: {:?}, expected the SLM's {shape:?} (width, height)",
-                        c.name(),
-                        p.shape()
-                    ));
-                }
-                if p.data().iter().any(|v| !v.is_finite()) {
-                    return Err(format!("{} frame {t}: a phase is NaN or infinite", c.name()));
-                }
-            }
-        }
-        let phases = phases.into_iter().flatten().collect();
-        Ok(HoloSet { optics, frames, colours, phases, description: String::new(), quantisation: "none".into() })
     }
 
     /// Records what made the set.
@@ -191,10 +236,14 @@ impl HoloSet {
     pub fn quantisation(&self) -> &str {
         &self.quantisation
     }
-    /// The frames of one colour, `None` if absent.
+    /// The frames of one colour, `None` if absent (f32 patterns: their f64 view, made once).
     pub fn phases(&self, colour: Colour) -> Option<&[Plane]> {
         let i = self.colours.iter().position(|&c| c == colour)?;
-        self.phases.get(i * self.frames..(i + 1) * self.frames)
+        let all: &[Plane] = match &self.patterns {
+            Patterns::F64(p) => p,
+            Patterns::F32(p, view) => view.get_or_init(|| p.iter().map(|g| g.map(|&v| v as f64)).collect()),
+        };
+        all.get(i * self.frames..(i + 1) * self.frames)
     }
 }
 
@@ -209,9 +258,11 @@ pub fn save_holo(dir: &Path, set: &HoloSet, existing: Existing) -> Result<(), Ho
     // AtomicDir's errors already name the path.
     let whole = |e: std::io::Error| HoloDirError { origin: "hologram directory".into(), problem: e.to_string() };
     let out = AtomicDir::create(dir, existing).map_err(whole)?;
-    let mut patterns = Vec::with_capacity(set.phases.len());
-    for &c in &set.colours {
-        for (t, phase) in set.phases(c).unwrap_or_default().iter().enumerate() {
+    let mut patterns = Vec::with_capacity(set.colours.len() * set.frames);
+    for (i, &c) in set.colours.iter().enumerate() {
+        for t in 0..set.frames {
+            let Some(phase) = set.pattern(i * set.frames + t) else { continue };
+            let phase = phase.as_ref();
             let stem = phase_file_stem(c, t);
             let (npy_name, png_name) = (format!("{stem}.npy"), format!("{stem}.png"));
             let wrapped = phase.map(|&p| p.rem_euclid(std::f64::consts::TAU));
