@@ -1,8 +1,9 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
-//! full-frame long hop and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
-//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long
-//! hop's row and column FFTs spread over the pool ([`fft::RustFft`] on a 5-smooth grid), the quantiser
-//! over rows. On x86-64 with AVX2 the core's Q4.12 passes are switched to AVX2 (same bits).
+//! full-frame long-hop plan and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
+//! in parallel, each colour's frame cut into bands when there are fewer colours than threads
+//! (bit-identical to one band), the long hop in three fused passes spread over the pool
+//! ([`hop::FusedHop`], rustfft on a 5-smooth grid), the quantiser over rows. On x86-64 the core's Q4.12
+//! passes are switched to AVX-512 VNNI or AVX2 where the CPU has them (same bits).
 
 use std::sync::Arc;
 use std::time::Instant;
