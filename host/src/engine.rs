@@ -1,7 +1,6 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
 //! full-frame long-hop plan and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
-//! in parallel, each colour's frame cut into bands when there are fewer colours than threads
-//! (bit-identical to one band), the long hop in three fused passes spread over the pool
+//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long hop in three fused passes spread over the pool
 //! ([`hop::FusedHop`], rustfft on a 5-smooth grid), the quantiser over rows. On x86-64 the core's Q4.12
 //! passes are switched to AVX-512 VNNI or AVX2 where the CPU has them (same bits).
 
@@ -87,11 +86,9 @@ pub struct EngineOptions {
     pub lae: Option<Arc<LaeData>>,
     /// The long hop's FFT.
     pub long_hop_fft: LongHopFft,
-    /// With `band` covering the frame and fewer colours than threads, cut each colour into
-    /// `threads / colours` bands, so that the pool has work (the output is bit-identical; each band
-    /// recomputes its halo, `(N - 1)(K - 1) / 2` rows per side, 1.2x the pixel-layers for two bands at
-    /// 1280 x 800). With as many colours as threads the colours alone fill the pool and the halo would
-    /// be wasted work. An explicit `band` below the frame height is always honoured.
+    /// With `band` covering the frame, cut each colour into one band per thread (the output is
+    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side: 1.2x the
+    /// pixel-layers for two bands at 1280 x 800, which the second core more than pays for, measured idle).
     pub split_bands: bool,
     /// Use AVX2 (and, with [`EngineOptions::allow_avx512`], AVX-512) for the Q4.12 passes where the CPU has
     /// it (same bits as SSE2; off: SSE2, for comparison).
@@ -362,13 +359,12 @@ fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
     .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`], a band
-/// covering the frame and fewer colours than threads, `threads / colours` bands per colour.
+/// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
+/// covering the frame, one band per thread.
 fn band_rows(optics: &Optics, options: &EngineOptions) -> u32 {
     let h = optics.height();
-    let per_colour = (rayon::current_num_threads() / options.colours.len().max(1)).max(1) as u32;
-    if options.split_bands && options.band >= h && per_colour > 1 {
-        h.div_ceil(per_colour).max(1)
+    if options.split_bands && options.band >= h {
+        h.div_ceil(rayon::current_num_threads().max(1) as u32).max(1)
     } else {
         options.band
     }

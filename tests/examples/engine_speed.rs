@@ -107,6 +107,9 @@ fn main() {
          quantise | composited / skipped (M pixel-layers) | long-hop grid |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    // One untimed run first, so that the first row does not pay for the process's first page faults and
+    // the thread pool's start.
+    let _ = core_holograms(&scenes[0].1, &optics, &base, &ProgressBar::hidden());
     let mut dense_s = 0.0;
     for (name, mpi) in &scenes {
         for (lever, o) in &levers {
