@@ -1,8 +1,8 @@
 //! The core engine on the host: an [`Mpi`] through `rph_core::pipeline` (C-RSD compositing), the core's
-//! full-frame long hop and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
-//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long
-//! hop's row and column FFTs spread over the pool ([`fft::RustFft`] on a 5-smooth grid), the quantiser
-//! over rows. On x86-64 with AVX2 the core's Q4.12 passes are switched to AVX2 (same bits).
+//! full-frame long-hop plan and quantiser. Parallel on rayon's pool, the core single-threaded per call: colours
+//! in parallel, each colour's frame cut into one band per thread (bit-identical to one band), the long hop in three fused passes spread over the pool
+//! ([`hop::FusedHop`], rustfft on a 5-smooth grid), the quantiser over rows. On x86-64 the core's Q4.12
+//! passes are switched to AVX-512 VNNI or AVX2 where the CPU has them (same bits).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -20,25 +20,29 @@ use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{
     Frame, Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes,
 };
-use rph_core::quantise::{PhaseLevels, phase_of};
+use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field, quantise_field_fast};
 use serde::Serialize;
 
-use crate::grid::Plane;
+use crate::grid::Grid;
 use crate::holo::Levels;
 use crate::io::holo_dir::HoloSet;
 use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
 
 pub mod fft;
+pub mod hop;
 
 /// The FFT of the long hop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LongHopFft {
     /// rustfft (f32, mixed radix, AVX where present) on the smallest 5-smooth grid, rows and columns
-    /// spread over the thread pool.
+    /// spread over the thread pool, the passes fused ([`hop::FusedHop`]: three passes over memory).
     #[default]
     Rustfft,
+    /// The same FFTs through the core's unfused [`FullFrame::run_with`] (zeroed grid, transposed column
+    /// passes, a full transfer table): the path before the fusion, kept for comparison.
+    RustfftUnfused,
     /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
     Microfft,
 }
@@ -89,10 +93,17 @@ pub struct EngineOptions {
     /// The long hop's FFT.
     pub long_hop_fft: LongHopFft,
     /// With `band` covering the frame, cut each colour into one band per thread (the output is
-    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side).
+    /// bit-identical; each band recomputes its halo, `(N - 1)(K - 1) / 2` rows per side: 1.2x the
+    /// pixel-layers for two bands at 1280 x 800, which the second core more than pays for, measured idle).
     pub split_bands: bool,
-    /// Use AVX2 for the Q4.12 passes where the CPU has it (same bits as SSE2; off: SSE2, for comparison).
+    /// Use AVX2 (and, with [`EngineOptions::allow_avx512`], AVX-512) for the Q4.12 passes where the CPU has
+    /// it (same bits as SSE2; off: SSE2, for comparison).
     pub allow_avx2: bool,
+    /// Use AVX-512 VNNI (`vpdpwssd`) for the Q4.12 passes where the CPU has it (same bits; off: AVX2).
+    pub allow_avx512: bool,
+    /// Quantise with the polynomial phase ([`quantise_field_fast`], within 1e-6 rad of `atan2`); off: the
+    /// core's `atan2` per pixel ([`quantise_field`]), for comparison. Continuous phases always use it.
+    pub fast_phase: bool,
 }
 
 /// The long hop's default band-edge taper: 10 % raised cosine (DESIGN section 3). With it the
@@ -123,6 +134,8 @@ impl EngineOptions {
             long_hop_fft: LongHopFft::Rustfft,
             split_bands: true,
             allow_avx2: true,
+            allow_avx512: true,
+            fast_phase: true,
         }
     }
 }
@@ -183,7 +196,7 @@ pub struct EngineReport {
     pub long_hop_pad_px: usize,
     /// Pipeline working-set bytes per colour task (the formula of `rph_core::pipeline`).
     pub working_set_bytes: usize,
-    /// Long-hop buffer bytes per colour task (FFT grid and column).
+    /// Long-hop buffer bytes per colour task (its grids or row and column buffers, the transfer table).
     pub long_hop_bytes: usize,
     /// The arithmetic.
     pub arithmetic: Arithmetic,
@@ -205,6 +218,8 @@ pub struct EngineReport {
     pub threads: usize,
     /// Whether the Q4.12 passes ran on AVX2 (else SSE2 on x86-64, scalar elsewhere).
     pub avx2: bool,
+    /// Whether the Q4.12 passes ran on AVX-512 VNNI (over AVX2).
+    pub avx512: bool,
 }
 
 /// An [`Mpi`] as a core [`MpiSource`]: amplitude `sqrt(linear colour)`, alpha, per-layer occupied rows,
@@ -227,15 +242,16 @@ impl<'a> MpiRows<'a> {
         Ok(rows)
     }
 
-    /// Scans the layers' alpha for their occupied rows.
+    /// Scans the layers' alpha for their occupied rows (layers over the pool; each row tested without a
+    /// branch per pixel, so that the test vectorises: it reads the whole alpha of an empty layer).
     pub fn new(mpi: &'a Mpi) -> Self {
         let occupied = mpi
             .layers()
-            .iter()
+            .par_iter()
             .map(|l| {
-                let mut rows = (0..mpi.height()).filter(|&y| l.alpha.row(y).iter().any(|&a| a != 0.0));
-                let first = rows.next()?;
-                let last = rows.next_back().unwrap_or(first);
+                let covered = |y: &usize| row_is_covered(l.alpha.row(*y));
+                let first = (0..mpi.height()).find(covered)?;
+                let last = (first..mpi.height()).rev().find(covered).unwrap_or(first);
                 Some((first as u32, last as u32 + 1))
             })
             .collect();
@@ -253,6 +269,12 @@ impl<'a> MpiRows<'a> {
             .iter()
             .any(|l| l.alpha.data().iter().zip(l.colour[colour.index()].data()).any(|(&a, &c)| a != 0.0 && c != 0.0))
     }
+}
+
+/// Whether any alpha of a row is non-zero (`a != 0.0`: NaN counts, either zero does not), as an OR over
+/// the magnitude bits.
+fn row_is_covered(row: &[f32]) -> bool {
+    row.iter().fold(0u32, |acc, a| acc | (a.to_bits() & 0x7fff_ffff)) != 0
 }
 
 impl MpiSource for MpiRows<'_> {
@@ -512,7 +534,7 @@ where
 }
 
 struct ColourRun {
-    phases: Vec<Plane>,
+    phases: Vec<Grid<f32>>,
     stages: StageSeconds,
     stats: PipelineStats,
     pad: usize,
@@ -521,13 +543,15 @@ struct ColourRun {
     skipped: bool,
 }
 
-/// A colour's long hop: the plan, its FFTs and the transfer table (evaluated once, reused per frame).
+/// A colour's long hop: the plan and either the fused rustfft passes ([`hop::FusedHop`], the default) or
+/// microfft with a transfer table (evaluated once, reused per frame).
 struct Hop {
     plan: FullFrame,
-    ffts: Option<(fft::RustFft, fft::RustFft)>,
+    fused: Option<hop::FusedHop>,
     table: Vec<Complex32>,
     work: Vec<Complex32>,
     column: Vec<Complex32>,
+    unfused: Option<(fft::RustFft, fft::RustFft)>,
 }
 
 /// The long hop `rph holo` runs by default (`LongHopFft::Rustfft`): the core's full-frame hop on the smallest
@@ -545,32 +569,48 @@ impl Hop {
     fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
         let e = |e| anyhow::anyhow!("long hop: {e}");
         let z = -optics.long_hop_distance();
-        let (plan, ffts) = match options.long_hop_fft {
-            LongHopFft::Microfft => (FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?, None),
+        let (w, h) = (optics.width() as usize, optics.height() as usize);
+        let zero = Complex32::new(0.0, 0.0);
+        match options.long_hop_fft {
+            LongHopFft::Microfft => {
+                let plan = FullFrame::with_distance(optics, colour, z, options.taper).map_err(e)?;
+                let mut table = vec![zero; plan.work_len()];
+                plan.transfer().fill(&mut table).map_err(e)?;
+                let (work, column) = (vec![zero; plan.work_len()], vec![zero; plan.column_len()]);
+                Ok(Hop { table, work, column, plan, fused: None, unfused: None })
+            }
+            LongHopFft::RustfftUnfused => {
+                let plan = rustfft_long_hop(optics, colour, options.taper)?;
+                let mut table = vec![zero; plan.work_len()];
+                plan.transfer().fill(&mut table).map_err(e)?;
+                let mut planner = rustfft::FftPlanner::new();
+                let (gw, gh) = plan.grid();
+                let ffts = (fft::RustFft::new(&mut planner, gw), fft::RustFft::new(&mut planner, gh));
+                let (work, column) = (vec![zero; plan.work_len()], vec![zero; plan.column_len()]);
+                Ok(Hop { table, work, column, plan, fused: None, unfused: Some(ffts) })
+            }
             LongHopFft::Rustfft => {
                 let plan = rustfft_long_hop(optics, colour, options.taper)?;
-                let grid = plan.grid();
-                let mut planner = rustfft::FftPlanner::new();
-                let ffts = (fft::RustFft::new(&mut planner, grid.0), fft::RustFft::new(&mut planner, grid.1));
-                (plan, Some(ffts))
+                let fused = hop::FusedHop::new(&plan, w, h).map_err(e)?;
+                let none = Vec::new;
+                Ok(Hop { plan, fused: Some(fused), table: none(), work: none(), column: none(), unfused: None })
             }
-        };
-        let zero = Complex32::new(0.0, 0.0);
-        let mut table = vec![zero; plan.work_len()];
-        plan.transfer().fill(&mut table).map_err(e)?;
-        Ok(Hop { table, work: vec![zero; plan.work_len()], column: vec![zero; plan.column_len()], plan, ffts })
+        }
     }
 
     fn bytes(&self) -> usize {
-        let grid = self.work.len() * if self.ffts.is_some() { 2 } else { 1 };
-        (grid + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>()
+        let transposed = if self.unfused.is_some() { self.work.len() } else { 0 };
+        let own =
+            (self.work.len() + transposed + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>();
+        own + self.fused.as_ref().map_or(0, hop::FusedHop::bytes)
     }
 
     fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
         let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
-        match &self.ffts {
-            Some((fx, fy)) => self.plan.run_with(fx, fy, front, slm, work, column, table),
-            None => self.plan.run(front, slm, work, column, table),
+        match (&mut self.fused, &self.unfused) {
+            (Some(f), _) => f.run(front, slm),
+            (None, Some((fx, fy))) => self.plan.run_with(fx, fy, front, slm, work, column, table),
+            (None, None) => self.plan.run(front, slm, work, column, table),
         }
         .map_err(|e| anyhow::anyhow!("long hop: {e}"))
     }
@@ -648,11 +688,15 @@ where
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let Prepared { colour, taps, table, hop, levels, mut out } = p;
     let Some(mut hop) = hop else {
-        out.phases = vec![Plane::new(w, h, 0.0); options.frames as usize];
+        out.phases = vec![Grid::new(w, h, 0.0f32); options.frames as usize];
         progress.inc(options.frames as u64);
         return Ok(out);
     };
     let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
+    let level_phase: Vec<f32> = match &levels {
+        Some(l) => (0..l.len()).map(|i| l.level(i as u16).unwrap_or(0.0)).collect(),
+        None => Vec::new(),
+    };
     let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
     for frame in 0..options.frames {
         let t = Instant::now();
@@ -668,23 +712,49 @@ where
         }
         out.stages.long_hop += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let phases: Vec<f64> = slm
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&v| {
-                let p = phase_of(v);
-                match &levels {
-                    Some(l) => l.level(l.nearest(p)).unwrap_or(0.0) as f64,
-                    None => p as f64,
-                }
-            })
-            .collect();
-        out.phases.push(Plane::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
+        let phases = quantise_plane(&slm, levels.as_ref(), &level_phase, options.fast_phase);
+        out.phases.push(Grid::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
         out.stages.quantise += t.elapsed().as_secs_f64();
         progress.inc(1);
     }
     Ok(out)
 }
+
+/// Amplitude discard and quantisation of one SLM field, rows over the pool: the core's
+/// [`quantise_field_fast`] (the phase without `atan2`, within 1e-6 rad; the level by a bucketed search)
+/// into level indices, stored as the level's phase (`level_phase`); continuous phases without levels.
+/// f32 out: the phases are f32 values, and the pattern is half the memory to allocate and fault in.
+fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f32], fast: bool) -> Vec<f32> {
+    let mut out = vec![0.0f32; slm.len()];
+    out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each_init(
+        || vec![0u16; QUANTISE_CHUNK],
+        |index, (o, s)| {
+            let index = &mut index[..s.len()];
+            // The buffers have the chunk's length, the only thing these calls check.
+            match levels {
+                Some(l) => {
+                    let r = if fast { quantise_field_fast(l, s, index) } else { quantise_field(l, s, index) };
+                    if r.is_ok() {
+                        for (o, &i) in o.iter_mut().zip(index.iter()) {
+                            *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
+                        }
+                    } else {
+                        o.fill(0.0);
+                    }
+                }
+                None => {
+                    if phases_fast(s, o).is_err() {
+                        o.fill(0.0);
+                    }
+                }
+            }
+        },
+    );
+    out
+}
+
+/// Samples per quantiser task (a few rows: enough to amortise a task, small enough to balance).
+const QUANTISE_CHUNK: usize = 8192;
 
 /// Setup of every colour in parallel, then their frames in parallel; returns the runs and the setup's
 /// wall seconds.
@@ -709,20 +779,28 @@ where
     (runs, setup)
 }
 
-/// Switches the core's Q4.12 passes to AVX2 when allowed and the CPU has it, else to SSE2 (the same bits
-/// either way); returns whether AVX2 is on.
-fn detect_simd(allow: bool) -> bool {
+/// Switches the core's Q4.12 passes to AVX-512 VNNI or AVX2 when allowed and the CPU has them, else to
+/// SSE2 (the same bits every way); returns whether AVX2 and AVX-512 are on.
+fn detect_simd(allow_avx2: bool, allow_avx512: bool) -> (bool, bool) {
     #[cfg(target_arch = "x86_64")]
     {
-        let on = allow && std::is_x86_feature_detected!("avx2");
-        // SAFETY: `on` only where the CPU reports AVX2, which is set_avx2's only requirement.
-        unsafe { rph_core::crsd::set_avx2(on) };
-        on
+        let avx2 = allow_avx2 && std::is_x86_feature_detected!("avx2");
+        let avx512 = allow_avx2
+            && allow_avx512
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512vnni");
+        // SAFETY: each switch is on only where the CPU reports its features, their only requirement.
+        unsafe {
+            rph_core::crsd::set_avx2(avx2);
+            rph_core::crsd::set_avx512(avx512);
+        }
+        (avx2, avx512)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = allow;
-        false
+        let _ = (allow_avx2, allow_avx512);
+        (false, false)
     }
 }
 
@@ -741,7 +819,7 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
-    let avx2 = detect_simd(options.allow_avx2);
+    let (avx2, avx512) = detect_simd(options.allow_avx2, options.allow_avx512);
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
@@ -770,6 +848,7 @@ pub fn core_holograms(
         long_hop_fft: options.long_hop_fft,
         threads: rayon::current_num_threads(),
         avx2,
+        avx512,
         ..EngineReport::default()
     };
     let mut all = Vec::with_capacity(runs.len());
@@ -812,7 +891,7 @@ pub fn core_holograms(
     if options.skip && options.merge_gaps >= 2 {
         description += &format!(", merged steps of up to {} gaps over empty layers", options.merge_gaps);
     }
-    let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
+    let set = HoloSet::from_f32(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }
 
