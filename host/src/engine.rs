@@ -404,9 +404,28 @@ impl<C: CrsdArith> GapTaps<C> {
     }
 }
 
-/// Which layers of `source` have content (for [`merge_plan`]).
-fn occupied_layers(source: &impl MpiSource, colour: Colour, layers: u32) -> Vec<bool> {
-    (0..layers).map(|l| source.occupied_rows(colour, 0, l).is_some()).collect()
+impl<C: CrsdArith> GapTaps<C>
+where
+    C::Taps: Send,
+{
+    /// [`GapTaps::new`] with the merged steps `options` asks for on this scene (none without skipping or
+    /// with `merge_gaps` < 2).
+    fn for_scene(
+        source: &impl MpiSource,
+        optics: &Optics,
+        colour: Colour,
+        kernels: &[Kernel],
+        options: &EngineOptions,
+    ) -> Result<Self> {
+        let plan = if options.skip {
+            let occupied: Vec<bool> =
+                (0..optics.layer_count()).map(|l| source.occupied_rows(colour, 0, l).is_some()).collect();
+            merge_plan(&occupied, options.merge_gaps)
+        } else {
+            Vec::new()
+        };
+        GapTaps::new(optics, colour, kernels, &plan)
+    }
 }
 
 /// The front field (just after the last layer) of one colour and frame with the given kernels.
@@ -427,8 +446,7 @@ where
     }
     let table = PhasorTable::new();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;
-    let plan = merge_plan(&occupied_layers(&source, colour, optics.layer_count()), options.merge_gaps);
-    let taps = GapTaps::<C>::new(optics, colour, kernels, &plan)?;
+    let taps = GapTaps::<C>::for_scene(&source, optics, colour, kernels, options)?;
     front_with::<C>(&source, optics, colour, frame, &taps, &table, options)
 }
 
@@ -653,12 +671,7 @@ where
     }
     let t = Instant::now();
     let kernels = gap_kernels(optics, colour, options)?;
-    let plan = if options.skip {
-        merge_plan(&occupied_layers(source, colour, optics.layer_count()), options.merge_gaps)
-    } else {
-        Vec::new()
-    };
-    let taps = GapTaps::<C>::new(optics, colour, &kernels, &plan)?;
+    let taps = GapTaps::<C>::for_scene(source, optics, colour, &kernels, options)?;
     out.stages.kernels = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let hop = Hop::new(optics, colour, options)?;
