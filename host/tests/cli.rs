@@ -244,3 +244,25 @@ fn every_subcommand_has_help_that_says_what_it_reads_and_writes() {
         }
     }
 }
+
+#[test]
+fn holo_merge_gaps_runs_and_refuses_an_unbounded_design_or_no_skip() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("small.toml"), SMALL).unwrap();
+    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
+    let holo = |out: &str, extra: &[&str]| {
+        let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
+        args.extend(extra);
+        rph(&args, d)
+    };
+    ok(&holo("merged", &["--merge-gaps", "2"]));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("merged/report.json")).unwrap()).unwrap();
+    assert!(report["work"]["merged_steps"].as_u64().is_some(), "{}", report["work"]);
+    let e = failed(&holo("crop", &["--merge-gaps", "2", "--kernel-design", "crop"]));
+    assert!(e.contains("--merge-gaps 2 needs a gain-constrained kernel design"), "{e}");
+    assert!(!d.join("crop").exists(), "nothing is written for a refused run");
+    let e = failed(&holo("noskip", &["--merge-gaps", "2", "--no-skip"]));
+    assert!(e.contains("--no-skip") || e.contains("cannot be used with"), "{e}");
+}

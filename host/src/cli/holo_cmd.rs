@@ -132,6 +132,13 @@ fn parse_arithmetic(s: &str) -> Result<Arithmetic, String> {
 
 /// Runs `rph holo`.
 pub fn run(args: &HoloArgs) -> Result<()> {
+    if args.merge_gaps > 1 && !args.kernel_design.is_bounded() {
+        anyhow::bail!(
+            "--merge-gaps {} needs a gain-constrained kernel design (--kernel-design crop-bounded or band-fit), not {}",
+            args.merge_gaps,
+            args.kernel_design.name()
+        );
+    }
     let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
     atomic::check_target(&args.out, existing)?;
     let optics = crate::config::load_optics(args.config.config.as_deref())?;
