@@ -75,6 +75,17 @@ pub struct TrainArgs {
     /// repeats; pool: --train-count scenes prepared once and drawn at random (--images is always a pool).
     #[arg(long, default_value = "fresh", value_parser = parse_sampling)]
     sampling: Sampling,
+    /// Validate and export the exponential moving average of the parameters with this decay (0: the last
+    /// step's parameters). 0.99 averages about the last 100 steps: one scene per step makes Adam's steps
+    /// jitter around the optimum, and the average removes most of that jitter without lowering the rate.
+    #[arg(long, default_value_t = 0.0)]
+    average: f64,
+    /// Shape-count multiplier of the fresh training scenes (validation keeps the plain `random` scenes):
+    /// in 3D a `random` scene covers each of the 21 layers only sparsely, and a layer's s and b get a
+    /// gradient only where it has content, so denser training scenes give every parameter more updates
+    /// per step at the same cost.
+    #[arg(long, default_value_t = 1.0)]
+    train_density: f64,
     /// Focal planes sampled per step in 3D (validation always uses all).
     #[arg(long, default_value_t = 3)]
     planes_per_step: usize,
@@ -172,6 +183,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         lr_final: args.lr_final,
         lr_bias_scale: args.lr_bias_scale,
         weight_decay: args.weight_decay,
+        train_density: args.train_density,
+        average: args.average,
     };
     settings.check()?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;

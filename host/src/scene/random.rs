@@ -14,6 +14,15 @@ use crate::rng::SplitMix64;
 
 /// The random scene.
 pub fn random(params: &SceneParams, optics: &Optics) -> Result<Mpi, MpiError> {
+    random_dense(params, optics, 1.0)
+}
+
+/// The random scene with `density` times as many shapes (rounded; at least 1): training data in which
+/// every layer is covered more often, so each layer's per-pixel LAE parameters get a gradient in more steps.
+/// `density = 1` is [`random`] exactly (the same draws in the same order); a non-finite or non-positive
+/// density counts as 1.
+pub fn random_dense(params: &SceneParams, optics: &Optics, density: f64) -> Result<Mpi, MpiError> {
+    let density = if density.is_finite() && density > 0.0 { density.min(64.0) } else { 1.0 };
     let mut rng = SplitMix64::new(params.seed);
     let mut layers = Layers::new(params, optics);
     let n = layers.count();
@@ -24,7 +33,7 @@ pub fn random(params: &SceneParams, optics: &Optics) -> Result<Mpi, MpiError> {
         let c: Rgb = [rng.range(0.05, 0.6) as f32, rng.range(0.05, 0.6) as f32, rng.range(0.05, 0.6) as f32];
         layers.at(0).paint(|_| 1.0, |p| shade(c, texture::noise(p, scale, seed), 0.3));
     }
-    let shapes = 4 + rng.below(20);
+    let shapes = (((4 + rng.below(20)) as f64 * density).round() as usize).max(1);
     for _ in 0..shapes {
         let layer = rng.below(n);
         let c = [rng.range(0.0, w), rng.range(0.0, h)];

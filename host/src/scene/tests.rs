@@ -150,3 +150,21 @@ fn scenes_work_with_few_layers_and_tiny_sizes() {
         }
     }
 }
+
+#[test]
+fn denser_random_scenes_keep_density_one_exact_and_cover_more() {
+    // Density 1 must reproduce the validation distribution draw for draw; density 4 has four times the
+    // shapes on the same 21 layers, so summed over seeds it covers clearly more pixel-layers (occlusion
+    // between shapes of one layer makes it less than 4x; 1.5x is far below what 4x the shapes give).
+    let o = optics();
+    let coverage = |m: &Mpi| m.layers().iter().flat_map(|l| l.alpha.data()).filter(|&&a| a > 0.0).count();
+    let (mut plain, mut dense) = (0, 0);
+    for seed in 0..8 {
+        let a = random::random(&params(seed), &o).unwrap();
+        assert_eq!(a, random::random_dense(&params(seed), &o, 1.0).unwrap(), "seed {seed}");
+        assert_eq!(a, random::random_dense(&params(seed), &o, f64::NAN).unwrap(), "seed {seed}: NaN is 1");
+        plain += coverage(&a);
+        dense += coverage(&random::random_dense(&params(seed), &o, 4.0).unwrap());
+    }
+    assert!(dense as f64 > 1.5 * plain as f64, "covered pixel-layers {plain} -> {dense}");
+}

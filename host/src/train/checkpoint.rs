@@ -2,7 +2,8 @@
 //! (`io::atomic`) so that an interruption loses at most one checkpoint interval.
 //!
 //! Layout: `RPHCKPT1`, u64 little-endian JSON length, the JSON ([`Meta`]), then per trained colour the f64
-//! arrays s, b, m_s, v_s, m_b, v_b (little-endian, each `L * T * H * W`).
+//! arrays s, b, m_s, v_s, m_b, v_b (little-endian, each `L * T * H * W`), and with `Meta::averaged` the
+//! parameter averages s_avg, b_avg.
 
 use std::io::Write;
 use std::path::Path;
@@ -44,6 +45,9 @@ pub struct Meta {
     /// Validation of the identity (amplitude discard), once computed.
     #[serde(default)]
     pub baseline: Option<super::trainer::Validation>,
+    /// Whether each colour's parameter average follows its arrays.
+    #[serde(default)]
+    pub averaged: bool,
 }
 
 /// Parameters and optimiser state of one colour.
@@ -55,6 +59,8 @@ pub struct ColourState {
     pub adam_s: Adam,
     /// Adam on b.
     pub adam_b: Adam,
+    /// The exponential moving average of s and b over the steps (`--average`), when kept.
+    pub average: Option<Params>,
 }
 
 /// Writes a checkpoint to `path` atomically.
@@ -69,6 +75,14 @@ pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
                 let mut buf = Vec::with_capacity(a.len() * 8);
                 a.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
                 w.write_all(&buf)?;
+            }
+            if meta.averaged {
+                let avg = st.average.as_ref().ok_or_else(|| std::io::Error::other("no parameter average"))?;
+                for a in [&avg.s, &avg.b] {
+                    let mut buf = Vec::with_capacity(a.len() * 8);
+                    a.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+                    w.write_all(&buf)?;
+                }
             }
         }
         Ok(())
@@ -87,7 +101,8 @@ pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
     let json = bytes.get(16..16usize.saturating_add(jl)).with_context(|| format!("{name}: truncated header"))?;
     let meta: Meta = serde_json::from_slice(json).with_context(|| format!("{name}: bad header"))?;
     let body = &bytes[16 + jl..];
-    let expected = meta.colours.checked_mul(6 * 8).and_then(|v| v.checked_mul(meta.len));
+    let arrays = if meta.averaged { 8 } else { 6 };
+    let expected = meta.colours.checked_mul(arrays * 8).and_then(|v| v.checked_mul(meta.len));
     if expected != Some(body.len()) {
         bail!("{name}: {} bytes of arrays, expected {:?} (truncated or corrupt)", body.len(), expected);
     }
@@ -96,10 +111,12 @@ pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
     let mut states = Vec::with_capacity(meta.colours);
     for _ in 0..meta.colours {
         let (s, b, ms, vs, mb, vb) = (take(), take(), take(), take(), take(), take());
+        let average = if meta.averaged { Some(Params { s: take(), b: take() }) } else { None };
         states.push(ColourState {
             params: Params { s, b },
             adam_s: Adam { m: ms, v: vs },
             adam_b: Adam { m: mb, v: vb },
+            average,
         });
     }
     Ok((meta, states))

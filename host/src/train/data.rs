@@ -13,7 +13,8 @@ use crate::grid::Plane;
 use crate::io::image::{read_png, srgb_to_linear};
 use crate::mpi::Mpi;
 use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, TargetStackParams, target_focal_stack, target_plane};
-use crate::scene::{SceneKind, SceneParams};
+use crate::scene::SceneParams;
+use crate::scene::random::random_dense;
 
 /// One scene at every trained colour (same order as the trainer's colours).
 pub type Scene = Vec<Sample>;
@@ -37,8 +38,18 @@ pub fn layer_inputs(mpi: &Mpi, colour: Colour) -> Vec<Option<LayerInput>> {
 
 /// The 3D sample of one seed: the `random` scene's MPI and its target focal stack at `planes_m`.
 pub fn random_scene(optics: &Optics, colours: &[Colour], seed: u64, planes_m: &[f64]) -> Result<Scene> {
-    let mpi = SceneKind::Random
-        .generate(&SceneParams::for_optics(seed, optics), optics)
+    random_scene_dense(optics, colours, seed, planes_m, 1.0)
+}
+
+/// [`random_scene`] with `density` times the shapes ([`random_dense`]); 1 is the `random` scene itself.
+pub fn random_scene_dense(
+    optics: &Optics,
+    colours: &[Colour],
+    seed: u64,
+    planes_m: &[f64],
+    density: f64,
+) -> Result<Scene> {
+    let mpi = random_dense(&SceneParams::for_optics(seed, optics), optics, density)
         .with_context(|| format!("random scene {seed}"))?;
     let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
     let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
@@ -75,11 +86,15 @@ pub fn image_scene(image: &[Plane; 3], colours: &[Colour]) -> Scene {
 /// The 2D sample of one seed: the `random` scene's all-in-focus composite (no defocus blur), at the size of
 /// `optics2d` (one layer), generated on the default 21-layer diopter range.
 pub fn random_image(optics2d: &Optics, colours: &[Colour], seed: u64) -> Result<Scene> {
+    random_image_dense(optics2d, colours, seed, 1.0)
+}
+
+/// [`random_image`] of a scene with `density` times the shapes.
+pub fn random_image_dense(optics2d: &Optics, colours: &[Colour], seed: u64, density: f64) -> Result<Scene> {
     let mut p = *optics2d.params();
     p.layers = None;
     let optics3d = p.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mpi = SceneKind::Random
-        .generate(&SceneParams::for_optics(seed, &optics3d), &optics3d)
+    let mpi = random_dense(&SceneParams::for_optics(seed, &optics3d), &optics3d, density)
         .with_context(|| format!("random scene {seed}"))?;
     let focus = optics3d.layers().last().map_or(0.1, |l| l.distance_m);
     let img = target_plane(&mpi, &optics3d, focus, 0.0)?;

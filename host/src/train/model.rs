@@ -60,6 +60,13 @@ impl Params {
         let n = layers * frames * pixels;
         Params { s: vec![1.0; n], b: vec![0.0; n] }
     }
+
+    /// Moves `self` a fraction `weight` of the way to `current` (one step of an exponential moving average).
+    pub fn follow(&mut self, current: &Params, weight: f64) {
+        for (a, c) in self.s.iter_mut().zip(&current.s).chain(self.b.iter_mut().zip(&current.b)) {
+            *a += weight * (c - *a);
+        }
+    }
 }
 
 /// The model of one colour: kernels, phasors, transfer tables; `T` is the float type of the FFT grids (f64

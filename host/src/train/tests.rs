@@ -228,3 +228,52 @@ fn forward_model_matches_the_core_engine() {
         }
     }
 }
+
+#[test]
+fn the_parameter_average_is_the_running_mean_then_an_exponential_window() {
+    use super::trainer::average_weight;
+    // With weight max(1 - decay, 1/t) the average of x_1..x_t is their plain mean while t <= 1/(1 - decay)
+    // (here 10 steps), whatever it started from; afterwards a step moves it by (1 - decay) of the gap.
+    let mut avg = Params { s: vec![123.0], b: vec![-7.0] };
+    for t in 1..=10u64 {
+        let x = Params { s: vec![t as f64], b: vec![2.0 * t as f64] };
+        avg.follow(&x, average_weight(0.9, t));
+    }
+    assert!((avg.s[0] - 5.5).abs() < 1e-12 && (avg.b[0] - 11.0).abs() < 1e-12, "{avg:?}");
+    avg.follow(&Params { s: vec![15.5], b: vec![11.0] }, average_weight(0.9, 11));
+    assert!((avg.s[0] - 6.5).abs() < 1e-12 && (avg.b[0] - 11.0).abs() < 1e-12, "{avg:?}");
+}
+
+#[test]
+fn checkpoints_keep_the_parameter_average() {
+    use super::adam::Adam;
+    use super::checkpoint::{ColourState, Meta, load, save};
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("c.bin");
+    let arr = |k: f64| (0..6).map(|i| k + i as f64 * 0.25).collect::<Vec<f64>>();
+    let state = |avg: bool| ColourState {
+        params: Params { s: arr(1.0), b: arr(2.0) },
+        adam_s: Adam { m: arr(3.0), v: arr(4.0) },
+        adam_b: Adam { m: arr(5.0), v: arr(6.0) },
+        average: avg.then(|| Params { s: arr(7.0), b: arr(8.0) }),
+    };
+    for averaged in [false, true] {
+        let meta = Meta {
+            settings: serde_json::json!({}),
+            step: 9,
+            history: Vec::new(),
+            len: 6,
+            colours: 2,
+            baseline: None,
+            averaged,
+        };
+        let states = vec![state(averaged), state(averaged)];
+        save(&p, &meta, &states).unwrap();
+        let (m, s) = load(&p).unwrap();
+        assert_eq!((m, s), (meta, states));
+    }
+    // A file cut inside the averages is refused, not read short.
+    let bytes = std::fs::read(&p).unwrap();
+    std::fs::write(&p, &bytes[..bytes.len() - 8]).unwrap();
+    assert!(load(&p).unwrap_err().to_string().contains("truncated"), "cut file accepted");
+}

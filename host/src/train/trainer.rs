@@ -100,6 +100,13 @@ pub struct Settings {
     /// Decoupled weight decay towards the identity (s = 1, b = 0), per unit learning rate.
     #[serde(default)]
     pub weight_decay: f64,
+    /// Decay of the exponential moving average of the parameters (0: off). Validation and export use the
+    /// average: it smooths the step-to-step jitter that one scene's gradient gives Adam's steps.
+    #[serde(default)]
+    pub average: f64,
+    /// Shape-count multiplier of fresh training scenes (validation scenes are always the plain `random`).
+    #[serde(default = "one")]
+    pub train_density: f64,
 }
 
 impl Settings {
@@ -130,6 +137,16 @@ impl Settings {
             self.lr_bias_scale > 0.0 && self.lr_bias_scale.is_finite(),
             "--lr-bias-scale {}: expected a positive number",
             self.lr_bias_scale
+        );
+        anyhow::ensure!(
+            (0.0..1.0).contains(&self.average),
+            "--average {}: expected a decay in [0, 1) (0 = off, 0.99 = about the last 100 steps)",
+            self.average
+        );
+        anyhow::ensure!(
+            self.train_density.is_finite() && (0.05..=64.0).contains(&self.train_density),
+            "--train-density {}: expected a shape-count multiplier in [0.05, 64]",
+            self.train_density
         );
         anyhow::ensure!(
             self.weight_decay >= 0.0 && self.weight_decay * self.lr < 1.0,
@@ -235,6 +252,7 @@ impl Trainer {
                 params: Params::identity(m.layers, m.frames, m.pixels()),
                 adam_s: Adam::new(n),
                 adam_b: Adam::new(n),
+                average: (settings.average > 0.0).then(|| Params::identity(m.layers, m.frames, m.pixels())),
             })
             .collect();
         Ok(Trainer { settings, optics, models, train, val, states, step: 0, history: Vec::new(), baseline: None })
@@ -269,8 +287,11 @@ impl Trainer {
         let seed = first + self.step % count.max(1);
         let colours = self.settings.colour_list();
         let scene = match self.settings.mode {
-            Mode::ThreeD => data::random_scene(&self.optics, &colours, seed, &self.models[0].planes_m)?,
-            Mode::TwoD => data::random_image(&self.optics, &colours, seed)?,
+            Mode::ThreeD => {
+                let planes = &self.models[0].planes_m;
+                data::random_scene_dense(&self.optics, &colours, seed, planes, self.settings.train_density)?
+            }
+            Mode::TwoD => data::random_image_dense(&self.optics, &colours, seed, self.settings.train_density)?,
         };
         Ok(Some(scene))
     }
@@ -303,6 +324,9 @@ impl Trainer {
             let e = evaluate(model, &sample[ci], &st.params, &planes);
             st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg_s, 1.0);
             st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg_b, 0.0);
+            if let Some(avg) = st.average.as_mut() {
+                avg.follow(&st.params, average_weight(self.settings.average, self.step));
+            }
             loss += e.loss / self.models.len() as f64;
         }
         Ok(loss)
@@ -413,9 +437,10 @@ impl Trainer {
         crate::io::atomic::write_file(&dir.join("maps.txt"), note.as_bytes()).context("writing maps.txt")
     }
 
-    /// The current parameters per colour.
+    /// The parameters per colour that validation and export use: the moving average when kept, otherwise
+    /// the current ones.
     pub fn params(&self) -> Vec<Params> {
-        self.states.iter().map(|s| s.params.clone()).collect()
+        self.states.iter().map(|s| s.average.as_ref().unwrap_or(&s.params).clone()).collect()
     }
 
     /// Identity parameters (plain amplitude discard with the same phases).
@@ -431,6 +456,7 @@ impl Trainer {
             len: self.states.first().map_or(0, |s| s.params.s.len()),
             colours: self.states.len(),
             baseline: self.baseline.clone(),
+            averaged: self.states.iter().all(|s| s.average.is_some()) && !self.states.is_empty(),
         })
     }
 
@@ -464,6 +490,13 @@ impl Trainer {
         self.baseline = meta.baseline;
         Ok(())
     }
+}
+
+/// The weight of the newest parameters in the moving average after `step` steps: `1 - decay`, but no less
+/// than `1 / step`, so that early on the average is the plain mean of the steps so far (not pulled towards
+/// the identity it started from) and later a window of about `1 / (1 - decay)` steps.
+pub fn average_weight(decay: f64, step: u64) -> f64 {
+    (1.0 - decay).max(1.0 / step.max(1) as f64)
 }
 
 /// What `rph train` reports at the end (report.json).
