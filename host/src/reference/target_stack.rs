@@ -464,6 +464,22 @@ pub fn target_focal_stack(
     Ok(TargetStack { focus_m, planes })
 }
 
+/// The focal stack of `colours` only, plane by plane (`result[plane][i]` is `colours[i]`): the same planes as
+/// [`target_focal_stack`] without the work for colours nobody reads (training one colour needs a third).
+pub fn target_focal_stack_of(
+    mpi: &Mpi,
+    optics: &Optics,
+    params: &TargetStackParams,
+    colours: &[Colour],
+) -> Result<Vec<Vec<Plane>>, TargetStackError> {
+    let focus_m: Vec<f64> = match &params.focus_m {
+        Some(f) => f.clone(),
+        None => optics.layers().map(|l| l.distance_m).collect(),
+    };
+    let prep = Prepared::new(mpi, optics, &focus_m, params.pupil_fraction)?;
+    Ok(focus_m.par_iter().map(|&f| colours.iter().map(|&c| prep.colour_plane(f, c)).collect()).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -522,6 +538,24 @@ mod tests {
             }
             s
         })
+    }
+
+    #[test]
+    fn one_colour_stack_is_that_colour_of_the_full_stack() {
+        let o = optics(3);
+        let m = mpi((0..3)
+            .map(|l| {
+                layer(40, 32, |c, x, y| hash01(10 * l + c, x, y), |x, y| if (x + y + l) % 3 == 0 { 1.0 } else { 0.4 })
+            })
+            .collect());
+        let p = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: None };
+        let full = target_focal_stack(&m, &o, &p).unwrap();
+        let some = target_focal_stack_of(&m, &o, &p, &[Colour::Blue, Colour::Red]).unwrap();
+        assert_eq!(some.len(), full.planes.len());
+        for (a, b) in some.iter().zip(&full.planes) {
+            assert_eq!(a[0], b[Colour::Blue.index()]);
+            assert_eq!(a[1], b[Colour::Red.index()]);
+        }
     }
 
     #[test]

@@ -12,7 +12,7 @@ use super::model::{LayerInput, Sample};
 use crate::grid::Plane;
 use crate::io::image::{read_png, srgb_to_linear};
 use crate::mpi::Mpi;
-use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, TargetStackParams, target_focal_stack, target_plane};
+use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, TargetStackParams, target_focal_stack_of, target_plane};
 use crate::scene::SceneParams;
 use crate::scene::random::random_dense;
 
@@ -52,12 +52,13 @@ pub fn random_scene_dense(
     let mpi = random_dense(&SceneParams::for_optics(seed, optics), optics, density)
         .with_context(|| format!("random scene {seed}"))?;
     let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
-    let stack = target_focal_stack(&mpi, optics, &params).with_context(|| format!("targets of {seed}"))?;
+    let stack = target_focal_stack_of(&mpi, optics, &params, colours).with_context(|| format!("targets of {seed}"))?;
     Ok(colours
         .iter()
-        .map(|&c| Sample {
+        .enumerate()
+        .map(|(i, &c)| Sample {
             layers: layer_inputs(&mpi, c),
-            targets: stack.planes.iter().map(|p| p[c.index()].data().to_vec()).collect(),
+            targets: stack.iter().map(|p| p[i].data().to_vec()).collect(),
         })
         .collect())
 }
