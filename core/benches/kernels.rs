@@ -68,6 +68,8 @@ fn simd_bench(c: &mut Criterion) {
     let avx2 = std::is_x86_feature_detected!("avx2");
     let avx512 = std::is_x86_feature_detected!("avx512f")
         && std::is_x86_feature_detected!("avx512bw")
+        && std::is_x86_feature_detected!("avx512dq")
+        && std::is_x86_feature_detected!("avx512vl")
         && std::is_x86_feature_detected!("avx512vnni");
     let mut g = c.benchmark_group("crsd_step_1280x800_k9");
     g.throughput(Throughput::Elements((W * H) as u64));

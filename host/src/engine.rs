@@ -802,6 +802,8 @@ fn detect_simd(allow_avx2: bool, allow_avx512: bool) -> (bool, bool) {
             && allow_avx512
             && std::is_x86_feature_detected!("avx512f")
             && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
             && std::is_x86_feature_detected!("avx512vnni");
         // SAFETY: each switch is on only where the CPU reports its features, their only requirement.
         unsafe {

@@ -31,10 +31,13 @@
 
 #[cfg(any(test, all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
 mod arm_dsp;
+mod composite;
 #[cfg(test)]
 mod tests;
 #[cfg(target_arch = "x86_64")]
 mod x86;
+
+pub use composite::{RowSource, composite_row_q12, composite_row_scalar};
 
 #[cfg(target_arch = "x86_64")]
 pub use x86::{avx2_enabled, avx512_enabled, set_avx2, set_avx512};
@@ -47,6 +50,7 @@ use core::fmt;
 use num_complex::{Complex, Complex32, Complex64};
 
 use crate::kernel::{Kernel, MAX_K, q15_bits};
+use crate::phase::PhasorTable;
 
 /// One Q4.12 field sample: re and im as raw i16 bits (value = bits / 4096).
 pub type Q12Sample = Complex<i16>;
@@ -184,6 +188,13 @@ pub trait CrsdArith {
         }
         let e = Complex64::new(phasor.re as f64, phasor.im as f64) * e_amp;
         Self::from_c64(Self::to_c64(u) * (1.0 - a) + e * a)
+    }
+    /// Composites one source row over the field row `out`: [`CrsdArith::blend`] of every pixel `x` whose
+    /// alpha, clamped to [0, 1] (non-finite: 0), is above 0, with the phasor of
+    /// `RandomPhase::index_in(key, x, y)`; returns the saturated samples. The default is the scalar loop
+    /// ([`composite_row_scalar`]); [`Q12`] overrides it with a row in wide lanes, bit-identical.
+    fn composite_row(out: &mut [Self::Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
+        composite_row_scalar::<Self>(out, row, key, y, table)
     }
     /// One 2-D step: `input` is `(w + K - 1) x (h + K - 1)`, `output` is `w x h`.
     fn step(
@@ -464,6 +475,11 @@ impl CrsdArith for Q12 {
     #[inline]
     fn blend(u: Q12Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: Complex32) -> (Q12Sample, bool) {
         Q12::blend_q12(u, a, amp, lae, phasor)
+    }
+
+    #[inline]
+    fn composite_row(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
+        composite_row_q12(out, row, key, y, table)
     }
 
     fn step(

@@ -315,6 +315,8 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
     let avx2 = std::is_x86_feature_detected!("avx2");
     let avx512 = std::is_x86_feature_detected!("avx512f")
         && std::is_x86_feature_detected!("avx512bw")
+        && std::is_x86_feature_detected!("avx512dq")
+        && std::is_x86_feature_detected!("avx512vl")
         && std::is_x86_feature_detected!("avx512vnni");
     let modes = [(false, false), (true, false), (false, true)];
     let mut saturated = 0u32;
@@ -497,4 +499,150 @@ fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
         assert!(wide.wide1 && !narrow.wide1, "k {k}: both accumulators must be exercised");
     }
     assert!(saturated > 0, "the test must exercise saturation");
+}
+
+/// A value for the compositing test: mostly ordinary, sometimes one of the cases the clamps and
+/// conversions must get right (NaN, infinities, negatives, above one, subnormals, huge, exact 0 and 1).
+fn nasty(seed: &mut u64, ordinary: f64) -> f32 {
+    const SPECIAL: [f32; 14] = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        -0.0,
+        0.0,
+        1.0,
+        -0.5,
+        1.5,
+        1e-40,
+        1e-20,
+        3.0e38,
+        -3.0e38,
+        1.0e9,
+        8.0,
+    ];
+    if rng(seed) < 0.15 {
+        SPECIAL[(rng(seed) * SPECIAL.len() as f64) as usize % SPECIAL.len()]
+    } else {
+        (rng(seed) * ordinary) as f32
+    }
+}
+
+#[test]
+#[allow(unsafe_code)]
+fn composite_row_is_bit_identical_to_the_scalar_blend() {
+    // The Q4.12 row (blocks in wide lanes) against the scalar loop over `Q12::blend_q12`, on random rows:
+    // field samples over the full i16 range, alphas and amplitudes with NaN / infinities / negatives /
+    // values above 1 / subnormals / huge values, LAE present and absent, transparent stretches longer than
+    // a block, widths around the block size, and every vector body the CPU has. Equal bits and equal
+    // saturation counts are required; the test also checks that saturation and skipped blocks happen.
+    use super::composite::{BLOCK, RowSource, scalar_q12};
+    let table = crate::phase::PhasorTable::new();
+    let mut seed = 23u64;
+    #[cfg(target_arch = "x86_64")]
+    let modes: Vec<(bool, bool)> = {
+        let avx2 = std::is_x86_feature_detected!("avx2");
+        let avx512 = avx2
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl");
+        std::println!("composite modes: scalar-compiled blocks, AVX2 {avx2}, AVX-512 {avx512}");
+        [(false, false), (true, false), (true, true)].into_iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)).collect()
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let modes: Vec<(bool, bool)> = vec![(false, false)];
+    let (mut saturated, mut pixels, mut skipped_blocks) = (0u64, 0u64, 0u64);
+    for &(use_avx2, use_avx512) in &modes {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: true only where the CPU reports the features (AVX-512F, BW, DQ, VL for the row; the
+        // passes, which also need VNNI, are not run here).
+        unsafe {
+            set_avx2(use_avx2);
+            set_avx512(use_avx512);
+        }
+        let _ = (use_avx2, use_avx512);
+        for w in (1..=70usize).chain([95, 96, 97, 200, 1280]) {
+            for trial in 0..6 {
+                let big = trial % 2 == 0;
+                let u: Vec<Q12Sample> = (0..w)
+                    .map(|_| {
+                        let c = |v: f64| if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 };
+                        Complex::new(c(rng(&mut seed)), c(rng(&mut seed)))
+                    })
+                    .collect();
+                // Alphas: a transparent stretch of 0..2 blocks, then a mix.
+                let gap = (rng(&mut seed) * 2.5 * BLOCK as f64) as usize;
+                let alpha: Vec<f32> = (0..w)
+                    .map(|x| {
+                        if x < gap {
+                            if x % 7 == 0 { -1.0 } else { 0.0 }
+                        } else if rng(&mut seed) < 0.2 {
+                            1.0
+                        } else {
+                            nasty(&mut seed, 1.2) - 0.1
+                        }
+                    })
+                    .collect();
+                let amp: Vec<f32> = (0..w).map(|_| nasty(&mut seed, if big { 12.0 } else { 1.5 })).collect();
+                let s: Vec<f32> = (0..w).map(|_| nasty(&mut seed, 2.0)).collect();
+                let b: Vec<f32> = (0..w).map(|_| nasty(&mut seed, 1.0) - 0.5).collect();
+                let key = (rng(&mut seed) * u64::MAX as f64) as u64;
+                let y = (rng(&mut seed) * 5000.0) as u32;
+                for lae in [None, Some((&s[..], &b[..]))] {
+                    let row = RowSource { amplitude: &amp, alpha: &alpha, lae };
+                    let (mut fast, mut slow) = (u.clone(), u.clone());
+                    let sf = super::composite_row_q12(&mut fast, row, key, y, &table);
+                    let ss = scalar_q12(&mut slow, row, key, y, &table);
+                    for x in 0..w {
+                        assert_eq!(
+                            fast[x], slow[x],
+                            "w {w} x {x} u {:?} alpha {} amp {} lae {:?} avx2 {use_avx2} avx512 {use_avx512}",
+                            u[x], alpha[x], amp[x], lae.map(|(s, b)| (s[x], b[x]))
+                        );
+                    }
+                    assert_eq!(sf, ss, "saturation count, w {w}");
+                    // The trait method is the row.
+                    let mut via = u.clone();
+                    assert_eq!(Q12::composite_row(&mut via, row, key, y, &table), ss);
+                    assert_eq!(via, slow);
+                    saturated += ss as u64;
+                    pixels += w as u64;
+                    skipped_blocks += (gap / BLOCK) as u64;
+                }
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: switching SIMD off is always sound.
+    unsafe {
+        set_avx2(false);
+        set_avx512(false);
+    }
+    std::println!("composite rows: {pixels} pixels, {saturated} saturated, {skipped_blocks} transparent blocks");
+    assert!(saturated > 100, "the test must exercise saturation");
+    assert!(skipped_blocks > 100, "the test must exercise transparent blocks");
+}
+
+#[test]
+fn composite_row_handles_short_slices_and_f32() {
+    // Slices shorter than the field row: only the pixels every slice holds are composited (no panic), for
+    // the Q4.12 row and the f32 default alike; the f32 default equals its own per-pixel blend.
+    use super::composite::RowSource;
+    let table = crate::phase::PhasorTable::new();
+    let alpha = [1.0f32, 0.5, 0.0, 1.0];
+    let amp = [1.0f32, 2.0, 3.0];
+    let row = RowSource { amplitude: &amp, alpha: &alpha, lae: None };
+    let mut q = vec![Complex::new(100i16, -100i16); 5];
+    Q12::composite_row(&mut q, row, 9, 3, &table);
+    assert_eq!(q[3], Complex::new(100, -100));
+    assert_eq!(q[4], Complex::new(100, -100));
+    assert_eq!(q[2], Complex::new(100, -100));
+    let p0 = table.phasor(crate::phase::RandomPhase::index_in(9, 0, 3));
+    assert_eq!(q[0], Q12::blend(Complex::new(100, -100), 1.0, 1.0, None, p0).0);
+    let mut f = vec![Complex32::new(0.25, -0.25); 5];
+    F32::composite_row(&mut f, row, 9, 3, &table);
+    let p1 = table.phasor(crate::phase::RandomPhase::index_in(9, 1, 3));
+    assert_eq!(f[1], F32::blend(Complex32::new(0.25, -0.25), 0.5, 2.0, None, p1).0);
+    assert_eq!(f[2], Complex32::new(0.25, -0.25));
+    assert_eq!(f[3], Complex32::new(0.25, -0.25));
 }

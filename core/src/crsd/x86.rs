@@ -44,9 +44,11 @@ pub fn avx2_enabled() -> bool {
 /// component where AVX2 needs two per eight samples). It takes precedence over [`set_avx2`]. The results are
 /// the same bits (`vpdpwssd`, unlike `vpdpwssds`, wraps like the modular sum).
 ///
+/// The row compositing (`composite_row_q12`) then runs in AVX-512 lanes too, which needs DQ and VL.
+///
 /// # Safety
-/// Passing `true` on a CPU without AVX-512F, AVX-512BW and AVX-512 VNNI makes later steps execute illegal
-/// instructions.
+/// Passing `true` on a CPU without AVX-512F, AVX-512BW, AVX-512DQ, AVX-512VL and AVX-512 VNNI makes later
+/// steps execute illegal instructions.
 pub unsafe fn set_avx512(on: bool) {
     AVX512.store(on, Ordering::Relaxed);
 }

@@ -3,7 +3,7 @@
 use num_complex::Complex32;
 
 use super::{Geometry, MpiSource, PipelineError, SourceRow};
-use crate::crsd::CrsdArith;
+use crate::crsd::{CrsdArith, RowSource};
 use crate::optics::Colour;
 use crate::phase::{PhasorTable, RandomPhase};
 
@@ -258,22 +258,15 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
                 .read_row(f.colour, f.frame, l as u32, y as u32, row)
                 .map_err(|()| PipelineError::Source { layer: l as u32, row: y as u32 })?;
             let o = frow(y) * pw + r;
-            let out = &mut field[o..o + w];
-            for x in 0..w {
-                let a = alpha[x];
-                let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 0.0 };
-                if a == 0.0 {
-                    continue;
-                }
-                let lae = match (scale.as_deref(), bias.as_deref()) {
-                    (Some(s), Some(b)) => Some((s[x], b[x])),
+            let row = RowSource {
+                amplitude: amp,
+                alpha,
+                lae: match (scale.as_deref(), bias.as_deref()) {
+                    (Some(s), Some(b)) => Some((s, b)),
                     _ => None,
-                };
-                let p = f.table.phasor(RandomPhase::index_in(key, x as u32, y as u32));
-                let (v, sat) = C::blend(out[x], a, amp[x], lae, p);
-                out[x] = v;
-                stats.saturated += sat as u64;
-            }
+                },
+            };
+            stats.saturated += C::composite_row(&mut field[o..o + w], row, key, y as u32, f.table) as u64;
         }
         stats.composite_done += wide(len(c));
         stats.composite_skipped += wide(len(t) - len(c));
