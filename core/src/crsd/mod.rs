@@ -213,6 +213,21 @@ pub trait CrsdArith {
         width: usize,
         height: usize,
     ) -> Result<StepStats, CrsdError>;
+    /// The separable step written into its own input tile: `tile` is the `(w + K - 1) x (h + K - 1)` input,
+    /// and output row `y` replaces tile row `y + r`, columns `r..r + w` (`r = K / 2`, K odd); the rest of the
+    /// tile is left as it was. The same bits and counts as [`CrsdArith::step_separable`] followed by that
+    /// copy ([`strips_in_place`]: no write lands on a row still to be read). `None`: this arithmetic has
+    /// no such step (the default); the caller steps into a buffer and copies.
+    fn step_separable_in_place(
+        taps: &Self::Taps,
+        tile: &mut [Self::Sample],
+        scratch: &mut [Self::Sample],
+        width: usize,
+        height: usize,
+    ) -> Option<Result<StepStats, CrsdError>> {
+        let _ = (taps, tile, scratch, width, height);
+        None
+    }
 }
 
 /// The fixed-point arithmetic: Q4.12 field, Q1.15 taps, i32 (or i64) accumulators.
@@ -512,6 +527,28 @@ impl CrsdArith for Q12 {
         };
         Ok(StepStats { saturated })
     }
+    fn step_separable_in_place(
+        t: &TapsQ15,
+        tile: &mut [Q12Sample],
+        scratch: &mut [Q12Sample],
+        w: usize,
+        h: usize,
+    ) -> Option<Result<StepStats, CrsdError>> {
+        if t.k % 2 == 0 {
+            return None; // the output position `(y + r, r)` is the window's centre only for odd K
+        }
+        let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {
+            Ok(iw) => iw,
+            Err(e) => return Some(Err(e)),
+        };
+        let taps = &t.taps1[..t.k];
+        let saturated = if t.wide1 {
+            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
+        } else {
+            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| pass_i32(taps, i, r, st, o, w, rows))
+        };
+        Some(Ok(StepStats { saturated }))
+    }
 }
 
 /// Output rows per strip of the separable step: the row pass fills a scratch of `STRIP + K - 1` rows
@@ -547,6 +584,55 @@ fn strips<S: Copy>(
         y += n;
     }
     sat
+}
+
+/// The strip-mined separable step written into its input tile (see [`CrsdArith::step_separable_in_place`]):
+/// [`strips`]' row passes and scratch, but the column pass of each output row `y` writes tile row `y + r`
+/// at column `r`. Why nothing is read after it is overwritten: the strip of output rows `[y, y + n)`
+/// writes tile rows up to `y + n - 1 + r`, and every later row pass reads tile rows from `y + n + K - 1`
+/// on (the strip's last `K - 1` scratch rows are carried), which is past them because `r < K`; within a
+/// strip the row pass runs before any write. So every pass sees the input it would see in [`strips`],
+/// and the output and the saturation count are the same bits.
+#[allow(clippy::too_many_arguments)]
+fn strips_in_place<S: Copy>(
+    k: usize,
+    tile: &mut [S],
+    iw: usize,
+    scratch: &mut [S],
+    w: usize,
+    h: usize,
+    mut pass: impl FnMut(&[S], usize, usize, &mut [S], usize) -> u32,
+) -> u32 {
+    let r = k / 2;
+    let mut sat = 0u32;
+    let (mut y, mut have) = (0usize, 0usize);
+    while y < h {
+        let n = STRIP.min(h - y);
+        let need = n + k - 1;
+        sat += pass(&tile[(y + have) * iw..], iw, 1, &mut scratch[have * w..need * w], need - have);
+        for i in 0..n {
+            let o = (y + i + r) * iw + r;
+            sat += pass(&scratch[i * w..need * w], w, w, &mut tile[o..o + w], 1);
+        }
+        scratch.copy_within((need - (k - 1)) * w..need * w, 0);
+        have = k - 1;
+        y += n;
+    }
+    sat
+}
+
+/// Checks an in-place separable step's buffers (the tile, the scratch) and returns the tile width.
+fn in_place_shape(
+    k: usize,
+    separable: bool,
+    w: usize,
+    h: usize,
+    tile: usize,
+    scratch: usize,
+) -> Result<usize, CrsdError> {
+    let (_, _, out) = tile_lengths(k, w, h)?;
+    separable_shape(k, separable, w, h, tile, scratch, out)?;
+    Ok(w + k - 1)
 }
 
 /// Checks a separable step's buffers and returns the input tile's (width, height); shared by both
@@ -662,5 +748,26 @@ impl CrsdArith for F32 {
             0
         });
         Ok(StepStats::default())
+    }
+    fn step_separable_in_place(
+        t: &TapsF32,
+        tile: &mut [Complex32],
+        scratch: &mut [Complex32],
+        w: usize,
+        h: usize,
+    ) -> Option<Result<StepStats, CrsdError>> {
+        if t.k % 2 == 0 {
+            return None; // the output position `(y + r, r)` is the window's centre only for odd K
+        }
+        let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {
+            Ok(iw) => iw,
+            Err(e) => return Some(Err(e)),
+        };
+        let taps = &t.taps1[..t.k];
+        strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| {
+            pass_f(taps, i, r, st, o, w, rows);
+            0
+        });
+        Some(Ok(StepStats::default()))
     }
 }

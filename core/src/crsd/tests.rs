@@ -646,3 +646,100 @@ fn composite_row_handles_short_slices_and_f32() {
     assert_eq!(f[2], Complex32::new(0.25, -0.25));
     assert_eq!(f[3], Complex32::new(0.25, -0.25));
 }
+
+/// The separable step written into its own tile against the step into a buffer plus the copy it
+/// replaces, bit for bit, saturation counts included: K = 3, 5, 9, 13, heights around the strip size,
+/// widths with and without vector tails, full-range fields (the scratch and the output saturate), both
+/// accumulators, every SIMD pass the CPU has, and f32; the tile outside the written window must be
+/// untouched. Even K has no in-place step (`None`).
+#[test]
+#[allow(unsafe_code)]
+fn in_place_step_equals_the_step_and_the_copy() {
+    let mut seed = 31u64;
+    let mut saturated = 0u32;
+    #[cfg(target_arch = "x86_64")]
+    let modes: Vec<(bool, bool)> = {
+        let avx2 = std::is_x86_feature_detected!("avx2");
+        let avx512 = std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512vnni");
+        [(false, false), (true, false), (false, true)].into_iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)).collect()
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let modes: Vec<(bool, bool)> = vec![(false, false)];
+    for &(use_avx2, use_avx512) in &modes {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: true only where the CPU reports the features.
+        unsafe {
+            set_avx2(use_avx2);
+            set_avx512(use_avx512);
+        }
+        let _ = (use_avx2, use_avx512);
+        for k in [3usize, 5, 9, 13] {
+            let kern = Kernel::design(&spec(k as u32, Design::BandFit, true, 520e-9)).unwrap();
+            let narrow = Q12::prepare(&kern);
+            let mut wide = narrow;
+            for t in wide.taps1.iter_mut().take(k) {
+                *t = Complex::new(t.re.saturating_mul(3), t.im.saturating_mul(3));
+            }
+            wide.wide1 = super::bound_is_wide(wide.taps1.iter().take(k));
+            let ft = F32::prepare(&kern);
+            let r = k / 2;
+            for (w, h) in [(37usize, 1usize), (37, STRIP - 1), (64, STRIP), (77, STRIP + 1), (16, 2 * STRIP + 5), (130, 3)] {
+                let (iw, ih) = (w + k - 1, h + k - 1);
+                let tile: Vec<Q12Sample> = (0..iw * ih)
+                    .map(|_| {
+                        let c = |v: f64| (v * 65535.0 - 32768.0) as i16;
+                        Complex::new(c(rng(&mut seed)), c(rng(&mut seed)))
+                    })
+                    .collect();
+                for t in [&narrow, &wide] {
+                    let mut scratch = vec![Q12Sample::default(); w * ih];
+                    let mut out = vec![Q12Sample::default(); w * h];
+                    let want = Q12::step_separable(t, &tile, &mut scratch, &mut out, w, h).unwrap();
+                    let mut expect = tile.clone();
+                    for y in 0..h {
+                        expect[(y + r) * iw + r..(y + r) * iw + r + w].copy_from_slice(&out[y * w..(y + 1) * w]);
+                    }
+                    let mut got = tile.clone();
+                    let mut scratch = vec![Q12Sample::default(); w * ih];
+                    let st = Q12::step_separable_in_place(t, &mut got, &mut scratch, w, h).unwrap().unwrap();
+                    assert_eq!(got, expect, "k {k} w {w} h {h} wide {} avx2 {use_avx2} avx512 {use_avx512}", t.wide1);
+                    assert_eq!(st, want, "k {k} w {w} h {h}");
+                    saturated += st.saturated;
+                }
+                let tf: Vec<Complex32> = tile.iter().map(|v| Complex32::new(v.re as f32, v.im as f32)).collect();
+                let mut scratch = vec![Complex32::default(); w * ih];
+                let mut out = vec![Complex32::default(); w * h];
+                F32::step_separable(&ft, &tf, &mut scratch, &mut out, w, h).unwrap();
+                let mut expect = tf.clone();
+                for y in 0..h {
+                    expect[(y + r) * iw + r..(y + r) * iw + r + w].copy_from_slice(&out[y * w..(y + 1) * w]);
+                }
+                let mut got = tf.clone();
+                F32::step_separable_in_place(&ft, &mut got, &mut scratch, w, h).unwrap().unwrap();
+                assert_eq!(got, expect, "f32 k {k} w {w} h {h}");
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: switching SIMD off is always sound.
+    unsafe {
+        set_avx2(false);
+        set_avx512(false);
+    }
+    assert!(saturated > 0, "the test must exercise saturation");
+    // Bad buffers are refused, not indexed past.
+    let kern = Kernel::design(&spec(9, Design::BandFit, true, 520e-9)).unwrap();
+    let t = Q12::prepare(&kern);
+    let mut tile = vec![Q12Sample::default(); 10];
+    let mut scratch = vec![Q12Sample::default(); 1000];
+    assert!(matches!(
+        Q12::step_separable_in_place(&t, &mut tile, &mut scratch, 4, 4),
+        Some(Err(CrsdError::InputLength { .. }))
+    ));    let mut even = t;
+    even.k = 4;
+    assert!(Q12::step_separable_in_place(&even, &mut tile, &mut scratch, 4, 4).is_none());
+}

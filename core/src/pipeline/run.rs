@@ -216,18 +216,33 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
             };
             let hs = len(s);
             if hs > 0 {
-                let input = &field[(s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw];
-                let out = &mut stepbuf[..w * hs];
-                let st = if g.separable() {
-                    C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
+                let tile = (s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw;
+                // The separable step writes into the field itself where the arithmetic can (output row y
+                // lands on field row frow(s.0 + y), column r: the tile's row y + r), else into the step
+                // buffer, copied over.
+                let in_place = if g.separable() {
+                    C::step_separable_in_place(taps, &mut field[tile.clone()], &mut scratch[..w * (hs + k - 1)], w, hs)
                 } else {
-                    C::step(taps, input, out, w, hs)?
+                    None
+                };
+                let st = match in_place {
+                    Some(st) => st?,
+                    None => {
+                        let input = &field[tile];
+                        let out = &mut stepbuf[..w * hs];
+                        let st = if g.separable() {
+                            C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
+                        } else {
+                            C::step(taps, input, out, w, hs)?
+                        };
+                        for (i, src) in out.chunks_exact(w).enumerate() {
+                            let o = frow(s.0 + i) * pw + r;
+                            field[o..o + w].copy_from_slice(src);
+                        }
+                        st
+                    }
                 };
                 stats.saturated += st.saturated as u64;
-                for (i, src) in out.chunks_exact(w).enumerate() {
-                    let o = frow(s.0 + i) * pw + r;
-                    field[o..o + w].copy_from_slice(src);
-                }
             }
             stats.step_done += wide(hs);
             stats.step_skipped += wide(len(t) - hs);
