@@ -290,3 +290,80 @@ fn merged_steps_outside_the_layers_are_refused() {
         );
     }
 }
+
+/// Q4.12 with the trait's defaults for the row compositing (the scalar loop over `Q12::blend`) and the
+/// in-place step (none: the step into a buffer and the copy): the pipeline as it was before both.
+struct Q12Reference;
+
+impl CrsdArith for Q12Reference {
+    type Sample = <Q12 as CrsdArith>::Sample;
+    type Taps = <Q12 as CrsdArith>::Taps;
+    fn prepare(k: &Kernel) -> Self::Taps {
+        Q12::prepare(k)
+    }
+    fn from_c64(v: num_complex::Complex64) -> (Self::Sample, bool) {
+        Q12::from_c64(v)
+    }
+    fn to_c64(s: Self::Sample) -> num_complex::Complex64 {
+        Q12::to_c64(s)
+    }
+    fn blend(u: Self::Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, p: Complex32) -> (Self::Sample, bool) {
+        Q12::blend(u, a, amp, lae, p)
+    }
+    fn step(
+        t: &Self::Taps,
+        i: &[Self::Sample],
+        o: &mut [Self::Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<crate::crsd::StepStats, crate::crsd::CrsdError> {
+        Q12::step(t, i, o, w, h)
+    }
+    fn step_separable(
+        t: &Self::Taps,
+        i: &[Self::Sample],
+        s: &mut [Self::Sample],
+        o: &mut [Self::Sample],
+        w: usize,
+        h: usize,
+    ) -> Result<crate::crsd::StepStats, crate::crsd::CrsdError> {
+        Q12::step_separable(t, i, s, o, w, h)
+    }
+}
+
+#[test]
+fn row_compositing_and_in_place_steps_equal_the_scalar_pipeline() {
+    // The whole pipeline with the Q4.12 row compositing and the in-place separable step against the same
+    // pipeline through the scalar loop and the step buffer: equal front fields bit for bit and equal
+    // counters (saturations included), over bands shorter and longer than a strip, skipping on and off,
+    // a scene wider than several compositing blocks with alphas outside [0, 1], NaN and infinite alphas
+    // and amplitudes large enough to saturate.
+    let (w, h, n) = (150usize, 70usize, 6u32);
+    let mut src = Planes::with_centres(w, h, n as usize, &[0, 2, 3, 5], |l| ((20 + 23 * l) % w, (9 + 11 * l) % h));
+    for (i, (a, v)) in src.alpha[3].iter_mut().zip(src.amp[3].iter_mut()).enumerate() {
+        match i % 11 {
+            0 => *a = f32::NAN,
+            1 => *a = -0.5,
+            2 => *a = 1.7,
+            3 => *a = f32::INFINITY,
+            4 => *v = 9.0,
+            5 => {
+                *a = 0.8;
+                *v = 20.0;
+            }
+            _ => {}
+        }
+    }
+    let mut saturated = 0;
+    for band in [7u32, 40, 70] {
+        let g = Geometry::new(w as u32, h as u32, n, 5, band, true, false).unwrap();
+        for skip in [false, true] {
+            let (a, sa) = front::<Q12>(&g, &src, skip, 0);
+            let (b, sb) = front::<Q12Reference>(&g, &src, skip, 0);
+            assert!(a == b, "band {band} skip {skip}: front fields differ");
+            assert_eq!(sa, sb, "band {band} skip {skip}");
+            saturated += sa.saturated;
+        }
+    }
+    assert!(saturated > 0, "the scene must saturate");
+}
