@@ -534,7 +534,7 @@ impl CrsdArith for Q12 {
         w: usize,
         h: usize,
     ) -> Option<Result<StepStats, CrsdError>> {
-        if t.k % 2 == 0 {
+        if t.k.is_multiple_of(2) {
             return None; // the output position `(y + r, r)` is the window's centre only for odd K
         }
         let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {
@@ -756,7 +756,7 @@ impl CrsdArith for F32 {
         w: usize,
         h: usize,
     ) -> Option<Result<StepStats, CrsdError>> {
-        if t.k % 2 == 0 {
+        if t.k.is_multiple_of(2) {
             return None; // the output position `(y + r, r)` is the window's centre only for odd K
         }
         let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {

@@ -547,7 +547,10 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
             && std::is_x86_feature_detected!("avx512dq")
             && std::is_x86_feature_detected!("avx512vl");
         std::println!("composite modes: scalar-compiled blocks, AVX2 {avx2}, AVX-512 {avx512}");
-        [(false, false), (true, false), (true, true)].into_iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)).collect()
+        [(false, false), (true, false), (true, true)]
+            .into_iter()
+            .filter(|m| (!m.0 || avx2) && (!m.1 || avx512))
+            .collect()
     };
     #[cfg(not(target_arch = "x86_64"))]
     let modes: Vec<(bool, bool)> = vec![(false, false)];
@@ -566,7 +569,8 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
                 let big = trial % 2 == 0;
                 let u: Vec<Q12Sample> = (0..w)
                     .map(|_| {
-                        let c = |v: f64| if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 };
+                        let c =
+                            |v: f64| if big { (v * 65535.0 - 32768.0) as i16 } else { (v * 8000.0 - 4000.0) as i16 };
                         Complex::new(c(rng(&mut seed)), c(rng(&mut seed)))
                     })
                     .collect();
@@ -595,9 +599,13 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
                     let ss = scalar_q12(&mut slow, row, key, y, &table);
                     for x in 0..w {
                         assert_eq!(
-                            fast[x], slow[x],
+                            fast[x],
+                            slow[x],
                             "w {w} x {x} u {:?} alpha {} amp {} lae {:?} avx2 {use_avx2} avx512 {use_avx512}",
-                            u[x], alpha[x], amp[x], lae.map(|(s, b)| (s[x], b[x]))
+                            u[x],
+                            alpha[x],
+                            amp[x],
+                            lae.map(|(s, b)| (s[x], b[x]))
                         );
                     }
                     assert_eq!(sf, ss, "saturation count, w {w}");
@@ -665,7 +673,10 @@ fn in_place_step_equals_the_step_and_the_copy() {
             && std::is_x86_feature_detected!("avx512dq")
             && std::is_x86_feature_detected!("avx512vl")
             && std::is_x86_feature_detected!("avx512vnni");
-        [(false, false), (true, false), (false, true)].into_iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)).collect()
+        [(false, false), (true, false), (false, true)]
+            .into_iter()
+            .filter(|m| (!m.0 || avx2) && (!m.1 || avx512))
+            .collect()
     };
     #[cfg(not(target_arch = "x86_64"))]
     let modes: Vec<(bool, bool)> = vec![(false, false)];
@@ -687,7 +698,9 @@ fn in_place_step_equals_the_step_and_the_copy() {
             wide.wide1 = super::bound_is_wide(wide.taps1.iter().take(k));
             let ft = F32::prepare(&kern);
             let r = k / 2;
-            for (w, h) in [(37usize, 1usize), (37, STRIP - 1), (64, STRIP), (77, STRIP + 1), (16, 2 * STRIP + 5), (130, 3)] {
+            for (w, h) in
+                [(37usize, 1usize), (37, STRIP - 1), (64, STRIP), (77, STRIP + 1), (16, 2 * STRIP + 5), (130, 3)]
+            {
                 let (iw, ih) = (w + k - 1, h + k - 1);
                 let tile: Vec<Q12Sample> = (0..iw * ih)
                     .map(|_| {
@@ -739,7 +752,8 @@ fn in_place_step_equals_the_step_and_the_copy() {
     assert!(matches!(
         Q12::step_separable_in_place(&t, &mut tile, &mut scratch, 4, 4),
         Some(Err(CrsdError::InputLength { .. }))
-    ));    let mut even = t;
+    ));
+    let mut even = t;
     even.k = 4;
     assert!(Q12::step_separable_in_place(&even, &mut tile, &mut scratch, 4, 4).is_none());
 }
