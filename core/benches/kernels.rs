@@ -106,6 +106,105 @@ fn crsd(c: &mut Criterion) {
     step_bench::<Q12>(c, "q4.12");
     simd_bench(c);
     step_bench::<F32>(c, "f32");
+    in_place_bench(c);
+    composite_bench(c);
+}
+
+/// Switches the x86 passes and the row compositing to one SIMD level (0 SSE2, 1 AVX2, 2 AVX-512);
+/// `false` where the CPU lacks it.
+fn simd_level(level: u8) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use rph_core::crsd::{set_avx2, set_avx512};
+        let avx2 = std::is_x86_feature_detected!("avx2");
+        let avx512 = avx2
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512vnni");
+        if (level >= 1 && !avx2) || (level >= 2 && !avx512) {
+            return false;
+        }
+        // SAFETY: each switch is on only where the CPU reports its features.
+        unsafe {
+            set_avx2(level >= 1);
+            set_avx512(level >= 2);
+        }
+        true
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        level == 0
+    }
+}
+
+/// The separable Q4.12 step of one layer as the pipeline ran it before (into a buffer, then copied into
+/// the padded field) and in place (written into the field), AVX-512 where the CPU has it.
+fn in_place_bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("crsd_step_1280x800_k9_into_field");
+    g.throughput(Throughput::Elements((W * H) as u64));
+    simd_level(2);
+    let taps = Q12::prepare(&kernel(true));
+    let (ni, ns, no) = tile_lengths(9, W, H).expect("lengths");
+    let tile: Vec<_> = field(ni).into_iter().map(|v| Q12::from_c64(v).0).collect();
+    let iw = W + 8;
+    let mut scratch = vec![Default::default(); ns];
+    let mut out = vec![Default::default(); no];
+    let mut field_a = tile.clone();
+    g.bench_function(BenchmarkId::new("q4.12", "buffer + copy"), |b| {
+        b.iter(|| {
+            let st = Q12::step_separable(&taps, black_box(&field_a), &mut scratch, &mut out, W, H).expect("step");
+            for (y, src) in out.chunks_exact(W).enumerate() {
+                let o = (y + 4) * iw + 4;
+                field_a[o..o + W].copy_from_slice(src);
+            }
+            st
+        })
+    });
+    let mut field_b = tile.clone();
+    g.bench_function(BenchmarkId::new("q4.12", "in place"), |b| {
+        b.iter(|| {
+            Q12::step_separable_in_place(&taps, black_box(&mut field_b), &mut scratch, W, H)
+                .expect("in place")
+                .expect("step")
+        })
+    });
+    simd_level(0);
+    g.finish();
+}
+
+/// Compositing one fully covered 1280 x 800 layer (alpha 0.75, amplitude 0.5, no LAE) into a Q4.12
+/// field: the scalar loop over `Q12::blend` and the row in blocks at each SIMD level.
+fn composite_bench(c: &mut Criterion) {
+    use rph_core::crsd::{RowSource, composite_row_q12, composite_row_scalar};
+    let mut g = c.benchmark_group("composite_1280x800_q4.12");
+    g.throughput(Throughput::Elements((W * H) as u64));
+    let table = PhasorTable::new();
+    let key = RandomPhase::new(1).plane_key(Colour::Green, 0, 3);
+    let alpha = vec![0.75f32; W];
+    let amp = vec![0.5f32; W];
+    let mut f: Vec<_> = field(W * H).into_iter().map(|v| Q12::from_c64(v).0).collect();
+    let row = RowSource { amplitude: &amp, alpha: &alpha, lae: None };
+    g.bench_function("scalar blend", |b| {
+        b.iter(|| {
+            (0..H)
+                .map(|y| composite_row_scalar::<Q12>(&mut f[y * W..(y + 1) * W], row, key, y as u32, &table))
+                .sum::<u32>()
+        })
+    });
+    for (level, name) in [(0u8, "row sse2"), (1, "row avx2"), (2, "row avx-512")] {
+        if !simd_level(level) {
+            continue;
+        }
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                (0..H).map(|y| composite_row_q12(&mut f[y * W..(y + 1) * W], row, key, y as u32, &table)).sum::<u32>()
+            })
+        });
+    }
+    simd_level(0);
+    g.finish();
 }
 
 fn optics(width: u32, height: u32) -> Optics {
