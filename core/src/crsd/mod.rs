@@ -28,6 +28,12 @@
 //! On x86-64 the i32-accumulator separable passes run as `pmaddwd` (`x86.rs`: SSE2, or AVX2 after
 //! [`set_avx2`]), bit-identical to the scalar passes here. On bare-metal ARM, `Q12Dsp` (= `Q12` with the DSP
 //! separable step, `arm_dsp.rs`) is bit-identical too; every other target runs the scalar passes.
+//!
+//! The pipeline's two other per-pixel jobs live here too, because they are arithmetic-specific:
+//! compositing a source row over a field row ([`CrsdArith::composite_row`]; for [`Q12`] a row in wide
+//! lanes, `composite.rs`) and the separable step written into its own input tile
+//! ([`CrsdArith::step_separable_in_place`], no output buffer and no copy). Both give the same bits as the
+//! per-pixel blend and the step into a buffer.
 
 #[cfg(any(test, all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
 mod arm_dsp;
@@ -216,7 +222,7 @@ pub trait CrsdArith {
     /// The separable step written into its own input tile: `tile` is the `(w + K - 1) x (h + K - 1)` input,
     /// and output row `y` replaces tile row `y + r`, columns `r..r + w` (`r = K / 2`, K odd); the rest of the
     /// tile is left as it was. The same bits and counts as [`CrsdArith::step_separable`] followed by that
-    /// copy ([`strips_in_place`]: no write lands on a row still to be read). `None`: this arithmetic has
+    /// copy (`strips_in_place`: no write lands on a row still to be read). `None`: this arithmetic has
     /// no such step (the default); the caller steps into a buffer and copies.
     fn step_separable_in_place(
         taps: &Self::Taps,
