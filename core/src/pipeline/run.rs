@@ -3,7 +3,7 @@
 use num_complex::Complex32;
 
 use super::{Geometry, MpiSource, PipelineError, SourceRow};
-use crate::crsd::CrsdArith;
+use crate::crsd::{CrsdArith, RowSource};
 use crate::optics::Colour;
 use crate::phase::{PhasorTable, RandomPhase};
 
@@ -216,18 +216,33 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
             };
             let hs = len(s);
             if hs > 0 {
-                let input = &field[(s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw];
-                let out = &mut stepbuf[..w * hs];
-                let st = if g.separable() {
-                    C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
+                let tile = (s.0 - t0.0) * pw..(s.1 + 2 * r - t0.0) * pw;
+                // The separable step writes into the field itself where the arithmetic can (output row y
+                // lands on field row frow(s.0 + y), column r: the tile's row y + r), else into the step
+                // buffer, copied over.
+                let in_place = if g.separable() {
+                    C::step_separable_in_place(taps, &mut field[tile.clone()], &mut scratch[..w * (hs + k - 1)], w, hs)
                 } else {
-                    C::step(taps, input, out, w, hs)?
+                    None
+                };
+                let st = match in_place {
+                    Some(st) => st?,
+                    None => {
+                        let input = &field[tile];
+                        let out = &mut stepbuf[..w * hs];
+                        let st = if g.separable() {
+                            C::step_separable(taps, input, &mut scratch[..w * (hs + k - 1)], out, w, hs)?
+                        } else {
+                            C::step(taps, input, out, w, hs)?
+                        };
+                        for (i, src) in out.chunks_exact(w).enumerate() {
+                            let o = frow(s.0 + i) * pw + r;
+                            field[o..o + w].copy_from_slice(src);
+                        }
+                        st
+                    }
                 };
                 stats.saturated += st.saturated as u64;
-                for (i, src) in out.chunks_exact(w).enumerate() {
-                    let o = frow(s.0 + i) * pw + r;
-                    field[o..o + w].copy_from_slice(src);
-                }
             }
             stats.step_done += wide(hs);
             stats.step_skipped += wide(len(t) - hs);
@@ -258,22 +273,15 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
                 .read_row(f.colour, f.frame, l as u32, y as u32, row)
                 .map_err(|()| PipelineError::Source { layer: l as u32, row: y as u32 })?;
             let o = frow(y) * pw + r;
-            let out = &mut field[o..o + w];
-            for x in 0..w {
-                let a = alpha[x];
-                let a = if a.is_finite() { a.clamp(0.0, 1.0) } else { 0.0 };
-                if a == 0.0 {
-                    continue;
-                }
-                let lae = match (scale.as_deref(), bias.as_deref()) {
-                    (Some(s), Some(b)) => Some((s[x], b[x])),
+            let row = RowSource {
+                amplitude: amp,
+                alpha,
+                lae: match (scale.as_deref(), bias.as_deref()) {
+                    (Some(s), Some(b)) => Some((s, b)),
                     _ => None,
-                };
-                let p = f.table.phasor(RandomPhase::index_in(key, x as u32, y as u32));
-                let (v, sat) = C::blend(out[x], a, amp[x], lae, p);
-                out[x] = v;
-                stats.saturated += sat as u64;
-            }
+                },
+            };
+            stats.saturated += C::composite_row(&mut field[o..o + w], row, key, y as u32, f.table) as u64;
         }
         stats.composite_done += wide(len(c));
         stats.composite_skipped += wide(len(t) - len(c));
