@@ -448,6 +448,16 @@ pub fn target_plane(
     Ok(Colour::ALL.map(|c| prep.colour_plane(focus_m, c)))
 }
 
+impl TargetStackParams {
+    /// The focus distances of the stack: `focus_m`, or by default each layer's own distance.
+    fn focus_distances(&self, optics: &Optics) -> Vec<f64> {
+        match &self.focus_m {
+            Some(f) => f.clone(),
+            None => optics.layers().map(|l| l.distance_m).collect(),
+        }
+    }
+}
+
 /// The whole target focal stack: one [`target_plane`] per focus distance (by default each layer's own
 /// distance), computed in parallel with kernels shared between planes.
 pub fn target_focal_stack(
@@ -455,10 +465,7 @@ pub fn target_focal_stack(
     optics: &Optics,
     params: &TargetStackParams,
 ) -> Result<TargetStack, TargetStackError> {
-    let focus_m: Vec<f64> = match &params.focus_m {
-        Some(f) => f.clone(),
-        None => optics.layers().map(|l| l.distance_m).collect(),
-    };
+    let focus_m = params.focus_distances(optics);
     let prep = Prepared::new(mpi, optics, &focus_m, params.pupil_fraction)?;
     let planes = focus_m.par_iter().map(|&f| Colour::ALL.map(|c| prep.colour_plane(f, c))).collect();
     Ok(TargetStack { focus_m, planes })
@@ -472,10 +479,7 @@ pub fn target_focal_stack_of(
     params: &TargetStackParams,
     colours: &[Colour],
 ) -> Result<Vec<Vec<Plane>>, TargetStackError> {
-    let focus_m: Vec<f64> = match &params.focus_m {
-        Some(f) => f.clone(),
-        None => optics.layers().map(|l| l.distance_m).collect(),
-    };
+    let focus_m = params.focus_distances(optics);
     let prep = Prepared::new(mpi, optics, &focus_m, params.pupil_fraction)?;
     Ok(focus_m.par_iter().map(|&f| colours.iter().map(|&c| prep.colour_plane(f, c)).collect()).collect())
 }
