@@ -37,8 +37,21 @@ pub struct SlmSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LightSection {
-    /// Wavelengths of red, green and blue, nanometres.
+    /// Wavelengths of red, green and blue, nanometres: exactly three values.
+    #[serde(deserialize_with = "three_wavelengths")]
     pub wavelengths_nm: [f64; 3],
+}
+
+/// Reads `wavelengths_nm` as a list of exactly three numbers (red, green, blue), naming the count given
+/// otherwise: a fourth value must not be dropped silently.
+fn three_wavelengths<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "{} values given, expected exactly 3 (red, green, blue, in nanometres)",
+            v.len()
+        ))
+    })
 }
 
 /// `[volume]`.
@@ -151,12 +164,20 @@ pub fn optics_from_str(text: &str, origin: &str) -> Result<Optics> {
     file.to_params().validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))
 }
 
+/// How messages name the optics a command runs with: the `--config` file as given, or the defaults.
+pub fn describe(path: Option<&Path>) -> String {
+    match path {
+        Some(p) => format!("--config {}", p.display()),
+        None => "the built-in defaults (no --config)".to_string(),
+    }
+}
+
 /// Loads the optics from `path`, or the defaults when `path` is `None`.
 pub fn load_optics(path: Option<&Path>) -> Result<Optics> {
     match path {
         None => OpticsParams::default().validate().map_err(|e| anyhow::anyhow!("built-in defaults: {e}")),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+            let text = crate::io::read::read_text_capped(p, crate::io::read::MAX_TEXT_BYTES, "an optics configuration")?;
             optics_from_str(&text, &p.display().to_string())
         }
     }
@@ -194,6 +215,17 @@ mod tests {
     fn validation_errors_name_file_field_value_and_bound() {
         let e = optics_from_str("[slm]\npitch_um = 0\n", "cfg.toml").unwrap_err();
         assert_eq!(e.to_string(), "cfg.toml: slm.pitch_um = 0: expected > 0 (pixels have a positive size)");
+    }
+
+    #[test]
+    fn wavelengths_must_be_exactly_three() {
+        for list in ["[600.0, 500.0, 400.0, 300.0]", "[600.0, 500.0]", "[]"] {
+            let e = optics_from_str(&format!("[light]\nwavelengths_nm = {list}\n"), "cfg.toml").unwrap_err();
+            let msg = format!("{e:#}");
+            assert!(msg.contains("cfg.toml") && msg.contains("expected exactly 3"), "{msg}");
+        }
+        let o = optics_from_str("[light]\nwavelengths_nm = [640.0, 530.0, 460.0]\n", "c").unwrap();
+        assert_eq!(o.params().wavelengths_m, [640e-9, 530e-9, 460e-9]);
     }
 
     #[test]

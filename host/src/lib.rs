@@ -7,6 +7,7 @@
 
 pub mod baseline;
 pub mod bench;
+pub mod budget;
 pub mod cli;
 pub mod config;
 pub mod engine;

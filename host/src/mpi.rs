@@ -172,18 +172,24 @@ pub const DIOPTER_TOLERANCE: f64 = 1e-9;
 
 /// Checks that `mpi` has the optics' layers (count and diopters within [`DIOPTER_TOLERANCE`]) and resolution.
 pub fn check_against_optics(mpi: &Mpi, optics: &Optics) -> Result<(), OpticsMismatch> {
+    check_layout_against_optics((mpi.width(), mpi.height()), mpi.diopters(), optics)
+}
+
+/// [`check_against_optics`] on the layout alone (size and diopters), as an MPI manifest states it: lets
+/// a reader refuse an MPI before decoding any layer.
+pub fn check_layout_against_optics(size: (usize, usize), diopters: &[f64], optics: &Optics) -> Result<(), OpticsMismatch> {
     let n = optics.layer_count() as usize;
-    if mpi.layer_count() != n {
-        return Err(OpticsMismatch::LayerCount { mpi: mpi.layer_count(), optics: n });
+    if diopters.len() != n {
+        return Err(OpticsMismatch::LayerCount { mpi: diopters.len(), optics: n });
     }
-    for (layer, &d) in optics.layers().zip(mpi.diopters()) {
+    for (layer, &d) in optics.layers().zip(diopters) {
         if (layer.diopter - d).abs() > DIOPTER_TOLERANCE || d.is_nan() {
             return Err(OpticsMismatch::Diopter { index: layer.index as usize, mpi: d, optics: layer.diopter });
         }
     }
     let slm = (optics.width() as usize, optics.height() as usize);
-    if (mpi.width(), mpi.height()) != slm {
-        return Err(OpticsMismatch::Resolution { mpi: (mpi.width(), mpi.height()), optics: slm });
+    if size != slm {
+        return Err(OpticsMismatch::Resolution { mpi: size, optics: slm });
     }
     Ok(())
 }

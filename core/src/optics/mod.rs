@@ -51,6 +51,10 @@ impl Colour {
 pub const MAX_SIDE: u32 = 32_768;
 /// The largest layer count accepted.
 pub const MAX_LAYERS: u32 = 1024;
+/// The largest pixel pitch accepted, metres (1 mm): larger values are unit mistakes.
+pub const MAX_PITCH_M: f64 = 1e-3;
+/// The farthest a layer may lie from the SLM, metres (10 m): farther values are unit mistakes.
+pub const MAX_DISTANCE_M: f64 = 10.0;
 /// Slack when deriving the layer count from a step, so that a range that is a whole number of steps
 /// (6 D / 0.3 D = 20.000000000000004 in f64) does not gain a layer.
 const STEP_COUNT_SLACK: f64 = 1e-9;
@@ -132,6 +136,14 @@ impl OpticsParams {
         let pitch = finite(Field::Pitch, self.pitch_m)?;
         if pitch <= 0.0 {
             return Err(err(Field::Pitch, pitch, Expected::Above(0.0), "pixels have a positive size"));
+        }
+        if pitch > MAX_PITCH_M {
+            return Err(err(
+                Field::Pitch,
+                pitch,
+                Expected::AtMost(MAX_PITCH_M),
+                "no SLM has pixels over a millimetre: the unit is micrometres",
+            ));
         }
         for colour in Colour::ALL {
             let field = Field::Wavelength(colour);
@@ -228,6 +240,16 @@ impl OpticsParams {
             return Err(err(Field::FarLayerDistance, far, Expected::AtLeast(0.0), "layers lie in front of the SLM"));
         }
         let near = finite(Field::NearLayerDistance, self.near_layer_m)?;
+        for (field, z) in [(Field::FarLayerDistance, far), (Field::NearLayerDistance, near)] {
+            if z > MAX_DISTANCE_M {
+                return Err(err(
+                    field,
+                    z,
+                    Expected::AtMost(MAX_DISTANCE_M),
+                    "a near-eye display's layers lie within metres of the SLM: the unit is millimetres",
+                ));
+            }
+        }
         if range > 0.0 && near <= far {
             return Err(err(
                 Field::NearLayerDistance,
@@ -257,11 +279,16 @@ impl OpticsParams {
             let w = self.width as f64 + 2.0 * pad as f64;
             let h = self.height as f64 + 2.0 * pad as f64;
             if w * h > u32::MAX as f64 {
+                // (W + 2 pad)(H + 2 pad) <= 2^32 - 1 solved for pad, then pad = z tan(theta) / pitch for z.
+                let (sw, sh) = (self.width as f64, self.height as f64);
+                let disc = (sw + sh) * (sw + sh) - 4.0 * (sw * sh - u32::MAX as f64);
+                let pad_max = ((libm::sqrt(disc.max(0.0)) - (sw + sh)) / 4.0).max(0.0);
+                let z_max = pad_max * pitch / libm::tan(optics.diffraction_half_angle(colour));
                 return Err(err(
-                    Field::Wavelength(colour),
-                    optics.wavelength(colour),
-                    Expected::Below(2.0 * pitch),
-                    "the long hop's padded grid (diffraction spread per side) must index in 32 bits: wavelength too close to 2 x pitch for this distance",
+                    Field::NearLayerDistance,
+                    near,
+                    Expected::AtMost(z_max),
+                    "the long hop's padded grid (the diffraction spread per side at the longest wavelength) must index in 32 bits",
                 ));
             }
         }

@@ -111,7 +111,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let quiet = args.quiet;
     let result = bench::run(&base, &options, &bar, &|line: &str| {
         if !quiet {
-            bar.suspend(|| eprintln!("{line}"));
+            bar.suspend(|| say_err!("{line}"));
         }
     })?;
     bar.finish_and_clear();
@@ -141,7 +141,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     let out = dir.commit().context("moving the bench output into place")?;
     if !args.quiet {
-        println!("{table}");
+        say_out!("{table}")?;
     }
     progress.note(&format!("wrote {} in {:.1} s", out.display(), result.seconds_total));
     Ok(())

@@ -24,9 +24,9 @@ pub struct ConfigArgs {
 pub fn run(args: &ConfigArgs) -> Result<()> {
     let optics = crate::config::load_optics(args.config.config.as_deref())?;
     if args.toml {
-        print!("{}", crate::config::ConfigFile::from_params(optics.params()).to_toml());
+        print_out!("{}", crate::config::ConfigFile::from_params(optics.params()).to_toml())?;
     } else if args.show {
-        print!("{}", layer_table(&optics));
+        print_out!("{}", layer_table(&optics))?;
     } else {
         bail!("nothing to do: pass --show (layer table) or --toml (the resolved file)");
     }

@@ -21,7 +21,7 @@ use crate::sim::{self, SimOptions, SimResult};
 pub fn load(path: &Path, optics: &Optics, frames: u32, seed: u64) -> Result<Arc<LaeData>> {
     let lae = LaeData::load(path)?;
     if let Some(note) = lae.check_run(optics, &Colour::ALL, frames, seed)? {
-        eprintln!("{note}");
+        say_err!("{note}");
     }
     Ok(Arc::new(lae))
 }

@@ -28,7 +28,7 @@ pub enum DeviceAction {
 pub fn run(args: &DeviceArgs) -> Result<()> {
     match args.action {
         DeviceAction::List => {
-            print!("{}", list_text()?);
+            print_out!("{}", list_text()?)?;
             Ok(())
         }
     }

@@ -11,9 +11,10 @@ use rph_core::optics::Colour;
 
 use super::progress::Progress;
 use super::{ConfigOpt, OutputOpt};
+use crate::budget::{self, Estimate};
 use crate::engine::{Arithmetic, EngineOptions, core_holograms};
 use crate::holo::{HoloOptions, Levels, reference_holograms_with_lae};
-use crate::io::atomic::{self, Existing};
+use crate::io::atomic::{self, AtomicDir, Existing};
 use crate::io::holo_dir;
 use crate::io::lae_file::LaeData;
 use crate::io::mpi_dir;
@@ -27,12 +28,12 @@ pub struct HoloArgs {
     /// and is not empty, unless --force.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// Time-multiplexed frames per colour.
-    #[arg(long, default_value_t = 1)]
-    frames: u32,
-    /// Seed of the random phases.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Time-multiplexed frames per colour, 1..=1024 [default: 1, or the --lae file's frames].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=holo_dir::MAX_FRAMES as i64))]
+    frames: Option<u32>,
+    /// Seed of the random phases [default: 0, or the seed the --lae file was trained for].
+    #[arg(long)]
+    seed: Option<u64>,
     /// Colours to compute: any of r, g, b.
     #[arg(long, default_value = "rgb", value_parser = parse_colours)]
     colours: ColourSet,
@@ -139,23 +140,29 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             args.kernel_design.name()
         );
     }
-    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
-    atomic::check_target(&args.out, existing)?;
-    let optics = crate::config::load_optics(args.config.config.as_deref())?;
-    let mpi = mpi_dir::load_mpi(&args.mpi_dir)?;
-    let options =
-        HoloOptions { colours: args.colours.0.clone(), frames: args.frames, seed: args.seed, levels: args.levels };
-    let lae = match &args.lae {
-        Some(path) => {
-            let lae = LaeData::load(path)?;
-            if let Some(note) = lae.check_run(&optics, &options.colours, options.frames, options.seed)? {
-                eprintln!("{note}");
+    // The output is claimed first: a refusal (full directory, unwritable parent) comes before any work,
+    // and every file, report.json included, is written into it before the one rename.
+    let out = AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
+    let progress = Progress::new(args.quiet);
+    let config = args.config.config.as_deref();
+    let optics = crate::config::load_optics(config)?;
+    let lae = args.lae.as_deref().map(LaeData::load).transpose()?;
+    let (frames, seed) = super::frames_and_seed(args.frames, args.seed, (1, 0), lae.as_ref(), &progress);
+    let (w, h, n) = (optics.width() as u64, optics.height() as u64, optics.layer_count() as u64);
+    let patterns = Estimate::of(4, &[args.colours.0.len() as u64, frames as u64, w, h]);
+    let layers = Estimate::of(16, &[n, w, h]);
+    budget::check(patterns.plus(layers), "this run's MPI and phase patterns", "--frames or --colours")?;
+    let mpi = mpi_dir::load_mpi_for(&args.mpi_dir, &optics, config)?;
+    let options = HoloOptions { colours: args.colours.0.clone(), frames, seed, levels: args.levels };
+    let lae = match lae {
+        Some(lae) => {
+            if let Some(note) = lae.check_run(&optics, &options.colours, frames, seed)? {
+                progress.warn(&note);
             }
             Some(Arc::new(lae))
         }
         None => None,
     };
-    let progress = Progress::new(args.quiet);
     let (set, report) = if args.engine == "reference" {
         let bar = progress.bar(0, "reference holograms");
         let start = Instant::now();
@@ -166,7 +173,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
         let total = start.elapsed().as_secs_f64();
         let report = serde_json::json!({
             "engine": "reference",
-            "seconds_per_frame": total / args.frames as f64,
+            "seconds_per_frame": total / frames as f64,
             "seconds_total": total,
             "lae": lae.as_ref().map(|l| l.name()),
         });
@@ -181,24 +188,25 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             skip: !args.no_skip,
             merge_gaps: args.merge_gaps,
             lae: lae.clone(),
-            ..EngineOptions::new(options.colours.clone(), options.frames, options.seed, options.levels)
+            ..EngineOptions::new(options.colours.clone(), frames, seed, options.levels)
         };
         let bar = progress.bar(0, "core holograms");
         let (set, report) = core_holograms(&mpi, &optics, &engine, &bar)?;
         bar.finish_and_clear();
+        super::warn_saturation(&progress, report.saturated, "--arithmetic f32");
         let mut json = serde_json::to_value(&report)?;
         if let Some(m) = json.as_object_mut() {
             m.insert("engine".into(), "core".into());
         }
         (set, json)
     };
-    holo_dir::save_holo(&args.out, &set, existing)?;
-    let text = serde_json::to_string_pretty(&report)?;
-    std::fs::write(args.out.join("report.json"), text + "\n")
-        .with_context(|| format!("writing {}", args.out.join("report.json").display()))?;
+    holo_dir::write_holo_into(&out, &set)?;
+    let text = serde_json::to_string_pretty(&report)? + "\n";
+    atomic::write_file(&out.join("report.json"), text.as_bytes()).context("writing report.json")?;
+    let written = out.commit()?;
     if let Some(s) = report.get("seconds_per_frame").and_then(|v| v.as_f64()) {
         progress.note(&format!("{s:.3} s per RGB frame ({} engine)", args.engine));
     }
-    progress.note(&format!("wrote {}", args.out.display()));
+    progress.note(&format!("wrote {}", written.display()));
     Ok(())
 }

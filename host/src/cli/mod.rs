@@ -3,7 +3,36 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Subcommand};
+
+use crate::io::lae_file::LaeData;
+use progress::Progress;
+
+/// Writes a line to standard error. A closed or full stderr is ignored: the exit code still tells.
+macro_rules! say_err {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
+/// Writes a line to standard output; a failure (a closed pipe) is an error of the command, not a panic.
+macro_rules! say_out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        use anyhow::Context as _;
+        writeln!(std::io::stdout(), $($t)*).context("writing to standard output")
+    }};
+}
+
+/// [`say_out!`] without the newline.
+macro_rules! print_out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        use anyhow::Context as _;
+        write!(std::io::stdout(), $($t)*).context("writing to standard output")
+    }};
+}
 
 mod bench_cmd;
 mod config_cmd;
@@ -24,8 +53,8 @@ mod train_cmd;
 /// Units at this interface: millimetres for distances, micrometres for pitch, nanometres for wavelengths.
 /// The optical set-up comes from a TOML file (`--config`, see `rph config --help`) or the built-in defaults
 /// (1280 x 800 at 10.8 um, 660/520/450 nm, 21 layers over 0-6 D at 95-100 mm from the SLM).
-#[derive(Parser, Debug)]
-#[command(name = "rph", version, about, long_about)]
+#[derive(clap::Parser, Debug)]
+#[command(name = "rph", version, about, long_about, after_long_help = EXIT_CODES)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -113,9 +142,24 @@ pub enum Command {
     Train(train_cmd::TrainArgs),
 }
 
+/// What `rph --help` says about exit codes (README.md says the same).
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 an error (bad input, a failed write, a refused output: one line \
+on stderr naming the file or flag, the value and what was expected); 2 a command line clap could not parse.";
+
+/// Lets every value-taking flag accept a leading minus, so that `--frames -1` is reported as a bad value
+/// of `--frames` (naming the flag and its range) rather than as an unknown argument.
+fn negative_values_reach_their_flag(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a })
+        .mut_subcommands(negative_values_reach_their_flag)
+}
+
 /// Parses the arguments, runs the subcommand and turns an error into a message and exit code 1.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = negative_values_reach_their_flag(Cli::command()).get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::Demo(a) => demo_cmd::run(&a),
         Command::Bench(a) => bench_cmd::run(&a),
@@ -131,9 +175,46 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("rph: error: {e:#}");
+            say_err!("rph: error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The frames and phase seed of a run: the flags when given, else those an LAE file was trained for
+/// (said on stderr, so that `rph holo --lae FILE` of a fresh `rph train` just works), else `defaults`.
+pub(crate) fn frames_and_seed(
+    frames: Option<u32>,
+    seed: Option<u64>,
+    defaults: (u32, u64),
+    lae: Option<&LaeData>,
+    progress: &Progress,
+) -> (u32, u64) {
+    let lae_frames = lae.map(|l| l.header().frames).filter(|_| frames.is_none());
+    let lae_seed = lae.and_then(LaeData::seed).filter(|_| seed.is_none());
+    if let Some(l) = lae {
+        let mut taken = Vec::new();
+        if let Some(t) = lae_frames {
+            taken.push(format!("--frames {t}"));
+        }
+        if let Some(s) = lae_seed {
+            taken.push(format!("--seed {s}"));
+        }
+        if !taken.is_empty() {
+            progress.warn(&format!("note: {} from the LAE file {} (give the flags to override)", taken.join(" and "), l.name()));
+        }
+    }
+    (frames.or(lae_frames).unwrap_or(defaults.0), seed.or(lae_seed).unwrap_or(defaults.1))
+}
+
+/// Tells the user when Q4.12 samples saturated: the count, and what to do about it.
+pub(crate) fn warn_saturation(progress: &Progress, saturated: u64, remedy: &str) {
+    if saturated > 0 {
+        progress.warn(&format!(
+            "warning: {saturated} fixed-point (Q4.12) samples saturated at +-8 and were clipped (report.json \
+             \"saturated\"); the holograms are computed but less exact there: an MPI colour or alpha above 1, or \
+             a kernel with gain above 1 (--kernel-design crop), causes it; rerun with {remedy} to avoid clipping"
+        ));
     }
 }
 

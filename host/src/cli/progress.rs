@@ -28,10 +28,15 @@ impl Progress {
         bar
     }
 
+    /// Prints a warning or note, also when quiet (it tells the user about the result, not the progress).
+    pub fn warn(&self, line: &str) {
+        say_err!("{line}");
+    }
+
     /// Prints a status line unless quiet.
     pub fn note(&self, line: &str) {
         if !self.quiet {
-            eprintln!("{line}");
+            say_err!("{line}");
         }
     }
 }

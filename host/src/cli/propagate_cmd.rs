@@ -6,7 +6,10 @@ use std::str::FromStr;
 use anyhow::{Context, Result, bail};
 use rph_core::optics::{Field as ConfigField, OpticsParams};
 
+use std::io::Write as _;
+
 use super::OutputOpt;
+use crate::io::atomic::{Existing, OutputFile};
 use crate::io::npy;
 use crate::reference::asm::{AsmOptions, AsmPropagator};
 use crate::reference::padding::Padding;
@@ -60,12 +63,38 @@ fn parse_padding(s: &str) -> Result<Padding, String> {
     }
 }
 
+/// The most samples of a field `rph propagate` takes: 8192 x 8192 (1 GiB as complex128; the padded
+/// FFT grid needs several times that).
+pub const MAX_SAMPLES: usize = 8192 * 8192;
+
 /// Runs `rph propagate`.
 pub fn run(args: &PropagateArgs) -> Result<()> {
-    if args.output.exists() && !args.out.force {
-        bail!("{}: exists (pass --force to replace it)", args.output.display());
+    if !args.distance_mm.is_finite() {
+        bail!("--distance-mm {}: expected a finite number of millimetres", args.distance_mm);
     }
+    if !(args.taper.is_finite() && (0.0..=1.0).contains(&args.taper)) {
+        bail!("--taper {}: expected a fraction of the band in [0, 1] (0: hard edge)", args.taper);
+    }
+    // Claimed before the field is read: an existing output without --force is refused at once.
+    let output = OutputFile::create(&args.output, Existing::from_force(args.out.force))?;
     let field = npy::read_field(&args.input)?;
+    if field.width() * field.height() > MAX_SAMPLES {
+        bail!(
+            "--input {}: {} x {} samples, more than the {MAX_SAMPLES} (8192 x 8192) rph propagate takes",
+            args.input.display(),
+            field.width(),
+            field.height()
+        );
+    }
+    if let Some(i) = field.data().iter().position(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        let (x, y) = (i % field.width(), i / field.width());
+        bail!(
+            "--input {}: the sample at row {y}, column {x} is {} (expected finite numbers: one NaN or infinity \
+             would spread over the whole propagated field)",
+            args.input.display(),
+            field.data()[i]
+        );
+    }
     // Validate the numbers the way every other stage does: through the optics configuration.
     let params = OpticsParams {
         width: u32::try_from(field.width()).unwrap_or(u32::MAX),
@@ -77,9 +106,6 @@ pub fn run(args: &PropagateArgs) -> Result<()> {
         near_layer_m: args.distance_mm.abs() / 1e3,
         ..OpticsParams::default()
     };
-    if !args.distance_mm.is_finite() {
-        bail!("--distance-mm {}: expected a finite number", args.distance_mm);
-    }
     if let Err(e) = params.validate() {
         let flag = match e.field {
             ConfigField::Pitch => "--pitch-um",
@@ -94,7 +120,8 @@ pub fn run(args: &PropagateArgs) -> Result<()> {
     let out = AsmPropagator::new()
         .propagate_raw(&field, params.pitch_m, params.wavelengths_m[0], args.distance_mm / 1e3, &options)
         .with_context(|| format!("propagating {}", args.input.display()))?;
-    npy::write_field(&args.output, &out)?;
+    let bytes = npy::encode_field(&out).map_err(|e| anyhow::anyhow!("{}: {e}", args.output.display()))?;
+    output.commit_with(|w| w.write_all(&bytes))?;
     Ok(())
 }
 

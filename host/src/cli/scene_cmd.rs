@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use super::{ConfigOpt, OutputOpt};
-use crate::io::atomic::Existing;
+use rph_core::optics::MAX_SIDE;
+
+use crate::budget::{self, Estimate};
+use crate::io::atomic::{AtomicDir, Existing};
 use crate::io::mpi_dir::{self, SaveOptions};
 use crate::scene::{SceneKind, SceneParams};
 
@@ -43,27 +46,33 @@ fn parse_kind(s: &str) -> Result<SceneKind, String> {
 
 /// Runs `rph scene`.
 pub fn run(args: &SceneArgs) -> Result<()> {
-    let optics = crate::config::load_optics(args.config.config.as_deref())?;
-    let mut params = SceneParams::for_optics(args.seed, &optics);
-    for (given, slot, name) in
-        [(args.width, &mut params.width, "--width"), (args.height, &mut params.height, "--height")]
-    {
+    for (given, name) in [(args.width, "--width"), (args.height, "--height")] {
         if let Some(v) = given {
-            anyhow::ensure!((1..=32_768).contains(&v), "{name} {v}: expected 1..=32768 pixels");
-            *slot = v;
+            anyhow::ensure!((1..=MAX_SIDE as usize).contains(&v), "{name} {v}: expected 1..={MAX_SIDE} pixels");
         }
     }
+    // Claimed before the scene is built: a refusal comes at once, and nothing appears until it is whole.
+    let out = AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
+    let config = args.config.config.as_deref();
+    let optics = crate::config::load_optics(config)?;
+    let mut params = SceneParams::for_optics(args.seed, &optics);
+    params.width = args.width.unwrap_or(params.width);
+    params.height = args.height.unwrap_or(params.height);
+    // Four f32 planes per layer, plus the encoded PNGs while they are written.
+    let (w, h, n) = (params.width as u64, params.height as u64, optics.layer_count() as u64);
+    budget::check(Estimate::of(4 * 4 + 8, &[w, h, n]), &format!("a {w} x {h} x {n}-layer scene"), "--width / --height")?;
     let mpi = args.kind.generate(&params, &optics).with_context(|| format!("scene {}", args.kind))?;
     let options = SaveOptions {
         depth: if args.eight_bit { crate::io::image::Depth::Eight } else { crate::io::image::Depth::Sixteen },
-        existing: if args.output.force { Existing::Replace } else { Existing::Refuse },
+        made_for: Some(crate::config::describe(config)),
         ..SaveOptions::default()
     };
-    mpi_dir::save_mpi(&args.out, &mpi, &options)?;
+    mpi_dir::write_mpi_into(&out, &mpi, &options)?;
+    let written = out.commit()?;
     let occupied = mpi.layers().iter().filter(|l| !l.is_empty()).count();
-    eprintln!(
+    say_err!(
         "wrote {} ({} scene, seed {}, {} x {}, {} layers, {} with content)",
-        args.out.display(),
+        written.display(),
         args.kind,
         args.seed,
         mpi.width(),

@@ -13,6 +13,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::io::atomic::{Existing, OutputFile};
 use crate::io::holo_dir::{HoloSet, load_holo};
 use anyhow::{Context, Result, anyhow, bail};
 use rph_core::optics::Colour as CoreColour;
@@ -27,6 +28,9 @@ use rph_hal::transport::Transport;
 use rph_hal::transport::emulator::Emulator;
 use rph_hal::transport::record::Recorder;
 use rph_hal::{Colour, FrameTiming, PhaseSequence, Slm};
+
+/// The largest exposure or dark time, microseconds: the DLPC900's pattern LUT holds 24-bit times.
+const MAX_TIME_US: i64 = (1 << 24) - 1;
 
 /// Which SLM to show on.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,15 +51,19 @@ pub struct ShowArgs {
     /// Where to show it.
     #[arg(long, value_enum, default_value_t = DeviceKind::Mock)]
     pub device: DeviceKind,
-    /// Exposure of each frame, microseconds (1..2^24).
-    #[arg(long, default_value_t = 1000)]
+    /// Exposure of each frame, microseconds (1..=16777215: the controller's 24-bit field).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=MAX_TIME_US))]
     pub exposure_us: u32,
-    /// Dark time after each frame, microseconds.
-    #[arg(long, default_value_t = 0)]
+    /// Dark time after each frame, microseconds (0..=16777215).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=MAX_TIME_US))]
     pub dark_us: u32,
-    /// Write every USB report sent and received to FILE (emulated and dlpc900 only).
+    /// Write every USB report sent and received to FILE (emulated and dlpc900 only); an existing FILE is
+    /// only replaced with --force.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Replace an existing --record file.
+    #[arg(long)]
+    pub force: bool,
     /// DLPC900s behind the DMD: single, or dual (each image split into a left half for the primary
     /// controller and a right half for the secondary). Not yet checked on a PLM board: single is TI's
     /// EVM layout as we read it (docs/HAL.md).
@@ -121,29 +129,33 @@ fn plm_config(set: &HoloSet, args: &ShowArgs) -> Result<PlmConfig> {
     Ok(PlmConfig { width, height, pitch_nm: (o.pitch() * 1e9).round() as u32, controllers, ..PlmConfig::P67 })
 }
 
-fn recorder<T: Transport>(t: T, args: &ShowArgs) -> Result<Recorder<T, Box<dyn Write>>> {
-    let out: Box<dyn Write> = match &args.record {
-        Some(p) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        )),
+fn recorder<T: Transport>(t: T, capture: Option<&OutputFile>) -> Result<Recorder<T, Box<dyn Write>>> {
+    let out: Box<dyn Write> = match capture {
+        Some(c) => Box::new(std::io::BufWriter::new(c.file()?)),
         None => Box::new(std::io::sink()),
     };
     Ok(Recorder::new(t, out))
 }
 
-fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, args: &ShowArgs) -> Result<()> {
+/// Flushes the capture and renames it into place (only a complete capture ever appears at --record).
+fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile>) -> Result<()> {
     let (_, _, err) = rec.finish();
-    if let (Some(e), Some(p)) = (err, &args.record) {
-        bail!("writing the capture {}: {e}", p.display());
+    let Some(capture) = capture else { return Ok(()) };
+    if let Some(e) = err {
+        bail!("writing the capture {}: {e}", capture.target().display());
     }
-    if let Some(p) = &args.record {
-        println!("capture written to {}", p.display());
-    }
+    let written = capture.commit()?;
+    say_out!("capture written to {}", written.display())?;
     Ok(())
 }
 
 /// Runs `rph show`.
 pub fn run(args: &ShowArgs) -> Result<()> {
+    if args.record.is_some() && args.device == DeviceKind::Mock {
+        bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
+    }
+    // Claimed before any work: an existing capture without --force is refused at once.
+    let capture = args.record.as_deref().map(|p| OutputFile::create(p, Existing::from_force(args.force))).transpose()?;
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
@@ -151,18 +163,15 @@ pub fn run(args: &ShowArgs) -> Result<()> {
     let power = [Permille(500); 3];
     match args.device {
         DeviceKind::Mock => {
-            if args.record.is_some() {
-                bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
-            }
             let mut slm = MockSlm::new(cfg.geometry());
             let seq = quantise(&slm, &set, args)?;
             let mut lasers = MockLasers::new();
             show(&mut slm, &mut lasers, &seq, power).map_err(|e| anyhow!("{e:?}"))?;
             stop_show(&mut slm, &mut lasers).map_err(|e| anyhow!("{e:?}"))?;
-            println!("mock: {} frames loaded and shown; lasers off", slm.frames.len());
+            say_out!("mock: {} frames loaded and shown; lasers off", slm.frames.len())?;
         }
         DeviceKind::Emulated => {
-            let rec = recorder(Emulator::new(cfg), args)?;
+            let rec = recorder(Emulator::new(cfg), capture.as_ref())?;
             let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
             let seq = quantise(&d, &set, args)?;
@@ -178,12 +187,12 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             if !same {
                 bail!("the emulator decoded different frames than were sent");
             }
-            println!("emulated DLPC900: {} frames uploaded, decoded back identical", shown.len());
-            finish_record(d.release().0, args)?;
+            say_out!("emulated DLPC900: {} frames uploaded, decoded back identical", shown.len())?;
+            finish_record(d.release().0, capture)?;
         }
         DeviceKind::Dlpc900 => {
             let usb = rph_hal::transport::usb::UsbTransport::new().map_err(|e| anyhow!("{e}"))?;
-            let rec = recorder(usb, args)?;
+            let rec = recorder(usb, capture.as_ref())?;
             let scratch = vec![0u32; 2 * cfg.mirror_width() as usize];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
             let seq = quantise(&d, &set, args)?;
@@ -191,10 +200,10 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let started = if loaded.is_ok() { d.start().map_err(|e| anyhow!("{e}")) } else { Ok(()) };
             let frames = seq.frame_count();
             let (rec, _) = d.release();
-            finish_record(rec, args)?;
+            finish_record(rec, capture)?;
             loaded.map_err(|e| anyhow!("{e}"))?;
             started?;
-            println!("DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)");
+            say_out!("DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)")?;
         }
     }
     Ok(())
@@ -204,7 +213,6 @@ pub fn run(args: &ShowArgs) -> Result<()> {
 mod tests {
     use super::*;
     use crate::grid::Plane;
-    use crate::io::atomic::Existing;
     use crate::io::holo_dir::save_holo;
     use rph_core::optics::OpticsParams;
 
@@ -231,6 +239,7 @@ mod tests {
             exposure_us: 500,
             dark_us: 10,
             record: None,
+            force: false,
             controllers: ControllersArg::Single,
         };
         run(&args).unwrap();
@@ -240,6 +249,9 @@ mod tests {
         run(&args).unwrap();
         // A dual-controller board: both halves uploaded, decoded back identical.
         args.controllers = ControllersArg::Dual;
+        let e = run(&args).unwrap_err();
+        assert!(format!("{e:#}").contains("--force"), "{e:#}");
+        args.force = true;
         run(&args).unwrap();
         args.controllers = ControllersArg::Single;
         run(&args).unwrap();

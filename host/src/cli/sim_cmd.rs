@@ -7,7 +7,7 @@ use serde_json::json;
 
 use super::OutputOpt;
 use super::progress::Progress;
-use crate::io::atomic::Existing;
+use crate::io::atomic::{AtomicDir, Existing};
 use crate::io::{holo_dir, mpi_dir};
 use crate::sim::{self, SimOptions};
 
@@ -44,12 +44,21 @@ pub struct SimArgs {
 
 /// Runs `rph sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
+    for (flag, v) in [("--pupil-radius-mm", args.pupil_radius_mm), ("--pupil-offset-mm", args.pupil_offset_mm)] {
+        let ok = v.is_finite() && if flag == "--pupil-radius-mm" { v > 0.0 } else { v >= 0.0 };
+        anyhow::ensure!(ok, "{flag} {v}: expected a finite number of millimetres, {}", if flag == "--pupil-radius-mm" { "> 0" } else { ">= 0" });
+    }
     let progress = Progress::new(args.quiet);
-    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
-    // Refuse a full output directory before minutes of work, not after.
-    crate::io::atomic::check_target(&args.out, existing)?;
+    // Claimed before minutes of work: a refusal comes first, and nothing appears until it is whole.
+    let out = AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
     let set = holo_dir::load_holo(&args.holo_dir)?;
-    let mpi = args.mpi.as_deref().map(mpi_dir::load_mpi).transpose()?;
+    let mpi = match args.mpi.as_deref() {
+        Some(dir) => Some(
+            mpi_dir::load_mpi_for(dir, set.optics(), None)
+                .with_context(|| format!("--mpi {}: compared with the optics in {}", dir.display(), args.holo_dir.join(holo_dir::MANIFEST).display()))?,
+        ),
+        None => None,
+    };
     let options = SimOptions {
         planes: args.planes.clone(),
         view_layer: args.view_layer,
@@ -61,6 +70,9 @@ pub fn run(args: &SimArgs) -> Result<()> {
     let result = sim::simulate(&set, mpi.as_ref(), &options, &bar)
         .with_context(|| format!("simulating {}", args.holo_dir.display()))?;
     bar.finish_and_clear();
+    if let Some(why) = &result.views_skipped {
+        progress.warn(&format!("note: {why}"));
+    }
     let source = json!({
         "holo_dir": args.holo_dir.display().to_string(),
         "mpi_dir": args.mpi.as_ref().map(|p| p.display().to_string()),
@@ -68,7 +80,8 @@ pub fn run(args: &SimArgs) -> Result<()> {
         "colours": set.colours().iter().map(|c| c.name()).collect::<Vec<_>>(),
         "description": set.description(),
     });
-    let dir = sim::report::write(&args.out, &result, source, existing)?;
+    sim::report::write_into(&out, &result, source)?;
+    let dir = out.commit()?;
     progress.note(&format!("wrote {}", dir.display()));
     Ok(())
 }

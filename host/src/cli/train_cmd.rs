@@ -223,20 +223,20 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     crate::io::atomic::write_file(&args.out.join("log.csv"), csv.as_bytes())?;
     crate::io::atomic::write_file(&args.out.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    println!(
+    say_out!(
         "validation PSNR: amplitude discard {:.2} dB, LAE {:.2} dB (gain {:+.2} dB); i16 file {:.2} dB, i8 file {:.2} dB",
         report.baseline.mean_db,
         report.trained.mean_db,
         report.trained.mean_db - report.baseline.mean_db,
         report.exported_i16.mean_db,
         report.exported_i8.mean_db
-    );
+    )?;
     let (a, b) = (report.split_baseline, report.split_trained);
-    println!(
+    say_out!(
         "targets blurred by the SLM aperture's intensity PSF (the many-frame limit of random phases): {:.2} dB",
         report.incoherent_limit_db
-    );
-    println!(
+    )?;
+    say_out!(
         "error split (PSNR of each part alone): amplitude discard smooth {:.2} / fine {:.2} dB, LAE smooth {:.2} / \
          fine {:.2} dB (smooth: {}x{} px box; see maps.png)",
         a.smooth_db,
@@ -245,13 +245,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         b.fine_db,
         2 * crate::train::maps::SMOOTH_RADIUS + 1,
         2 * crate::train::maps::SMOOTH_RADIUS + 1
-    );
-    println!(
+    )?;
+    say_out!(
         "{} steps in {:.1} s ({:.3} it/s); wrote {}",
         report.steps,
         report.train_seconds,
         report.it_per_s,
         args.out.display()
-    );
+    )?;
     Ok(())
 }

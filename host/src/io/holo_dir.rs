@@ -40,6 +40,9 @@ pub const FORMAT: &str = "rph-holo";
 pub const VERSION: u32 = 1;
 /// The most frames per colour accepted.
 pub const MAX_FRAMES: usize = 1024;
+/// The largest phase magnitude accepted, radians: an f32 keeps 1e-3 rad of precision up to 1e4 rad,
+/// while wrapping 1e30 rad keeps none. rph writes phases in [0, 2 pi).
+pub const MAX_PHASE_RAD: f64 = 1e4;
 /// Largest disagreement between a pattern's `wavelength_nm` and the optics' accepted as equal, nm.
 pub const WAVELENGTH_TOLERANCE_NM: f64 = 1e-6;
 
@@ -157,8 +160,13 @@ fn check_patterns<T>(
                     p.shape()
                 ));
             }
-            if !p.data().iter().all(&finite) {
-                return Err(format!("{} frame {t}: a phase is NaN or infinite", c.name()));
+            if let Some(i) = p.data().iter().position(|v| !finite(v)) {
+                let (x, y) = (i % shape.0, i / shape.0);
+                return Err(format!(
+                    "{} frame {t}: the phase at pixel (x {x}, y {y}) is NaN, infinite or beyond +-{MAX_PHASE_RAD} rad \
+                     (expected radians, usually in [0, 2 pi); wrapping larger values keeps no precision)",
+                    c.name()
+                ));
             }
         }
     }
@@ -180,7 +188,7 @@ impl PartialEq for HoloSet {
 impl HoloSet {
     /// Validates and wraps `phases[i][t]`, the pattern of `colours[i]` at frame `t` (radians).
     pub fn new(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Plane>>) -> Result<Self, String> {
-        let frames = check_patterns(&optics, &colours, &phases, |v| v.is_finite())?;
+        let frames = check_patterns(&optics, &colours, &phases, |v| v.abs() <= MAX_PHASE_RAD)?;
         let patterns = Patterns::F64(phases.into_iter().flatten().collect());
         Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
     }
@@ -188,7 +196,7 @@ impl HoloSet {
     /// [`HoloSet::new`] with f32 patterns, kept as f32 (the f64 view of [`HoloSet::phases`] is made when
     /// first asked for; [`save_holo`] writes without it).
     pub fn from_f32(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Grid<f32>>>) -> Result<Self, String> {
-        let frames = check_patterns(&optics, &colours, &phases, |v| v.is_finite())?;
+        let frames = check_patterns(&optics, &colours, &phases, |v| v.abs() as f64 <= MAX_PHASE_RAD)?;
         let patterns = Patterns::F32(phases.into_iter().flatten().collect(), OnceLock::new());
         Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
     }
@@ -258,6 +266,15 @@ pub fn save_holo(dir: &Path, set: &HoloSet, existing: Existing) -> Result<(), Ho
     // AtomicDir's errors already name the path.
     let whole = |e: std::io::Error| HoloDirError { origin: "hologram directory".into(), problem: e.to_string() };
     let out = AtomicDir::create(dir, existing).map_err(whole)?;
+    write_holo_into(&out, set)?;
+    out.commit().map_err(whole)?;
+    Ok(())
+}
+
+/// Writes `set`'s files into the uncommitted directory `out` (a caller adds its own files, such as a
+/// report, before the one commit). Errors name the files at their final place.
+pub fn write_holo_into(out: &AtomicDir, set: &HoloSet) -> Result<(), HoloDirError> {
+    let dir = out.target();
     let mut patterns = Vec::with_capacity(set.colours.len() * set.frames);
     for (i, &c) in set.colours.iter().enumerate() {
         for t in 0..set.frames {
@@ -291,7 +308,6 @@ pub fn save_holo(dir: &Path, set: &HoloSet, existing: Existing) -> Result<(), Ho
     };
     let text = serde_json::to_string_pretty(&manifest).or_else(|e| err(dir.join(MANIFEST), e))?;
     atomic::write_file(&out.join(MANIFEST), text.as_bytes()).or_else(|e| err(dir.join(MANIFEST), e))?;
-    out.commit().map_err(whole)?;
     Ok(())
 }
 
@@ -383,7 +399,8 @@ pub fn parse_manifest(text: &str, origin: &str) -> Result<CheckedManifest, HoloD
 /// Loads a whole hologram directory: a complete [`HoloSet`] or an error naming the file.
 pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
     let manifest_path = dir.join(MANIFEST);
-    let text = std::fs::read_to_string(&manifest_path).or_else(|e| err(&manifest_path, format!("cannot read: {e}")))?;
+    let text = crate::io::read::read_text_capped(&manifest_path, crate::io::read::MAX_TEXT_BYTES, "a hologram manifest")
+        .or_else(|e| err(&manifest_path, e.problem()))?;
     let checked = parse_manifest(&text, &manifest_path.display().to_string())?;
     let frames = checked.manifest.frames;
     let shape = (checked.optics.width() as usize, checked.optics.height() as usize);

@@ -33,6 +33,10 @@ impl Default for PngLimits {
     }
 }
 
+/// The most bytes of a PNG file read within [`PngLimits::default`]: its 64 Mpx of 16-bit RGBA (512 MiB
+/// raw) and room for zlib's overhead and ancillary chunks.
+pub const MAX_PNG_BYTES: u64 = 600 << 20;
+
 /// How a PNG stores its pixels (before decoding expanded them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PngColour {
@@ -216,7 +220,8 @@ pub fn decode_png_with(bytes: &[u8], origin: &str, limits: PngLimits) -> Result<
 /// Reads and decodes a PNG file.
 pub fn read_png(path: &Path) -> Result<DecodedPng, ImageError> {
     let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| error(&origin, format!("cannot read: {e}")))?;
+    let bytes = crate::io::read::read_capped(path, MAX_PNG_BYTES, "a PNG within the default limits")
+        .map_err(|e| error(&origin, e.problem()))?;
     decode_png(&bytes, &origin)
 }
 
@@ -359,7 +364,8 @@ pub fn decode_phase_png(bytes: &[u8], origin: &str) -> Result<Plane, ImageError>
 /// Reads a phase PNG (radians in [0, 2 pi)).
 pub fn read_phase_png(path: &Path) -> Result<Plane, ImageError> {
     let origin = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| error(&origin, format!("cannot read: {e}")))?;
+    let bytes = crate::io::read::read_capped(path, MAX_PNG_BYTES, "a PNG within the default limits")
+        .map_err(|e| error(&origin, e.problem()))?;
     decode_phase_png(&bytes, &origin)
 }
 

@@ -6,12 +6,16 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
-use rph_core::lae::{LaeError, LaeFile, LaeHeader, optics_fingerprint};
+use anyhow::{Result, bail};
+use rph_core::lae::{HEADER_LEN_V2, LaeError, LaeFile, LaeHeader, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
 
 use crate::grid::Plane;
 use crate::reference::lae::Lae;
+
+/// The most bytes of an LAE file read (8 GiB: a 1280 x 800 x 21-layer, 24-frame, 3-colour i16 file is
+/// 6.2 GB).
+pub const MAX_FILE_BYTES: u64 = 8 << 30;
 
 /// The bytes of a validated LAE file and the name it is reported under.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,9 +27,23 @@ pub struct LaeData {
 
 impl LaeData {
     /// Reads and validates the file at `path`.
+    ///
+    /// The header is read and checked first; the file must then be exactly the length it gives, at most
+    /// [`MAX_FILE_BYTES`], before its body is read.
     pub fn load(path: &Path) -> Result<LaeData> {
-        let bytes = std::fs::read(path).with_context(|| format!("reading the LAE file {}", path.display()))?;
+        let total = |prefix: &[u8]| {
+            LaeHeader::decode(prefix)
+                .and_then(|h| h.geometry())
+                .map(|(_, total)| total as u64)
+                .map_err(|e| format!("not a valid LAE file: {e}"))
+        };
+        let bytes = crate::io::read::read_sized(path, HEADER_LEN_V2, MAX_FILE_BYTES, "an LAE file", total)?;
         LaeData::from_bytes(&path.display().to_string(), bytes)
+    }
+
+    /// The phase seed a version 2 file was trained for.
+    pub fn seed(&self) -> Option<u64> {
+        self.header.binding.map(|b| b.seed)
     }
 
     /// Validates `bytes` as an LAE file reported as `name`.

@@ -9,6 +9,7 @@
 //! - [`mpi_dir`]: the MPI directory (`mpi.toml` + one RGBA PNG per layer).
 //! - [`holo_dir`]: the hologram directory (`holo.toml` + one phase pattern per colour and frame).
 //! - [`lae_file`]: learned linear amplitude encoder files (read and validated whole).
+//! - [`read`]: bounded reads: the most bytes each format can hold, checked before allocating.
 
 pub mod atomic;
 pub mod holo_dir;
@@ -16,3 +17,4 @@ pub mod image;
 pub mod lae_file;
 pub mod mpi_dir;
 pub mod npy;
+pub mod read;

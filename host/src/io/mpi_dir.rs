@@ -35,7 +35,9 @@ use serde::{Deserialize, Serialize};
 use crate::grid::Grid;
 use crate::io::atomic::{self, AtomicDir, Existing};
 use crate::io::image::{self, Depth, PngColour, PngLimits, linear_to_srgb, srgb_to_linear};
-use crate::mpi::{Mpi, MpiLayer};
+use crate::io::read::{MAX_TEXT_BYTES, read_capped, read_text_capped};
+use crate::mpi::{Mpi, MpiLayer, check_layout_against_optics};
+use rph_core::optics::Optics;
 
 /// The manifest's file name.
 pub const MANIFEST: &str = "mpi.toml";
@@ -70,6 +72,10 @@ pub struct Manifest {
     pub colour_encoding: ColourEncoding,
     /// Diopter of each layer, layer 0 first.
     pub diopters: Vec<f64>,
+    /// The optics the layers were laid on, as the command that wrote them was told (`--config FILE`
+    /// or the built-in defaults): informational, for the message when the MPI meets other optics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub made_for: Option<String>,
 }
 
 /// Why an MPI directory could not be loaded or saved; names the offending file.
@@ -146,20 +152,54 @@ fn srgb_table() -> Vec<f32> {
     (0..=65535u32).map(|c| srgb_to_linear(c as f32 / 65535.0)).collect()
 }
 
-/// Loads and validates a whole MPI directory: a complete [`Mpi`] or an error naming the file.
-pub fn load_mpi(dir: &Path) -> Result<Mpi, MpiDirError> {
+/// Reads and validates `dir/mpi.toml`.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, MpiDirError> {
     let manifest_path = dir.join(MANIFEST);
-    let text = match std::fs::read(&manifest_path) {
-        Ok(b) => match String::from_utf8(b) {
-            Ok(t) => t,
-            Err(_) => return err(&manifest_path, "not UTF-8 text"),
-        },
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound && dir.is_dir() => {
-            return err(&manifest_path, "missing: not an MPI directory");
-        }
-        Err(e) => return err(&manifest_path, format!("cannot read: {e}")),
-    };
-    let m = parse_manifest(&text, &manifest_path.display().to_string())?;
+    if !manifest_path.exists() && dir.is_dir() {
+        return err(&manifest_path, "missing: not an MPI directory");
+    }
+    if !dir.exists() {
+        return err(dir, "no such directory: expected an MPI directory (mpi.toml + layer_NN.png)");
+    }
+    let text = read_text_capped(&manifest_path, MAX_TEXT_BYTES, "an MPI manifest")
+        .map_err(|e| MpiDirError { origin: manifest_path.display().to_string(), problem: e.problem() })?;
+    parse_manifest(&text, &manifest_path.display().to_string())
+}
+
+/// Loads an MPI directory for a run with `optics` (`config` as the user gave it, for messages): the
+/// manifest is checked against the optics before any layer is decoded, so a mismatched or oversized MPI
+/// costs nothing, and every layer PNG is decoded within the optics' size.
+pub fn load_mpi_for(dir: &Path, optics: &Optics, config: Option<&Path>) -> Result<Mpi, MpiDirError> {
+    let m = read_manifest(dir)?;
+    if let Err(mismatch) = check_layout_against_optics((m.width as usize, m.height as usize), &m.diopters, optics) {
+        let ours = crate::config::describe(config);
+        let hint = match &m.made_for {
+            Some(made) if *made != ours => format!("; the MPI was made for {made}: pass the same configuration"),
+            Some(_) => String::new(),
+            None => "; pass the --config the MPI was made with".to_string(),
+        };
+        return err(dir, format!("does not fit the optics of {ours}: {mismatch}{hint}"));
+    }
+    load_layers(dir, m)
+}
+
+/// Loads and validates a whole MPI directory: a complete [`Mpi`] or an error naming the file. Layers
+/// are decoded within the manifest's size (at most [`MAX_SIDE`] a side); a run with known optics uses
+/// [`load_mpi_for`], which bounds them by the optics first.
+pub fn load_mpi(dir: &Path) -> Result<Mpi, MpiDirError> {
+    let m = read_manifest(dir)?;
+    load_layers(dir, m)
+}
+
+/// The most bytes of a layer PNG of `w x h` pixels: the raw RGBA16 samples with a filter byte per row,
+/// zlib's stored-block overhead (5 bytes per 65535: under 1/8192, bounded here by 1/64), and 16 MiB of
+/// chunks beyond the image (text, ICC profiles).
+fn max_layer_png_bytes(w: u32, h: u32) -> u64 {
+    let raw = (w as u64 * 8 + 1) * h as u64;
+    raw + raw / 64 + (16 << 20)
+}
+
+fn load_layers(dir: &Path, m: Manifest) -> Result<Mpi, MpiDirError> {
     let n = m.diopters.len();
 
     // The layer files present must be exactly layer_00.png .. layer_{n-1}.png.
@@ -184,11 +224,13 @@ pub fn load_mpi(dir: &Path) -> Result<Mpi, MpiDirError> {
     let (w, h) = (m.width as usize, m.height as usize);
     let limits = PngLimits { max_side: m.width.max(m.height), max_pixels: m.width as u64 * m.height as u64 };
     let table = (m.colour_encoding == ColourEncoding::Srgb).then(srgb_table);
+    let max_bytes = max_layer_png_bytes(m.width, m.height);
     let layers: Result<Vec<MpiLayer>, MpiDirError> = expected
         .par_iter()
         .map(|name| {
             let path = dir.join(name);
-            let bytes = std::fs::read(&path).or_else(|e| err(&path, format!("cannot read: {e}")))?;
+            let bytes = read_capped(&path, max_bytes, "a layer PNG of this MPI's size")
+                .map_err(|e| MpiDirError { origin: dir.join(name).display().to_string(), problem: e.problem() })?;
             let img = image::decode_png_with(&bytes, &path.display().to_string(), limits)
                 .or_else(|e| err(&path, e.problem))?;
             if img.rgba.shape() != (w, h) {
@@ -220,7 +262,7 @@ pub fn load_mpi(dir: &Path) -> Result<Mpi, MpiDirError> {
 }
 
 /// How [`save_mpi`] writes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct SaveOptions {
     /// Bits per PNG sample (default 16).
     pub depth: Depth,
@@ -228,6 +270,8 @@ pub struct SaveOptions {
     pub encoding: ColourEncoding,
     /// What to do with an existing, non-empty target directory (default: refuse).
     pub existing: Existing,
+    /// The optics the MPI was laid on, recorded as `made_for` ([`crate::config::describe`]).
+    pub made_for: Option<String>,
 }
 
 /// Encodes one layer as RGBA PNG bytes.
@@ -254,18 +298,36 @@ pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiD
         bit_depth: options.depth.bits(),
         colour_encoding: options.encoding,
         diopters: mpi.diopters().to_vec(),
+        made_for: options.made_for.clone(),
     };
     manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
     // AtomicDir's errors already name the path.
     let whole = |e: std::io::Error| MpiDirError { origin: "MPI directory".into(), problem: e.to_string() };
     let out = AtomicDir::create(dir, options.existing).map_err(whole)?;
+    write_mpi_into(&out, mpi, options)?;
+    out.commit().map_err(whole)?;
+    Ok(())
+}
+
+/// Writes `mpi`'s files into the uncommitted directory `out` (claimed by the caller before its work).
+pub fn write_mpi_into(out: &AtomicDir, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiDirError> {
+    let dir = out.target();
+    let manifest = Manifest {
+        version: VERSION,
+        width: u32::try_from(mpi.width()).unwrap_or(u32::MAX),
+        height: u32::try_from(mpi.height()).unwrap_or(u32::MAX),
+        bit_depth: options.depth.bits(),
+        colour_encoding: options.encoding,
+        diopters: mpi.diopters().to_vec(),
+        made_for: options.made_for.clone(),
+    };
+    manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
     mpi.layers().par_iter().enumerate().try_for_each(|(i, layer)| {
         let path = out.join(&layer_file_name(i));
         let bytes = encode_layer(layer, options).or_else(|e| err(dir.join(layer_file_name(i)), e))?;
         atomic::write_file(&path, &bytes).or_else(|e| err(dir.join(layer_file_name(i)), e))
     })?;
     atomic::write_file(&out.join(MANIFEST), manifest.to_toml().as_bytes()).or_else(|e| err(dir.join(MANIFEST), e))?;
-    out.commit().map_err(whole)?;
     Ok(())
 }
 

@@ -432,49 +432,54 @@ fn fortran_to_c<T: Copy>(shape: &[usize], f: Vec<T>) -> Vec<T> {
     out
 }
 
-/// Parses a whole `.npy` file held in memory; `origin` names it in errors. Never panics.
-pub fn parse(bytes: &[u8], origin: &str) -> Result<NpyArray, NpyError> {
+/// Parses the preamble and header at the start of `bytes`: the header and where the data starts. Needs
+/// only the first `12 + MAX_HEADER` bytes.
+fn parse_preamble(bytes: &[u8]) -> Result<(Header, usize, usize), Problem> {
     if bytes.len() < 8 || &bytes[..6] != MAGIC {
-        return fail(
-            origin,
-            if bytes.len() < 8 && MAGIC.starts_with(bytes) {
-                Problem::TruncatedHeader { needed: 10, have: bytes.len() }
-            } else {
-                Problem::Magic
-            },
-        );
+        return Err(if bytes.len() < 8 && MAGIC.starts_with(bytes) {
+            Problem::TruncatedHeader { needed: 10, have: bytes.len() }
+        } else {
+            Problem::Magic
+        });
     }
     let (major, minor) = (bytes[6], bytes[7]);
     let (len_bytes, utf8) = match (major, minor) {
         (1, 0) => (2, false),
         (2, 0) => (4, false),
         (3, 0) => (4, true),
-        _ => return fail(origin, Problem::Version(major, minor)),
+        _ => return Err(Problem::Version(major, minor)),
     };
     let start = 8 + len_bytes;
     if bytes.len() < start {
-        return fail(origin, Problem::TruncatedHeader { needed: start, have: bytes.len() });
+        return Err(Problem::TruncatedHeader { needed: start, have: bytes.len() });
     }
     let mut n = [0u8; 4];
     n[..len_bytes].copy_from_slice(&bytes[8..start]);
     let header_len = u32::from_le_bytes(n) as usize;
     if header_len > MAX_HEADER {
-        return fail(origin, Problem::HeaderTooLong(header_len));
+        return Err(Problem::HeaderTooLong(header_len));
     }
     let data_start = start + header_len;
     if bytes.len() < data_start {
-        return fail(origin, Problem::TruncatedHeader { needed: data_start, have: bytes.len() });
+        return Err(Problem::TruncatedHeader { needed: data_start, have: bytes.len() });
     }
     let text = &bytes[start..data_start];
     if utf8 && std::str::from_utf8(text).is_err() {
-        return fail(origin, Problem::Header { at: 0, what: "version 3.0 header is not UTF-8".into() });
+        return Err(Problem::Header { at: 0, what: "version 3.0 header is not UTF-8".into() });
     }
-    let h = parse_header(text).map_err(|problem| NpyError { origin: origin.to_string(), problem })?;
+    let h = parse_header(text)?;
     let count = h.shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
     let needed = count.and_then(|c| c.checked_mul(h.dtype.size()));
     let (Some(_), Some(needed)) = (count, needed) else {
-        return fail(origin, Problem::ShapeOverflow(h.shape));
+        return Err(Problem::ShapeOverflow(h.shape));
     };
+    Ok((h, data_start, needed))
+}
+
+/// Parses a whole `.npy` file held in memory; `origin` names it in errors. Never panics.
+pub fn parse(bytes: &[u8], origin: &str) -> Result<NpyArray, NpyError> {
+    let (h, data_start, needed) =
+        parse_preamble(bytes).map_err(|problem| NpyError { origin: origin.to_string(), problem })?;
     let have = bytes.len() - data_start;
     if have < needed {
         return fail(origin, Problem::TruncatedData { shape: h.shape, dtype: h.dtype.descr(), needed, have });
@@ -497,12 +502,22 @@ pub fn parse(bytes: &[u8], origin: &str) -> Result<NpyArray, NpyError> {
 }
 
 /// Reads and parses an `.npy` file.
+///
+/// The header is read and checked first; the file must then be exactly as long as its header says and
+/// at most [`MAX_FILE_BYTES`], so nothing the header declares is allocated before it is bounded.
 pub fn read(path: &Path) -> Result<NpyArray, NpyError> {
     let origin = path.display().to_string();
-    let bytes =
-        std::fs::read(path).map_err(|e| NpyError { origin: origin.clone(), problem: Problem::Io(e.to_string()) })?;
+    let total = |prefix: &[u8]| {
+        parse_preamble(prefix).map(|(_, start, needed)| (start + needed) as u64).map_err(|p| p.to_string())
+    };
+    let bytes = crate::io::read::read_sized(path, 12 + MAX_HEADER, MAX_FILE_BYTES, "an .npy file here", total)
+        .map_err(|e| NpyError { origin: origin.clone(), problem: Problem::Io(e.problem()) })?;
     parse(&bytes, &origin)
 }
+
+/// The most bytes of an `.npy` file rph reads: a 8192 x 8192 complex128 field and its header.
+pub const MAX_FILE_BYTES: u64 = (8192 * 8192 * 16) as u64 + 12 + MAX_HEADER as u64;
+
 
 /// The bytes of a C-order `.npy` file, as `numpy.save` writes them (1.0, or 2.0 for a huge header).
 pub fn encode(array: &NpyArray) -> Result<Vec<u8>, Problem> {
@@ -616,6 +631,12 @@ pub fn read_field(path: &Path) -> Result<Field, NpyError> {
 }
 
 /// Writes a field as a 2-D `<c16` array.
+/// The `.npy` bytes of a complex field (complex128), for writers that place the file themselves.
+pub fn encode_field(field: &Field) -> Result<Vec<u8>, Problem> {
+    encode(&NpyArray::from_grid(field, NpyData::C16))
+}
+
+/// Writes a complex field as complex128 `.npy`.
 pub fn write_field(path: &Path, field: &Field) -> Result<(), NpyError> {
     write(path, &NpyArray::from_grid(field, NpyData::C16))
 }

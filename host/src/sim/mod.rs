@@ -84,8 +84,10 @@ pub struct SimResult {
     pub planes: Vec<PlaneSim>,
     /// The layer the pupil views focus at.
     pub view_layer: Layer,
-    /// Left, centre and right views per colour (`None` for absent colours).
+    /// Left, centre and right views per colour (`None` for absent colours, or all when skipped).
     pub views: [Option<PupilViews>; 3],
+    /// Why the pupil views were not computed (a single-plane set-up has no eyepiece focal length).
+    pub views_skipped: Option<String>,
     /// Wall-clock seconds per stage: (name, seconds).
     pub seconds: Vec<(&'static str, f64)>,
 }
@@ -142,7 +144,13 @@ pub fn simulate(set: &HoloSet, mpi: Option<&Mpi>, options: &SimOptions, progress
 
     let start = Instant::now();
     let mut views: [Option<PupilViews>; 3] = [None, None, None];
-    for &c in set.colours() {
+    let views_skipped = optics.focal_length().is_none().then(|| {
+        "pupil views skipped: a single-plane (2D) configuration has no eyepiece focal length, so no pupil \
+         position is defined; the plane is scored without them"
+            .to_string()
+    });
+    let view_colours = if views_skipped.is_some() { &[][..] } else { set.colours() };
+    for &c in view_colours {
         let frames = set.phases(c).unwrap_or_default();
         let v = viewer::pupil_views(
             &prop,
@@ -159,14 +167,23 @@ pub fn simulate(set: &HoloSet, mpi: Option<&Mpi>, options: &SimOptions, progress
         progress.inc(1);
     }
     seconds.push(("pupil views", start.elapsed().as_secs_f64()));
-    Ok(SimResult { planes, view_layer, views, seconds })
+    Ok(SimResult { planes, view_layer, views, views_skipped, seconds })
 }
 
-/// Scores each present colour of one plane against its target.
+/// Whether a target plane holds no light at all (an all-transparent or black MPI in this colour): a
+/// score against it would be meaningless (SSIM 1, PSNR undefined).
+pub fn is_empty_target(t: &Plane) -> bool {
+    t.data().iter().all(|&v| v == 0.0)
+}
+
+/// Scores each present colour of one plane against its target; colours whose target is empty get none.
 fn score_plane(recon: &[Option<Plane>; 3], target: &[Plane; 3]) -> Result<[Option<ColourScore>; 3]> {
     let mut out = [None, None, None];
     for c in Colour::ALL {
         let (Some(r), t) = (&recon[c.index()], &target[c.index()]) else { continue };
+        if is_empty_target(t) {
+            continue; // nothing to score against: the report says "empty target"
+        }
         let psnr_ls = metrics::psnr_least_squares(r, t, metrics::DEFAULT_PEAK)?;
         let psnr_mean_ratio = metrics::psnr_mean_ratio(r, t, metrics::DEFAULT_PEAK)?;
         let scaled = r.map(|&v| v * psnr_ls.scale);

@@ -79,6 +79,13 @@ fn score_json(s: &ColourScore) -> Value {
 /// for the JSON. Returns the directory written.
 pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) -> Result<PathBuf> {
     let dir = AtomicDir::create(out, existing)?;
+    write_into(&dir, result, source)?;
+    Ok(dir.commit()?)
+}
+
+/// Writes the pictures and `metrics.json` into the uncommitted directory `dir` (claimed by the caller
+/// before the simulation, so that a refusal comes first).
+pub fn write_into(dir: &AtomicDir, result: &SimResult, source: Value) -> Result<()> {
     let shape = result.planes.iter().flat_map(|p| p.recon.iter().flatten()).map(|p| p.shape()).next().unwrap_or((1, 1));
     let scales = display_scales(result);
     let mut planes_json = Vec::new();
@@ -99,13 +106,18 @@ pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) 
             for c in Colour::ALL {
                 if let Some(s) = &p.scores[c.index()] {
                     scores.insert(c.name().into(), score_json(s));
+                } else if p.recon[c.index()].is_some() && crate::sim::is_empty_target(&t[c.index()]) {
+                    scores.insert(c.name().into(), json!("empty target: the MPI emits no light here, nothing to score"));
                 }
             }
             entry["scores"] = Value::Object(scores);
         }
         planes_json.push(entry);
     }
-    let view_names = write_views(&dir, result, shape)?;
+    let view_names = match &result.views_skipped {
+        Some(why) => json!({ "skipped": why }),
+        None => write_views(dir, result, shape)?,
+    };
     let report = json!({
         "source": source,
         "intensity": "linear; pictures are sRGB-encoded after a per-colour display scale",
@@ -116,7 +128,7 @@ pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) 
     });
     let text = serde_json::to_string_pretty(&report)?;
     atomic::write_file(&dir.join("metrics.json"), text.as_bytes()).context("metrics.json")?;
-    Ok(dir.commit()?)
+    Ok(())
 }
 
 /// The three pupil views and their red-cyan overlay; returns the JSON describing them.
