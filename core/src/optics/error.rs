@@ -90,16 +90,28 @@ pub struct ConfigError {
     pub reason: &'static str,
 }
 
+/// A number as a person reads it: plain in the usual range, in exponent form when very large or small
+/// (so that `1e300` is not printed as three hundred digits).
+struct Readable(f64);
+
+impl fmt::Display for Readable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = libm::fabs(v);
+        if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) { write!(f, "{v:e}") } else { write!(f, "{v}") }
+    }
+}
+
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let s = self.field.unit_scale();
-        write!(f, "{} = {}: expected ", self.field.name(), self.value * s)?;
+        write!(f, "{} = {}: expected ", self.field.name(), Readable(self.value * s))?;
         match self.expected {
             Expected::Finite => write!(f, "a finite number")?,
-            Expected::Above(l) => write!(f, "> {}", l * s)?,
-            Expected::AtLeast(l) => write!(f, ">= {}", l * s)?,
-            Expected::Below(l) => write!(f, "< {}", l * s)?,
-            Expected::AtMost(l) => write!(f, "<= {}", l * s)?,
+            Expected::Above(l) => write!(f, "> {}", Readable(l * s))?,
+            Expected::AtLeast(l) => write!(f, ">= {}", Readable(l * s))?,
+            Expected::Below(l) => write!(f, "< {}", Readable(l * s))?,
+            Expected::AtMost(l) => write!(f, "<= {}", Readable(l * s))?,
         }
         write!(f, " ({})", self.reason)
     }

@@ -84,8 +84,8 @@ fn machine() -> Value {
 
 /// Runs `rph bench`.
 pub fn run(args: &BenchArgs) -> Result<()> {
-    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
-    atomic::check_target(&args.out, existing)?;
+    // Claimed before the (long) run: a refusal comes at once, and nothing appears until it is whole.
+    let dir = atomic::AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
     let base = crate::config::load_optics(args.config.config.as_deref())?;
     let (width, height) = match (args.size, args.quick) {
         (Some(s), _) => s,
@@ -132,7 +132,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let date = utc_now();
     let title = format!("rph bench {width} x {height}, {date}");
     let table = output::terminal_table(&result);
-    let dir = atomic::AtomicDir::create(&args.out, existing)?;
     atomic::write_file(&dir.join("bench.csv"), output::csv(&result).as_bytes())?;
     atomic::write_file(&dir.join("bench.svg"), svg::plot(&result, &title).as_bytes())?;
     atomic::write_file(&dir.join("table.txt"), table.as_bytes())?;

@@ -33,12 +33,13 @@ pub struct DemoArgs {
     /// Reduced size (320 x 200, same optics otherwise): finishes in seconds.
     #[arg(long)]
     quick: bool,
-    /// Time-multiplexed frames per colour (more frames, less speckle).
-    #[arg(long, default_value_t = 2)]
-    frames: u32,
-    /// Seed of the scene and of the random phases.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Time-multiplexed frames per colour, 1..=1024 (more frames, less speckle) [default: 2, or the --lae
+    /// file's frames].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=crate::io::holo_dir::MAX_FRAMES as i64))]
+    frames: Option<u32>,
+    /// Seed of the scene and of the random phases [default: 0, or the seed the --lae file was trained for].
+    #[arg(long)]
+    seed: Option<u64>,
     /// SLM phase levels: none, plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "plm")]
     levels: Levels,
@@ -62,38 +63,44 @@ pub struct DemoArgs {
 /// Runs `rph demo`.
 pub fn run(args: &DemoArgs) -> Result<()> {
     let started = Instant::now();
-    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
-    atomic::check_target(&args.out, existing)?;
+    // Everything is built in a temporary directory, claimed before any work (a refusal comes at once)
+    // and renamed into place at the end.
+    let dir = atomic::AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
     let progress = Progress::new(args.quiet);
-    let mut optics = crate::config::load_optics(args.config.config.as_deref())?;
+    let config = args.config.config.as_deref();
+    let mut optics = crate::config::load_optics(config)?;
     if args.quick {
         optics = OpticsParams { width: 320, height: 200, ..*optics.params() }.validate()?;
     }
-    let lae = args.lae.as_deref().map(|p| super::demo_lae::load(p, &optics, args.frames, args.seed)).transpose()?;
+    let lae_data = args.lae.as_deref().map(crate::io::lae_file::LaeData::load).transpose()?;
+    let (frames, seed) = super::frames_and_seed(args.frames, args.seed, (2, 0), lae_data.as_ref(), &progress);
+    let lae = lae_data.map(|l| super::demo_lae::check(l, &optics, frames, seed, &progress)).transpose()?;
     let mut seconds = Vec::new();
 
     let t = Instant::now();
     let (mpi, scene_name) = match args.scene.parse::<SceneKind>() {
-        Ok(kind) => (kind.generate(&SceneParams::for_optics(args.seed, &optics), &optics)?, kind.name().to_string()),
-        Err(_) if Path::new(&args.scene).is_dir() => (mpi_dir::load_mpi(Path::new(&args.scene))?, args.scene.clone()),
+        Ok(kind) => (kind.generate(&SceneParams::for_optics(seed, &optics), &optics)?, kind.name().to_string()),
+        Err(_) if Path::new(&args.scene).is_dir() => {
+            (mpi_dir::load_mpi_for(Path::new(&args.scene), &optics, config)?, args.scene.clone())
+        }
         Err(e) => anyhow::bail!("--scene {}: {e}, or an existing MPI directory", args.scene),
     };
     seconds.push(("scene", t.elapsed().as_secs_f64()));
     progress.note(&format!("scene {scene_name}: {} x {}, {} layers", mpi.width(), mpi.height(), mpi.layer_count()));
 
-    // Everything is built in a temporary directory and renamed into place at the end.
-    let dir = atomic::AtomicDir::create(&args.out, existing)?;
-    mpi_dir::save_mpi(&dir.join("mpi"), &mpi, &mpi_dir::SaveOptions::default())?;
+    let made_for = Some(crate::config::describe(config));
+    mpi_dir::save_mpi(&dir.join("mpi"), &mpi, &mpi_dir::SaveOptions { made_for, ..Default::default() })?;
 
     let t = Instant::now();
     let colours = rph_core::optics::Colour::ALL.to_vec();
     let bar = progress.bar(0, &format!("holograms ({} engine)", args.engine));
     let (set, engine_report) = if args.engine == "reference" {
-        let options = HoloOptions { colours, frames: args.frames, seed: args.seed, levels: args.levels };
+        let options = HoloOptions { colours, frames, seed, levels: args.levels };
         (reference_holograms(&mpi, &optics, &options, &bar)?, serde_json::Value::Null)
     } else {
-        let options = EngineOptions::new(colours, args.frames, args.seed, args.levels);
+        let options = EngineOptions::new(colours, frames, seed, args.levels);
         let (set, report) = core_holograms(&mpi, &optics, &options, &bar)?;
+        super::warn_saturation(&progress, report.saturated, "rph holo --arithmetic f32");
         (set, serde_json::to_value(&report)?)
     };
     bar.finish_and_clear();
@@ -106,7 +113,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let result = sim::simulate(&set, Some(&mpi), &SimOptions::default(), &bar)?;
     bar.finish_and_clear();
     seconds.push(("viewer simulation", t.elapsed().as_secs_f64()));
-    let source = json!({ "scene": scene_name, "frames": args.frames, "seed": args.seed });
+    if let Some(why) = &result.views_skipped {
+        progress.warn(&format!("note: {why}"));
+    }
+    let source = json!({ "scene": scene_name, "frames": frames, "seed": seed });
     let sim_dir = sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
     let t = Instant::now();
     let focal: Vec<PathBuf> =
@@ -117,26 +127,26 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let mut lae_section = (String::new(), serde_json::Value::Null);
     if let Some(lae) = &lae {
         let bar = progress.bar(0, "LAE holograms + simulation");
-        let run = (args.frames, args.seed, args.levels);
+        let run = (frames, seed, args.levels);
         lae_section = super::demo_lae::compare(&dir, &mpi, &optics, lae, &args.engine, run, &result, &bar)?;
         bar.finish_and_clear();
     }
-    let command = reproduce_command(args);
+    let command = reproduce_command(args, frames, seed);
     let report = json!({
         "lae": lae_section.1,
         "command": command,
         "scene": scene_name,
         "width": optics.width(), "height": optics.height(), "layers": optics.layer_count(),
-        "frames": args.frames, "levels": args.levels.to_string(),
+        "frames": frames, "levels": args.levels.to_string(),
         "engine": engine_name(&args.engine),
         "engine_report": engine_report,
-        "seconds_per_rgb_frame": holo_seconds / args.frames as f64,
+        "seconds_per_rgb_frame": holo_seconds / frames as f64,
         "seconds": seconds.iter().map(|(k, v)| json!({"stage": k, "seconds": v})).collect::<Vec<_>>(),
         "metrics": "sim/metrics.json",
         "focal_sweep": SWEEP,
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"])
+    let html = html_report(&optics, &result, &scene_name, (args, frames), &seconds, &command, &report["engine_report"])
         .replace("</body>", &format!("{}</body>", lae_section.0));
     atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
     let out = dir.commit().context("moving the demo into place")?;
@@ -157,13 +167,13 @@ fn engine_name(engine: &str) -> &'static str {
     }
 }
 
-fn reproduce_command(args: &DemoArgs) -> String {
+fn reproduce_command(args: &DemoArgs, frames: u32, seed: u64) -> String {
     let mut c = format!(
         "rph demo --out {} --scene {} --frames {} --seed {} --levels {} --engine {}",
         args.out.display(),
         args.scene,
-        args.frames,
-        args.seed,
+        frames,
+        seed,
         args.levels,
         args.engine
     );
@@ -188,7 +198,7 @@ fn html_report(
     optics: &Optics,
     result: &SimResult,
     scene: &str,
-    args: &DemoArgs,
+    (args, frames): (&DemoArgs, u32),
     seconds: &[(&str, f64)],
     command: &str,
     engine: &serde_json::Value,
@@ -212,7 +222,7 @@ fn html_report(
         optics.width(),
         optics.height(),
         optics.layer_count(),
-        args.frames,
+        frames,
         args.levels,
         engine_name(&args.engine),
         esc(command)
@@ -244,14 +254,21 @@ fn html_report(
         "</div><h2>Focal sweep</h2><div class=\"row\"><figure><img src=\"{SWEEP}\"><figcaption>all {n} focal \
          planes, far to near, {SWEEP_MS} ms each (animated PNG)</figcaption></figure></div>"
     );
-    let _ = write!(
-        h,
-        "<h2>Pupil views (focus at layer {}) and parallax</h2><div class=\"row\">\
-         <figure><img src=\"sim/view_left.png\"><figcaption>left pupil</figcaption></figure>\
-         <figure><img src=\"sim/view_right.png\"><figcaption>right pupil</figcaption></figure>\
-         <figure><img src=\"sim/parallax_red_cyan.png\"><figcaption>red: left view, cyan: right view</figcaption></figure></div>",
-        result.view_layer.index
-    );
+    match &result.views_skipped {
+        Some(why) => {
+            let _ = write!(h, "<h2>Pupil views</h2><p>{}</p>", esc(why));
+        }
+        None => {
+            let _ = write!(
+                h,
+                "<h2>Pupil views (focus at layer {}) and parallax</h2><div class=\"row\">\
+                 <figure><img src=\"sim/view_left.png\"><figcaption>left pupil</figcaption></figure>\
+                 <figure><img src=\"sim/view_right.png\"><figcaption>right pupil</figcaption></figure>\
+                 <figure><img src=\"sim/parallax_red_cyan.png\"><figcaption>red: left view, cyan: right view</figcaption></figure></div>",
+                result.view_layer.index
+            );
+        }
+    }
     h.push_str(
         "<h2>Scores per plane</h2><p>PSNR on linear intensity after the least-squares scale (mean-ratio scale in \
          brackets), SSIM on sRGB, speckle contrast on the target's flat regions.</p><table><tr><th>layer</th><th>D</th>",

@@ -2,7 +2,6 @@
 //! the HTML section that shows target / amplitude discard / LAE side by side with their PSNR.
 
 use std::fmt::Write;
-use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Result;
@@ -10,6 +9,7 @@ use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Optics};
 use serde_json::json;
 
+use super::progress::Progress;
 use crate::engine::{EngineOptions, core_holograms};
 use crate::holo::{HoloOptions, Levels, reference_holograms_with_lae};
 use crate::io::atomic::{AtomicDir, Existing};
@@ -17,11 +17,10 @@ use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
 use crate::sim::{self, SimOptions, SimResult};
 
-/// Loads an LAE and refuses it unless it fits the demo's run (size, layers, frames, seed, optics).
-pub fn load(path: &Path, optics: &Optics, frames: u32, seed: u64) -> Result<Arc<LaeData>> {
-    let lae = LaeData::load(path)?;
+/// Refuses an LAE unless it fits the demo's run (size, layers, frames, seed, optics).
+pub fn check(lae: LaeData, optics: &Optics, frames: u32, seed: u64, progress: &Progress) -> Result<Arc<LaeData>> {
     if let Some(note) = lae.check_run(optics, &Colour::ALL, frames, seed)? {
-        say_err!("{note}");
+        progress.warn(&note);
     }
     Ok(Arc::new(lae))
 }

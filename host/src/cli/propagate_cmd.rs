@@ -67,6 +67,32 @@ fn parse_padding(s: &str) -> Result<Padding, String> {
 /// FFT grid needs several times that).
 pub const MAX_SAMPLES: usize = 8192 * 8192;
 
+/// Validates the flags the way every other stage does, through the optics configuration, for a field of
+/// `width x height`; the error names the flag the user typed.
+fn checked_params(args: &PropagateArgs, width: usize, height: usize) -> Result<OpticsParams> {
+    let params = OpticsParams {
+        width: u32::try_from(width).unwrap_or(u32::MAX),
+        height: u32::try_from(height).unwrap_or(u32::MAX),
+        pitch_m: args.pitch_um / 1e6,
+        wavelengths_m: [args.wavelength_nm / 1e9; 3],
+        diopter_max: 0.0,
+        far_layer_m: args.distance_mm.abs() / 1e3,
+        near_layer_m: args.distance_mm.abs() / 1e3,
+        ..OpticsParams::default()
+    };
+    if let Err(e) = params.validate() {
+        let flag = match e.field {
+            ConfigField::Pitch => "--pitch-um",
+            ConfigField::Wavelength(_) => "--wavelength-nm",
+            ConfigField::Width | ConfigField::Height => "--input (field shape)",
+            _ => "--distance-mm",
+        };
+        // The message names the config key; on this command the user typed a flag instead.
+        bail!("{}", e.to_string().replacen(e.field.name(), flag, 1));
+    }
+    Ok(params)
+}
+
 /// Runs `rph propagate`.
 pub fn run(args: &PropagateArgs) -> Result<()> {
     if !args.distance_mm.is_finite() {
@@ -75,6 +101,7 @@ pub fn run(args: &PropagateArgs) -> Result<()> {
     if !(args.taper.is_finite() && (0.0..=1.0).contains(&args.taper)) {
         bail!("--taper {}: expected a fraction of the band in [0, 1] (0: hard edge)", args.taper);
     }
+    checked_params(args, 1, 1)?;
     // Claimed before the field is read: an existing output without --force is refused at once.
     let output = OutputFile::create(&args.output, Existing::from_force(args.out.force))?;
     let field = npy::read_field(&args.input)?;
@@ -95,27 +122,7 @@ pub fn run(args: &PropagateArgs) -> Result<()> {
             field.data()[i]
         );
     }
-    // Validate the numbers the way every other stage does: through the optics configuration.
-    let params = OpticsParams {
-        width: u32::try_from(field.width()).unwrap_or(u32::MAX),
-        height: u32::try_from(field.height()).unwrap_or(u32::MAX),
-        pitch_m: args.pitch_um / 1e6,
-        wavelengths_m: [args.wavelength_nm / 1e9; 3],
-        diopter_max: 0.0,
-        far_layer_m: args.distance_mm.abs() / 1e3,
-        near_layer_m: args.distance_mm.abs() / 1e3,
-        ..OpticsParams::default()
-    };
-    if let Err(e) = params.validate() {
-        let flag = match e.field {
-            ConfigField::Pitch => "--pitch-um",
-            ConfigField::Wavelength(_) => "--wavelength-nm",
-            ConfigField::Width | ConfigField::Height => "--input (field shape)",
-            _ => "--distance-mm",
-        };
-        // The message names the config key; on this command the user typed a flag instead.
-        bail!("{}", e.to_string().replacen(e.field.name(), flag, 1));
-    }
+    let params = checked_params(args, field.width(), field.height())?;
     let options = AsmOptions { padding: args.padding, taper: args.taper };
     let out = AsmPropagator::new()
         .propagate_raw(&field, params.pitch_m, params.wavelengths_m[0], args.distance_mm / 1e3, &options)

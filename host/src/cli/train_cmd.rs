@@ -22,8 +22,8 @@ pub struct TrainArgs {
     /// Training resolution WxH (the LAE only fits runs at this size).
     #[arg(long, value_name = "WxH", default_value = "256x160", value_parser = parse_resolution)]
     resolution: (u32, u32),
-    /// Time-multiplexed frames T, trained jointly.
-    #[arg(long, default_value_t = 8)]
+    /// Time-multiplexed frames T, trained jointly (1..=1024).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=1024))]
     frames: u32,
     /// Layers in 3D (the optics' layer table is rebuilt with this count over the same diopter range).
     #[arg(long, default_value_t = 21)]
@@ -187,7 +187,6 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         average: args.average,
     };
     settings.check()?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let ckpt = args.out.join("checkpoint.bin");
     if ckpt.exists() && !args.resume {
         anyhow::bail!(
@@ -195,9 +194,17 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             args.out.display()
         );
     }
+    if args.resume && !ckpt.exists() {
+        anyhow::bail!("--resume: {} does not exist (nothing to continue)", ckpt.display());
+    }
+    if args.out.exists() && !args.out.is_dir() {
+        anyhow::bail!("--out {}: exists and is not a directory", args.out.display());
+    }
     let progress = Progress::new(args.quiet);
     progress.note("preparing scenes, targets and models ...");
+    // Everything that can refuse the run does so before the output directory is made.
     let mut trainer = Trainer::new(&base, settings)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("{}: cannot create the directory", args.out.display()))?;
     if args.resume {
         trainer.resume(&ckpt)?;
         progress.note(&format!("resumed at step {}", trainer.step));

@@ -630,13 +630,12 @@ pub fn read_field(path: &Path) -> Result<Field, NpyError> {
     convert(path, read(path)?.into_field())
 }
 
-/// Writes a field as a 2-D `<c16` array.
 /// The `.npy` bytes of a complex field (complex128), for writers that place the file themselves.
 pub fn encode_field(field: &Field) -> Result<Vec<u8>, Problem> {
     encode(&NpyArray::from_grid(field, NpyData::C16))
 }
 
-/// Writes a complex field as complex128 `.npy`.
+/// Writes a field as a 2-D `<c16` array.
 pub fn write_field(path: &Path, field: &Field) -> Result<(), NpyError> {
     write(path, &NpyArray::from_grid(field, NpyData::C16))
 }

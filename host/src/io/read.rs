@@ -17,12 +17,12 @@ pub const MAX_TEXT_BYTES: u64 = 4 << 20;
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file could not be opened or read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {error}")]
     Io {
         /// The file.
         path: String,
-        /// The cause.
-        source: io::Error,
+        /// The cause (in the message, not as a source: the message already says it).
+        error: io::Error,
     },
     /// The file holds more bytes than its format allows here.
     #[error("{path}: more than {cap} bytes, the most {what} can hold")]
@@ -48,7 +48,7 @@ impl ReadError {
     /// The message without the leading path, for errors that name the file themselves.
     pub fn problem(&self) -> String {
         match self {
-            ReadError::Io { source, .. } => format!("cannot read: {source}"),
+            ReadError::Io { error, .. } => format!("cannot read: {error}"),
             ReadError::TooLarge { cap, what, .. } => format!("more than {cap} bytes, the most {what} can hold"),
             ReadError::Length { problem, .. } => problem.clone(),
         }
@@ -56,7 +56,7 @@ impl ReadError {
 }
 
 fn open(path: &Path) -> Result<File, ReadError> {
-    let io_err = |source| ReadError::Io { path: path.display().to_string(), source };
+    let io_err = |error| ReadError::Io { path: path.display().to_string(), error };
     let file = File::open(path).map_err(io_err)?;
     let meta = file.metadata().map_err(io_err)?;
     if meta.is_dir() {
@@ -72,7 +72,7 @@ pub fn read_capped(path: &Path, cap: u64, what: &str) -> Result<Vec<u8>, ReadErr
     let mut bytes = Vec::new();
     file.take(cap.saturating_add(1))
         .read_to_end(&mut bytes)
-        .map_err(|source| ReadError::Io { path: path.display().to_string(), source })?;
+        .map_err(|error| ReadError::Io { path: path.display().to_string(), error })?;
     if bytes.len() as u64 > cap {
         return Err(ReadError::TooLarge { path: path.display().to_string(), cap, what: what.to_string() });
     }
@@ -99,7 +99,7 @@ pub fn read_sized(
     total_len: impl FnOnce(&[u8]) -> Result<u64, String>,
 ) -> Result<Vec<u8>, ReadError> {
     let name = || path.display().to_string();
-    let io_err = |source| ReadError::Io { path: name(), source };
+    let io_err = |error| ReadError::Io { path: name(), error };
     let mut file = open(path)?;
     let mut bytes = Vec::with_capacity(header_len);
     (&mut file).take(header_len as u64).read_to_end(&mut bytes).map_err(io_err)?;

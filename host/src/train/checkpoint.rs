@@ -63,6 +63,23 @@ pub struct ColourState {
     pub average: Option<Params>,
 }
 
+/// The most bytes of a checkpoint's JSON header.
+const MAX_HEADER_JSON: usize = 1 << 20;
+
+/// The header of a checkpoint at the start of `bytes`: its metadata and the JSON length.
+fn parse_header(bytes: &[u8]) -> Result<(Meta, usize), String> {
+    if bytes.len() < 16 || &bytes[..8] != MAGIC {
+        return Err("not an rph training checkpoint (expected the magic RPHCKPT1)".into());
+    }
+    let jl = u64::from_le_bytes(bytes[8..16].try_into().unwrap_or_default());
+    if jl > MAX_HEADER_JSON as u64 {
+        return Err(format!("header of {jl} bytes, expected at most {MAX_HEADER_JSON}"));
+    }
+    let json = bytes.get(16..16 + jl as usize).ok_or("truncated header")?;
+    let meta: Meta = serde_json::from_slice(json).map_err(|e| format!("bad header: {e}"))?;
+    Ok((meta, jl as usize))
+}
+
 /// Writes a checkpoint to `path` atomically.
 pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
     let json = serde_json::to_vec(meta)?;
@@ -91,15 +108,23 @@ pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
 }
 
 /// Reads a checkpoint, checking its structure and lengths.
+///
+/// The header (magic, JSON length, JSON) is read and checked first; the file must then be exactly as
+/// long as the header's array sizes say, within the memory budget, before the arrays are read.
 pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading the checkpoint {}", path.display()))?;
     let name = path.display();
-    if bytes.len() < 16 || &bytes[..8] != MAGIC {
-        bail!("{name} is not an rph training checkpoint (expected the magic RPHCKPT1)");
-    }
-    let jl = u64::from_le_bytes(bytes[8..16].try_into().unwrap_or_default()) as usize;
-    let json = bytes.get(16..16usize.saturating_add(jl)).with_context(|| format!("{name}: truncated header"))?;
-    let meta: Meta = serde_json::from_slice(json).with_context(|| format!("{name}: bad header"))?;
+    let total = |prefix: &[u8]| -> Result<u64, String> {
+        let (meta, jl) = parse_header(prefix)?;
+        let arrays = if meta.averaged { 8u64 } else { 6 };
+        (meta.colours as u64)
+            .checked_mul(arrays * 8)
+            .and_then(|v| v.checked_mul(meta.len as u64))
+            .and_then(|v| v.checked_add(16 + jl as u64))
+            .ok_or_else(|| "its header's array sizes overflow".to_string())
+    };
+    let cap = crate::budget::budget_bytes();
+    let bytes = crate::io::read::read_sized(path, 16 + MAX_HEADER_JSON, cap, "a checkpoint on this machine", total)?;
+    let (meta, jl) = parse_header(&bytes).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let body = &bytes[16 + jl..];
     let arrays = if meta.averaged { 8 } else { 6 };
     let expected = meta.colours.checked_mul(arrays * 8).and_then(|v| v.checked_mul(meta.len));

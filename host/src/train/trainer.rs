@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::budget::{self, Estimate};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use rph_core::lae::{LaeBinding, Storage, optics_fingerprint};
@@ -47,6 +48,9 @@ pub enum Sampling {
 fn one() -> f64 {
     1.0
 }
+
+/// The most time-multiplexed frames trained jointly (the frames' encoders are trained together).
+pub const MAX_TRAIN_FRAMES: u32 = 1024;
 
 /// Everything that defines a run (stored in checkpoints; a resume must match it except `steps`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -117,10 +121,39 @@ impl Settings {
 
     /// Refuses settings that cannot run (the message names the flag).
     pub fn check(&self) -> Result<()> {
-        anyhow::ensure!(self.frames >= 1, "--frames {}: expected at least 1", self.frames);
+        anyhow::ensure!(
+            (1..=MAX_TRAIN_FRAMES).contains(&self.frames),
+            "--frames {}: expected 1..={MAX_TRAIN_FRAMES}",
+            self.frames
+        );
+        anyhow::ensure!(
+            (1..=rph_core::optics::MAX_LAYERS).contains(&self.layers),
+            "--layers {}: expected 1..={}",
+            self.layers,
+            rph_core::optics::MAX_LAYERS
+        );
+        for (flag, side) in [("width", self.width), ("height", self.height)] {
+            anyhow::ensure!(
+                (1..=rph_core::optics::MAX_SIDE).contains(&side),
+                "--resolution {}x{}: {flag} {side}, expected 1..={}",
+                self.width,
+                self.height,
+                rph_core::optics::MAX_SIDE
+            );
+        }
         anyhow::ensure!(!self.colours.is_empty() && self.colours.iter().all(|&c| c < 3), "--colours: expected r, g, b");
         anyhow::ensure!(self.lr > 0.0 && self.lr.is_finite(), "--lr {}: expected a positive number", self.lr);
         anyhow::ensure!(self.planes_per_step >= 1, "--planes-per-step 0: expected at least 1");
+        anyhow::ensure!(
+            self.lr_final.is_finite() && self.average.is_finite() && self.weight_decay.is_finite(),
+            "--lr-final, --average and --weight-decay: expected finite numbers"
+        );
+        // Parameters, Adam's two moments, their gradients and an average (8 bytes each, s and b), and
+        // the forward model's saved fields (complex f64) per pixel, layer, frame and colour.
+        let per_sample = 2 * 8 * 5 + 32;
+        let (l, t, c) = (self.layers as u64, self.frames as u64, self.colours.len() as u64);
+        let need = Estimate::of(per_sample, &[l, t, c, self.width as u64, self.height as u64]);
+        budget::check(need, "training these encoders", "--resolution, --layers, --frames or --colours")?;
         let (a, n) = self.train_seeds;
         let (b, m) = self.val_seeds;
         anyhow::ensure!(n >= 1 && m >= 1, "expected at least one training and one validation scene");
@@ -182,7 +215,18 @@ pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics> {
         }
         Mode::ThreeD => p.layers = Some(s.layers),
     }
-    p.validate().map_err(|e| anyhow::anyhow!("optics at {}x{}, {} layers: {e}", s.width, s.height, s.layers))
+    p.validate().map_err(|e| {
+        // Size and layer count come from this command's flags, the rest from the --config file.
+        let flag = match e.field {
+            rph_core::optics::Field::Width | rph_core::optics::Field::Height => Some("--resolution"),
+            rph_core::optics::Field::Layers => Some("--layers"),
+            _ => None,
+        };
+        match flag {
+            Some(flag) => anyhow::anyhow!("{}", e.to_string().replacen(e.field.name(), flag, 1)),
+            None => anyhow::anyhow!("the optics configuration at {}x{}, {} layers: {e}", s.width, s.height, s.layers),
+        }
+    })
 }
 
 /// Per-plane validation PSNR (dB, linear intensity, least-squares scale, peak 1), averaged over samples and
