@@ -416,6 +416,17 @@ pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
         if phase.shape() != shape {
             return err(&path, format!("{:?} (width, height), expected the SLM's {shape:?}", phase.shape()));
         }
+        if let Some(i) = phase.data().iter().position(|v| !(v.abs() <= MAX_PHASE_RAD)) {
+            let (x, y) = (i % shape.0, i / shape.0);
+            return err(
+                &path,
+                format!(
+                    "the phase at pixel (x {x}, y {y}) is {}: expected radians within +-{MAX_PHASE_RAD} (usually \
+                     [0, 2 pi); wrapping larger values keeps no precision)",
+                    phase.data()[i]
+                ),
+            );
+        }
         phases[k / frames].push(phase);
     }
     let set = HoloSet::new(checked.optics, checked.colours, phases).or_else(|e| err(dir, e))?;
