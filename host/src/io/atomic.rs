@@ -159,6 +159,7 @@ pub fn remove_stale(target: &Path) {
 /// and renamed over `path`. On any error the temporary file is removed and `path` is untouched. The
 /// parent directory must exist (see [`OutputFile`] for a user's output path).
 pub fn write_file_with(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<()> {
+    remove_stale(path);
     let tmp = sibling(path, "tmp")?;
     let file = File::create_new(&tmp).map_err(|e| with_path(path, "cannot create", e))?;
     finish_file(file, &tmp, path, write)
