@@ -107,7 +107,7 @@ fn holo_applies_an_lae_file_and_refuses_one_that_does_not_fit() {
     let err = failed(&holo("short.lae", "bad", &[]));
     assert!(err.contains("short.lae") && err.contains("4 bytes"), "{err}");
     let err = failed(&holo("missing.lae", "bad", &[]));
-    assert!(err.contains("missing.lae") && err.contains("reading the LAE file"), "{err}");
+    assert!(err.contains("missing.lae") && err.contains("cannot read"), "{err}");
     assert!(!d.join("bad").exists());
 }
 
@@ -265,4 +265,67 @@ fn holo_merge_gaps_runs_and_refuses_an_unbounded_design_or_no_skip() {
     assert!(!d.join("crop").exists(), "nothing is written for a refused run");
     let e = failed(&holo("noskip", &["--merge-gaps", "2", "--no-skip"]));
     assert!(e.contains("--no-skip") || e.contains("cannot be used with"), "{e}");
+}
+
+#[test]
+fn an_empty_target_is_said_not_scored_and_a_single_plane_set_up_is_scored_without_views() {
+    use rph_host::grid::Grid;
+    use rph_host::io::mpi_dir::{SaveOptions, save_mpi};
+    use rph_host::mpi::{Mpi, MpiLayer};
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("small.toml"), SMALL).unwrap();
+    let clear = || MpiLayer { colour: std::array::from_fn(|_| Grid::new(48, 32, 0.0f32)), alpha: Grid::new(48, 32, 0.0f32) };
+    let mpi = Mpi::new(vec![0.0, 1.5, 3.0, 4.5, 6.0], (0..5).map(|_| clear()).collect()).unwrap();
+    save_mpi(&d.join("clear"), &mpi, &SaveOptions::default()).unwrap();
+    ok(&rph(&["holo", "clear", "--out", "h", "--config", "small.toml", "--quiet"], d));
+    ok(&rph(&["sim", "h", "--out", "s", "--mpi", "clear", "--planes", "2", "--quiet"], d));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("s/metrics.json")).unwrap()).unwrap();
+    let green = &metrics["planes"][0]["scores"]["green"];
+    assert!(green.as_str().is_some_and(|s| s.starts_with("empty target")), "{green}");
+
+    // One plane at 100 mm: the plane is scored, the pupil views are skipped with a note.
+    let flat = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 1\ndiopter_min = 0.0\ndiopter_max = 0.0\n\
+                far_layer_mm = 100.0\nnear_layer_mm = 100.0\n";
+    std::fs::write(d.join("2d.toml"), flat).unwrap();
+    ok(&rph(&["scene", "planes", "--out", "m2", "--config", "2d.toml"], d));
+    ok(&rph(&["holo", "m2", "--out", "h2", "--config", "2d.toml", "--quiet"], d));
+    let out = rph(&["sim", "h2", "--out", "s2", "--mpi", "m2", "--quiet"], d);
+    let note = String::from_utf8_lossy(&out.stderr).into_owned();
+    ok(&out);
+    assert!(note.contains("pupil views skipped"), "{note}");
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("s2/metrics.json")).unwrap()).unwrap();
+    assert!(metrics["planes"][0]["scores"]["green"]["psnr_linear_ls_db"].as_f64().is_some_and(f64::is_finite));
+    assert!(metrics["views"]["skipped"].is_string());
+    ok(&rph(&["demo", "--quick", "--config", "2d.toml", "--out", "d2", "--quiet"], d));
+    assert!(std::fs::read_to_string(d.join("d2/index.html")).unwrap().contains("pupil views skipped"));
+}
+
+#[test]
+fn a_fresh_clone_s_missing_out_folder_is_created_and_errors_on_a_closed_pipe_exit_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("small.toml"), SMALL).unwrap();
+    ok(&rph(&["scene", "pillars", "--config", "small.toml", "--out", "out/deep/mpi"], d));
+    assert!(d.join("out/deep/mpi/mpi.toml").is_file());
+    // stderr a closed pipe (its reading end closed before rph starts): the error cannot be printed, and
+    // the exit code still says 1, not a panic's 101.
+    let closed = || {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        writer
+    };
+    let status = |args: &[&str], closed_stdout: bool| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rph"));
+        cmd.args(args).current_dir(d).stderr(closed());
+        if closed_stdout {
+            cmd.stdout(closed());
+        }
+        cmd.status().unwrap().code()
+    };
+    assert_eq!(status(&["config", "--config", "missing.toml", "--show"], false), Some(1));
+    // stdout a closed pipe while printing the layer table: exit 1 again.
+    assert_eq!(status(&["config", "--show"], true), Some(1));
 }

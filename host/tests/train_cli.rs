@@ -101,6 +101,13 @@ fn train_resume_export_and_holo_lae() {
         rph(&a, d)
     };
     ok(&holo("h_ok", "run/optics.toml", &["--frames", "2", "--seed", "1"]));
+    // Without --frames and --seed the run takes the LAE's own (rph train's seed 1, its 2 frames) and says so.
+    let took = rph(&["holo", "mpi", "--out", "h_lae_defaults", "--config", "run/optics.toml", "--lae", "run/lae.rlae", "--quiet"], d);
+    let note = String::from_utf8_lossy(&took.stderr).into_owned();
+    ok(&took);
+    assert!(note.contains("--frames 2 and --seed 1 from the LAE file"), "{note}");
+    let manifest = std::fs::read_to_string(d.join("h_lae_defaults/holo.json")).unwrap();
+    assert!(manifest.contains("\"frames\": 2"), "{manifest}");
     assert!(failed(&holo("h1", "run/optics.toml", &["--frames", "2", "--seed", "2"])).contains("seed"));
     assert!(failed(&holo("h2", "run/optics.toml", &["--frames", "1", "--seed", "1"])).contains("frames"));
     std::fs::write(d.join("other.toml"), TINY.replace("near_layer_mm = 5.0", "near_layer_mm = 5.5")).unwrap();

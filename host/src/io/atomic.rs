@@ -225,7 +225,8 @@ pub struct OutputFile {
 /// Checks that a file target may be (re)placed: absent, or an existing file with `Replace`.
 fn check_file_target(target: &Path, existing: Existing) -> io::Result<()> {
     match fs::symlink_metadata(target) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        // Absent, or under a file (then creating its parents says so).
+        Err(e) if matches!(e.kind(), io::ErrorKind::NotFound | io::ErrorKind::NotADirectory) => Ok(()),
         Err(e) => Err(with_path(target, "cannot inspect", e)),
         Ok(m) if m.is_dir() => Err(io::Error::new(
             io::ErrorKind::AlreadyExists,
@@ -309,7 +310,8 @@ pub struct AtomicDir {
 /// Checks that `target` may be (re)placed: absent, an empty directory, or `Replace` for a full one.
 pub fn check_target(target: &Path, existing: Existing) -> io::Result<()> {
     match fs::symlink_metadata(target) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        // Absent, or under a file (then creating its parents says so).
+        Err(e) if matches!(e.kind(), io::ErrorKind::NotFound | io::ErrorKind::NotADirectory) => Ok(()),
         Err(e) => Err(with_path(target, "cannot inspect", e)),
         Ok(m) if !m.is_dir() => Err(io::Error::new(
             io::ErrorKind::AlreadyExists,

@@ -111,7 +111,7 @@ fn manifest_keys_are_checked() {
 fn missing_manifest_or_directory() {
     let t = tempfile::tempdir().unwrap();
     assert!(load_err(t.path()).contains("mpi.toml: missing"));
-    assert!(load_err(&t.path().join("nope")).contains("cannot read"));
+    assert!(load_err(&t.path().join("nope")).contains("no such directory"));
     fs::write(t.path().join(MANIFEST), [0xff, 0xfe]).unwrap();
     assert!(load_err(t.path()).contains("UTF-8"));
 }
