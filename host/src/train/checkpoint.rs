@@ -124,7 +124,12 @@ pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
     };
     let cap = crate::budget::budget_bytes();
     let bytes = crate::io::read::read_sized(path, 16 + MAX_HEADER_JSON, cap, "a checkpoint on this machine", total)?;
-    let (meta, jl) = parse_header(&bytes).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    parse(&bytes, &name.to_string())
+}
+
+/// Parses a whole checkpoint held in memory; `name` names it in errors. Never panics.
+pub fn parse(bytes: &[u8], name: &str) -> Result<(Meta, Vec<ColourState>)> {
+    let (meta, jl) = parse_header(bytes).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let body = &bytes[16 + jl..];
     let arrays = if meta.averaged { 8 } else { 6 };
     let expected = meta.colours.checked_mul(arrays * 8).and_then(|v| v.checked_mul(meta.len));
