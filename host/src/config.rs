@@ -177,7 +177,8 @@ pub fn load_optics(path: Option<&Path>) -> Result<Optics> {
     match path {
         None => OpticsParams::default().validate().map_err(|e| anyhow::anyhow!("built-in defaults: {e}")),
         Some(p) => {
-            let text = crate::io::read::read_text_capped(p, crate::io::read::MAX_TEXT_BYTES, "an optics configuration")?;
+            let text =
+                crate::io::read::read_text_capped(p, crate::io::read::MAX_TEXT_BYTES, "an optics configuration")?;
             optics_from_str(&text, &p.display().to_string())
         }
     }

@@ -177,7 +177,11 @@ pub fn check_against_optics(mpi: &Mpi, optics: &Optics) -> Result<(), OpticsMism
 
 /// [`check_against_optics`] on the layout alone (size and diopters), as an MPI manifest states it: lets
 /// a reader refuse an MPI before decoding any layer.
-pub fn check_layout_against_optics(size: (usize, usize), diopters: &[f64], optics: &Optics) -> Result<(), OpticsMismatch> {
+pub fn check_layout_against_optics(
+    size: (usize, usize),
+    diopters: &[f64],
+    optics: &Optics,
+) -> Result<(), OpticsMismatch> {
     let n = optics.layer_count() as usize;
     if diopters.len() != n {
         return Err(OpticsMismatch::LayerCount { mpi: diopters.len(), optics: n });

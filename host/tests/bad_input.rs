@@ -144,10 +144,16 @@ fn fixtures(root: &Path) -> PathBuf {
     must(&["scene", "pillars", "--config", "small.toml", "--out", "mpi"], &f);
     must(&["holo", "mpi", "--config", "small.toml", "--out", "holo", "--frames", "2", "--quiet"], &f);
     fs::write(f.join("field.npy"), npy_bytes("<c16", "(4, 6)", &vec![0u8; 4 * 6 * 16])).unwrap();
-    must(&["propagate", "--input", "field.npy", "--output", "out.npy", "--distance-mm", "1", "--wavelength-nm", "520"], &f);
+    must(
+        &["propagate", "--input", "field.npy", "--output", "out.npy", "--distance-mm", "1", "--wavelength-nm", "520"],
+        &f,
+    );
     fs::remove_file(f.join("out.npy")).unwrap();
     fs::write(f.join("lae.rlae"), lae_bytes(5, 2, 3, 48, 32)).unwrap();
-    must(&["holo", "mpi", "--config", "small.toml", "--out", "h2", "--lae", "lae.rlae", "--frames", "2", "--quiet"], &f);
+    must(
+        &["holo", "mpi", "--config", "small.toml", "--out", "h2", "--lae", "lae.rlae", "--frames", "2", "--quiet"],
+        &f,
+    );
     fs::remove_dir_all(f.join("h2")).unwrap();
     f
 }
@@ -169,7 +175,17 @@ fn npy_bytes(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
 /// An identity LAE file (version 1) written with the core's writer.
 fn lae_bytes(layers: u32, frames: u32, colours: u32, width: u32, height: u32) -> Vec<u8> {
     use rph_core::lae::{LaeHeader, Storage, write};
-    let h = LaeHeader { storage: Storage::I8, layers, frames, colours, width, height, tile_width: 16, tile_height: 16, binding: None };
+    let h = LaeHeader {
+        storage: Storage::I8,
+        layers,
+        frames,
+        colours,
+        width,
+        height,
+        tile_width: 16,
+        tile_height: 16,
+        binding: None,
+    };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();
     for l in 0..layers {
@@ -274,7 +290,10 @@ fn cases() -> Vec<(Case, Prepare)> {
     }
     add(holo_case("manifest missing", &[], "mpi.toml"), Box::new(|d| fs::remove_file(d.join("mpi/mpi.toml")).unwrap()));
     add(holo_case("manifest is /dev/zero", &[], "mpi.toml"), Box::new(|d| link_dev_zero(&d.join("mpi/mpi.toml"))));
-    add(holo_case("manifest not utf-8", &[], "mpi.toml"), Box::new(|d| fs::write(d.join("mpi/mpi.toml"), [0xff, 0xfe, 0x00]).unwrap()));
+    add(
+        holo_case("manifest not utf-8", &[], "mpi.toml"),
+        Box::new(|d| fs::write(d.join("mpi/mpi.toml"), [0xff, 0xfe, 0x00]).unwrap()),
+    );
     add(
         holo_case("manifest for other layers", &[], "pass the same configuration"),
         Box::new(|d| {
@@ -284,11 +303,21 @@ fn cases() -> Vec<(Case, Prepare)> {
         }),
     );
     add(
-        Case { name: "MPI dir missing".into(), args: vec!["holo".into(), "nompi".into(), "--out".into(), "h".into()], names: "nompi".into(), output: Some("h".into()) },
+        Case {
+            name: "MPI dir missing".into(),
+            args: vec!["holo".into(), "nompi".into(), "--out".into(), "h".into()],
+            names: "nompi".into(),
+            output: Some("h".into()),
+        },
         none(),
     );
     add(
-        Case { name: "MPI dir is a file".into(), args: vec!["holo".into(), "small.toml".into(), "--out".into(), "h".into()], names: "small.toml".into(), output: Some("h".into()) },
+        Case {
+            name: "MPI dir is a file".into(),
+            args: vec!["holo".into(), "small.toml".into(), "--out".into(), "h".into()],
+            names: "small.toml".into(),
+            output: Some("h".into()),
+        },
         none(),
     );
     // --- MPI layer PNGs ---
@@ -303,23 +332,46 @@ fn cases() -> Vec<(Case, Prepare)> {
         )
     };
     for (n, names, make) in [
-        ("layer truncated", "layer_02.png", Box::new(|b: Vec<u8>| b[..b.len() / 2].to_vec()) as Box<dyn Fn(Vec<u8>) -> Vec<u8>>),
+        (
+            "layer truncated",
+            "layer_02.png",
+            Box::new(|b: Vec<u8>| b[..b.len() / 2].to_vec()) as Box<dyn Fn(Vec<u8>) -> Vec<u8>>,
+        ),
         ("layer empty", "layer_02.png", Box::new(|_| Vec::new())),
         ("layer not a png", "layer_02.png", Box::new(|_| b"GIF89a not a png at all".to_vec())),
-        ("layer bad crc", "layer_02.png", Box::new(|mut b: Vec<u8>| {
-            let n = b.len();
-            b[n - 20] ^= 0xff;
-            b
-        })),
+        (
+            "layer bad crc",
+            "layer_02.png",
+            Box::new(|mut b: Vec<u8>| {
+                let n = b.len();
+                b[n - 20] ^= 0xff;
+                b
+            }),
+        ),
         ("layer declares 16384 x 16384", "layer_02.png", Box::new(|b| png_declaring(b, 16384, 16384))),
-        ("layer without alpha", "layer_02.png", Box::new(|_| png_bytes(48, 32, png::ColorType::Rgb, png::BitDepth::Sixteen))),
-        ("layer wrong size", "layer_02.png", Box::new(|_| png_bytes(40, 32, png::ColorType::Rgba, png::BitDepth::Sixteen))),
-        ("layer wrong bit depth", "layer_02.png", Box::new(|_| png_bytes(48, 32, png::ColorType::Rgba, png::BitDepth::Eight))),
+        (
+            "layer without alpha",
+            "layer_02.png",
+            Box::new(|_| png_bytes(48, 32, png::ColorType::Rgb, png::BitDepth::Sixteen)),
+        ),
+        (
+            "layer wrong size",
+            "layer_02.png",
+            Box::new(|_| png_bytes(40, 32, png::ColorType::Rgba, png::BitDepth::Sixteen)),
+        ),
+        (
+            "layer wrong bit depth",
+            "layer_02.png",
+            Box::new(|_| png_bytes(48, 32, png::ColorType::Rgba, png::BitDepth::Eight)),
+        ),
     ] {
         let (c, p) = layer(n, names, make);
         add(c, p);
     }
-    add(holo_case("layer missing", &[], "layer_03.png"), Box::new(|d| fs::remove_file(d.join("mpi/layer_03.png")).unwrap()));
+    add(
+        holo_case("layer missing", &[], "layer_03.png"),
+        Box::new(|d| fs::remove_file(d.join("mpi/layer_03.png")).unwrap()),
+    );
     add(
         holo_case("stray layer", &[], "layer_07.png"),
         Box::new(|d| {
@@ -362,7 +414,10 @@ fn cases() -> Vec<(Case, Prepare)> {
         let (c, p) = config(n, text, names);
         add(c, p);
     }
-    add(case("config is /dev/zero", &["config", "--config", "z.toml", "--show"], "z.toml", None), Box::new(|d| link_dev_zero(&d.join("z.toml"))));
+    add(
+        case("config is /dev/zero", &["config", "--config", "z.toml", "--show"], "z.toml", None),
+        Box::new(|d| link_dev_zero(&d.join("z.toml"))),
+    );
     add(case("config missing", &["config", "--config", "nope.toml", "--show"], "nope.toml", None), none());
     add(
         case("config not utf-8", &["config", "--config", "c.toml", "--show"], "c.toml", None),
@@ -371,7 +426,8 @@ fn cases() -> Vec<(Case, Prepare)> {
 
     // --- .npy (read by propagate) ---
     let prop = |name: &str, input: &str, extra: &[&str], names: &str| -> Case {
-        let mut args: Vec<&str> = vec!["propagate", "--input", input, "--output", "o.npy", "--distance-mm", "1", "--wavelength-nm", "520"];
+        let mut args: Vec<&str> =
+            vec!["propagate", "--input", input, "--output", "o.npy", "--distance-mm", "1", "--wavelength-nm", "520"];
         args.extend(extra);
         case(name, &args, names, Some("o.npy"))
     };
@@ -460,11 +516,20 @@ fn cases() -> Vec<(Case, Prepare)> {
         let (c, p) = holo_json(n, edit);
         add(c, p);
     }
-    add(sim("holo.json not json", "holo.json"), Box::new(|d| fs::write(d.join("holo/holo.json"), "{ not json").unwrap()));
+    add(
+        sim("holo.json not json", "holo.json"),
+        Box::new(|d| fs::write(d.join("holo/holo.json"), "{ not json").unwrap()),
+    );
     add(sim("holo.json is /dev/zero", "holo.json"), Box::new(|d| link_dev_zero(&d.join("holo/holo.json"))));
-    add(sim("holo dir missing pattern file", "phase_green_001.npy"), Box::new(|d| fs::remove_file(d.join("holo/phase_green_001.npy")).unwrap()));
+    add(
+        sim("holo dir missing pattern file", "phase_green_001.npy"),
+        Box::new(|d| fs::remove_file(d.join("holo/phase_green_001.npy")).unwrap()),
+    );
     let pattern = |name: &str, bytes: Vec<u8>| -> (Case, Prepare) {
-        (sim(name, "phase_red_000.npy"), Box::new(move |d: &Path| fs::write(d.join("holo/phase_red_000.npy"), &bytes).unwrap()))
+        (
+            sim(name, "phase_red_000.npy"),
+            Box::new(move |d: &Path| fs::write(d.join("holo/phase_red_000.npy"), &bytes).unwrap()),
+        )
     };
     let mut huge_phase = vec![0u8; 48 * 32 * 4];
     huge_phase[40..44].copy_from_slice(&1e30f32.to_le_bytes());
@@ -501,24 +566,40 @@ fn cases() -> Vec<(Case, Prepare)> {
     };
     for (n, make, names) in [
         ("lae empty", Box::new(|_: Vec<u8>| Vec::new()) as Box<dyn Fn(Vec<u8>) -> Vec<u8>>, "bad.rlae"),
-        ("lae bad magic", Box::new(|mut b: Vec<u8>| {
-            b[0] = b'X';
-            b
-        }), "bad.rlae"),
+        (
+            "lae bad magic",
+            Box::new(|mut b: Vec<u8>| {
+                b[0] = b'X';
+                b
+            }),
+            "bad.rlae",
+        ),
         ("lae truncated", Box::new(|b: Vec<u8>| b[..b.len() - 10].to_vec()), "bad.rlae"),
-        ("lae trailing bytes", Box::new(|mut b: Vec<u8>| {
-            b.extend([0u8; 7]);
-            b
-        }), "bad.rlae"),
-        ("lae bad checksum", Box::new(|mut b: Vec<u8>| {
-            let n = b.len();
-            b[n - 8] ^= 1;
-            b
-        }), "bad.rlae"),
-        ("lae huge header", Box::new(|mut b: Vec<u8>| {
-            b[8..12].copy_from_slice(&1_000_000u32.to_le_bytes());
-            b
-        }), "bad.rlae"),
+        (
+            "lae trailing bytes",
+            Box::new(|mut b: Vec<u8>| {
+                b.extend([0u8; 7]);
+                b
+            }),
+            "bad.rlae",
+        ),
+        (
+            "lae bad checksum",
+            Box::new(|mut b: Vec<u8>| {
+                let n = b.len();
+                b[n - 8] ^= 1;
+                b
+            }),
+            "bad.rlae",
+        ),
+        (
+            "lae huge header",
+            Box::new(|mut b: Vec<u8>| {
+                b[8..12].copy_from_slice(&1_000_000u32.to_le_bytes());
+                b
+            }),
+            "bad.rlae",
+        ),
         ("lae other layers", Box::new(|_| lae_bytes(3, 2, 3, 48, 32)), "bad.rlae"),
         ("lae other size", Box::new(|_| lae_bytes(5, 2, 3, 32, 32)), "bad.rlae"),
     ] {
@@ -529,26 +610,48 @@ fn cases() -> Vec<(Case, Prepare)> {
 
     // --- training checkpoints (train --resume) ---
     let train = |name: &str, extra: &[&str], names: &str| -> Case {
-        let mut args = vec!["train", "--out", "t", "--resolution", "32x16", "--layers", "3", "--frames", "1", "--steps", "2", "--quiet"];
+        let mut args = vec![
+            "train",
+            "--out",
+            "t",
+            "--resolution",
+            "32x16",
+            "--layers",
+            "3",
+            "--frames",
+            "1",
+            "--steps",
+            "2",
+            "--quiet",
+        ];
         args.extend(extra);
         case(name, &args, names, None)
     };
-    add(train("checkpoint garbage", &["--resume"], "checkpoint.bin"), Box::new(|d| {
-        fs::create_dir_all(d.join("t")).unwrap();
-        fs::write(d.join("t/checkpoint.bin"), b"RPHCKPT1garbage").unwrap()
-    }));
-    add(train("checkpoint truncated", &["--resume"], "checkpoint.bin"), Box::new(|d| {
-        fs::create_dir_all(d.join("t")).unwrap();
-        let mut b = b"RPHCKPT1".to_vec();
-        let json = br#"{"steps":1}"#;
-        b.extend((json.len() as u64).to_le_bytes());
-        b.extend(json);
-        fs::write(d.join("t/checkpoint.bin"), b).unwrap()
-    }));
-    add(train("checkpoint is /dev/zero", &["--resume"], "checkpoint.bin"), Box::new(|d| {
-        fs::create_dir_all(d.join("t")).unwrap();
-        link_dev_zero(&d.join("t/checkpoint.bin"))
-    }));
+    add(
+        train("checkpoint garbage", &["--resume"], "checkpoint.bin"),
+        Box::new(|d| {
+            fs::create_dir_all(d.join("t")).unwrap();
+            fs::write(d.join("t/checkpoint.bin"), b"RPHCKPT1garbage").unwrap()
+        }),
+    );
+    add(
+        train("checkpoint truncated", &["--resume"], "checkpoint.bin"),
+        Box::new(|d| {
+            fs::create_dir_all(d.join("t")).unwrap();
+            let mut b = b"RPHCKPT1".to_vec();
+            let json = br#"{"steps":1}"#;
+            b.extend((json.len() as u64).to_le_bytes());
+            b.extend(json);
+            fs::write(d.join("t/checkpoint.bin"), b).unwrap()
+        }),
+    );
+    add(
+        train("checkpoint is /dev/zero", &["--resume"], "checkpoint.bin"),
+        Box::new(|d| {
+            fs::create_dir_all(d.join("t")).unwrap();
+            link_dev_zero(&d.join("t/checkpoint.bin"))
+        }),
+    );
     add(train("resume without checkpoint", &["--resume"], "checkpoint.bin"), none());
 
     // --- numeric flags of every command ---
@@ -659,30 +762,122 @@ fn cases() -> Vec<(Case, Prepare)> {
 
     // --- output paths ---
     add(
-        case("scene into a full directory", &["scene", "pillars", "--config", "small.toml", "--out", "mpi"], "--force", Some("mpi")),
+        case(
+            "scene into a full directory",
+            &["scene", "pillars", "--config", "small.toml", "--out", "mpi"],
+            "--force",
+            Some("mpi"),
+        ),
         none(),
     );
-    add(case("scene onto a file", &["scene", "pillars", "--config", "small.toml", "--out", "small.toml"], "small.toml", Some("small.toml")), none());
     add(
-        case("scene under a file", &["scene", "pillars", "--config", "small.toml", "--out", "small.toml/m"], "small.toml/m", Some("small.toml/m")),
+        case(
+            "scene onto a file",
+            &["scene", "pillars", "--config", "small.toml", "--out", "small.toml"],
+            "small.toml",
+            Some("small.toml"),
+        ),
         none(),
     );
     add(
-        Case { name: "holo into missing parents, bad MPI".into(), args: vec!["holo".into(), "nompi".into(), "--out".into(), "new/deeper/h".into()], names: "nompi".into(), output: Some("new/deeper/h".into()) },
+        case(
+            "scene under a file",
+            &["scene", "pillars", "--config", "small.toml", "--out", "small.toml/m"],
+            "small.toml/m",
+            Some("small.toml/m"),
+        ),
         none(),
     );
-    add(case("scene into missing parents, bad config", &["scene", "pillars", "--config", "nope.toml", "--out", "made/here/m"], "nope.toml", Some("made/here/m")), none());
-    add(case("scene where nothing can be made", &["scene", "pillars", "--config", "small.toml", "--out", "/proc/rph-cannot/m"], "/proc/rph-cannot/m", None), none());
-    add(case("holo into a full directory", &holo(&[]).iter().map(String::as_str).collect::<Vec<_>>(), "--force", Some("h")), Box::new(|d| {
-        fs::create_dir(d.join("h")).unwrap();
-        fs::write(d.join("h/keep.txt"), "mine").unwrap()
-    }));
+    add(
+        Case {
+            name: "holo into missing parents, bad MPI".into(),
+            args: vec!["holo".into(), "nompi".into(), "--out".into(), "new/deeper/h".into()],
+            names: "nompi".into(),
+            output: Some("new/deeper/h".into()),
+        },
+        none(),
+    );
+    add(
+        case(
+            "scene into missing parents, bad config",
+            &["scene", "pillars", "--config", "nope.toml", "--out", "made/here/m"],
+            "nope.toml",
+            Some("made/here/m"),
+        ),
+        none(),
+    );
+    add(
+        case(
+            "scene where nothing can be made",
+            &["scene", "pillars", "--config", "small.toml", "--out", "/proc/rph-cannot/m"],
+            "/proc/rph-cannot/m",
+            None,
+        ),
+        none(),
+    );
+    add(
+        case(
+            "holo into a full directory",
+            &holo(&[]).iter().map(String::as_str).collect::<Vec<_>>(),
+            "--force",
+            Some("h"),
+        ),
+        Box::new(|d| {
+            fs::create_dir(d.join("h")).unwrap();
+            fs::write(d.join("h/keep.txt"), "mine").unwrap()
+        }),
+    );
     add(case("sim into a full directory", &["sim", "holo", "--out", "mpi", "--quiet"], "--force", Some("mpi")), none());
-    add(case("propagate over an existing file", &["propagate", "--input", "field.npy", "--output", "small.toml", "--distance-mm", "1", "--wavelength-nm", "520"], "--force", Some("small.toml")), none());
-    add(case("propagate onto a directory", &["propagate", "--input", "field.npy", "--output", "mpi", "--distance-mm", "1", "--wavelength-nm", "520"], "mpi", Some("mpi")), none());
-    add(case("show record over an existing file", &["show", "holo", "--device", "emulated", "--record", "small.toml"], "--force", Some("small.toml")), none());
-    add(case("show record with the mock", &["show", "holo", "--record", "cap.txt"], "--record", Some("cap.txt")), none());
-    add(case("train out is a file", &["train", "--out", "small.toml", "--resolution", "32x16", "--layers", "3", "--steps", "1"], "small.toml", Some("small.toml")), none());
+    add(
+        case(
+            "propagate over an existing file",
+            &[
+                "propagate",
+                "--input",
+                "field.npy",
+                "--output",
+                "small.toml",
+                "--distance-mm",
+                "1",
+                "--wavelength-nm",
+                "520",
+            ],
+            "--force",
+            Some("small.toml"),
+        ),
+        none(),
+    );
+    add(
+        case(
+            "propagate onto a directory",
+            &["propagate", "--input", "field.npy", "--output", "mpi", "--distance-mm", "1", "--wavelength-nm", "520"],
+            "mpi",
+            Some("mpi"),
+        ),
+        none(),
+    );
+    add(
+        case(
+            "show record over an existing file",
+            &["show", "holo", "--device", "emulated", "--record", "small.toml"],
+            "--force",
+            Some("small.toml"),
+        ),
+        none(),
+    );
+    add(
+        case("show record with the mock", &["show", "holo", "--record", "cap.txt"], "--record", Some("cap.txt")),
+        none(),
+    );
+    add(
+        case(
+            "train out is a file",
+            &["train", "--out", "small.toml", "--resolution", "32x16", "--layers", "3", "--steps", "1"],
+            "small.toml",
+            Some("small.toml"),
+        ),
+        none(),
+    );
     v
 }
 

@@ -275,7 +275,8 @@ fn an_empty_target_is_said_not_scored_and_a_single_plane_set_up_is_scored_withou
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     std::fs::write(d.join("small.toml"), SMALL).unwrap();
-    let clear = || MpiLayer { colour: std::array::from_fn(|_| Grid::new(48, 32, 0.0f32)), alpha: Grid::new(48, 32, 0.0f32) };
+    let clear =
+        || MpiLayer { colour: std::array::from_fn(|_| Grid::new(48, 32, 0.0f32)), alpha: Grid::new(48, 32, 0.0f32) };
     let mpi = Mpi::new(vec![0.0, 1.5, 3.0, 4.5, 6.0], (0..5).map(|_| clear()).collect()).unwrap();
     save_mpi(&d.join("clear"), &mpi, &SaveOptions::default()).unwrap();
     ok(&rph(&["holo", "clear", "--out", "h", "--config", "small.toml", "--quiet"], d));

@@ -86,7 +86,8 @@ fn holo_complete(h: &Path) -> Result<(), String> {
 
 fn mpi_complete(m: &Path) -> Result<(), String> {
     let text = fs::read_to_string(m.join("mpi.toml")).map_err(|e| format!("mpi.toml: {e}"))?;
-    let n = text.lines().find(|l| l.starts_with("diopters")).map(|l| l.matches(',').count() + 1).ok_or("no diopters")?;
+    let n =
+        text.lines().find(|l| l.starts_with("diopters")).map(|l| l.matches(',').count() + 1).ok_or("no diopters")?;
     for i in 0..n {
         let p = m.join(format!("layer_{i:02}.png"));
         let b = fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;

@@ -102,7 +102,10 @@ fn train_resume_export_and_holo_lae() {
     };
     ok(&holo("h_ok", "run/optics.toml", &["--frames", "2", "--seed", "1"]));
     // Without --frames and --seed the run takes the LAE's own (rph train's seed 1, its 2 frames) and says so.
-    let took = rph(&["holo", "mpi", "--out", "h_lae_defaults", "--config", "run/optics.toml", "--lae", "run/lae.rlae", "--quiet"], d);
+    let took = rph(
+        &["holo", "mpi", "--out", "h_lae_defaults", "--config", "run/optics.toml", "--lae", "run/lae.rlae", "--quiet"],
+        d,
+    );
     let note = String::from_utf8_lossy(&took.stderr).into_owned();
     ok(&took);
     assert!(note.contains("--frames 2 and --seed 1 from the LAE file"), "{note}");

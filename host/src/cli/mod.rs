@@ -201,7 +201,11 @@ pub(crate) fn frames_and_seed(
             taken.push(format!("--seed {s}"));
         }
         if !taken.is_empty() {
-            progress.warn(&format!("note: {} from the LAE file {} (give the flags to override)", taken.join(" and "), l.name()));
+            progress.warn(&format!(
+                "note: {} from the LAE file {} (give the flags to override)",
+                taken.join(" and "),
+                l.name()
+            ));
         }
     }
     (frames.or(lae_frames).unwrap_or(defaults.0), seed.or(lae_seed).unwrap_or(defaults.1))

@@ -60,7 +60,11 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     params.height = args.height.unwrap_or(params.height);
     // Four f32 planes per layer, plus the encoded PNGs while they are written.
     let (w, h, n) = (params.width as u64, params.height as u64, optics.layer_count() as u64);
-    budget::check(Estimate::of(4 * 4 + 8, &[w, h, n]), &format!("a {w} x {h} x {n}-layer scene"), "--width / --height")?;
+    budget::check(
+        Estimate::of(4 * 4 + 8, &[w, h, n]),
+        &format!("a {w} x {h} x {n}-layer scene"),
+        "--width / --height",
+    )?;
     let mpi = args.kind.generate(&params, &optics).with_context(|| format!("scene {}", args.kind))?;
     let options = SaveOptions {
         depth: if args.eight_bit { crate::io::image::Depth::Eight } else { crate::io::image::Depth::Sixteen },

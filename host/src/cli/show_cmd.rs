@@ -155,7 +155,8 @@ pub fn run(args: &ShowArgs) -> Result<()> {
         bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
     }
     // Claimed before any work: an existing capture without --force is refused at once.
-    let capture = args.record.as_deref().map(|p| OutputFile::create(p, Existing::from_force(args.force))).transpose()?;
+    let capture =
+        args.record.as_deref().map(|p| OutputFile::create(p, Existing::from_force(args.force))).transpose()?;
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;

@@ -46,17 +46,24 @@ pub struct SimArgs {
 pub fn run(args: &SimArgs) -> Result<()> {
     for (flag, v) in [("--pupil-radius-mm", args.pupil_radius_mm), ("--pupil-offset-mm", args.pupil_offset_mm)] {
         let ok = v.is_finite() && if flag == "--pupil-radius-mm" { v > 0.0 } else { v >= 0.0 };
-        anyhow::ensure!(ok, "{flag} {v}: expected a finite number of millimetres, {}", if flag == "--pupil-radius-mm" { "> 0" } else { ">= 0" });
+        anyhow::ensure!(
+            ok,
+            "{flag} {v}: expected a finite number of millimetres, {}",
+            if flag == "--pupil-radius-mm" { "> 0" } else { ">= 0" }
+        );
     }
     let progress = Progress::new(args.quiet);
     // Claimed before minutes of work: a refusal comes first, and nothing appears until it is whole.
     let out = AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
     let set = holo_dir::load_holo(&args.holo_dir)?;
     let mpi = match args.mpi.as_deref() {
-        Some(dir) => Some(
-            mpi_dir::load_mpi_for(dir, set.optics(), None)
-                .with_context(|| format!("--mpi {}: compared with the optics in {}", dir.display(), args.holo_dir.join(holo_dir::MANIFEST).display()))?,
-        ),
+        Some(dir) => Some(mpi_dir::load_mpi_for(dir, set.optics(), None).with_context(|| {
+            format!(
+                "--mpi {}: compared with the optics in {}",
+                dir.display(),
+                args.holo_dir.join(holo_dir::MANIFEST).display()
+            )
+        })?),
         None => None,
     };
     let options = SimOptions {

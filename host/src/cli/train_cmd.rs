@@ -204,7 +204,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     progress.note("preparing scenes, targets and models ...");
     // Everything that can refuse the run does so before the output directory is made.
     let mut trainer = Trainer::new(&base, settings)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("{}: cannot create the directory", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create the directory", args.out.display()))?;
     if args.resume {
         trainer.resume(&ckpt)?;
         progress.note(&format!("resumed at step {}", trainer.step));

@@ -248,7 +248,9 @@ impl OutputFile {
         remove_stale(target);
         let tmp = sibling(target, "tmp")?;
         match File::create_new(&tmp) {
-            Ok(file) => Ok(OutputFile { target: target.to_path_buf(), tmp, file: Some(file), existing, created_parents }),
+            Ok(file) => {
+                Ok(OutputFile { target: target.to_path_buf(), tmp, file: Some(file), existing, created_parents })
+            }
             Err(e) => {
                 remove_created(&created_parents);
                 Err(with_path(target, "cannot create", e))

@@ -399,8 +399,9 @@ pub fn parse_manifest(text: &str, origin: &str) -> Result<CheckedManifest, HoloD
 /// Loads a whole hologram directory: a complete [`HoloSet`] or an error naming the file.
 pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
     let manifest_path = dir.join(MANIFEST);
-    let text = crate::io::read::read_text_capped(&manifest_path, crate::io::read::MAX_TEXT_BYTES, "a hologram manifest")
-        .or_else(|e| err(&manifest_path, e.problem()))?;
+    let text =
+        crate::io::read::read_text_capped(&manifest_path, crate::io::read::MAX_TEXT_BYTES, "a hologram manifest")
+            .or_else(|e| err(&manifest_path, e.problem()))?;
     let checked = parse_manifest(&text, &manifest_path.display().to_string())?;
     let frames = checked.manifest.frames;
     let shape = (checked.optics.width() as usize, checked.optics.height() as usize);
@@ -416,7 +417,7 @@ pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
         if phase.shape() != shape {
             return err(&path, format!("{:?} (width, height), expected the SLM's {shape:?}", phase.shape()));
         }
-        if let Some(i) = phase.data().iter().position(|v| !(v.abs() <= MAX_PHASE_RAD)) {
+        if let Some(i) = phase.data().iter().position(|v| v.is_nan() || v.abs() > MAX_PHASE_RAD) {
             let (x, y) = (i % shape.0, i / shape.0);
             return err(
                 &path,

@@ -518,7 +518,6 @@ pub fn read(path: &Path) -> Result<NpyArray, NpyError> {
 /// The most bytes of an `.npy` file rph reads: a 8192 x 8192 complex128 field and its header.
 pub const MAX_FILE_BYTES: u64 = (8192 * 8192 * 16) as u64 + 12 + MAX_HEADER as u64;
 
-
 /// The bytes of a C-order `.npy` file, as `numpy.save` writes them (1.0, or 2.0 for a huge header).
 pub fn encode(array: &NpyArray) -> Result<Vec<u8>, Problem> {
     let count = array.shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));

@@ -108,7 +108,10 @@ pub fn read_sized(
         return Err(ReadError::TooLarge { path: name(), cap, what: format!("{what} (its header says {total} bytes)") });
     }
     if total < bytes.len() as u64 {
-        return Err(ReadError::Length { path: name(), problem: format!("its header says {total} bytes, expected more") });
+        return Err(ReadError::Length {
+            path: name(),
+            problem: format!("its header says {total} bytes, expected more"),
+        });
     }
     // A regular file's length is known: refuse a short or long one before allocating its body.
     if let Ok(meta) = file.metadata()
@@ -143,10 +146,17 @@ mod tests {
         }
         let e = read_capped(zero, 1000, "a test file").unwrap_err();
         assert!(e.to_string().contains("/dev/zero: more than 1000 bytes, the most a test file can hold"), "{e}");
-        let e = read_sized(zero, 8, 1 << 20, "a test file", |h| {
-            if h == [0u8; 8] { Err("bad magic".into()) } else { Ok(8) }
-        })
-        .unwrap_err();
+        let e =
+            read_sized(
+                zero,
+                8,
+                1 << 20,
+                "a test file",
+                |h| {
+                    if h == [0u8; 8] { Err("bad magic".into()) } else { Ok(8) }
+                },
+            )
+            .unwrap_err();
         assert!(e.to_string().contains("bad magic"), "{e}");
     }
 

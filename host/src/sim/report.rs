@@ -107,7 +107,8 @@ pub fn write_into(dir: &AtomicDir, result: &SimResult, source: Value) -> Result<
                 if let Some(s) = &p.scores[c.index()] {
                     scores.insert(c.name().into(), score_json(s));
                 } else if p.recon[c.index()].is_some() && crate::sim::is_empty_target(&t[c.index()]) {
-                    scores.insert(c.name().into(), json!("empty target: the MPI emits no light here, nothing to score"));
+                    scores
+                        .insert(c.name().into(), json!("empty target: the MPI emits no light here, nothing to score"));
                 }
             }
             entry["scores"] = Value::Object(scores);
