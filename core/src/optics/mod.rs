@@ -279,16 +279,19 @@ impl OpticsParams {
             let w = self.width as f64 + 2.0 * pad as f64;
             let h = self.height as f64 + 2.0 * pad as f64;
             if w * h > u32::MAX as f64 {
-                // (W + 2 pad)(H + 2 pad) <= 2^32 - 1 solved for pad, then pad = z tan(theta) / pitch for z.
+                // (W + 2 pad)(H + 2 pad) <= 2^32 - 1 solved for pad; pad = z tan(theta) / pitch then gives
+                // the steepest diffraction angle, and sin(theta) = lambda / (2 pitch) the longest wavelength,
+                // that fit at this distance (distances are bounded above, so the wavelength is at fault).
                 let (sw, sh) = (self.width as f64, self.height as f64);
                 let disc = (sw + sh) * (sw + sh) - 4.0 * (sw * sh - u32::MAX as f64);
                 let pad_max = ((libm::sqrt(disc.max(0.0)) - (sw + sh)) / 4.0).max(0.0);
-                let z_max = pad_max * pitch / libm::tan(optics.diffraction_half_angle(colour));
+                let tan_max = pad_max * pitch / near.max(f64::MIN_POSITIVE);
+                let lambda_max = 2.0 * pitch * tan_max / libm::sqrt(1.0 + tan_max * tan_max);
                 return Err(err(
-                    Field::NearLayerDistance,
-                    near,
-                    Expected::AtMost(z_max),
-                    "the long hop's padded grid (the diffraction spread per side at the longest wavelength) must index in 32 bits",
+                    Field::Wavelength(colour),
+                    optics.wavelength(colour),
+                    Expected::Below(lambda_max),
+                    "the long hop's padded grid (the diffraction spread per side over near_layer_mm) must index in 32 bits",
                 ));
             }
         }

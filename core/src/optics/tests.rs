@@ -108,7 +108,17 @@ fn rejects_bad_distances_layers_and_sizes() {
     // A wavelength just below 2 x pitch spreads so far that the padded long-hop grid overflows.
     let mut p = OpticsParams::default();
     p.wavelengths_m[2] = 21.6e-6 * (1.0 - 1e-12);
+    let e = check_err(p, Field::Wavelength(Colour::Blue));
+    // The bound it states is the real one: just below it the grid fits, just above it does not.
+    let Expected::Below(lambda_max) = e.expected else { panic!("{e}") };
+    p.wavelengths_m[2] = lambda_max * (1.0 - 1e-6);
+    assert!(p.validate().is_ok(), "{:?}", p.validate());
+    p.wavelengths_m[2] = lambda_max * (1.0 + 1e-6);
     check_err(p, Field::Wavelength(Colour::Blue));
+    // Unit mistakes are caught as such, on the field that holds them, not blamed on another.
+    check_err(OpticsParams { pitch_m: 1.08e-2, ..Default::default() }, Field::Pitch);
+    check_err(OpticsParams { far_layer_m: 1e297, ..Default::default() }, Field::FarLayerDistance);
+    check_err(OpticsParams { near_layer_m: 11.0, ..Default::default() }, Field::NearLayerDistance);
 }
 
 #[test]
@@ -123,6 +133,15 @@ fn single_plane_volume_is_valid() {
         OpticsParams { diopter_max: 0.0, layers: Some(3), near_layer_m: 0.095, ..Default::default() },
         Field::DiopterMax,
     );
+}
+
+#[test]
+fn huge_values_are_printed_in_exponent_form() {
+    use core::fmt::Write;
+    let e = OpticsParams { pitch_m: 1e294, ..Default::default() }.validate().unwrap_err();
+    let mut s: heapless::String<160> = heapless::String::new();
+    write!(s, "{e}").unwrap();
+    assert!(s.starts_with("slm.pitch_um = 1e300: expected <= 1000 "), "{s}");
 }
 
 #[test]
