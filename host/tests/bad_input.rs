@@ -6,6 +6,8 @@
 //! names the file or flag at fault, no partial output (nothing at the output path, no hidden temporary
 //! beside it) and any pre-existing output byte for byte unchanged.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -174,34 +176,7 @@ fn npy_bytes(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
 
 /// An identity LAE file (version 1) written with the core's writer.
 fn lae_bytes(layers: u32, frames: u32, colours: u32, width: u32, height: u32) -> Vec<u8> {
-    use rph_core::lae::{LaeHeader, Storage, write};
-    let h = LaeHeader {
-        storage: Storage::I8,
-        layers,
-        frames,
-        colours,
-        width,
-        height,
-        tile_width: 16,
-        tile_height: 16,
-        binding: None,
-    };
-    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
-    write::start(&h, &mut buf).unwrap();
-    for l in 0..layers {
-        for t in 0..frames {
-            for c in 0..colours {
-                for ty in 0..h.tiles_down() {
-                    for tx in 0..h.tiles_across() {
-                        let n = (16.min(width - 16 * tx) * 16.min(height - 16 * ty)) as usize;
-                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &vec![1.0; n], &vec![0.0; n]).unwrap();
-                    }
-                }
-            }
-        }
-    }
-    write::finish(&h, &mut buf).unwrap();
-    buf
+    common::lae_bytes((layers, frames, colours, width, height), (16, 16), 1.0, 0.0)
 }
 
 /// A PNG of the given colour type and size (8-bit), all samples 128.

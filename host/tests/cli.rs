@@ -1,5 +1,7 @@
 //! End-to-end tests of the `rph` binary: what a user types, what they get back.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -22,36 +24,8 @@ const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
 
 /// Writes an LAE file with the core writer: every (layer, frame, colour) gets scale `s` and, on layer 1
 /// only, bias `b`; tiles 16 x 12.
-fn write_lae(path: &Path, (layers, frames, colours, width, height): (u32, u32, u32, u32, u32), s: f32, b: f32) {
-    use rph_core::lae::{LaeHeader, Storage, write};
-    let h = LaeHeader {
-        storage: Storage::I8,
-        layers,
-        frames,
-        colours,
-        width,
-        height,
-        tile_width: 16,
-        tile_height: 12,
-        binding: None,
-    };
-    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
-    write::start(&h, &mut buf).unwrap();
-    for l in 0..layers {
-        for t in 0..frames {
-            for c in 0..colours {
-                for ty in 0..h.tiles_down() {
-                    for tx in 0..h.tiles_across() {
-                        let n = (16.min(width - 16 * tx) * 12.min(height - 12 * ty)) as usize;
-                        let bias = if l == 1 { b } else { 0.0 };
-                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &vec![s; n], &vec![bias; n]).unwrap();
-                    }
-                }
-            }
-        }
-    }
-    write::finish(&h, &mut buf).unwrap();
-    std::fs::write(path, buf).unwrap();
+fn write_lae(path: &Path, dims: (u32, u32, u32, u32, u32), s: f32, b: f32) {
+    std::fs::write(path, common::lae_bytes(dims, (16, 12), s, b)).unwrap();
 }
 
 #[test]

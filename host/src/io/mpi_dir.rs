@@ -289,8 +289,8 @@ pub fn encode_layer(layer: &MpiLayer, options: &SaveOptions) -> Result<Vec<u8>, 
     image::encode_png(w, h, 4, options.depth, &s)
 }
 
-/// Writes `mpi` as a directory at `dir`, atomically: the whole directory appears at once or not at all.
-pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiDirError> {
+/// The validated manifest that describes `mpi` written with `options`; `dir` names it in the error.
+fn manifest_of(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<Manifest, MpiDirError> {
     let manifest = Manifest {
         version: VERSION,
         width: u32::try_from(mpi.width()).unwrap_or(u32::MAX),
@@ -301,6 +301,13 @@ pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiD
         made_for: options.made_for.clone(),
     };
     manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
+    Ok(manifest)
+}
+
+/// Writes `mpi` as a directory at `dir`, atomically: the whole directory appears at once or not at all.
+pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiDirError> {
+    // Refused before the directory is claimed.
+    manifest_of(dir, mpi, options)?;
     // AtomicDir's errors already name the path.
     let whole = |e: std::io::Error| MpiDirError { origin: "MPI directory".into(), problem: e.to_string() };
     let out = AtomicDir::create(dir, options.existing).map_err(whole)?;
@@ -312,16 +319,7 @@ pub fn save_mpi(dir: &Path, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiD
 /// Writes `mpi`'s files into the uncommitted directory `out` (claimed by the caller before its work).
 pub fn write_mpi_into(out: &AtomicDir, mpi: &Mpi, options: &SaveOptions) -> Result<(), MpiDirError> {
     let dir = out.target();
-    let manifest = Manifest {
-        version: VERSION,
-        width: u32::try_from(mpi.width()).unwrap_or(u32::MAX),
-        height: u32::try_from(mpi.height()).unwrap_or(u32::MAX),
-        bit_depth: options.depth.bits(),
-        colour_encoding: options.encoding,
-        diopters: mpi.diopters().to_vec(),
-        made_for: options.made_for.clone(),
-    };
-    manifest.validate().or_else(|p| err(dir, format!("cannot be saved: {p}")))?;
+    let manifest = manifest_of(dir, mpi, options)?;
     mpi.layers().par_iter().enumerate().try_for_each(|(i, layer)| {
         let path = out.join(&layer_file_name(i));
         let bytes = encode_layer(layer, options).or_else(|e| err(dir.join(layer_file_name(i)), e))?;

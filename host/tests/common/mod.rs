@@ -1,0 +1,41 @@
+//! Helpers shared by the binary's integration tests.
+
+/// The bytes of an LAE file (version 1, i8) written with the core writer: every (layer, frame, colour)
+/// gets scale `s` and, on layer 1 only, bias `b`; tiles of `tile` (width, height).
+pub fn lae_bytes(
+    (layers, frames, colours, width, height): (u32, u32, u32, u32, u32),
+    tile: (u32, u32),
+    s: f32,
+    b: f32,
+) -> Vec<u8> {
+    use rph_core::lae::{LaeHeader, Storage, write};
+    let (tw, th) = tile;
+    let h = LaeHeader {
+        storage: Storage::I8,
+        layers,
+        frames,
+        colours,
+        width,
+        height,
+        tile_width: tw,
+        tile_height: th,
+        binding: None,
+    };
+    let mut buf = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut buf).unwrap();
+    for l in 0..layers {
+        for t in 0..frames {
+            for c in 0..colours {
+                for ty in 0..h.tiles_down() {
+                    for tx in 0..h.tiles_across() {
+                        let n = (tw.min(width - tw * tx) * th.min(height - th * ty)) as usize;
+                        let bias = if l == 1 { b } else { 0.0 };
+                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &vec![s; n], &vec![bias; n]).unwrap();
+                    }
+                }
+            }
+        }
+    }
+    write::finish(&h, &mut buf).unwrap();
+    buf
+}
