@@ -1,5 +1,7 @@
 //! # rph-hal: hardware behind small traits
 //!
+//! * [`board`]: named board profiles (the PLM frame and its controllers, as data) and the placement
+//!   of a hologram inside the PLM's frame.
 //! * [`slm`]: the [`Slm`] trait (geometry, phase levels per wavelength, load a sequence of phase
 //!   frames with colour, exposure and dark time, start, stop, status).
 //! * [`laser`]: the [`Laser`] trait (a checked Off → Armed → Emitting state machine), a PWM laser
@@ -20,6 +22,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod board;
 pub mod dlpc900;
 pub mod error;
 #[cfg(feature = "std")]

@@ -16,11 +16,12 @@
 
 use super::commands::{self as cmd, LutEntry, StartStop};
 use super::erle::{self, EncodeError};
-use super::header::{HEADER_LEN, ImageHeader};
+use super::header::{COMPRESSION_NONE, HEADER_LEN, ImageHeader};
 use super::info::{self, FirmwareType, InfoError, Versions};
 use super::packet::{self, FLAG_READ, FLAG_REPLY, REPORT_LEN, ReplyHeader};
 use super::planes::{PLANES, pattern_location};
 use super::plm::{PlmConfig, PlmImage};
+use super::raw;
 use crate::error::{Error, ErrorKind};
 use crate::slm::{Geometry, PhaseLevels, PhaseSequence, Slm, SlmStatus};
 use crate::transport::Transport;
@@ -94,6 +95,20 @@ impl<TE: core::fmt::Display> core::fmt::Display for DriverError<TE> {
     }
 }
 
+/// Which form an image upload takes (the header's compression field).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum UploadForm {
+    /// Enhanced RLE when it is strictly smaller than the uncompressed image, otherwise uncompressed
+    /// (what TI's tools do: random phases do not compress, and an ERLE stream larger than the image is
+    /// something TI's encoder never produces).
+    #[default]
+    Smallest,
+    /// Always enhanced RLE.
+    Erle,
+    /// Always uncompressed.
+    Uncompressed,
+}
+
 /// Driver options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
@@ -103,13 +118,40 @@ pub struct Options {
     pub trigger_out_2: bool,
     /// Wait for TRIG_IN before the first pattern.
     pub wait_for_trigger: bool,
+    /// Compressed or not.
+    pub upload: UploadForm,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Self { timeout: Duration::from_millis(500), trigger_out_2: true, wait_for_trigger: false }
+        Self {
+            timeout: Duration::from_millis(500),
+            trigger_out_2: true,
+            wait_for_trigger: false,
+            upload: UploadForm::Smallest,
+        }
     }
 }
+
+/// What one image upload (one controller's part of one image) sent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UploadRecord {
+    /// Image index.
+    pub image: u8,
+    /// 0 primary, 1 secondary.
+    pub controller: u8,
+    /// Header compression byte sent (0 none, 2 enhanced RLE).
+    pub compression: u8,
+    /// Bytes after the header (the header's byte count).
+    pub bytes: u32,
+    /// What the ERLE stream would have been.
+    pub erle_bytes: u32,
+    /// What the uncompressed image would have been.
+    pub raw_bytes: u32,
+}
+
+/// Most upload records one load keeps (18 images × 2 controllers).
+pub const MAX_UPLOADS: usize = 2 * (cmd::MAX_IMAGE_INDEX as usize + 1);
 
 /// A DLPC900 driving a TI PLM over `T`. `B` is scratch for two mirror rows
 /// (`2 × 2 × width` words), e.g. a `Vec<u32>` on a host or a static array on a microcontroller.
@@ -121,6 +163,7 @@ pub struct Dlpc900<T, B> {
     seq: u8,
     status: SlmStatus,
     needs_recovery: bool,
+    uploads: heapless::Vec<UploadRecord, MAX_UPLOADS>,
 }
 
 type Res<T, TE> = Result<T, DriverError<TE>>;
@@ -136,7 +179,16 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
         if scratch.as_mut().len() < Self::scratch_len(&config) {
             return Err(DriverError::ScratchTooSmall);
         }
-        Ok(Self { transport, scratch, config, options, seq: 0, status: SlmStatus::Idle, needs_recovery: false })
+        Ok(Self {
+            transport,
+            scratch,
+            config,
+            options,
+            seq: 0,
+            status: SlmStatus::Idle,
+            needs_recovery: false,
+            uploads: heapless::Vec::new(),
+        })
     }
 
     /// The transport (e.g. to inspect an emulator in tests).
@@ -152,6 +204,11 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
     /// The PLM configuration.
     pub fn config(&self) -> &PlmConfig {
         &self.config
+    }
+
+    /// The uploads of the last load, in the order sent (the form chosen and both sizes).
+    pub fn uploads(&self) -> &[UploadRecord] {
+        &self.uploads
     }
 
     fn next_seq(&mut self) -> u8 {
@@ -416,9 +473,37 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
         let first = k * PLANES;
         let img = PlmImage::for_controller(self.config, seq, first, (n - first).min(PLANES), controller);
         let scratch = self.scratch.as_mut();
-        let len = erle::encoded_len(&img, scratch).map_err(|_| DriverError::ScratchTooSmall)?;
+        let erle_len = erle::encoded_len(&img, scratch).map_err(|_| DriverError::ScratchTooSmall)?;
+        let raw_len =
+            raw::len(img.columns, img.config.mirror_height()).ok_or(DriverError::InvalidArgument("image too large"))?;
+        let compressed = match self.options.upload {
+            UploadForm::Smallest => erle_len < raw_len,
+            UploadForm::Erle => true,
+            UploadForm::Uncompressed => false,
+        };
+        let (len, header) = if compressed {
+            (erle_len, ImageHeader::erle(img.columns, img.config.mirror_height(), erle_len))
+        } else {
+            (
+                raw_len,
+                ImageHeader {
+                    width: img.columns,
+                    height: img.config.mirror_height(),
+                    byte_count: raw_len,
+                    compression: COMPRESSION_NONE,
+                },
+            )
+        };
         let total = len.checked_add(HEADER_LEN as u32).ok_or(DriverError::InvalidArgument("image too large"))?;
         self.write_inner(init, &cmd::init_bmp_load(k as u16, total))?;
+        let _ = self.uploads.push(UploadRecord {
+            image: k as u8,
+            controller: controller as u8,
+            compression: header.compression,
+            bytes: len,
+            erle_bytes: erle_len,
+            raw_bytes: raw_len,
+        });
 
         // Stream header + data in chunks of 504, each a 0x1A2B without reply.
         let timeout = self.options.timeout;
@@ -449,9 +534,13 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
             }
             Ok(())
         };
-        let header = ImageHeader::erle(img.columns, img.config.mirror_height(), len).to_bytes();
-        put(&header)?;
-        erle::encode(&img, scratch.as_mut(), &mut put).map_err(|e| match e {
+        put(&header.to_bytes())?;
+        let sent = if compressed {
+            erle::encode(&img, scratch.as_mut(), &mut put)
+        } else {
+            raw::encode(&img, scratch.as_mut(), &mut put)
+        };
+        sent.map_err(|e| match e {
             EncodeError::ScratchTooSmall => DriverError::ScratchTooSmall,
             EncodeError::Sink(e) => e,
         })?;
@@ -481,6 +570,7 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
     fn load_inner<S: PhaseSequence + ?Sized>(&mut self, seq: &S) -> Res<(), T::Error> {
         let n = self.check_sequence(seq)?;
         self.status = SlmStatus::Idle;
+        self.uploads.clear();
         // Clear any stale error code before we rely on it after each upload.
         let _ = self.raw_read(cmd::READ_ERROR_CODE, &[], &mut [0u8; 1]);
         self.write_inner(cmd::PATTERN_START_STOP, &[StartStop::Stop as u8])?;

@@ -5,6 +5,8 @@
 pub const HEADER_LEN: usize = 48;
 /// The signature "Spld".
 pub const SIGNATURE: [u8; 4] = *b"Spld";
+/// Compression byte for an uncompressed image (3 bytes per pixel, rows top first, no padding).
+pub const COMPRESSION_NONE: u8 = 0;
 /// Compression byte for enhanced RLE.
 pub const COMPRESSION_ERLE: u8 = 2;
 
@@ -36,6 +38,12 @@ impl ImageHeader {
     /// An enhanced-RLE header.
     pub fn erle(width: u16, height: u16, byte_count: u32) -> Self {
         Self { width, height, byte_count, compression: COMPRESSION_ERLE }
+    }
+
+    /// An uncompressed header: `byte_count = 3 × width × height` (`None` if that overflows a u32).
+    pub fn uncompressed(width: u16, height: u16) -> Option<Self> {
+        let byte_count = super::raw::len(width, height)?;
+        Some(Self { width, height, byte_count, compression: COMPRESSION_NONE })
     }
 
     /// The 48 bytes, with TI's constant fields: sub-image offset and end 0xFFFFFFFF, background
@@ -90,6 +98,13 @@ mod tests {
         let h = ImageHeader::erle(1920, 1080, 0x10F0);
         assert_eq!(h.to_bytes(), want);
         assert_eq!(ImageHeader::parse(&want), Ok(h));
+        // The same image uncompressed: only the byte count and the compression byte change.
+        let raw = ImageHeader::uncompressed(1920, 1080).unwrap();
+        let mut want_raw = want;
+        want_raw[8..12].copy_from_slice(&(1920u32 * 1080 * 3).to_le_bytes());
+        want_raw[25] = COMPRESSION_NONE;
+        assert_eq!(raw.to_bytes(), want_raw);
+        assert_eq!(ImageHeader::parse(&want_raw), Ok(raw));
     }
 
     #[test]

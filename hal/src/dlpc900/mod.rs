@@ -8,5 +8,6 @@ pub mod info;
 pub mod packet;
 pub mod planes;
 pub mod plm;
+pub mod raw;
 
 pub use driver::{Dlpc900, DriverError};

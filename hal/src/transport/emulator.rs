@@ -18,11 +18,12 @@
 use super::Transport;
 use crate::dlpc900::commands::{self as cmd, DisplayMode, LutEntry, code};
 use crate::dlpc900::erle;
-use crate::dlpc900::header::{COMPRESSION_ERLE, HEADER_LEN, ImageHeader};
+use crate::dlpc900::header::{COMPRESSION_ERLE, COMPRESSION_NONE, HEADER_LEN, ImageHeader};
 use crate::dlpc900::info::{DmdType, FIRMWARE_TYPE, FirmwareType, GET_VERSION, TAG_LEN, Version, Versions};
 use crate::dlpc900::packet::{self, FLAG_ERROR, FLAG_READ, FLAG_REPLY, Message, Reassembler, Report};
 use crate::dlpc900::planes::PLANES;
 use crate::dlpc900::plm::{Controllers, ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
+use crate::dlpc900::raw;
 use crate::error::{Error, ErrorKind};
 use crate::slm::{Colour, FrameTiming};
 use core::time::Duration;
@@ -67,6 +68,19 @@ pub struct ShownFrame {
     pub timing: FrameTiming,
     /// Phase levels, row-major, width × height phase pixels.
     pub levels: Vec<u8>,
+}
+
+/// One image part the emulator accepted (decoded and stored).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Received {
+    /// Image index.
+    pub index: u16,
+    /// 0 primary, 1 secondary.
+    pub controller: u16,
+    /// The header's compression byte (0 none, 2 enhanced RLE).
+    pub compression: u8,
+    /// Bytes announced by 0x1A2A/0x1A2C (header included).
+    pub total: u32,
 }
 
 struct Upload {
@@ -121,6 +135,7 @@ pub struct Emulator {
     fail_commands: Vec<(u16, u8)>,
     reply_overrides: Vec<(u16, Vec<u8>)>,
     commands_seen: Vec<u16>,
+    received: Vec<Received>,
 }
 
 /// What the emulator answers to 0x0205: fake values, not a real firmware's (app 0.0.1, the rest
@@ -165,6 +180,7 @@ impl Emulator {
             fail_commands: Vec::new(),
             reply_overrides: Vec::new(),
             commands_seen: Vec::new(),
+            received: Vec::new(),
         }
     }
 
@@ -220,6 +236,11 @@ impl Emulator {
     /// Every command received (complete messages), in order.
     pub fn commands_seen(&self) -> &[u16] {
         &self.commands_seen
+    }
+
+    /// Every image part accepted since creation, in order (survives reconnects).
+    pub fn received(&self) -> &[Received] {
+        &self.received
     }
 
     /// The last error code (as 0x0100 would return it, without clearing it).
@@ -461,6 +482,13 @@ impl Emulator {
                 if up.data.len() == up.total as usize {
                     let up = self.state.upload.take().ok_or((255, "internal error"))?;
                     let part = self.decode_upload(&up.data)?;
+                    let compression = up.data.get(25).copied().unwrap_or(0xFF);
+                    self.received.push(Received {
+                        index: up.index,
+                        controller: up.controller,
+                        compression,
+                        total: up.total,
+                    });
                     self.store_part(up.index as usize, up.controller as usize, part);
                 }
             }
@@ -478,9 +506,6 @@ impl Emulator {
 
     fn decode_upload(&self, bytes: &[u8]) -> Result<Vec<u32>, Refusal> {
         let h = ImageHeader::parse(bytes).map_err(|_| (code::INVALID_COMPRESSION, "bad image header"))?;
-        if h.compression != COMPRESSION_ERLE {
-            return Err((code::INVALID_COMPRESSION, "only enhanced RLE is emulated"));
-        }
         if h.width != self.config.controller_width() || h.height != self.config.mirror_height() {
             return Err((code::INVALID_PARAMETER, "image size does not match the DMD"));
         }
@@ -488,10 +513,17 @@ impl Emulator {
             return Err((code::INVALID_PARAMETER, "header byte count does not match the load size"));
         }
         let mut px = std::vec![0u32; h.width as usize * h.height as usize];
-        let used = erle::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
-            .map_err(|_| (code::INVALID_COMPRESSION, "image data does not decode"))?;
-        if used != h.byte_count as usize {
-            return Err((code::INVALID_COMPRESSION, "data after the end-of-image code"));
+        match h.compression {
+            COMPRESSION_ERLE => {
+                let used = erle::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
+                    .map_err(|_| (code::INVALID_COMPRESSION, "image data does not decode"))?;
+                if used != h.byte_count as usize {
+                    return Err((code::INVALID_COMPRESSION, "data after the end-of-image code"));
+                }
+            }
+            COMPRESSION_NONE => raw::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
+                .map_err(|_| (code::INVALID_PARAMETER, "uncompressed image is not 3 bytes per pixel"))?,
+            _ => return Err((code::INVALID_COMPRESSION, "only uncompressed and enhanced RLE are emulated")),
         }
         Ok(px)
     }
