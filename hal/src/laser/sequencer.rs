@@ -31,6 +31,16 @@ impl<SE: Error, LE: Error> Error for ShowError<SE, LE> {
     }
 }
 
+impl<SE: core::fmt::Display, LE: core::fmt::Display> core::fmt::Display for ShowError<SE, LE> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ShowError::Slm(e) => write!(f, "SLM: {e} (lasers switched off)"),
+            ShowError::Laser(e) => write!(f, "laser: {e} (lasers switched off)"),
+            ShowError::NoLaserFor(c) => write!(f, "no laser lights {c:?}, which the sequence uses"),
+        }
+    }
+}
+
 fn colours_used<S: PhaseSequence + ?Sized>(seq: &S) -> [bool; 3] {
     let mut used = [false; 3];
     for j in 0..seq.frame_count() {

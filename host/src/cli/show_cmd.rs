@@ -7,8 +7,14 @@
 //! * `dlpc900`: the first DLPC900 on USB (never tried on hardware). The host drives no lasers: on the
 //!   DLPC900 the LUT's LED select per frame gates them in hardware.
 //!
+//! `--board NAME` picks the board profile (rph-hal's `board::BOARDS`; the default is the paper's DLP670S
+//! board, 1358 x 800 phase pixels behind two controllers). The holograms are placed inside the board's
+//! PLM frame, centred unless `--offset X,Y` says otherwise, and every pixel outside them is at
+//! `--border-level` (0 by default: zero displacement).
+//!
 //! `--record FILE` writes every USB report sent and received in the rph-hal capture format
-//! (docs/HAL.md: `# rph-hal capture v1`, then `<µs> W|R <128 hex digits>` or `<µs> EW|ER <error>`).
+//! (docs/HAL.md: `# rph-hal capture v1`, then `<µs> W|R <128 hex digits>` or `<µs> EW|ER <error>`); it
+//! refuses to replace an existing FILE unless `--force` is given.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -16,15 +22,16 @@ use std::path::PathBuf;
 use crate::io::holo_dir::{HoloSet, load_holo};
 use anyhow::{Context, Result, anyhow, bail};
 use rph_core::optics::Colour as CoreColour;
+use rph_hal::board::{self, Board, Placed, Placement};
 use rph_hal::dlpc900::Dlpc900;
-use rph_hal::dlpc900::driver::Options;
+use rph_hal::dlpc900::driver::{Options, UploadRecord};
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
 use rph_hal::laser::sequencer::{show, stop_show};
 use rph_hal::mock::{MockLasers, MockSlm};
 use rph_hal::transport::Transport;
-use rph_hal::transport::emulator::Emulator;
+use rph_hal::transport::emulator::{Emulator, ShownFrame};
 use rph_hal::transport::record::Recorder;
 use rph_hal::{Colour, FrameTiming, PhaseSequence, Slm};
 
@@ -56,11 +63,37 @@ pub struct ShowArgs {
     /// Write every USB report sent and received to FILE (emulated and dlpc900 only).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
-    /// DLPC900s behind the DMD: single, or dual (each image split into a left half for the primary
-    /// controller and a right half for the secondary). Not yet checked on a PLM board: single is TI's
-    /// EVM layout as we read it (docs/HAL.md).
-    #[arg(long, value_enum, default_value_t = ControllersArg::Single)]
-    pub controllers: ControllersArg,
+    /// Board profile: the PLM frame and its controllers (dlp670s: TI DLP670S board, 1358 x 800 phase
+    /// pixels, two controllers; p67-1280: 1280 x 800, one controller). Facts unverified on hardware are
+    /// listed in docs/HAL.md.
+    #[arg(long, value_name = "NAME", default_value = board::DEFAULT_BOARD.name, value_parser = parse_board)]
+    pub board: Board,
+    /// Override the board's controller count: single, or dual (each image split into a left half for the
+    /// primary controller and a right half for the secondary).
+    #[arg(long, value_enum)]
+    pub controllers: Option<ControllersArg>,
+    /// Where the holograms' top-left pixel sits in the PLM frame, in phase pixels (default: centred).
+    #[arg(long, value_name = "X,Y", value_parser = parse_offset)]
+    pub offset: Option<(u16, u16)>,
+    /// Phase level (0..=15) of the PLM pixels outside the holograms.
+    #[arg(long, default_value_t = board::DEFAULT_BORDER_LEVEL)]
+    pub border_level: u8,
+    /// Replace an existing `--record` FILE.
+    #[arg(long)]
+    pub force: bool,
+}
+
+fn parse_board(s: &str) -> std::result::Result<Board, String> {
+    board::by_name(s).copied().ok_or_else(|| {
+        let names: Vec<_> = board::BOARDS.iter().map(|b| b.name).collect();
+        format!("unknown board {s:?}; known boards: {}", names.join(", "))
+    })
+}
+
+fn parse_offset(s: &str) -> std::result::Result<(u16, u16), String> {
+    let (x, y) = s.split_once(',').ok_or_else(|| format!("expected X,Y (phase pixels), got {s:?}"))?;
+    let n = |v: &str| v.trim().parse::<u16>().map_err(|e| format!("{v:?} in --offset: {e}"));
+    Ok((n(x)?, n(y)?))
 }
 
 /// `--controllers`.
@@ -80,14 +113,12 @@ fn hal_colour(c: CoreColour) -> Colour {
     }
 }
 
-/// A hologram set quantised to the SLM's levels, colour-major (every frame of the first colour, then the next).
+/// A hologram set quantised to the SLM's levels, colour-major (every frame of the first colour, then the next),
+/// at the holograms' own size (placed in the PLM frame by [`placement`]).
 fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<FrameList> {
-    let g = slm.geometry();
     let o = set.optics();
-    if (o.width(), o.height()) != (g.width as u32, g.height as u32) {
-        bail!("the holograms are {} x {}, the SLM is {} x {}", o.width(), o.height(), g.width, g.height);
-    }
-    let mut q = FrameList::new(g.width, g.height);
+    let (w, h) = (o.width() as usize, o.height() as usize);
+    let mut q = FrameList::new(w as u16, h as u16);
     for &c in set.colours() {
         let nm = (o.wavelength(c) * 1e9).round() as u32;
         let levels =
@@ -96,36 +127,87 @@ fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<FrameList
             bail!("the SLM reports {} phase levels at {nm} nm; a sequence carries at most 256", levels.len());
         }
         for plane in set.phases(c).unwrap_or(&[]) {
-            let mut out = Vec::with_capacity(g.width as usize * g.height as usize);
-            for y in 0..g.height as usize {
-                for x in 0..g.width as usize {
+            let mut out = Vec::with_capacity(w * h);
+            for y in 0..h {
+                for x in 0..w {
                     out.push(levels.nearest(plane[(x, y)] as f32) as u8);
                 }
             }
             let timing = FrameTiming { colour: hal_colour(c), exposure_us: args.exposure_us, dark_us: args.dark_us };
-            q.push(timing, out).map_err(|e| anyhow!("frame of {} x {} levels: {e}", g.width, g.height))?;
+            q.push(timing, out).map_err(|e| anyhow!("frame of {w} x {h} levels: {e}"))?;
         }
     }
     Ok(q)
 }
 
-/// The PLM geometry comes from the set's optics, the controller count from `--controllers`.
+/// The board's PLM configuration, with `--controllers` if given; the holograms' pixel pitch must be the board's.
 fn plm_config(set: &HoloSet, args: &ShowArgs) -> Result<PlmConfig> {
+    let mut cfg = args.board.plm;
+    if let Some(c) = args.controllers {
+        cfg.controllers = match c {
+            ControllersArg::Single => Controllers::Single,
+            ControllersArg::Dual => Controllers::Dual,
+        };
+    }
+    let pitch_nm = set.optics().pitch() * 1e9;
+    if (pitch_nm - cfg.pitch_nm as f64).abs() > 0.5 {
+        bail!(
+            "the holograms were computed for a {pitch_nm:.1} nm pixel pitch; board {} has {} nm",
+            args.board.name,
+            cfg.pitch_nm
+        );
+    }
+    Ok(cfg)
+}
+
+/// Where the holograms sit in the board's PLM frame (`--offset`, else centred) and the border level.
+fn placement(set: &HoloSet, cfg: &PlmConfig, args: &ShowArgs) -> Result<Placement> {
     let o = set.optics();
-    let width = u16::try_from(o.width()).context("SLM width")?;
-    let height = u16::try_from(o.height()).context("SLM height")?;
-    let controllers = match args.controllers {
-        ControllersArg::Single => Controllers::Single,
-        ControllersArg::Dual => Controllers::Dual,
+    let (w, h) =
+        (u16::try_from(o.width()).context("hologram width")?, u16::try_from(o.height()).context("hologram height")?);
+    let frame = (cfg.width, cfg.height);
+    let placed = match args.offset {
+        Some(off) => Placement::at(frame, (w, h), off, args.border_level),
+        None => Placement::centred(frame, (w, h), args.border_level),
     };
-    Ok(PlmConfig { width, height, pitch_nm: (o.pitch() * 1e9).round() as u32, controllers, ..PlmConfig::P67 })
+    placed.map_err(|_| {
+        let at = args.offset.map_or("centred".to_string(), |(x, y)| format!("at {x},{y}"));
+        anyhow!(
+            "the {w} x {h} holograms do not fit {at} in board {}'s {} x {} PLM frame (or --border-level {} is not 0..=15)",
+            args.board.name,
+            cfg.width,
+            cfg.height,
+            args.border_level
+        )
+    })
+}
+
+/// One line about the uploads of a load: how many in each form and the bytes sent.
+fn upload_summary(ups: &[UploadRecord]) -> String {
+    let raw = ups.iter().filter(|u| u.compression == 0).count();
+    let bytes: u64 = ups.iter().map(|u| u.bytes as u64 + 48).sum();
+    format!("{} image uploads ({raw} uncompressed, {} ERLE), {bytes} bytes with headers", ups.len(), ups.len() - raw)
 }
 
 fn recorder<T: Transport>(t: T, args: &ShowArgs) -> Result<Recorder<T, Box<dyn Write>>> {
     let out: Box<dyn Write> = match &args.record {
-        Some(p) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        )),
+        Some(p) => {
+            let mut open = std::fs::OpenOptions::new();
+            open.write(true);
+            if args.force {
+                open.create(true).truncate(true);
+            } else {
+                open.create_new(true);
+            }
+            let file = open.open(p).map_err(|e| {
+                if e.kind() == std::io::ErrorKind::AlreadyExists {
+                    anyhow!("{} exists (pass --force to replace it)", p.display())
+                } else {
+                    anyhow!("creating {}: {e}", p.display())
+                }
+            })?;
+            Box::new(std::io::BufWriter::new(file))
+        }
         None => Box::new(std::io::sink()),
     };
     Ok(Recorder::new(t, out))
@@ -142,58 +224,78 @@ fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, args: &ShowArgs) -> Result
     Ok(())
 }
 
+/// Whether the frames the emulator decoded are `seq` (frame size `w x h`), level for level and timing for timing.
+fn decoded_equal<Q: PhaseSequence>(shown: &[ShownFrame], seq: &Q, w: u16, h: u16) -> bool {
+    shown.len() == seq.frame_count()
+        && shown.iter().enumerate().all(|(j, s)| {
+            s.timing == seq.timing(j)
+                && s.levels.len() == w as usize * h as usize
+                && (0..h).all(|y| (0..w).all(|x| s.levels[y as usize * w as usize + x as usize] == seq.level(j, x, y)))
+        })
+}
+
 /// Runs `rph show`.
 pub fn run(args: &ShowArgs) -> Result<()> {
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
     let cfg = plm_config(&set, args)?;
+    let place = placement(&set, &cfg, args)?;
     let power = [Permille(500); 3];
+    let frame = format!(
+        "board {}: {} x {} holograms at {},{} of the {} x {} PLM frame (border level {})",
+        args.board.name, place.width, place.height, place.x0, place.y0, cfg.width, cfg.height, place.border_level
+    );
     match args.device {
         DeviceKind::Mock => {
             if args.record.is_some() {
                 bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
             }
             let mut slm = MockSlm::new(cfg.geometry());
-            let seq = quantise(&slm, &set, args)?;
+            let holo = quantise(&slm, &set, args)?;
+            let seq = Placed::new(&holo, place);
             let mut lasers = MockLasers::new();
-            show(&mut slm, &mut lasers, &seq, power).map_err(|e| anyhow!("{e:?}"))?;
-            stop_show(&mut slm, &mut lasers).map_err(|e| anyhow!("{e:?}"))?;
+            show(&mut slm, &mut lasers, &seq, power).map_err(|e| anyhow!("{e}"))?;
+            stop_show(&mut slm, &mut lasers).map_err(|e| anyhow!("{e}"))?;
+            println!("{frame}");
             println!("mock: {} frames loaded and shown; lasers off", slm.frames.len());
         }
         DeviceKind::Emulated => {
             let rec = recorder(Emulator::new(cfg), args)?;
             let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
-            let seq = quantise(&d, &set, args)?;
+            let holo = quantise(&d, &set, args)?;
+            let seq = Placed::new(&holo, place);
             let mut lasers = MockLasers::new();
-            show(&mut d, &mut lasers, &seq, power).map_err(|e| anyhow!("{e:?}"))?;
+            show(&mut d, &mut lasers, &seq, power).map_err(|e| anyhow!("{e}"))?;
             let shown = d.transport().inner().frames().ok_or_else(|| anyhow!("emulator holds no complete sequence"))?;
-            let same = shown.len() == seq.frame_count()
-                && shown
-                    .iter()
-                    .enumerate()
-                    .all(|(j, s)| seq.levels(j) == Some(&s.levels[..]) && s.timing == seq.timing(j));
-            stop_show(&mut d, &mut lasers).map_err(|e| anyhow!("{e:?}"))?;
+            let same = decoded_equal(&shown, &seq, cfg.width, cfg.height);
+            stop_show(&mut d, &mut lasers).map_err(|e| anyhow!("{e}"))?;
             if !same {
                 bail!("the emulator decoded different frames than were sent");
             }
+            println!("{frame}");
             println!("emulated DLPC900: {} frames uploaded, decoded back identical", shown.len());
+            println!("{}", upload_summary(d.uploads()));
             finish_record(d.release().0, args)?;
         }
         DeviceKind::Dlpc900 => {
             let usb = rph_hal::transport::usb::UsbTransport::new().map_err(|e| anyhow!("{e}"))?;
             let rec = recorder(usb, args)?;
-            let scratch = vec![0u32; 2 * cfg.mirror_width() as usize];
+            let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
-            let seq = quantise(&d, &set, args)?;
+            let holo = quantise(&d, &set, args)?;
+            let seq = Placed::new(&holo, place);
             let loaded = d.load(&seq);
             let started = if loaded.is_ok() { d.start().map_err(|e| anyhow!("{e}")) } else { Ok(()) };
             let frames = seq.frame_count();
+            let summary = upload_summary(d.uploads());
             let (rec, _) = d.release();
             finish_record(rec, args)?;
             loaded.map_err(|e| anyhow!("{e}"))?;
             started?;
+            println!("{frame}");
+            println!("{summary}");
             println!("DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)");
         }
     }
@@ -231,19 +333,42 @@ mod tests {
             exposure_us: 500,
             dark_us: 10,
             record: None,
-            controllers: ControllersArg::Single,
+            board: board::DEFAULT_BOARD,
+            controllers: None,
+            offset: None,
+            border_level: 0,
+            force: false,
         };
         run(&args).unwrap();
         let capture = tmp.path().join("capture.txt");
         args.device = DeviceKind::Emulated;
         args.record = Some(capture.clone());
         run(&args).unwrap();
-        // A dual-controller board: both halves uploaded, decoded back identical.
-        args.controllers = ControllersArg::Dual;
+        // The capture is not replaced without --force.
+        let e = run(&args).unwrap_err().to_string();
+        assert!(e.contains("exists (pass --force to replace it)"), "{e}");
+        args.force = true;
+        // The one-controller board, an explicit offset and border level; a controller override.
+        args.board = *board::by_name("p67-1280").unwrap();
+        args.offset = Some((1264, 792));
+        args.border_level = 5;
         run(&args).unwrap();
-        args.controllers = ControllersArg::Single;
+        args.controllers = Some(ControllersArg::Dual);
+        run(&args).unwrap();
+        // Offsets that do not fit, and a border level that is not a level.
+        args.offset = Some((1265, 0));
+        let e = run(&args).unwrap_err().to_string();
+        assert!(e.contains("do not fit at 1265,0 in board p67-1280's 1280 x 800 PLM frame"), "{e}");
+        args.offset = None;
+        args.border_level = 16;
+        assert!(run(&args).is_err());
+        args.border_level = 0;
+        args.controllers = None;
+        args.board = board::DEFAULT_BOARD;
         run(&args).unwrap();
         let text = std::fs::read_to_string(&capture).unwrap();
+        // The default board's headers: 1358 x 1600 to the primary and to the secondary.
+        assert!(text.contains("53706c644e054006"), "no Spld header of 1358 x 1600 in the capture");
         assert!(text.starts_with(rph_hal::transport::record::MAGIC));
         let entries: Vec<_> = text.lines().filter_map(rph_hal::transport::record::parse_line).collect();
         assert!(entries.iter().any(|e| matches!(e, rph_hal::transport::record::Entry::Write(..))));
