@@ -8,7 +8,7 @@
 
 use super::{Laser, Permille};
 use crate::error::{Error, ErrorKind};
-use crate::slm::{Colour, PhaseSequence, Slm};
+use crate::slm::{Colour, PhaseSequence, Slm, SlmStatus};
 
 /// Why a show failed.
 #[derive(Debug)]
@@ -19,6 +19,8 @@ pub enum ShowError<SE, LE> {
     Laser(LE),
     /// The sequence uses a colour that no laser channel lights.
     NoLaserFor(Colour),
+    /// While showing, the SLM said it was not running (it was reset or stopped by something else).
+    NotRunning(SlmStatus),
 }
 
 impl<SE: Error, LE: Error> Error for ShowError<SE, LE> {
@@ -27,6 +29,7 @@ impl<SE: Error, LE: Error> Error for ShowError<SE, LE> {
             ShowError::Slm(e) => e.kind(),
             ShowError::Laser(e) => e.kind(),
             ShowError::NoLaserFor(_) => ErrorKind::InvalidArgument,
+            ShowError::NotRunning(_) => ErrorKind::InvalidState,
         }
     }
 }
@@ -37,6 +40,7 @@ impl<SE: core::fmt::Display, LE: core::fmt::Display> core::fmt::Display for Show
             ShowError::Slm(e) => write!(f, "SLM: {e} (lasers switched off)"),
             ShowError::Laser(e) => write!(f, "laser: {e} (lasers switched off)"),
             ShowError::NoLaserFor(c) => write!(f, "no laser lights {c:?}, which the sequence uses"),
+            ShowError::NotRunning(st) => write!(f, "the SLM stopped showing (status {st:?}; lasers switched off)"),
         }
     }
 }
@@ -80,17 +84,69 @@ where
         slm.start().map_err(ShowError::Slm)
     })();
     if r.is_err() {
-        let _ = slm.stop();
+        stop_slm(slm).ok();
         let _ = lasers.all_off();
     }
     r
 }
 
-/// Stop the SLM, then every laser off.
+/// Stop the SLM; if that fails, once more (a driver recovers from a lost report or reply on the next call).
+fn stop_slm<S: Slm>(slm: &mut S) -> Result<(), S::Error> {
+    slm.stop().or_else(|_| slm.stop())
+}
+
+/// Stop the SLM (tried twice), then every laser off (always, whatever the SLM did). The first error is
+/// returned.
 pub fn stop_show<S: Slm, L: Laser>(slm: &mut S, lasers: &mut L) -> Result<(), ShowError<S::Error, L::Error>> {
-    let a = slm.stop().map_err(ShowError::Slm);
+    let a = stop_slm(slm).map_err(ShowError::Slm);
     let b = lasers.all_off().map_err(ShowError::Laser);
     a.and(b)
+}
+
+/// While a sequence is shown: `polls` times, run `between(i)` (a sleep on hardware) and read the SLM's
+/// status. On an error, or a status that is not running, stop the SLM and switch every laser off before
+/// returning the error (`ShowError::Slm`, or `ShowError::NotRunning` with the status seen).
+pub fn watch<S: Slm, L: Laser>(
+    slm: &mut S,
+    lasers: &mut L,
+    polls: usize,
+    mut between: impl FnMut(usize),
+) -> Result<(), ShowError<S::Error, L::Error>> {
+    for i in 0..polls {
+        between(i);
+        let r = match slm.status() {
+            Ok(SlmStatus::Running { .. }) => Ok(()),
+            Ok(other) => Err(ShowError::NotRunning(other)),
+            Err(e) => Err(ShowError::Slm(e)),
+        };
+        if r.is_err() {
+            stop_slm(slm).ok();
+            let _ = lasers.all_off();
+            return r;
+        }
+    }
+    Ok(())
+}
+
+/// The whole life of a show, as `rph show` runs it: [`show`] (load, arm, start), [`watch`] for `polls`
+/// status reads, [`stop_show`]. Every path ends with every laser off; the first error is the one
+/// returned (later ones, from the clean-up, are dropped).
+pub fn show_for<S, L, Q>(
+    slm: &mut S,
+    lasers: &mut L,
+    seq: &Q,
+    power: [Permille; 3],
+    polls: usize,
+    between: impl FnMut(usize),
+) -> Result<(), ShowError<S::Error, L::Error>>
+where
+    S: Slm,
+    L: Laser,
+    Q: PhaseSequence,
+{
+    let r = show(slm, lasers, seq, power).and_then(|()| watch(slm, lasers, polls, between));
+    let stopped = stop_show(slm, lasers);
+    r.and(stopped)
 }
 
 /// Software sequencing (mocks): for each frame, only the laser of its colour emits, at `power`,

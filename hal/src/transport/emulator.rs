@@ -12,8 +12,9 @@
 //! panics on any sequence of reports.
 //!
 //! Fault injection ([`Emulator::drop_write`], [`Emulator::fail_next_read`],
-//! [`Emulator::fail_command`], [`Emulator::disconnect_after_writes`]) lets tests check that the
-//! driver reports clear errors and that a retry succeeds.
+//! [`Emulator::fail_command`], [`Emulator::disconnect_after_writes`], and [`Emulator::inject`] for any
+//! [`Fault`] at any write report) lets tests check that the driver reports clear errors, that the
+//! lasers end dark and that a retry succeeds.
 
 use super::Transport;
 use crate::dlpc900::commands::{self as cmd, DisplayMode, LutEntry, code};
@@ -59,6 +60,48 @@ pub enum ReadFault {
     Timeout,
     /// The report arrives short (a protocol error; the reply is lost).
     Truncated,
+}
+
+/// A fault scheduled at one write report ([`Emulator::inject`]): the kinds a USB link to a DLPC900 has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// That report is lost on the way (the write itself succeeds).
+    DropWrite,
+    /// The first read after that report times out (its reply is lost).
+    Timeout,
+    /// The first read after that report comes back short (a protocol error; the reply is lost).
+    Truncated,
+    /// The first complete message from that report on is refused with this error code.
+    DeviceError(u8),
+    /// The device is unplugged at that report and stays away (until [`Emulator::reconnect`]).
+    Disconnect,
+    /// The device drops off the bus at that report (the write fails as disconnected) and comes straight
+    /// back powered on, with nothing loaded (a brown-out or a USB re-enumeration).
+    Reconnect,
+}
+
+impl Fault {
+    /// Every kind, with error code 2 ("device failure") for the device error.
+    pub const ALL: [Fault; 6] = [
+        Fault::DropWrite,
+        Fault::Timeout,
+        Fault::Truncated,
+        Fault::DeviceError(2),
+        Fault::Disconnect,
+        Fault::Reconnect,
+    ];
+
+    /// A short name for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::DropWrite => "dropped write",
+            Fault::Timeout => "timeout",
+            Fault::Truncated => "truncated read",
+            Fault::DeviceError(_) => "device error",
+            Fault::Disconnect => "disconnect",
+            Fault::Reconnect => "reconnect",
+        }
+    }
 }
 
 /// A decoded phase frame as the device would show it.
@@ -136,6 +179,8 @@ pub struct Emulator {
     reply_overrides: Vec<(u16, Vec<u8>)>,
     commands_seen: Vec<u16>,
     received: Vec<Received>,
+    scheduled: Vec<(u64, Fault)>,
+    fail_next_message: Option<u8>,
 }
 
 /// What the emulator answers to 0x0205: fake values, not a real firmware's (app 0.0.1, the rest
@@ -181,12 +226,28 @@ impl Emulator {
             reply_overrides: Vec::new(),
             commands_seen: Vec::new(),
             received: Vec::new(),
+            scheduled: Vec::new(),
+            fail_next_message: None,
         }
     }
 
     /// Lose the `n`-th write report from now (0 = the next one).
     pub fn drop_write(&mut self, n: u64) {
         self.drop_at.push(self.writes + n);
+    }
+
+    /// Schedule `fault` at the `n`-th write report from now (0 = the next one).
+    pub fn inject(&mut self, n: u64, fault: Fault) {
+        match fault {
+            Fault::DropWrite => self.drop_write(n),
+            Fault::Disconnect => self.disconnect_after_writes(n),
+            f => self.scheduled.push((self.writes + n, f)),
+        }
+    }
+
+    /// Write reports received so far (lost ones included).
+    pub fn writes(&self) -> u64 {
+        self.writes
     }
 
     /// Unplug after `n` more write reports.
@@ -319,6 +380,10 @@ impl Emulator {
         let wants_reply = flags & FLAG_REPLY != 0;
         let injected = self.fail_commands.iter().position(|&(c, _)| c == command);
         let result = match injected {
+            _ if self.fail_next_message.is_some() => {
+                let c = self.fail_next_message.take().unwrap_or(2);
+                Err((c, "injected failure"))
+            }
             Some(i) => {
                 let (_, c) = self.fail_commands.remove(i);
                 Err((c, "injected failure"))
@@ -593,6 +658,24 @@ impl Transport for Emulator {
         self.check_link()?;
         let n = self.writes;
         self.writes += 1;
+        while let Some(i) = self.scheduled.iter().position(|&(at, _)| at == n) {
+            match self.scheduled.remove(i).1 {
+                Fault::Timeout => self.read_faults.push_back(ReadFault::Timeout),
+                Fault::Truncated => self.read_faults.push_back(ReadFault::Truncated),
+                Fault::DeviceError(c) => self.fail_next_message = Some(c),
+                Fault::Reconnect => {
+                    self.reasm.reset();
+                    self.replies.clear();
+                    self.read_faults.clear();
+                    self.state = State::power_on();
+                    return Err(EmuError {
+                        kind: ErrorKind::Disconnected,
+                        what: "device dropped off the bus (re-enumerated)",
+                    });
+                }
+                Fault::DropWrite | Fault::Disconnect => {}
+            }
+        }
         if let Some(i) = self.drop_at.iter().position(|&d| d == n) {
             self.drop_at.remove(i);
             return Ok(());
