@@ -22,8 +22,9 @@ use super::packet::{self, FLAG_READ, FLAG_REPLY, REPORT_LEN, ReplyHeader};
 use super::planes::{PLANES, pattern_location};
 use super::plm::{PlmConfig, PlmImage};
 use super::raw;
+use super::video;
 use crate::error::{Error, ErrorKind};
-use crate::slm::{Geometry, PhaseLevels, PhaseSequence, Slm, SlmStatus};
+use crate::slm::{FrameTiming, Geometry, PhaseLevels, PhaseSequence, Slm, SlmStatus};
 use crate::transport::Transport;
 use core::time::Duration;
 
@@ -565,6 +566,39 @@ impl<T: Transport, B: AsMut<[u32]>> Dlpc900<T, B> {
             DriverError::Device { description, .. } => DriverError::Device { command, code, description },
             e => e,
         }
+    }
+
+    /// Video-pattern mode, set once over USB: stop, video mode (0x1A1B = 0; the video source must then be
+    /// locked), video-pattern mode (2), stop, one 0x1A34 per phase frame of a video frame (entry j shows bit
+    /// plane j of the incoming 24-bit frame, [`video::lut_entry`]), 0x1A31 (repeat), start. `timings` holds
+    /// 1..=24 frames whose exposures and dark times together fit `frame_period_us` (one video frame).
+    /// From then on the frames arrive on the video port, packed by [`video::frame`].
+    pub fn start_video_pattern(&mut self, timings: &[FrameTiming], frame_period_us: u32) -> Res<(), T::Error> {
+        let n = timings.len();
+        if n == 0 || n > PLANES {
+            return Err(DriverError::InvalidArgument("a video frame carries 1..=24 phase frames"));
+        }
+        if timings.iter().any(|t| t.exposure_us == 0 || t.exposure_us > cmd::MAX_U24 || t.dark_us > cmd::MAX_U24) {
+            return Err(DriverError::InvalidArgument("exposure must be 1..2^24 us, dark time < 2^24 us"));
+        }
+        if video::sequence_us(timings.iter().copied()) > frame_period_us as u64 {
+            return Err(DriverError::InvalidArgument("the LUT's exposures and dark times exceed one video frame"));
+        }
+        self.guard(|d| {
+            d.status = SlmStatus::Idle;
+            d.write_inner(cmd::PATTERN_START_STOP, &[StartStop::Stop as u8])?;
+            d.write_inner(cmd::DISPLAY_MODE, &[cmd::DisplayMode::Video as u8])?;
+            d.write_inner(cmd::DISPLAY_MODE, &[cmd::DisplayMode::VideoPattern as u8])?;
+            d.write_inner(cmd::PATTERN_START_STOP, &[StartStop::Stop as u8])?;
+            for (j, t) in timings.iter().enumerate() {
+                let e = video::lut_entry(j as u8, *t, d.options.trigger_out_2, d.options.wait_for_trigger && j == 0);
+                d.write_inner(cmd::LUT_DEFINITION, &e.to_bytes())?;
+            }
+            d.write_inner(cmd::LUT_CONFIG, &cmd::lut_config(n as u16, 0))?;
+            d.write_inner(cmd::PATTERN_START_STOP, &[StartStop::Start as u8])?;
+            d.status = SlmStatus::Running { frames: n as u16 };
+            Ok(())
+        })
     }
 
     fn load_inner<S: PhaseSequence + ?Sized>(&mut self, seq: &S) -> Res<(), T::Error> {

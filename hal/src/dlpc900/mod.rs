@@ -9,5 +9,6 @@ pub mod packet;
 pub mod planes;
 pub mod plm;
 pub mod raw;
+pub mod video;
 
 pub use driver::{Dlpc900, DriverError};

@@ -21,6 +21,21 @@ pub fn stream_to_pixel(b: [u8; 3]) -> u32 {
     ((b[0] as u32) << 16) | ((b[1] as u32) << 8) | b[2] as u32
 }
 
+/// The (red, green, blue) bytes of pixel word `w` on the video port in video-pattern mode: green carries
+/// planes 0-7, red planes 8-15, blue planes 16-23 (TI's LightCrafter 6500 SDK names the bit planes that
+/// way; the PLM labs' video LUTs agree). Which physical channel arrives where also depends on the
+/// controller's port and channel-swap settings: UNVERIFIED on hardware, and kept here only.
+#[inline]
+pub fn pixel_to_video(w: u32) -> [u8; 3] {
+    [(w >> 8) as u8, w as u8, (w >> 16) as u8]
+}
+
+/// The pixel word of (red, green, blue) video bytes (the inverse of [`pixel_to_video`]).
+#[inline]
+pub fn video_to_pixel(rgb: [u8; 3]) -> u32 {
+    ((rgb[2] as u32) << 16) | ((rgb[0] as u32) << 8) | rgb[1] as u32
+}
+
 /// Set plane `plane` (0..24) of `w` to `bit`.
 #[inline]
 pub fn with_plane(w: u32, plane: usize, bit: bool) -> u32 {
@@ -55,6 +70,12 @@ mod tests {
         assert_eq!(stream_to_pixel([0xAB, 0xCD, 0xEF]), 0xABCDEF);
         assert_eq!(pattern_location(0), (0, 0));
         assert_eq!(pattern_location(47), (1, 23));
+        // Video port: plane 0 in green bit 0, plane 8 in red bit 0, plane 16 in blue bit 0.
+        assert_eq!(pixel_to_video(1), [0, 1, 0]);
+        assert_eq!(pixel_to_video(1 << 8), [1, 0, 0]);
+        assert_eq!(pixel_to_video(1 << 16), [0, 0, 1]);
+        assert_eq!(pixel_to_video(0xABCDEF), [0xCD, 0xEF, 0xAB]);
+        assert_eq!(video_to_pixel([0xCD, 0xEF, 0xAB]), 0xABCDEF);
     }
 
     #[test]

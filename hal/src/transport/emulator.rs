@@ -22,7 +22,7 @@ use crate::dlpc900::erle;
 use crate::dlpc900::header::{COMPRESSION_ERLE, COMPRESSION_NONE, HEADER_LEN, ImageHeader};
 use crate::dlpc900::info::{DmdType, FIRMWARE_TYPE, FirmwareType, GET_VERSION, TAG_LEN, Version, Versions};
 use crate::dlpc900::packet::{self, FLAG_ERROR, FLAG_READ, FLAG_REPLY, Message, Reassembler, Report};
-use crate::dlpc900::planes::PLANES;
+use crate::dlpc900::planes::{self, PLANES};
 use crate::dlpc900::plm::{Controllers, ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
 use crate::dlpc900::raw;
 use crate::error::{Error, ErrorKind};
@@ -104,6 +104,17 @@ impl Fault {
     }
 }
 
+/// What the emulated controller's video port is locked to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VideoSource {
+    /// Pixels per line.
+    pub width: u16,
+    /// Lines.
+    pub height: u16,
+    /// Frame period, µs (16 666 at 60 Hz).
+    pub period_us: u32,
+}
+
 /// A decoded phase frame as the device would show it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShownFrame {
@@ -181,6 +192,8 @@ pub struct Emulator {
     received: Vec<Received>,
     scheduled: Vec<(u64, Fault)>,
     fail_next_message: Option<u8>,
+    video_source: Option<VideoSource>,
+    video_frames: u64,
 }
 
 /// What the emulator answers to 0x0205: fake values, not a real firmware's (app 0.0.1, the rest
@@ -228,6 +241,8 @@ impl Emulator {
             received: Vec::new(),
             scheduled: Vec::new(),
             fail_next_message: None,
+            video_source: None,
+            video_frames: 0,
         }
     }
 
@@ -243,6 +258,58 @@ impl Emulator {
             Fault::Disconnect => self.disconnect_after_writes(n),
             f => self.scheduled.push((self.writes + n, f)),
         }
+    }
+
+    /// Plug a video source into the video port (`None` unplugs it). The sync locks at once.
+    pub fn set_video_source(&mut self, source: Option<VideoSource>) {
+        self.video_source = source;
+    }
+
+    /// Video frames shown so far.
+    pub fn video_frames(&self) -> u64 {
+        self.video_frames
+    }
+
+    /// A 24-bit frame (`R, G, B` bytes, rows top first) arrives on the video port. In video-pattern mode,
+    /// running, with a frame of the board's mirror size from the locked source, it is shown: the phase
+    /// frames the LUT takes from its bit planes are returned, decoded back to levels. Anything else is an
+    /// error (the real controller would show nothing or something else).
+    pub fn present_video_frame(&mut self, width: u16, height: u16, rgb: &[u8]) -> Result<Vec<ShownFrame>, EmuError> {
+        self.check_link()?;
+        let refuse = |kind, what| Err(EmuError { kind, what });
+        let (mw, mh) = (self.config.mirror_width(), self.config.mirror_height());
+        match self.video_source {
+            Some(s) if (s.width, s.height) == (width, height) => {}
+            _ => return refuse(ErrorKind::InvalidArgument, "frame is not the locked video source's size"),
+        }
+        if (width, height) != (mw, mh) {
+            return refuse(ErrorKind::InvalidArgument, "video frame is not the board's mirror size");
+        }
+        if rgb.len() != 3 * width as usize * height as usize {
+            return refuse(ErrorKind::InvalidArgument, "video frame is not 3 bytes per pixel");
+        }
+        if self.state.mode != DisplayMode::VideoPattern || !self.state.running {
+            return refuse(ErrorKind::InvalidState, "not running in video-pattern mode");
+        }
+        let words: Vec<u32> = rgb.chunks_exact(3).map(|c| planes::video_to_pixel([c[0], c[1], c[2]])).collect();
+        let levels = self.decode_levels(&words);
+        let mut out = Vec::with_capacity(self.state.lut_len as usize);
+        for e in self.state.lut[..self.state.lut_len as usize].iter() {
+            let e = e.ok_or(EmuError { kind: ErrorKind::InvalidState, what: "LUT entry undefined" })?;
+            let colour = match e.leds {
+                cmd::Leds::RED => Colour::Red,
+                cmd::Leds::GREEN => Colour::Green,
+                cmd::Leds::BLUE => Colour::Blue,
+                _ => return refuse(ErrorKind::InvalidState, "LUT entry lights no single colour"),
+            };
+            let b = e.bit_position as usize;
+            out.push(ShownFrame {
+                timing: FrameTiming { colour, exposure_us: e.exposure_us, dark_us: e.dark_us },
+                levels: levels.iter().map(|l| l[b.min(PLANES - 1)]).collect(),
+            });
+        }
+        self.video_frames += 1;
+        Ok(out)
     }
 
     /// Write reports received so far (lost ones included).
@@ -457,8 +524,22 @@ impl Emulator {
             cmd::DISPLAY_MODE => {
                 Self::len(data, 1)?;
                 self.stopped()?;
-                self.state.mode =
+                let mode =
                     DisplayMode::from_u8(data[0]).ok_or((code::INVALID_PARAMETER, "display mode must be 0..=3"))?;
+                if mode == DisplayMode::VideoPattern {
+                    if self.state.mode != DisplayMode::Video {
+                        return Err((code::NOT_ALLOWED, "video-pattern mode only from video mode"));
+                    }
+                    let (mw, mh) = (self.config.mirror_width(), self.config.mirror_height());
+                    match self.video_source {
+                        None => return Err((code::NOT_ALLOWED, "video-pattern mode needs a locked video source")),
+                        Some(s) if (s.width, s.height) != (mw, mh) => {
+                            return Err((code::INVALID_PARAMETER, "video source is not the board's mirror size"));
+                        }
+                        Some(_) => {}
+                    }
+                }
+                self.state.mode = mode;
             }
             cmd::PATTERN_START_STOP => {
                 Self::len(data, 1)?;
@@ -484,7 +565,7 @@ impl Emulator {
                 if e.exposure_us == 0 {
                     return Err((14, "pattern exposure time is out of range"));
                 }
-                if e.bit_position >= PLANES as u8 {
+                if e.bit_position as usize + e.bit_depth as usize > PLANES {
                     return Err((10, "pattern bit number out of range"));
                 }
                 self.state.lut[e.index as usize] = Some(e);
@@ -634,10 +715,18 @@ impl Emulator {
         if self.state.upload.is_some() {
             return Err((code::NOT_ALLOWED, "image upload in progress"));
         }
+        let mut total_us = 0u64;
         for e in self.state.lut[..self.state.lut_len as usize].iter() {
             let e = e.ok_or((code::INVALID_PATTERN, "LUT entry undefined"))?;
             if self.state.mode == DisplayMode::OnTheFly && self.image(e.image_index as usize).is_none() {
                 return Err((code::NOT_PRESENT, "LUT refers to an image that is not loaded"));
+            }
+            total_us += e.exposure_us as u64 + e.dark_us as u64;
+        }
+        if self.state.mode == DisplayMode::VideoPattern {
+            let source = self.video_source.ok_or((code::NOT_ALLOWED, "no video source"))?;
+            if total_us > source.period_us as u64 {
+                return Err((14, "the LUT's exposures and dark times exceed one video frame"));
             }
         }
         Ok(())
