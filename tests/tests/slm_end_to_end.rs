@@ -6,8 +6,10 @@ use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{RandomPhase, index_to_radians};
 use rph_core::quantise::{PhaseLevels, quantise_phases};
+use rph_hal::board::{DLP670S, Placed, Placement};
 use rph_hal::dlpc900::Dlpc900;
-use rph_hal::dlpc900::driver::Options;
+use rph_hal::dlpc900::driver::{Options, UploadForm};
+use rph_hal::dlpc900::header::{COMPRESSION_ERLE, COMPRESSION_NONE};
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::frames::FrameList;
 use rph_hal::transport::emulator::Emulator;
@@ -33,6 +35,27 @@ fn round_trip(cfg: PlmConfig, seq: &FrameList) {
         assert!(seq.levels(j) == Some(&s.levels[..]), "frame {j}: decoded levels differ");
     }
     d.stop().unwrap();
+}
+
+/// Upload `seq` placed at `p` in board frame `cfg` in the upload form `form` and check every decoded frame:
+/// the hologram inside, the border level outside. Returns the compression bytes of the uploads.
+fn round_trip_placed(cfg: PlmConfig, seq: &FrameList, p: Placement, form: UploadForm) -> Vec<u8> {
+    let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
+    let mut d = Dlpc900::new(Emulator::new(cfg), scratch, cfg, Options { upload: form, ..Options::default() }).unwrap();
+    let placed = Placed::new(seq, p);
+    d.load(&placed).unwrap();
+    d.start().unwrap();
+    let shown = d.transport().frames().expect("a complete sequence");
+    assert_eq!(shown.len(), seq.frame_count());
+    for (j, s) in shown.iter().enumerate() {
+        assert_eq!(s.timing, seq.timing(j), "timing of frame {j}");
+        let same = (0..cfg.height).all(|y| {
+            (0..cfg.width).all(|x| s.levels[y as usize * cfg.width as usize + x as usize] == placed.level(j, x, y))
+        });
+        assert!(same, "frame {j}: decoded levels differ ({form:?})");
+    }
+    d.stop().unwrap();
+    d.uploads().iter().map(|u| u.compression).collect()
 }
 
 /// The engine (Q4.12 C-RSD, default kernel, PLM levels) on a small pillars scene, 24 frames x 3 colours.
@@ -75,6 +98,12 @@ fn engine_holograms_through_driver_and_emulator() {
     assert!((0..72).all(|j| seq.levels(j).unwrap().iter().any(|&l| l != seq.level(j, 0, 0))));
     round_trip(cfg, &seq);
     round_trip(plm(&optics, Controllers::Dual), &seq);
+    // The paper's board layout (two controllers), the 64 x 40 holograms off-centre in a 90 x 44 frame with
+    // a border at level 3, uploaded uncompressed and ERLE.
+    let board = PlmConfig { width: 90, height: 44, ..DLP670S.plm };
+    let p = Placement::at((90, 44), (64, 40), (20, 3), 3).unwrap();
+    assert_eq!(round_trip_placed(board, &seq, p, UploadForm::Uncompressed), [COMPRESSION_NONE; 6]);
+    assert_eq!(round_trip_placed(board, &seq, p, UploadForm::Erle), [COMPRESSION_ERLE; 6]);
 }
 
 /// Full PLM size, 1280 x 800, 24 frames x 3 colours: the core's random phase quantised by the core's
@@ -102,4 +131,8 @@ fn full_size_core_phases_through_driver_and_emulator() {
     }
     round_trip(plm(&optics, Controllers::Single), &seq);
     round_trip(plm(&optics, Controllers::Dual), &seq);
+    // The paper's board: 1358 x 800 behind two controllers, the 1280 x 800 holograms centred, the smaller
+    // form chosen per half.
+    let p = Placement::centred((1358, 800), (1280, 800), 0).unwrap();
+    assert_eq!(round_trip_placed(DLP670S.plm, &seq, p, UploadForm::Smallest).len(), 6);
 }

@@ -28,7 +28,7 @@ use rph_hal::dlpc900::driver::{Options, UploadRecord};
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
-use rph_hal::laser::sequencer::{show, stop_show};
+use rph_hal::laser::sequencer::{show, stop_show, watch};
 use rph_hal::mock::{MockLasers, MockSlm};
 use rph_hal::transport::Transport;
 use rph_hal::transport::emulator::{Emulator, ShownFrame};
@@ -81,6 +81,10 @@ pub struct ShowArgs {
     /// Replace an existing `--record` FILE.
     #[arg(long)]
     pub force: bool,
+    /// Keep showing for this many seconds, reading the controller's status every 0.5 s, then stop and
+    /// switch the lasers off (0: mock and emulated stop at once; a DLPC900 is left running).
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    pub hold_s: f64,
 }
 
 fn parse_board(s: &str) -> std::result::Result<Board, String> {
@@ -234,8 +238,22 @@ fn decoded_equal<Q: PhaseSequence>(shown: &[ShownFrame], seq: &Q, w: u16, h: u16
         })
 }
 
+/// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
+fn hold_polls(args: &ShowArgs) -> Result<usize> {
+    if !args.hold_s.is_finite() || args.hold_s < 0.0 || args.hold_s > 1e6 {
+        bail!("--hold-s must be 0..=1000000 seconds, got {}", args.hold_s);
+    }
+    Ok(if args.hold_s > 0.0 { ((args.hold_s / 0.5).round() as usize).max(1) } else { 0 })
+}
+
+fn hold_sleep(args: &ShowArgs, polls: usize) -> impl FnMut(usize) {
+    let each = std::time::Duration::from_secs_f64(if polls > 0 { args.hold_s / polls as f64 } else { 0.0 });
+    move |_| std::thread::sleep(each)
+}
+
 /// Runs `rph show`.
 pub fn run(args: &ShowArgs) -> Result<()> {
+    let polls = hold_polls(args)?;
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
@@ -256,6 +274,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let seq = Placed::new(&holo, place);
             let mut lasers = MockLasers::new();
             show(&mut slm, &mut lasers, &seq, power).map_err(|e| anyhow!("{e}"))?;
+            watch(&mut slm, &mut lasers, polls, hold_sleep(args, polls)).map_err(|e| anyhow!("{e}"))?;
             stop_show(&mut slm, &mut lasers).map_err(|e| anyhow!("{e}"))?;
             println!("{frame}");
             println!("mock: {} frames loaded and shown; lasers off", slm.frames.len());
@@ -270,7 +289,9 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             show(&mut d, &mut lasers, &seq, power).map_err(|e| anyhow!("{e}"))?;
             let shown = d.transport().inner().frames().ok_or_else(|| anyhow!("emulator holds no complete sequence"))?;
             let same = decoded_equal(&shown, &seq, cfg.width, cfg.height);
-            stop_show(&mut d, &mut lasers).map_err(|e| anyhow!("{e}"))?;
+            let held = watch(&mut d, &mut lasers, polls, hold_sleep(args, polls));
+            let stopped = stop_show(&mut d, &mut lasers);
+            held.and(stopped).map_err(|e| anyhow!("{e}"))?;
             if !same {
                 bail!("the emulator decoded different frames than were sent");
             }
@@ -287,7 +308,16 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let holo = quantise(&d, &set, args)?;
             let seq = Placed::new(&holo, place);
             let loaded = d.load(&seq);
-            let started = if loaded.is_ok() { d.start().map_err(|e| anyhow!("{e}")) } else { Ok(()) };
+            let mut started = if loaded.is_ok() { d.start().map_err(|e| anyhow!("{e}")) } else { Ok(()) };
+            if started.is_ok() && loaded.is_ok() && polls > 0 {
+                let mut sleep = hold_sleep(args, polls);
+                let held = (0..polls).try_for_each(|i| {
+                    sleep(i);
+                    d.status().map(|_| ())
+                });
+                let stopped = d.stop().or_else(|_| d.stop());
+                started = held.and(stopped).map_err(|e| anyhow!("{e} (the controller was told to stop)"));
+            }
             let frames = seq.frame_count();
             let summary = upload_summary(d.uploads());
             let (rec, _) = d.release();
@@ -296,7 +326,13 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             started?;
             println!("{frame}");
             println!("{summary}");
-            println!("DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)");
+            if polls > 0 {
+                println!("DLPC900: {frames} frames shown for {} s, then stopped", args.hold_s);
+            } else {
+                println!(
+                    "DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)"
+                );
+            }
         }
     }
     Ok(())
@@ -323,6 +359,19 @@ mod tests {
     }
 
     #[test]
+    fn board_and_offset_arguments() {
+        assert_eq!(parse_board("dlp670s").unwrap().plm.width, 1358);
+        assert_eq!(parse_board("p67-1280").unwrap().plm.width, 1280);
+        let e = parse_board("dlp9000").unwrap_err();
+        assert_eq!(e, "unknown board \"dlp9000\"; known boards: dlp670s, p67-1280");
+        assert_eq!(parse_offset("39,0"), Ok((39, 0)));
+        assert_eq!(parse_offset(" 1 , 2 "), Ok((1, 2)));
+        assert!(parse_offset("39").unwrap_err().contains("expected X,Y"));
+        assert!(parse_offset("-1,0").is_err());
+        assert!(parse_offset("70000,0").is_err());
+    }
+
+    #[test]
     fn show_on_mock_and_emulated_with_a_capture() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("holo");
@@ -338,6 +387,7 @@ mod tests {
             offset: None,
             border_level: 0,
             force: false,
+            hold_s: 0.0,
         };
         run(&args).unwrap();
         let capture = tmp.path().join("capture.txt");
@@ -365,7 +415,11 @@ mod tests {
         args.border_level = 0;
         args.controllers = None;
         args.board = board::DEFAULT_BOARD;
+        args.hold_s = 0.2;
         run(&args).unwrap();
+        args.hold_s = f64::NAN;
+        assert!(run(&args).unwrap_err().to_string().contains("--hold-s"));
+        args.hold_s = 0.0;
         let text = std::fs::read_to_string(&capture).unwrap();
         // The default board's headers: 1358 x 1600 to the primary and to the secondary.
         assert!(text.contains("53706c644e054006"), "no Spld header of 1358 x 1600 in the capture");
