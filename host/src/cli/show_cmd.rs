@@ -313,9 +313,12 @@ pub fn run(args: &ShowArgs) -> Result<()> {
                 let mut sleep = hold_sleep(args, polls);
                 let held = (0..polls).try_for_each(|i| {
                     sleep(i);
-                    d.status().map(|_| ())
+                    d.status().map(|_| ()).map_err(|e| anyhow!("{e}"))
                 });
-                let stopped = d.stop().or_else(|_| d.stop());
+                let stopped = match d.stop() {
+                    Ok(()) => Ok(()),
+                    Err(_) => d.stop().map_err(|e| anyhow!("{e}")),
+                };
                 started = held.and(stopped).map_err(|e| anyhow!("{e} (the controller was told to stop)"));
             }
             let frames = seq.frame_count();
