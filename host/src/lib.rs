@@ -9,6 +9,7 @@ pub mod baseline;
 pub mod bench;
 pub mod cli;
 pub mod config;
+pub mod display;
 pub mod engine;
 pub mod grid;
 pub mod holo;

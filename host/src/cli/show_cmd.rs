@@ -6,6 +6,8 @@
 //!   emulator decodes equal the quantised frames;
 //! * `dlpc900`: the first DLPC900 on USB (never tried on hardware). The host drives no lasers: on the
 //!   DLPC900 the LUT's LED select per frame gates them in hardware.
+//! * `video`: a borderless full-screen window on `--output NAME` at the board's mirror resolution showing
+//!   the packed 24-bit frames for a DLPC900 in video-pattern mode, with the frame timing reported.
 //!
 //! `--board NAME` picks the board profile (rph-hal's `board::BOARDS`; the default is the paper's DLP670S
 //! board, 1358 x 800 phase pixels behind two controllers). The holograms are placed inside the board's
@@ -19,6 +21,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::display::{WindowFrame, WindowOptions, show_frames};
 use crate::io::holo_dir::{HoloSet, load_holo};
 use anyhow::{Context, Result, anyhow, bail};
 use rph_core::optics::Colour as CoreColour;
@@ -26,6 +29,7 @@ use rph_hal::board::{self, Board, Placed, Placement};
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::{Options, UploadRecord};
 use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
+use rph_hal::dlpc900::video;
 use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
 use rph_hal::laser::sequencer::{show, stop_show, watch};
@@ -44,6 +48,9 @@ pub enum DeviceKind {
     Emulated,
     /// A DLPC900 on USB.
     Dlpc900,
+    /// A DLPC900 in video-pattern mode fed by a display output: a borderless full-screen window at the
+    /// board's mirror resolution presenting the packed 24-bit frames (24 phase frames each).
+    Video,
 }
 
 /// Arguments of `rph show`.
@@ -81,6 +88,9 @@ pub struct ShowArgs {
     /// Replace an existing `--record` FILE.
     #[arg(long)]
     pub force: bool,
+    /// Display output (monitor name) for `--device video`; the primary output when absent.
+    #[arg(long, value_name = "NAME")]
+    pub output: Option<String>,
     /// Keep showing for this many seconds, reading the controller's status every 0.5 s, then stop and
     /// switch the lasers off (0: mock and emulated stop at once; a DLPC900 is left running).
     #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
@@ -120,13 +130,21 @@ fn hal_colour(c: CoreColour) -> Colour {
 /// A hologram set quantised to the SLM's levels, colour-major (every frame of the first colour, then the next),
 /// at the holograms' own size (placed in the PLM frame by [`placement`]).
 fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<FrameList> {
+    quantise_with(|nm| slm.phase_levels(nm), set, args)
+}
+
+/// [`quantise`] with the phase levels of each wavelength given by `levels_at`.
+fn quantise_with(
+    levels_at: impl Fn(u32) -> std::result::Result<rph_hal::PhaseLevels, rph_hal::ErrorKind>,
+    set: &HoloSet,
+    args: &ShowArgs,
+) -> Result<FrameList> {
     let o = set.optics();
     let (w, h) = (o.width() as usize, o.height() as usize);
     let mut q = FrameList::new(w as u16, h as u16);
     for &c in set.colours() {
         let nm = (o.wavelength(c) * 1e9).round() as u32;
-        let levels =
-            slm.phase_levels(nm).map_err(|e| anyhow!("the SLM has no phase levels at {nm} nm ({c:?}): {e}"))?;
+        let levels = levels_at(nm).map_err(|e| anyhow!("the SLM has no phase levels at {nm} nm ({c:?}): {e}"))?;
         if levels.len() > 256 {
             bail!("the SLM reports {} phase levels at {nm} nm; a sequence carries at most 256", levels.len());
         }
@@ -265,6 +283,40 @@ pub fn run(args: &ShowArgs) -> Result<()> {
         args.board.name, place.width, place.height, place.x0, place.y0, cfg.width, cfg.height, place.border_level
     );
     match args.device {
+        DeviceKind::Video => {
+            if args.record.is_some() {
+                bail!("--record needs --device emulated or dlpc900 (the video path sends nothing over USB)");
+            }
+            let holo = quantise_with(|nm| cfg.phase_levels(nm), &set, args)?;
+            let seq = Placed::new(&holo, place);
+            let frames: Vec<WindowFrame> = (0..seq.frame_count().div_ceil(24))
+                .map(|k| WindowFrame::pack(&video::frame(cfg, &seq, 24 * k, seq.frame_count() - 24 * k)))
+                .collect();
+            let per = seq.frame_count().min(24);
+            let lut_us: u64 = (0..per).map(|j| seq.timing(j).exposure_us as u64 + seq.timing(j).dark_us as u64).sum();
+            println!("{frame}");
+            println!(
+                "video: {} frame(s) of {} x {} carrying {} phase frames; the controller's LUT ({per} entries, {lut_us} us a \
+                 pass, set with Dlpc900::start_video_pattern) must fit one frame period",
+                frames.len(),
+                cfg.mirror_width(),
+                cfg.mirror_height(),
+                seq.frame_count()
+            );
+            let hold = (args.hold_s > 0.0).then(|| std::time::Duration::from_secs_f64(args.hold_s));
+            let stats = show_frames(frames, WindowOptions { output: args.output.clone(), hold })
+                .map_err(|e| anyhow!("video output: {e}"))?;
+            println!(
+                "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max {:.3} ms",
+                stats.output,
+                stats.presented,
+                stats.elapsed.as_secs_f64(),
+                stats.fps(),
+                stats.min_interval.as_secs_f64() * 1e3,
+                stats.mean_interval.as_secs_f64() * 1e3,
+                stats.max_interval.as_secs_f64() * 1e3
+            );
+        }
         DeviceKind::Mock => {
             if args.record.is_some() {
                 bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
@@ -390,6 +442,7 @@ mod tests {
             offset: None,
             border_level: 0,
             force: false,
+            output: None,
             hold_s: 0.0,
         };
         run(&args).unwrap();
