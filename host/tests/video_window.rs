@@ -81,7 +81,7 @@ fn video_window_shows_the_expected_frame_bit_for_bit() {
                 .collect()
         })
         .collect();
-    let set = HoloSet::new(optics.clone(), Colour::ALL.to_vec(), phases.clone()).unwrap();
+    let set = HoloSet::new(optics, Colour::ALL.to_vec(), phases.clone()).unwrap();
     save_holo(&dir, &set, Existing::Replace).unwrap();
 
     // What the window must show: the same quantisation as `rph show`, placed, packed by the hal.
