@@ -84,8 +84,8 @@ fn machine() -> Value {
 
 /// Runs `rph bench`.
 pub fn run(args: &BenchArgs) -> Result<()> {
-    let existing = if args.output.force { Existing::Replace } else { Existing::Refuse };
-    atomic::check_target(&args.out, existing)?;
+    // Claimed before the (long) run: a refusal comes at once, and nothing appears until it is whole.
+    let dir = atomic::AtomicDir::create(&args.out, Existing::from_force(args.output.force))?;
     let base = crate::config::load_optics(args.config.config.as_deref())?;
     let (width, height) = match (args.size, args.quick) {
         (Some(s), _) => s,
@@ -111,7 +111,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let quiet = args.quiet;
     let result = bench::run(&base, &options, &bar, &|line: &str| {
         if !quiet {
-            bar.suspend(|| eprintln!("{line}"));
+            bar.suspend(|| say_err!("{line}"));
         }
     })?;
     bar.finish_and_clear();
@@ -132,7 +132,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let date = utc_now();
     let title = format!("rph bench {width} x {height}, {date}");
     let table = output::terminal_table(&result);
-    let dir = atomic::AtomicDir::create(&args.out, existing)?;
     atomic::write_file(&dir.join("bench.csv"), output::csv(&result).as_bytes())?;
     atomic::write_file(&dir.join("bench.svg"), svg::plot(&result, &title).as_bytes())?;
     atomic::write_file(&dir.join("table.txt"), table.as_bytes())?;
@@ -141,7 +140,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     let out = dir.commit().context("moving the bench output into place")?;
     if !args.quiet {
-        println!("{table}");
+        say_out!("{table}")?;
     }
     progress.note(&format!("wrote {} in {:.1} s", out.display(), result.seconds_total));
     Ok(())

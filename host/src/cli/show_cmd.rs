@@ -22,6 +22,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use crate::display::{WindowFrame, WindowOptions, show_frames};
+use crate::io::atomic::{Existing, OutputFile};
 use crate::io::holo_dir::{HoloSet, load_holo};
 use anyhow::{Context, Result, anyhow, bail};
 use rph_core::optics::Colour as CoreColour;
@@ -38,6 +39,9 @@ use rph_hal::transport::Transport;
 use rph_hal::transport::emulator::{Emulator, ShownFrame};
 use rph_hal::transport::record::Recorder;
 use rph_hal::{Colour, FrameTiming, PhaseSequence, Slm};
+
+/// The largest exposure or dark time, microseconds: the DLPC900's pattern LUT holds 24-bit times.
+const MAX_TIME_US: i64 = (1 << 24) - 1;
 
 /// Which SLM to show on.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,15 +65,19 @@ pub struct ShowArgs {
     /// Where to show it.
     #[arg(long, value_enum, default_value_t = DeviceKind::Mock)]
     pub device: DeviceKind,
-    /// Exposure of each frame, microseconds (1..2^24).
-    #[arg(long, default_value_t = 1000)]
+    /// Exposure of each frame, microseconds (1..=16777215: the controller's 24-bit field).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=MAX_TIME_US))]
     pub exposure_us: u32,
-    /// Dark time after each frame, microseconds.
-    #[arg(long, default_value_t = 0)]
+    /// Dark time after each frame, microseconds (0..=16777215).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=MAX_TIME_US))]
     pub dark_us: u32,
-    /// Write every USB report sent and received to FILE (emulated and dlpc900 only).
+    /// Write every USB report sent and received to FILE (emulated and dlpc900 only); an existing FILE is
+    /// only replaced with --force.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Replace an existing --record file.
+    #[arg(long)]
+    pub force: bool,
     /// Board profile: the PLM frame and its controllers (dlp670s: TI DLP670S board, 1358 x 800 phase
     /// pixels, two controllers; p67-1280: 1280 x 800, one controller). Facts unverified on hardware are
     /// listed in docs/HAL.md.
@@ -85,9 +93,6 @@ pub struct ShowArgs {
     /// Phase level (0..=15) of the PLM pixels outside the holograms.
     #[arg(long, default_value_t = board::DEFAULT_BORDER_LEVEL)]
     pub border_level: u8,
-    /// Replace an existing `--record` FILE.
-    #[arg(long)]
-    pub force: bool,
     /// Display output (monitor name) for `--device video`; the primary output when absent.
     #[arg(long, value_name = "NAME")]
     pub output: Option<String>,
@@ -211,49 +216,24 @@ fn upload_summary(ups: &[UploadRecord]) -> String {
     format!("{} image uploads ({raw} uncompressed, {} ERLE), {bytes} bytes with headers", ups.len(), ups.len() - raw)
 }
 
-fn recorder<T: Transport>(t: T, args: &ShowArgs) -> Result<Recorder<T, Box<dyn Write>>> {
-    let out: Box<dyn Write> = match &args.record {
-        Some(p) => {
-            let mut open = std::fs::OpenOptions::new();
-            open.write(true);
-            if args.force {
-                open.create(true).truncate(true);
-            } else {
-                open.create_new(true);
-            }
-            let file = open.open(p).map_err(|e| {
-                if e.kind() == std::io::ErrorKind::AlreadyExists {
-                    anyhow!("{} exists (pass --force to replace it)", p.display())
-                } else {
-                    anyhow!("creating {}: {e}", p.display())
-                }
-            })?;
-            Box::new(std::io::BufWriter::new(file))
-        }
+fn recorder<T: Transport>(t: T, capture: Option<&OutputFile>) -> Result<Recorder<T, Box<dyn Write>>> {
+    let out: Box<dyn Write> = match capture {
+        Some(c) => Box::new(std::io::BufWriter::new(c.file()?)),
         None => Box::new(std::io::sink()),
     };
     Ok(Recorder::new(t, out))
 }
 
-fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, args: &ShowArgs) -> Result<()> {
+/// Flushes the capture and renames it into place (only a complete capture ever appears at --record).
+fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile>) -> Result<()> {
     let (_, _, err) = rec.finish();
-    if let (Some(e), Some(p)) = (err, &args.record) {
-        bail!("writing the capture {}: {e}", p.display());
+    let Some(capture) = capture else { return Ok(()) };
+    if let Some(e) = err {
+        bail!("writing the capture {}: {e}", capture.target().display());
     }
-    if let Some(p) = &args.record {
-        println!("capture written to {}", p.display());
-    }
+    let written = capture.commit()?;
+    say_out!("capture written to {}", written.display())?;
     Ok(())
-}
-
-/// Whether the frames the emulator decoded are `seq` (frame size `w x h`), level for level and timing for timing.
-fn decoded_equal<Q: PhaseSequence>(shown: &[ShownFrame], seq: &Q, w: u16, h: u16) -> bool {
-    shown.len() == seq.frame_count()
-        && shown.iter().enumerate().all(|(j, s)| {
-            s.timing == seq.timing(j)
-                && s.levels.len() == w as usize * h as usize
-                && (0..h).all(|y| (0..w).all(|x| s.levels[y as usize * w as usize + x as usize] == seq.level(j, x, y)))
-        })
 }
 
 /// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
@@ -271,7 +251,13 @@ fn hold_sleep(args: &ShowArgs, polls: usize) -> impl FnMut(usize) {
 
 /// Runs `rph show`.
 pub fn run(args: &ShowArgs) -> Result<()> {
+    if args.record.is_some() && matches!(args.device, DeviceKind::Mock | DeviceKind::Video) {
+        bail!("--record needs --device emulated or dlpc900 (the mock and the video output send nothing over USB)");
+    }
     let polls = hold_polls(args)?;
+    // Claimed before any work: an existing capture without --force is refused at once.
+    let capture =
+        args.record.as_deref().map(|p| OutputFile::create(p, Existing::from_force(args.force))).transpose()?;
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
@@ -284,9 +270,6 @@ pub fn run(args: &ShowArgs) -> Result<()> {
     );
     match args.device {
         DeviceKind::Video => {
-            if args.record.is_some() {
-                bail!("--record needs --device emulated or dlpc900 (the video path sends nothing over USB)");
-            }
             let holo = quantise_with(|nm| cfg.phase_levels(nm), &set, args)?;
             let seq = Placed::new(&holo, place);
             let frames: Vec<WindowFrame> = (0..seq.frame_count().div_ceil(24))
@@ -294,19 +277,19 @@ pub fn run(args: &ShowArgs) -> Result<()> {
                 .collect();
             let per = seq.frame_count().min(24);
             let lut_us: u64 = (0..per).map(|j| seq.timing(j).exposure_us as u64 + seq.timing(j).dark_us as u64).sum();
-            println!("{frame}");
-            println!(
+            say_out!("{frame}")?;
+            say_out!(
                 "video: {} frame(s) of {} x {} carrying {} phase frames; the controller's LUT ({per} entries, {lut_us} us a \
                  pass, set with Dlpc900::start_video_pattern) must fit one frame period",
                 frames.len(),
                 cfg.mirror_width(),
                 cfg.mirror_height(),
                 seq.frame_count()
-            );
+            )?;
             let hold = (args.hold_s > 0.0).then(|| std::time::Duration::from_secs_f64(args.hold_s));
             let stats = show_frames(frames, WindowOptions { output: args.output.clone(), hold })
                 .map_err(|e| anyhow!("video output: {e}"))?;
-            println!(
+            say_out!(
                 "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max {:.3} ms",
                 stats.output,
                 stats.presented,
@@ -315,12 +298,9 @@ pub fn run(args: &ShowArgs) -> Result<()> {
                 stats.min_interval.as_secs_f64() * 1e3,
                 stats.mean_interval.as_secs_f64() * 1e3,
                 stats.max_interval.as_secs_f64() * 1e3
-            );
+            )?;
         }
         DeviceKind::Mock => {
-            if args.record.is_some() {
-                bail!("--record needs --device emulated or dlpc900 (the mock has no USB)");
-            }
             let mut slm = MockSlm::new(cfg.geometry());
             let holo = quantise(&slm, &set, args)?;
             let seq = Placed::new(&holo, place);
@@ -328,11 +308,11 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             show(&mut slm, &mut lasers, &seq, power).map_err(|e| anyhow!("{e}"))?;
             watch(&mut slm, &mut lasers, polls, hold_sleep(args, polls)).map_err(|e| anyhow!("{e}"))?;
             stop_show(&mut slm, &mut lasers).map_err(|e| anyhow!("{e}"))?;
-            println!("{frame}");
-            println!("mock: {} frames loaded and shown; lasers off", slm.frames.len());
+            say_out!("{frame}")?;
+            say_out!("mock: {} frames loaded and shown; lasers off", slm.frames.len())?;
         }
         DeviceKind::Emulated => {
-            let rec = recorder(Emulator::new(cfg), args)?;
+            let rec = recorder(Emulator::new(cfg), capture.as_ref())?;
             let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
             let holo = quantise(&d, &set, args)?;
@@ -347,14 +327,14 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             if !same {
                 bail!("the emulator decoded different frames than were sent");
             }
-            println!("{frame}");
-            println!("emulated DLPC900: {} frames uploaded, decoded back identical", shown.len());
-            println!("{}", upload_summary(d.uploads()));
-            finish_record(d.release().0, args)?;
+            say_out!("{frame}")?;
+            say_out!("emulated DLPC900: {} frames uploaded, decoded back identical", shown.len())?;
+            say_out!("{}", upload_summary(d.uploads()))?;
+            finish_record(d.release().0, capture)?;
         }
         DeviceKind::Dlpc900 => {
             let usb = rph_hal::transport::usb::UsbTransport::new().map_err(|e| anyhow!("{e}"))?;
-            let rec = recorder(usb, args)?;
+            let rec = recorder(usb, capture.as_ref())?;
             let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
             let mut d = Dlpc900::new(rec, scratch, cfg, Options::default()).map_err(|e| anyhow!("{e}"))?;
             let holo = quantise(&d, &set, args)?;
@@ -376,17 +356,17 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let frames = seq.frame_count();
             let summary = upload_summary(d.uploads());
             let (rec, _) = d.release();
-            finish_record(rec, args)?;
+            finish_record(rec, capture)?;
             loaded.map_err(|e| anyhow!("{e}"))?;
             started?;
-            println!("{frame}");
-            println!("{summary}");
+            say_out!("{frame}")?;
+            say_out!("{summary}")?;
             if polls > 0 {
-                println!("DLPC900: {frames} frames shown for {} s, then stopped", args.hold_s);
+                say_out!("DLPC900: {frames} frames shown for {} s, then stopped", args.hold_s)?;
             } else {
-                println!(
+                say_out!(
                     "DLPC900: {frames} frames loaded and started (lasers are gated by the controller's LED outputs)"
-                );
+                )?;
             }
         }
     }
@@ -451,8 +431,8 @@ mod tests {
         args.record = Some(capture.clone());
         run(&args).unwrap();
         // The capture is not replaced without --force.
-        let e = run(&args).unwrap_err().to_string();
-        assert!(e.contains("exists (pass --force to replace it)"), "{e}");
+        let e = run(&args).unwrap_err();
+        assert!(format!("{e:#}").contains("--force"), "{e:#}");
         args.force = true;
         // The one-controller board, an explicit offset and border level; a controller override.
         args.board = *board::by_name("p67-1280").unwrap();

@@ -22,8 +22,8 @@ pub struct TrainArgs {
     /// Training resolution WxH (the LAE only fits runs at this size).
     #[arg(long, value_name = "WxH", default_value = "256x160", value_parser = parse_resolution)]
     resolution: (u32, u32),
-    /// Time-multiplexed frames T, trained jointly.
-    #[arg(long, default_value_t = 8)]
+    /// Time-multiplexed frames T, trained jointly (1..=1024).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=1024))]
     frames: u32,
     /// Layers in 3D (the optics' layer table is rebuilt with this count over the same diopter range).
     #[arg(long, default_value_t = 21)]
@@ -187,7 +187,6 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         average: args.average,
     };
     settings.check()?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let ckpt = args.out.join("checkpoint.bin");
     if ckpt.exists() && !args.resume {
         anyhow::bail!(
@@ -195,9 +194,18 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             args.out.display()
         );
     }
+    if args.resume && !ckpt.exists() {
+        anyhow::bail!("--resume: {} does not exist (nothing to continue)", ckpt.display());
+    }
+    if args.out.exists() && !args.out.is_dir() {
+        anyhow::bail!("--out {}: exists and is not a directory", args.out.display());
+    }
     let progress = Progress::new(args.quiet);
     progress.note("preparing scenes, targets and models ...");
+    // Everything that can refuse the run does so before the output directory is made.
     let mut trainer = Trainer::new(&base, settings)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create the directory", args.out.display()))?;
     if args.resume {
         trainer.resume(&ckpt)?;
         progress.note(&format!("resumed at step {}", trainer.step));
@@ -223,20 +231,20 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     crate::io::atomic::write_file(&args.out.join("log.csv"), csv.as_bytes())?;
     crate::io::atomic::write_file(&args.out.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    println!(
+    say_out!(
         "validation PSNR: amplitude discard {:.2} dB, LAE {:.2} dB (gain {:+.2} dB); i16 file {:.2} dB, i8 file {:.2} dB",
         report.baseline.mean_db,
         report.trained.mean_db,
         report.trained.mean_db - report.baseline.mean_db,
         report.exported_i16.mean_db,
         report.exported_i8.mean_db
-    );
+    )?;
     let (a, b) = (report.split_baseline, report.split_trained);
-    println!(
+    say_out!(
         "targets blurred by the SLM aperture's intensity PSF (the many-frame limit of random phases): {:.2} dB",
         report.incoherent_limit_db
-    );
-    println!(
+    )?;
+    say_out!(
         "error split (PSNR of each part alone): amplitude discard smooth {:.2} / fine {:.2} dB, LAE smooth {:.2} / \
          fine {:.2} dB (smooth: {}x{} px box; see maps.png)",
         a.smooth_db,
@@ -245,13 +253,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         b.fine_db,
         2 * crate::train::maps::SMOOTH_RADIUS + 1,
         2 * crate::train::maps::SMOOTH_RADIUS + 1
-    );
-    println!(
+    )?;
+    say_out!(
         "{} steps in {:.1} s ({:.3} it/s); wrote {}",
         report.steps,
         report.train_seconds,
         report.it_per_s,
         args.out.display()
-    );
+    )?;
     Ok(())
 }
