@@ -236,6 +236,16 @@ fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile
     Ok(())
 }
 
+/// Whether the frames the emulator decoded are `seq` (frame size `w x h`), level for level and timing for timing.
+fn decoded_equal<Q: PhaseSequence>(shown: &[ShownFrame], seq: &Q, w: u16, h: u16) -> bool {
+    shown.len() == seq.frame_count()
+        && shown.iter().enumerate().all(|(j, s)| {
+            s.timing == seq.timing(j)
+                && s.levels.len() == w as usize * h as usize
+                && (0..h).all(|y| (0..w).all(|x| s.levels[y as usize * w as usize + x as usize] == seq.level(j, x, y)))
+        })
+}
+
 /// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
 fn hold_polls(args: &ShowArgs) -> Result<usize> {
     if !args.hold_s.is_finite() || args.hold_s < 0.0 || args.hold_s > 1e6 {
