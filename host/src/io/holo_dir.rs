@@ -417,7 +417,7 @@ pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
         if phase.shape() != shape {
             return err(&path, format!("{:?} (width, height), expected the SLM's {shape:?}", phase.shape()));
         }
-        if let Some(i) = phase.data().iter().position(|v| !(v.abs() <= MAX_PHASE_RAD)) {
+        if let Some(i) = phase.data().iter().position(|v| v.is_nan() || v.abs() > MAX_PHASE_RAD) {
             let (x, y) = (i % shape.0, i / shape.0);
             return err(
                 &path,
