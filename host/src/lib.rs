@@ -10,6 +10,7 @@ pub mod bench;
 pub mod budget;
 pub mod cli;
 pub mod config;
+pub mod display;
 pub mod engine;
 pub mod grid;
 pub mod holo;

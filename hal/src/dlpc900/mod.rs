@@ -8,5 +8,7 @@ pub mod info;
 pub mod packet;
 pub mod planes;
 pub mod plm;
+pub mod raw;
+pub mod video;
 
 pub use driver::{Dlpc900, DriverError};

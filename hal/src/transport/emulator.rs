@@ -12,17 +12,19 @@
 //! panics on any sequence of reports.
 //!
 //! Fault injection ([`Emulator::drop_write`], [`Emulator::fail_next_read`],
-//! [`Emulator::fail_command`], [`Emulator::disconnect_after_writes`]) lets tests check that the
-//! driver reports clear errors and that a retry succeeds.
+//! [`Emulator::fail_command`], [`Emulator::disconnect_after_writes`], and [`Emulator::inject`] for any
+//! [`Fault`] at any write report) lets tests check that the driver reports clear errors, that the
+//! lasers end dark and that a retry succeeds.
 
 use super::Transport;
 use crate::dlpc900::commands::{self as cmd, DisplayMode, LutEntry, code};
 use crate::dlpc900::erle;
-use crate::dlpc900::header::{COMPRESSION_ERLE, HEADER_LEN, ImageHeader};
+use crate::dlpc900::header::{COMPRESSION_ERLE, COMPRESSION_NONE, HEADER_LEN, ImageHeader};
 use crate::dlpc900::info::{DmdType, FIRMWARE_TYPE, FirmwareType, GET_VERSION, TAG_LEN, Version, Versions};
 use crate::dlpc900::packet::{self, FLAG_ERROR, FLAG_READ, FLAG_REPLY, Message, Reassembler, Report};
-use crate::dlpc900::planes::PLANES;
+use crate::dlpc900::planes::{self, PLANES};
 use crate::dlpc900::plm::{Controllers, ELECTRODE_LAYOUT, PlmConfig, STATE_OF_CODE};
+use crate::dlpc900::raw;
 use crate::error::{Error, ErrorKind};
 use crate::slm::{Colour, FrameTiming};
 use core::time::Duration;
@@ -60,6 +62,59 @@ pub enum ReadFault {
     Truncated,
 }
 
+/// A fault scheduled at one write report ([`Emulator::inject`]): the kinds a USB link to a DLPC900 has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// That report is lost on the way (the write itself succeeds).
+    DropWrite,
+    /// The first read after that report times out (its reply is lost).
+    Timeout,
+    /// The first read after that report comes back short (a protocol error; the reply is lost).
+    Truncated,
+    /// The first complete message from that report on is refused with this error code.
+    DeviceError(u8),
+    /// The device is unplugged at that report and stays away (until [`Emulator::reconnect`]).
+    Disconnect,
+    /// The device drops off the bus at that report (the write fails as disconnected) and comes straight
+    /// back powered on, with nothing loaded (a brown-out or a USB re-enumeration).
+    Reconnect,
+}
+
+impl Fault {
+    /// Every kind, with error code 2 ("device failure") for the device error.
+    pub const ALL: [Fault; 6] = [
+        Fault::DropWrite,
+        Fault::Timeout,
+        Fault::Truncated,
+        Fault::DeviceError(2),
+        Fault::Disconnect,
+        Fault::Reconnect,
+    ];
+
+    /// A short name for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::DropWrite => "dropped write",
+            Fault::Timeout => "timeout",
+            Fault::Truncated => "truncated read",
+            Fault::DeviceError(_) => "device error",
+            Fault::Disconnect => "disconnect",
+            Fault::Reconnect => "reconnect",
+        }
+    }
+}
+
+/// What the emulated controller's video port is locked to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VideoSource {
+    /// Pixels per line.
+    pub width: u16,
+    /// Lines.
+    pub height: u16,
+    /// Frame period, µs (16 666 at 60 Hz).
+    pub period_us: u32,
+}
+
 /// A decoded phase frame as the device would show it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShownFrame {
@@ -67,6 +122,19 @@ pub struct ShownFrame {
     pub timing: FrameTiming,
     /// Phase levels, row-major, width × height phase pixels.
     pub levels: Vec<u8>,
+}
+
+/// One image part the emulator accepted (decoded and stored).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Received {
+    /// Image index.
+    pub index: u16,
+    /// 0 primary, 1 secondary.
+    pub controller: u16,
+    /// The header's compression byte (0 none, 2 enhanced RLE).
+    pub compression: u8,
+    /// Bytes announced by 0x1A2A/0x1A2C (header included).
+    pub total: u32,
 }
 
 struct Upload {
@@ -121,6 +189,11 @@ pub struct Emulator {
     fail_commands: Vec<(u16, u8)>,
     reply_overrides: Vec<(u16, Vec<u8>)>,
     commands_seen: Vec<u16>,
+    received: Vec<Received>,
+    scheduled: Vec<(u64, Fault)>,
+    fail_next_message: Option<u8>,
+    video_source: Option<VideoSource>,
+    video_frames: u64,
 }
 
 /// What the emulator answers to 0x0205: fake values, not a real firmware's (app 0.0.1, the rest
@@ -165,12 +238,83 @@ impl Emulator {
             fail_commands: Vec::new(),
             reply_overrides: Vec::new(),
             commands_seen: Vec::new(),
+            received: Vec::new(),
+            scheduled: Vec::new(),
+            fail_next_message: None,
+            video_source: None,
+            video_frames: 0,
         }
     }
 
     /// Lose the `n`-th write report from now (0 = the next one).
     pub fn drop_write(&mut self, n: u64) {
         self.drop_at.push(self.writes + n);
+    }
+
+    /// Schedule `fault` at the `n`-th write report from now (0 = the next one).
+    pub fn inject(&mut self, n: u64, fault: Fault) {
+        match fault {
+            Fault::DropWrite => self.drop_write(n),
+            Fault::Disconnect => self.disconnect_after_writes(n),
+            f => self.scheduled.push((self.writes + n, f)),
+        }
+    }
+
+    /// Plug a video source into the video port (`None` unplugs it). The sync locks at once.
+    pub fn set_video_source(&mut self, source: Option<VideoSource>) {
+        self.video_source = source;
+    }
+
+    /// Video frames shown so far.
+    pub fn video_frames(&self) -> u64 {
+        self.video_frames
+    }
+
+    /// A 24-bit frame (`R, G, B` bytes, rows top first) arrives on the video port. In video-pattern mode,
+    /// running, with a frame of the board's mirror size from the locked source, it is shown: the phase
+    /// frames the LUT takes from its bit planes are returned, decoded back to levels. Anything else is an
+    /// error (the real controller would show nothing or something else).
+    pub fn present_video_frame(&mut self, width: u16, height: u16, rgb: &[u8]) -> Result<Vec<ShownFrame>, EmuError> {
+        self.check_link()?;
+        let refuse = |kind, what| Err(EmuError { kind, what });
+        let (mw, mh) = (self.config.mirror_width(), self.config.mirror_height());
+        match self.video_source {
+            Some(s) if (s.width, s.height) == (width, height) => {}
+            _ => return refuse(ErrorKind::InvalidArgument, "frame is not the locked video source's size"),
+        }
+        if (width, height) != (mw, mh) {
+            return refuse(ErrorKind::InvalidArgument, "video frame is not the board's mirror size");
+        }
+        if rgb.len() != 3 * width as usize * height as usize {
+            return refuse(ErrorKind::InvalidArgument, "video frame is not 3 bytes per pixel");
+        }
+        if self.state.mode != DisplayMode::VideoPattern || !self.state.running {
+            return refuse(ErrorKind::InvalidState, "not running in video-pattern mode");
+        }
+        let words: Vec<u32> = rgb.chunks_exact(3).map(|c| planes::video_to_pixel([c[0], c[1], c[2]])).collect();
+        let levels = self.decode_levels(&words);
+        let mut out = Vec::with_capacity(self.state.lut_len as usize);
+        for e in self.state.lut[..self.state.lut_len as usize].iter() {
+            let e = e.ok_or(EmuError { kind: ErrorKind::InvalidState, what: "LUT entry undefined" })?;
+            let colour = match e.leds {
+                cmd::Leds::RED => Colour::Red,
+                cmd::Leds::GREEN => Colour::Green,
+                cmd::Leds::BLUE => Colour::Blue,
+                _ => return refuse(ErrorKind::InvalidState, "LUT entry lights no single colour"),
+            };
+            let b = e.bit_position as usize;
+            out.push(ShownFrame {
+                timing: FrameTiming { colour, exposure_us: e.exposure_us, dark_us: e.dark_us },
+                levels: levels.iter().map(|l| l[b.min(PLANES - 1)]).collect(),
+            });
+        }
+        self.video_frames += 1;
+        Ok(out)
+    }
+
+    /// Write reports received so far (lost ones included).
+    pub fn writes(&self) -> u64 {
+        self.writes
     }
 
     /// Unplug after `n` more write reports.
@@ -220,6 +364,11 @@ impl Emulator {
     /// Every command received (complete messages), in order.
     pub fn commands_seen(&self) -> &[u16] {
         &self.commands_seen
+    }
+
+    /// Every image part accepted since creation, in order (survives reconnects).
+    pub fn received(&self) -> &[Received] {
+        &self.received
     }
 
     /// The last error code (as 0x0100 would return it, without clearing it).
@@ -298,6 +447,10 @@ impl Emulator {
         let wants_reply = flags & FLAG_REPLY != 0;
         let injected = self.fail_commands.iter().position(|&(c, _)| c == command);
         let result = match injected {
+            _ if self.fail_next_message.is_some() => {
+                let c = self.fail_next_message.take().unwrap_or(2);
+                Err((c, "injected failure"))
+            }
             Some(i) => {
                 let (_, c) = self.fail_commands.remove(i);
                 Err((c, "injected failure"))
@@ -371,8 +524,22 @@ impl Emulator {
             cmd::DISPLAY_MODE => {
                 Self::len(data, 1)?;
                 self.stopped()?;
-                self.state.mode =
+                let mode =
                     DisplayMode::from_u8(data[0]).ok_or((code::INVALID_PARAMETER, "display mode must be 0..=3"))?;
+                if mode == DisplayMode::VideoPattern {
+                    if self.state.mode != DisplayMode::Video {
+                        return Err((code::NOT_ALLOWED, "video-pattern mode only from video mode"));
+                    }
+                    let (mw, mh) = (self.config.mirror_width(), self.config.mirror_height());
+                    match self.video_source {
+                        None => return Err((code::NOT_ALLOWED, "video-pattern mode needs a locked video source")),
+                        Some(s) if (s.width, s.height) != (mw, mh) => {
+                            return Err((code::INVALID_PARAMETER, "video source is not the board's mirror size"));
+                        }
+                        Some(_) => {}
+                    }
+                }
+                self.state.mode = mode;
             }
             cmd::PATTERN_START_STOP => {
                 Self::len(data, 1)?;
@@ -398,7 +565,7 @@ impl Emulator {
                 if e.exposure_us == 0 {
                     return Err((14, "pattern exposure time is out of range"));
                 }
-                if e.bit_position >= PLANES as u8 {
+                if e.bit_position as usize + e.bit_depth as usize > PLANES {
                     return Err((10, "pattern bit number out of range"));
                 }
                 self.state.lut[e.index as usize] = Some(e);
@@ -461,6 +628,13 @@ impl Emulator {
                 if up.data.len() == up.total as usize {
                     let up = self.state.upload.take().ok_or((255, "internal error"))?;
                     let part = self.decode_upload(&up.data)?;
+                    let compression = up.data.get(25).copied().unwrap_or(0xFF);
+                    self.received.push(Received {
+                        index: up.index,
+                        controller: up.controller,
+                        compression,
+                        total: up.total,
+                    });
                     self.store_part(up.index as usize, up.controller as usize, part);
                 }
             }
@@ -478,9 +652,6 @@ impl Emulator {
 
     fn decode_upload(&self, bytes: &[u8]) -> Result<Vec<u32>, Refusal> {
         let h = ImageHeader::parse(bytes).map_err(|_| (code::INVALID_COMPRESSION, "bad image header"))?;
-        if h.compression != COMPRESSION_ERLE {
-            return Err((code::INVALID_COMPRESSION, "only enhanced RLE is emulated"));
-        }
         if h.width != self.config.controller_width() || h.height != self.config.mirror_height() {
             return Err((code::INVALID_PARAMETER, "image size does not match the DMD"));
         }
@@ -488,10 +659,17 @@ impl Emulator {
             return Err((code::INVALID_PARAMETER, "header byte count does not match the load size"));
         }
         let mut px = std::vec![0u32; h.width as usize * h.height as usize];
-        let used = erle::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
-            .map_err(|_| (code::INVALID_COMPRESSION, "image data does not decode"))?;
-        if used != h.byte_count as usize {
-            return Err((code::INVALID_COMPRESSION, "data after the end-of-image code"));
+        match h.compression {
+            COMPRESSION_ERLE => {
+                let used = erle::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
+                    .map_err(|_| (code::INVALID_COMPRESSION, "image data does not decode"))?;
+                if used != h.byte_count as usize {
+                    return Err((code::INVALID_COMPRESSION, "data after the end-of-image code"));
+                }
+            }
+            COMPRESSION_NONE => raw::decode(&bytes[HEADER_LEN..], h.width, h.height, &mut px)
+                .map_err(|_| (code::INVALID_PARAMETER, "uncompressed image is not 3 bytes per pixel"))?,
+            _ => return Err((code::INVALID_COMPRESSION, "only uncompressed and enhanced RLE are emulated")),
         }
         Ok(px)
     }
@@ -537,10 +715,18 @@ impl Emulator {
         if self.state.upload.is_some() {
             return Err((code::NOT_ALLOWED, "image upload in progress"));
         }
+        let mut total_us = 0u64;
         for e in self.state.lut[..self.state.lut_len as usize].iter() {
             let e = e.ok_or((code::INVALID_PATTERN, "LUT entry undefined"))?;
             if self.state.mode == DisplayMode::OnTheFly && self.image(e.image_index as usize).is_none() {
                 return Err((code::NOT_PRESENT, "LUT refers to an image that is not loaded"));
+            }
+            total_us += e.exposure_us as u64 + e.dark_us as u64;
+        }
+        if self.state.mode == DisplayMode::VideoPattern {
+            let source = self.video_source.ok_or((code::NOT_ALLOWED, "no video source"))?;
+            if total_us > source.period_us as u64 {
+                return Err((14, "the LUT's exposures and dark times exceed one video frame"));
             }
         }
         Ok(())
@@ -561,6 +747,24 @@ impl Transport for Emulator {
         self.check_link()?;
         let n = self.writes;
         self.writes += 1;
+        while let Some(i) = self.scheduled.iter().position(|&(at, _)| at == n) {
+            match self.scheduled.remove(i).1 {
+                Fault::Timeout => self.read_faults.push_back(ReadFault::Timeout),
+                Fault::Truncated => self.read_faults.push_back(ReadFault::Truncated),
+                Fault::DeviceError(c) => self.fail_next_message = Some(c),
+                Fault::Reconnect => {
+                    self.reasm.reset();
+                    self.replies.clear();
+                    self.read_faults.clear();
+                    self.state = State::power_on();
+                    return Err(EmuError {
+                        kind: ErrorKind::Disconnected,
+                        what: "device dropped off the bus (re-enumerated)",
+                    });
+                }
+                Fault::DropWrite | Fault::Disconnect => {}
+            }
+        }
         if let Some(i) = self.drop_at.iter().position(|&d| d == n) {
             self.drop_at.remove(i);
             return Ok(());
