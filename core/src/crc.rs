@@ -20,9 +20,36 @@ static TABLE: [u32; 256] = table();
 
 /// The CRC-32 of `data` (`crc32(b"123456789") == 0xCBF43926`).
 pub fn crc32(data: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        c = TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    Crc32::new().update(data).finish()
+}
+
+/// A CRC-32 fed piece by piece (no buffer for the whole message): `Crc32::new().update(a).update(b).finish()`
+/// is `crc32` of `a` followed by `b`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crc32(u32);
+
+impl Crc32 {
+    /// The CRC of nothing yet.
+    pub const fn new() -> Self {
+        Crc32(0xFFFF_FFFF)
     }
-    !c
+
+    /// Feeds `data`.
+    pub fn update(mut self, data: &[u8]) -> Self {
+        for &b in data {
+            self.0 = TABLE[((self.0 ^ b as u32) & 0xFF) as usize] ^ (self.0 >> 8);
+        }
+        self
+    }
+
+    /// The CRC of everything fed.
+    pub const fn finish(self) -> u32 {
+        !self.0
+    }
+}
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Crc32::new()
+    }
 }

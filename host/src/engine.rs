@@ -12,15 +12,14 @@ use indicatif::ProgressBar;
 use num_complex::Complex32;
 use rayon::prelude::*;
 use rph_core::crsd::{CrsdArith, F32, Q12};
+use rph_core::hologram::{BandWork, FrameWork, LongHop, Output, Plan, Quantiser, Runner, Stage};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::lae::LaeFile;
-use rph_core::longhop::FullFrame;
+use rph_core::longhop::{FullFrame, LongHopError};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{
-    Frame, Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, run_band, working_set_bytes,
-};
-use rph_core::quantise::{PhaseLevels, phases_fast, quantise_field, quantise_field_fast};
+use rph_core::pipeline::{Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, SourceRow, working_set_bytes};
+use rph_core::quantise::{PhaseLevels, QuantiseError};
 use serde::Serialize;
 
 use crate::grid::Grid;
@@ -481,6 +480,97 @@ impl<C: CrsdArith> BandBuffers<C> {
     fn new() -> Self {
         BandBuffers { bands: Vec::new() }
     }
+
+    /// One working set per band of `g` (what [`Pool`] hands out), as the core's [`BandWork`]s.
+    fn for_geometry(&mut self, g: &Geometry) -> Result<Vec<BandWork<'_, C::Sample>>> {
+        let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
+        self.bands
+            .resize_with(g.bands() as usize, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
+        Ok(self.bands.iter_mut().map(|(samples, reals)| BandWork { samples, reals }).collect())
+    }
+}
+
+/// The core's [`Runner`] on rayon's pool: one band per task, quantiser chunks over the pool; the stage
+/// seconds it measures between [`Runner::mark`]s.
+struct Pool {
+    last: Instant,
+    stages: StageSeconds,
+}
+
+impl Pool {
+    fn new() -> Self {
+        Pool { last: Instant::now(), stages: StageSeconds::default() }
+    }
+}
+
+impl Runner for Pool {
+    fn bands<T, W, F>(
+        &mut self,
+        data: &mut [T],
+        chunk: usize,
+        slots: &mut [W],
+        job: F,
+    ) -> Result<PipelineStats, PipelineError>
+    where
+        T: Send,
+        W: Send,
+        F: Fn(usize, &mut [T], &mut W) -> Result<PipelineStats, PipelineError> + Sync,
+    {
+        let chunk = chunk.max(1);
+        let need = data.len().div_ceil(chunk);
+        if slots.len() < need {
+            return Err(PipelineError::Buffer(rph_core::LengthError::at_least("band working sets", need, slots.len())));
+        }
+        data.par_chunks_mut(chunk)
+            .zip(slots.par_iter_mut())
+            .enumerate()
+            .map(|(i, (rows, slot))| job(i, rows, slot))
+            .try_reduce(PipelineStats::default, |mut a, b| {
+                a += b;
+                Ok(a)
+            })
+    }
+
+    fn rows<T, F>(&mut self, data: &mut [T], chunk: usize, job: F) -> Result<(), QuantiseError>
+    where
+        T: Send,
+        F: Fn(usize, &mut [T]) -> Result<(), QuantiseError> + Sync,
+    {
+        let chunk = chunk.max(1);
+        data.par_chunks_mut(chunk).enumerate().try_for_each(|(i, c)| job(i * chunk, c))
+    }
+
+    fn mark(&mut self, stage: Stage) {
+        let now = Instant::now();
+        let dt = (now - self.last).as_secs_f64();
+        self.last = now;
+        match stage {
+            Stage::Pipeline => self.stages.crsd += dt,
+            Stage::LongHop => self.stages.long_hop += dt,
+            Stage::Quantise => self.stages.quantise += dt,
+        }
+    }
+}
+
+/// The core's plan of a colour's frames with the host's options.
+fn plan<'a, C: CrsdArith>(
+    g: Geometry,
+    colour: Colour,
+    taps: &'a GapTaps<C>,
+    table: &'a PhasorTable,
+    options: &EngineOptions,
+    quantiser: Quantiser<'a>,
+) -> Plan<'a, C> {
+    Plan {
+        geometry: g,
+        colour,
+        phases: RandomPhase::new(options.seed),
+        table,
+        taps: &taps.gaps,
+        merged: &taps.merged,
+        skip: options.skip,
+        quantiser,
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -497,58 +587,15 @@ where
     C::Taps: Sync,
     C::Sample: Send,
 {
-    let mut front = Vec::new();
-    let stats =
-        front_into::<C>(source, optics, colour, frame, taps, table, options, &mut BandBuffers::new(), &mut front)?;
-    Ok((front, stats))
-}
-
-/// The front field of one frame into `front` (resized to W x H), one band per rayon task, reusing `bufs`.
-#[allow(clippy::too_many_arguments)]
-fn front_into<C: CrsdArith>(
-    source: &MpiRows<'_>,
-    optics: &Optics,
-    colour: Colour,
-    frame: u32,
-    taps: &GapTaps<C>,
-    table: &PhasorTable,
-    options: &EngineOptions,
-    bufs: &mut BandBuffers<C>,
-    front: &mut Vec<Complex32>,
-) -> Result<PipelineStats>
-where
-    C::Taps: Sync,
-    C::Sample: Send,
-{
     let g = geometry(optics, options)?;
-    let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let w = optics.width() as usize;
-    front.resize(w * optics.height() as usize, Complex32::new(0.0, 0.0));
-    let bands = g.bands() as usize;
-    bufs.bands.resize_with(bands, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
-    let f = Frame::<C> {
-        colour,
-        frame,
-        phases: RandomPhase::new(options.seed),
-        table,
-        taps: &taps.gaps,
-        skip: options.skip,
-        merged: &taps.merged,
-    };
-    // run_band clears what it uses of `samples` and overwrites every front row, so nothing is reset here.
-    let stats: Vec<Result<PipelineStats>> = front
-        .par_chunks_mut(w * g.band() as usize)
-        .zip(bufs.bands.par_iter_mut())
-        .enumerate()
-        .map(|(b, (rows, (samples, reals)))| {
-            run_band::<C, _>(&g, &f, source, b as u32, samples, reals, rows).map_err(|e| anyhow::anyhow!("{e}"))
-        })
-        .collect();
-    let mut total = PipelineStats::default();
-    for s in stats {
-        total.add(&s?);
-    }
-    Ok(total)
+    let quantiser = Quantiser { levels: None, fast: options.fast_phase, level_phases: &[] };
+    let plan = plan::<C>(g, colour, taps, table, options, quantiser);
+    let mut front = vec![Complex32::new(0.0, 0.0); optics.width() as usize * optics.height() as usize];
+    let mut bufs = BandBuffers::<C>::new();
+    let mut bands = bufs.for_geometry(&g)?;
+    let stats =
+        plan.front_with(&mut Pool::new(), frame, source, &mut bands, &mut front).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((front, stats))
 }
 
 struct ColourRun {
@@ -622,15 +669,28 @@ impl Hop {
             (self.work.len() + transposed + self.table.len() + self.column.len()) * std::mem::size_of::<Complex32>();
         own + self.fused.as_ref().map_or(0, hop::FusedHop::bytes)
     }
+}
 
-    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
+/// The host's hop keeps its own buffers (the fused passes' rows and columns, or the grid, column and
+/// transfer table of the unfused and microfft paths), so it takes nothing from the frame's work.
+impl LongHop for Hop {
+    fn work_lens(&self) -> (usize, usize) {
+        (0, 0)
+    }
+
+    fn run(
+        &mut self,
+        front: &[Complex32],
+        slm: &mut [Complex32],
+        _: &mut [Complex32],
+        _: &mut [Complex32],
+    ) -> Result<(), LongHopError> {
         let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
         match (&mut self.fused, &self.unfused) {
             (Some(f), _) => f.run(front, slm),
             (None, Some((fx, fy))) => self.plan.run_with(fx, fy, front, slm, work, column, table),
             (None, None) => self.plan.run(front, slm, work, column, table),
         }
-        .map_err(|e| anyhow::anyhow!("long hop: {e}"))
     }
 }
 
@@ -705,69 +765,40 @@ where
         progress.inc(options.frames as u64);
         return Ok(out);
     };
-    let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
     let level_phase: Vec<f32> = match &levels {
         Some(l) => (0..l.len()).map(|i| l.level(i as u16).unwrap_or(0.0)).collect(),
         None => Vec::new(),
     };
-    let (mut bufs, mut front) = (BandBuffers::<C>::new(), Vec::new());
+    let quantiser = Quantiser { levels: levels.as_ref(), fast: options.fast_phase, level_phases: &level_phase };
+    let g = geometry(optics, options)?;
+    let plan = plan::<C>(g, colour, &taps, &table, options, quantiser);
+    let zero = Complex32::new(0.0, 0.0);
+    let (mut front, mut slm) = (vec![zero; w * h], vec![zero; w * h]);
+    let mut bufs = BandBuffers::<C>::new();
+    let mut pool = Pool::new();
     for frame in 0..options.frames {
-        let t = Instant::now();
-        let stats = front_into::<C>(source, optics, colour, frame, &taps, &table, options, &mut bufs, &mut front)?;
-        out.stats.add(&stats);
-        out.stages.crsd += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let lit = front.iter().any(|v| *v != Complex32::new(0.0, 0.0));
-        if lit || !options.skip {
-            hop.run(&front, &mut slm)?;
-        } else {
-            slm.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
-        }
-        out.stages.long_hop += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let phases = quantise_plane(&slm, levels.as_ref(), &level_phase, options.fast_phase);
+        pool.last = Instant::now();
+        let mut phases = vec![0.0f32; w * h];
+        let work = FrameWork {
+            bands: &mut bufs.for_geometry(&g)?,
+            front: &mut front,
+            slm: &mut slm,
+            grid: &mut [],
+            column: &mut [],
+        };
+        let stats = plan
+            .frame_with(&mut pool, frame, source, &mut hop, work, Output::Phases(&mut phases))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        out.stats += stats;
         out.phases.push(Grid::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
-        out.stages.quantise += t.elapsed().as_secs_f64();
         progress.inc(1);
     }
+    let s = &mut out.stages;
+    s.crsd += pool.stages.crsd;
+    s.long_hop += pool.stages.long_hop;
+    s.quantise += pool.stages.quantise;
     Ok(out)
 }
-
-/// Amplitude discard and quantisation of one SLM field, rows over the pool: the core's
-/// [`quantise_field_fast`] (the phase without `atan2`, within 1e-6 rad; the level by a bucketed search)
-/// into level indices, stored as the level's phase (`level_phase`); continuous phases without levels.
-/// f32 out: the phases are f32 values, and the pattern is half the memory to allocate and fault in.
-fn quantise_plane(slm: &[Complex32], levels: Option<&PhaseLevels>, level_phase: &[f32], fast: bool) -> Vec<f32> {
-    let mut out = vec![0.0f32; slm.len()];
-    out.par_chunks_mut(QUANTISE_CHUNK).zip(slm.par_chunks(QUANTISE_CHUNK)).for_each_init(
-        || vec![0u16; QUANTISE_CHUNK],
-        |index, (o, s)| {
-            let index = &mut index[..s.len()];
-            // The buffers have the chunk's length, the only thing these calls check.
-            match levels {
-                Some(l) => {
-                    let r = if fast { quantise_field_fast(l, s, index) } else { quantise_field(l, s, index) };
-                    if r.is_ok() {
-                        for (o, &i) in o.iter_mut().zip(index.iter()) {
-                            *o = level_phase.get(i as usize).copied().unwrap_or(0.0);
-                        }
-                    } else {
-                        o.fill(0.0);
-                    }
-                }
-                None => {
-                    if phases_fast(s, o).is_err() {
-                        o.fill(0.0);
-                    }
-                }
-            }
-        },
-    );
-    out
-}
-
-/// Samples per quantiser task (a few rows: enough to amortise a task, small enough to balance).
-const QUANTISE_CHUNK: usize = 8192;
 
 /// Setup of every colour in parallel, then their frames in parallel; returns the runs and the setup's
 /// wall seconds.

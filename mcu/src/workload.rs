@@ -6,16 +6,23 @@
 //! (b) Whole tile: target amplitude x counter-based random phase (Q1.15 phasor table) -> two C-RSD steps
 //!     (48 x 48 -> 40 x 40 -> 32 x 32) -> amplitude discard -> nearest of the TI PLM's 16 levels.
 //!
-//! Only `rph-core` and `num-complex`; no allocation (every buffer is in [`Work`]).
+//! (c) Whole frame through the engine's one entry point (`rph_core::Plan::frame`): a dense synthetic
+//!     160 x 100, 21-layer MPI -> C-RSD stepping and compositing -> the core's microfft long hop -> the TI
+//!     PLM's levels, with the caller's buffers ([`FrameBufs`]; statics on the target, the heap on the host).
+//!
+//! Only `rph-core` and `num-complex`; no allocation (every buffer is in [`Work`] or [`FrameBufs`]).
 
 use core::fmt::{self, Write};
 
 use num_complex::{Complex, Complex32};
-use rph_core::crc::crc32;
+use rph_core::crc::{Crc32, crc32};
 use rph_core::crsd::{CrsdArith, CrsdError, Q12, Q12Sample, StepStats, TapsQ15};
+use rph_core::hologram::{BandWork, FrameError, FrameWork, FullFrameHop, Output, Plan, Quantiser, Runner};
 use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
-use rph_core::optics::Colour;
+use rph_core::longhop::FullFrame;
+use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::pipeline::{Geometry, MpiSource, PipelineStats, SourceRow};
 use rph_core::quantise::{PhaseLevels, TI_PLM_DESIGN_WAVELENGTH_M, quantise_field};
 
 /// Gap of one C-RSD step, metres.
@@ -109,6 +116,12 @@ pub struct Results {
     pub centre: (i16, i16),
     /// The first eight level indices.
     pub levels_head: [u16; 8],
+    /// CRC-32 of the whole frame's level indices (one byte each), [`frame`].
+    pub frame_crc: u32,
+    /// Saturated samples of the whole frame.
+    pub frame_sat: u64,
+    /// Pixel-layers the whole frame stepped.
+    pub frame_steps: u64,
 }
 
 impl Results {
@@ -125,6 +138,9 @@ impl Results {
         for (i, l) in self.levels_head.iter().enumerate() {
             writeln!(w, "level_{i} {l}")?;
         }
+        writeln!(w, "frame_crc {}", self.frame_crc)?;
+        writeln!(w, "frame_sat {}", self.frame_sat)?;
+        writeln!(w, "frame_steps {}", self.frame_steps)?;
         Ok(())
     }
 }
@@ -277,4 +293,111 @@ pub fn run_all(kernel: &Kernel, work: &mut Work) -> Results {
         pipeline(&taps, &table, &levels, work, &mut res);
     }
     res
+}
+
+/// Frame width of the whole-frame run.
+pub const FW: usize = 160;
+/// Frame height.
+pub const FH: usize = 100;
+/// Layers (the default 0..6 D at 0.3 D).
+pub const FLAYERS: usize = 21;
+/// Field samples of its one band (`Geometry::lens().samples()`: (FW + 8)(FH + 8) + FW FH + FW (FH + 8)).
+pub const FSAMPLES: usize = (FW + 8) * (FH + 8) + FW * FH + FW * (FH + 8);
+/// Side of its long hop's power-of-two grid.
+pub const FGRID: usize = 256;
+
+/// The whole frame's optics: 160 x 100, 21 layers 0.25 mm apart (the kernel of [`spec`] serves every gap),
+/// layer 0 at 1 mm and the last at 6 mm from the SLM (a long hop short enough for a 256 x 256 grid).
+pub fn frame_optics() -> Option<Optics> {
+    OpticsParams {
+        width: FW as u32,
+        height: FH as u32,
+        far_layer_m: 1.0e-3,
+        near_layer_m: 6.0e-3,
+        ..OpticsParams::default()
+    }
+    .validate()
+    .ok()
+}
+
+/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns.
+pub struct Synthetic;
+
+impl MpiSource for Synthetic {
+    fn occupied_rows(&self, _: Colour, _: u32, _: u32) -> Option<(u32, u32)> {
+        Some((0, FH as u32))
+    }
+    fn read_row(&self, _: Colour, _: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
+        for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
+            let x = x as u32;
+            *a = 0.5 + ((3 * x + y + layer) % 8) as f32 / 16.0;
+            *al = ((x + 2 * y + layer) % 4) as f32 / 3.0;
+        }
+        Ok(())
+    }
+}
+
+/// The whole frame's buffers (about 1 MiB): one band working set, the front and SLM fields, the long hop's
+/// grid and column, the level indices.
+pub struct FrameBufs<'a> {
+    /// Field samples, [`FSAMPLES`].
+    pub samples: &'a mut [Q12Sample],
+    /// Source-row reals, 2 FW.
+    pub reals: &'a mut [f32],
+    /// Front field, FW x FH.
+    pub front: &'a mut [Complex32],
+    /// SLM field, FW x FH.
+    pub slm: &'a mut [Complex32],
+    /// Long-hop grid, FGRID x FGRID.
+    pub grid: &'a mut [Complex32],
+    /// Long-hop column, FGRID.
+    pub column: &'a mut [Complex32],
+    /// Level indices, FW x FH.
+    pub levels: &'a mut [u16],
+}
+
+/// Frame 0 of green through `rph_core::Plan::frame_with` with arithmetic `C` (`Q12`, or the firmware's
+/// `Q12Dsp`), the taps `taps` for every gap, the TI PLM's levels, no skipping; level indices into
+/// `bufs.levels`.
+pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
+    runner: &mut impl Runner,
+    taps: &TapsQ15,
+    table: &PhasorTable,
+    bufs: FrameBufs<'_>,
+) -> Result<PipelineStats, FrameError> {
+    let optics = frame_optics().ok_or(FrameError::Buffer(rph_core::LengthError::exact("optics", 0, 0)))?;
+    let colour = Colour::Green;
+    let levels = PhaseLevels::ti_plm_for(&optics, colour)?;
+    let gaps = [*taps; FLAYERS - 1];
+    let plan = Plan::<C> {
+        geometry: Geometry::for_optics(&optics, K as u32, FH as u32, true, false)?,
+        colour,
+        phases: RandomPhase::new(SEED),
+        table,
+        taps: &gaps,
+        merged: &[],
+        skip: false,
+        quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
+    };
+    let hop_plan = FullFrame::new(&optics, colour, 0.1)?;
+    let mut hop = FullFrameHop::microfft(&hop_plan, None)?;
+    let FrameBufs { samples, reals, front, slm, grid, column, levels: out } = bufs;
+    let work = FrameWork { bands: &mut [BandWork { samples, reals }], front, slm, grid, column };
+    plan.frame_with(runner, 0, &Synthetic, &mut hop, work, Output::Levels(out))
+}
+
+/// [`frame`]'s checksum and counters into `res`.
+pub fn frame_results(stats: &Result<PipelineStats, FrameError>, levels: &[u16], res: &mut Results) {
+    let mut crc = Crc32::new();
+    for &l in levels {
+        crc = crc.update(&[l as u8]);
+    }
+    res.frame_crc = crc.finish();
+    match stats {
+        Ok(s) => {
+            res.frame_sat = s.saturated;
+            res.frame_steps = s.step_done;
+        }
+        Err(_) => res.frame_sat = u64::MAX,
+    }
 }

@@ -18,7 +18,30 @@ fn golden_path() -> PathBuf {
 fn host_lines() -> String {
     let kernel = rph_core::kernel::Kernel::design(&workload::spec()).expect("the recommended kernel designs");
     let mut work = Box::new(workload::Work::new());
-    let res = workload::run_all(&kernel, &mut work);
+    let mut res = workload::run_all(&kernel, &mut work);
+    // The whole frame through the engine's entry point, with the firmware's geometry and buffer sizes.
+    let zero = num_complex::Complex32::new(0.0, 0.0);
+    let (fw, fh, fg) = (workload::FW, workload::FH, workload::FGRID);
+    let (mut samples, mut reals) = (vec![Default::default(); workload::FSAMPLES], vec![0.0f32; 2 * fw]);
+    let (mut front, mut slm, mut grid, mut column) =
+        (vec![zero; fw * fh], vec![zero; fw * fh], vec![zero; fg * fg], vec![zero; fg]);
+    let mut levels = vec![0u16; fw * fh];
+    let bufs = workload::FrameBufs {
+        samples: &mut samples,
+        reals: &mut reals,
+        front: &mut front,
+        slm: &mut slm,
+        grid: &mut grid,
+        column: &mut column,
+        levels: &mut levels,
+    };
+    let taps = <rph_core::Q12 as rph_core::CrsdArith>::prepare(&kernel);
+    let table = rph_core::PhasorTable::new();
+    let stats = workload::frame::<rph_core::Q12>(&mut rph_core::InOrder, &taps, &table, bufs);
+    assert!(stats.is_ok(), "{stats:?}");
+    workload::frame_results(&stats, &levels, &mut res);
+    assert!(levels.iter().all(|&l| l < 16) && levels.iter().any(|&l| l != levels[0]));
+    assert_eq!(res.frame_steps, (20 * fw * fh) as u64);
     // Guard the workload itself: no saturation, levels in range, a non-trivial output.
     assert_eq!((res.crsd_sat, res.pipe_sat), (0, 0));
     assert!(work.levels.iter().all(|&l| l < 16));

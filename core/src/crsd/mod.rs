@@ -55,6 +55,7 @@ use core::fmt;
 
 use num_complex::{Complex, Complex32, Complex64};
 
+use crate::error::LengthError;
 use crate::kernel::{Kernel, MAX_K, q15_bits};
 use crate::phase::PhasorTable;
 
@@ -94,27 +95,9 @@ pub struct StepStats {
 /// Why a step refused its buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CrsdError {
-    /// The input tile does not hold `(w + K - 1) x (h + K - 1)` samples.
-    InputLength {
-        /// Samples required.
-        expected: usize,
-        /// Samples given.
-        got: usize,
-    },
-    /// The output tile does not hold `w x h` samples.
-    OutputLength {
-        /// Samples required.
-        expected: usize,
-        /// Samples given.
-        got: usize,
-    },
-    /// The scratch buffer holds fewer than `w x (h + K - 1)` samples.
-    ScratchLength {
-        /// Samples required.
-        expected: usize,
-        /// Samples given.
-        got: usize,
-    },
+    /// A tile or the scratch has the wrong length: the input tile must hold exactly
+    /// `(w + K - 1) x (h + K - 1)` samples, the output tile `w x h`, the scratch at least `w x (h + K - 1)`.
+    Length(LengthError),
     /// A separable step was asked of a 2-D kernel.
     NotSeparable,
     /// The tile size overflows `usize`.
@@ -124,13 +107,7 @@ pub enum CrsdError {
 impl fmt::Display for CrsdError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            CrsdError::InputLength { expected, got } => write!(f, "input tile: {got} samples, expected {expected}"),
-            CrsdError::OutputLength { expected, got } => {
-                write!(f, "output tile: {got} samples, expected {expected}")
-            }
-            CrsdError::ScratchLength { expected, got } => {
-                write!(f, "scratch: {got} samples, at least {expected} needed")
-            }
+            CrsdError::Length(e) => write!(f, "{e}"),
             CrsdError::NotSeparable => write!(f, "the kernel is not separable"),
             CrsdError::TooLarge => write!(f, "tile size overflows"),
         }
@@ -153,15 +130,15 @@ pub fn tile_lengths(k: usize, width: usize, height: usize) -> Result<(usize, usi
 fn check(k: usize, w: usize, h: usize, input: usize, scratch: Option<usize>, output: usize) -> Result<(), CrsdError> {
     let (ei, es, eo) = tile_lengths(k, w, h)?;
     if input != ei {
-        return Err(CrsdError::InputLength { expected: ei, got: input });
+        return Err(CrsdError::Length(LengthError::exact("input tile", ei, input)));
     }
     if output != eo {
-        return Err(CrsdError::OutputLength { expected: eo, got: output });
+        return Err(CrsdError::Length(LengthError::exact("output tile", eo, output)));
     }
     if let Some(s) = scratch
         && s < es
     {
-        return Err(CrsdError::ScratchLength { expected: es, got: s });
+        return Err(CrsdError::Length(LengthError::at_least("scratch", es, s)));
     }
     Ok(())
 }

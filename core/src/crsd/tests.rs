@@ -1,3 +1,4 @@
+use crate::error::LengthError;
 use std::vec;
 use std::vec::Vec;
 
@@ -198,15 +199,21 @@ fn bad_buffers_are_refused() {
     let input = vec![Q12Sample::default(); 8 * 8];
     let mut out = vec![Q12Sample::default(); 16];
     assert!(Q12::step(&t, &input, &mut out, 4, 4).is_ok());
-    assert!(matches!(Q12::step(&t, &input[1..], &mut out, 4, 4), Err(CrsdError::InputLength { .. })));
-    assert!(matches!(Q12::step(&t, &input, &mut out[1..], 4, 4), Err(CrsdError::OutputLength { .. })));
+    assert!(matches!(
+        Q12::step(&t, &input[1..], &mut out, 4, 4),
+        Err(CrsdError::Length(LengthError { what: "input tile", .. }))
+    ));
+    assert!(matches!(
+        Q12::step(&t, &input, &mut out[1..], 4, 4),
+        Err(CrsdError::Length(LengthError { what: "output tile", .. }))
+    ));
     let mut s = vec![Q12Sample::default(); 32];
     assert_eq!(Q12::step_separable(&t, &input, &mut s, &mut out, 4, 4), Err(CrsdError::NotSeparable));
     let sk = Kernel::design(&spec(5, Design::BandFit, true, 520e-9)).unwrap();
     let ts = Q12::prepare(&sk);
     assert!(matches!(
         Q12::step_separable(&ts, &input, &mut s[..31], &mut out, 4, 4),
-        Err(CrsdError::ScratchLength { .. })
+        Err(CrsdError::Length(LengthError { what: "scratch", .. }))
     ));
     assert!(Q12::step_separable(&ts, &input, &mut s, &mut out, 4, 4).is_ok());
     assert_eq!(tile_lengths(5, usize::MAX, 1), Err(CrsdError::TooLarge));
@@ -751,7 +758,7 @@ fn in_place_step_equals_the_step_and_the_copy() {
     let mut scratch = vec![Q12Sample::default(); 1000];
     assert!(matches!(
         Q12::step_separable_in_place(&t, &mut tile, &mut scratch, 4, 4),
-        Some(Err(CrsdError::InputLength { .. }))
+        Some(Err(CrsdError::Length(LengthError { what: "input tile", .. })))
     ));
     let mut even = t;
     even.k = 4;

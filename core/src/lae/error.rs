@@ -1,5 +1,6 @@
 //! Why an LAE file or call was refused.
 
+use crate::error::LengthError;
 use core::fmt;
 
 /// A refused LAE file, tile request or buffer. Reading never panics; it returns one of these.
@@ -42,14 +43,7 @@ pub enum LaeError {
     /// A (layer, frame, colour, tile) index past the file's dimensions.
     OutOfRange,
     /// A slice has the wrong length.
-    BufferLength {
-        /// Which slice.
-        what: &'static str,
-        /// Its length.
-        got: usize,
-        /// The length needed.
-        expected: usize,
-    },
+    BufferLength(LengthError),
     /// A value to encode is NaN or infinite.
     NotFinite,
 }
@@ -70,7 +64,7 @@ impl fmt::Display for LaeError {
             }
             LaeError::Step { tile } => write!(f, "LAE tile {tile} has a non-finite or negative step"),
             LaeError::OutOfRange => write!(f, "LAE tile index out of range"),
-            LaeError::BufferLength { what, got, expected } => write!(f, "{what} holds {got}, {expected} needed"),
+            LaeError::BufferLength(e) => write!(f, "{e}"),
             LaeError::NotFinite => write!(f, "LAE values must be finite"),
         }
     }

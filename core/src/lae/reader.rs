@@ -2,6 +2,7 @@
 
 use super::format::TILE_PREFIX_LEN;
 use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use crate::error::LengthError;
 
 /// The largest quantisation step a tile may store: codes reach 32768, so scales and biases stay below
 /// 3.3e10, far beyond any useful encoder and far inside the f32 range.
@@ -138,7 +139,7 @@ impl LaeTile<'_> {
         let n = w * h;
         for (what, got) in [("tile amplitude", amplitude.len()), ("tile output", out.len())] {
             if got != n {
-                return Err(LaeError::BufferLength { what, got, expected: n });
+                return Err(LaeError::BufferLength(LengthError::exact(what, n, got)));
             }
         }
         for (i, (o, &a)) in out.iter_mut().zip(amplitude).enumerate() {

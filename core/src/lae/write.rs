@@ -6,6 +6,7 @@
 
 use super::format::TILE_PREFIX_LEN;
 use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use crate::error::LengthError;
 
 /// Total bytes of a file with this header.
 pub fn file_len(header: &LaeHeader) -> Result<usize, LaeError> {
@@ -15,7 +16,7 @@ pub fn file_len(header: &LaeHeader) -> Result<usize, LaeError> {
 fn check_len(header: &LaeHeader, buf: &[u8]) -> Result<(), LaeError> {
     let n = file_len(header)?;
     if buf.len() != n {
-        return Err(LaeError::BufferLength { what: "LAE file buffer", got: buf.len(), expected: n });
+        return Err(LaeError::BufferLength(LengthError::exact("LAE file buffer", n, buf.len())));
     }
     Ok(())
 }
@@ -62,7 +63,7 @@ pub fn put_tile(
     let h = header.tile_height.min(header.height - ty * header.tile_height) as usize;
     for (what, got) in [("LAE tile scale", scale.len()), ("LAE tile bias", bias.len())] {
         if got != w * h {
-            return Err(LaeError::BufferLength { what, got, expected: w * h });
+            return Err(LaeError::BufferLength(LengthError::exact(what, w * h, got)));
         }
     }
     if scale.iter().chain(bias).any(|v| !v.is_finite()) {

@@ -1,19 +1,13 @@
 //! Why a long hop was refused.
 
+use crate::error::LengthError;
 use core::fmt;
 
 /// A refused long-hop plan or call. No input makes the long hop panic; this is what it says instead.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LongHopError {
     /// A buffer has the wrong length.
-    BufferLength {
-        /// Which buffer.
-        what: &'static str,
-        /// Its length.
-        got: usize,
-        /// The length needed.
-        expected: usize,
-    },
+    BufferLength(LengthError),
     /// No FFT of this length is available (microfft: powers of two 16..=4096 with the `size-4096` feature).
     UnsupportedFftSize(usize),
     /// The distance is NaN or infinite.
@@ -38,9 +32,7 @@ pub enum LongHopError {
 impl fmt::Display for LongHopError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            LongHopError::BufferLength { what, got, expected } => {
-                write!(f, "{what} holds {got} samples, {expected} needed")
-            }
+            LongHopError::BufferLength(e) => write!(f, "{e}"),
             LongHopError::UnsupportedFftSize(n) => write!(f, "no {n}-point FFT (powers of two 16..=4096)"),
             LongHopError::Distance(z) => write!(f, "long-hop distance {z} m is not finite"),
             LongHopError::Taper(t) => write!(f, "band-edge taper {t} is not in [0, 1]"),

@@ -1,5 +1,6 @@
 //! 1-D FFTs and the 2-D row/column passes over a row-major buffer.
 
+use crate::error::LengthError;
 use num_complex::Complex32;
 
 use super::LongHopError;
@@ -108,7 +109,7 @@ macro_rules! dispatch {
                 let got = $data.len();
                 let arr: &mut [Complex32; $n] = $data
                     .try_into()
-                    .map_err(|_| LongHopError::BufferLength { what: "FFT line", got, expected: $n })?;
+                    .map_err(|_| LongHopError::BufferLength(LengthError::exact("FFT line", $n, got)))?;
                 let _ = microfft::$module::$func(arr);
             })*
         }
@@ -141,10 +142,10 @@ impl Fft for FftSize {
 
 fn check(data: &[Complex32], fx: usize, fy: usize, column: &[Complex32]) -> Result<(), LongHopError> {
     if data.len() != fx * fy {
-        return Err(LongHopError::BufferLength { what: "2-D FFT grid", got: data.len(), expected: fx * fy });
+        return Err(LongHopError::BufferLength(LengthError::exact("2-D FFT grid", fx * fy, data.len())));
     }
     if column.len() != fy {
-        return Err(LongHopError::BufferLength { what: "column scratch", got: column.len(), expected: fy });
+        return Err(LongHopError::BufferLength(LengthError::exact("column scratch", fy, column.len())));
     }
     Ok(())
 }

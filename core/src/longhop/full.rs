@@ -1,5 +1,6 @@
 //! The full-frame long hop: one zero-padded power-of-two FFT grid.
 
+use crate::error::LengthError;
 use num_complex::Complex32;
 
 use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
@@ -57,10 +58,10 @@ impl FullFrame {
     ) -> Result<FullFrame, LongHopError> {
         let (mw, mh, pad) = Self::need(optics, colour, z, taper)?;
         if grid.0 < mw {
-            return Err(LongHopError::BufferLength { what: "grid width", got: grid.0, expected: mw });
+            return Err(LongHopError::BufferLength(LengthError::exact("grid width", mw, grid.0)));
         }
         if grid.1 < mh {
-            return Err(LongHopError::BufferLength { what: "grid height", got: grid.1, expected: mh });
+            return Err(LongHopError::BufferLength(LengthError::exact("grid height", mh, grid.1)));
         }
         Self::plan(optics, colour, z, taper, pad, grid)
     }
@@ -168,11 +169,11 @@ impl FullFrame {
             ("column FFT", fft_y.len(), gh),
         ] {
             if got != expected {
-                return Err(LongHopError::BufferLength { what, got, expected });
+                return Err(LongHopError::BufferLength(LengthError::exact(what, expected, got)));
             }
         }
         if work.len() != gw * gh {
-            return Err(LongHopError::BufferLength { what: "work grid", got: work.len(), expected: gw * gh });
+            return Err(LongHopError::BufferLength(LengthError::exact("work grid", gw * gh, work.len())));
         }
         work.fill(Complex32::new(0.0, 0.0));
         for (src, dst) in input.chunks_exact(self.width).zip(work.chunks_exact_mut(gw).skip(self.top)) {

@@ -1,5 +1,6 @@
 //! The tiled (overlap-save) long hop, for working sets smaller than a full frame.
 
+use crate::error::LengthError;
 use num_complex::Complex32;
 
 use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
@@ -156,7 +157,7 @@ impl Tiled {
             ("tile buffer", tile_buf.len(), f * f),
         ] {
             if got != expected {
-                return Err(LongHopError::BufferLength { what, got, expected });
+                return Err(LongHopError::BufferLength(LengthError::exact(what, expected, got)));
             }
         }
         let (tx, ty) = self.tiles();

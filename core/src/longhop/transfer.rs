@@ -1,5 +1,6 @@
 //! The band-limited ASM transfer function on an FFT grid, evaluated in f64 and stored as f32.
 
+use crate::error::LengthError;
 use core::f64::consts::{PI, TAU};
 
 use num_complex::Complex32;
@@ -127,7 +128,7 @@ impl Transfer {
     pub fn fill(&self, out: &mut [Complex32]) -> Result<(), LongHopError> {
         let n = self.width * self.height;
         if out.len() != n {
-            return Err(LongHopError::BufferLength { what: "transfer table", got: out.len(), expected: n });
+            return Err(LongHopError::BufferLength(LengthError::exact("transfer table", n, out.len())));
         }
         if n == 0 {
             return Ok(());
@@ -157,11 +158,11 @@ impl Transfer {
     pub fn apply(&self, spectrum: &mut [Complex32], table: Option<&[Complex32]>) -> Result<(), LongHopError> {
         let n = self.width * self.height;
         if spectrum.len() != n {
-            return Err(LongHopError::BufferLength { what: "spectrum", got: spectrum.len(), expected: n });
+            return Err(LongHopError::BufferLength(LengthError::exact("spectrum", n, spectrum.len())));
         }
         match table {
             Some(t) if t.len() != n => {
-                Err(LongHopError::BufferLength { what: "transfer table", got: t.len(), expected: n })
+                Err(LongHopError::BufferLength(LengthError::exact("transfer table", n, t.len())))
             }
             Some(t) => {
                 for (v, h) in spectrum.iter_mut().zip(t) {

@@ -1,5 +1,6 @@
 //! The counter-based hash behind [`RandomPhase`].
 
+use crate::error::LengthError;
 use core::fmt;
 
 use crate::optics::Colour;
@@ -18,12 +19,7 @@ const fn mix64(mut z: u64) -> u64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PhaseError {
     /// The output slice does not hold `width * height` samples.
-    BufferLength {
-        /// Samples in the slice.
-        got: usize,
-        /// Samples the tile needs.
-        expected: usize,
-    },
+    BufferLength(LengthError),
     /// The tile's last column or row would pass `u32::MAX`, or `width * height` overflows `usize`.
     OutOfRange,
 }
@@ -31,9 +27,7 @@ pub enum PhaseError {
 impl fmt::Display for PhaseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PhaseError::BufferLength { got, expected } => {
-                write!(f, "phase tile buffer holds {got} samples, the tile needs {expected}")
-            }
+            PhaseError::BufferLength(e) => write!(f, "{e}"),
             PhaseError::OutOfRange => write!(f, "phase tile coordinates pass u32::MAX"),
         }
     }
@@ -94,7 +88,7 @@ impl RandomPhase {
     ) -> Result<(), PhaseError> {
         let expected = (width as usize).checked_mul(height as usize).ok_or(PhaseError::OutOfRange)?;
         if out.len() != expected {
-            return Err(PhaseError::BufferLength { got: out.len(), expected });
+            return Err(PhaseError::BufferLength(LengthError::exact("phase tile", expected, out.len())));
         }
         let end = |start: u32, len: u32| start as u64 + len as u64 > u32::MAX as u64 + 1;
         if end(x0, width) || end(y0, height) {

@@ -1,5 +1,6 @@
 //! Why the pipeline refused to run.
 
+use crate::error::LengthError;
 use core::fmt;
 
 use crate::crsd::CrsdError;
@@ -17,14 +18,7 @@ pub enum PipelineError {
     /// The geometry's buffers overflow `usize`.
     TooLarge,
     /// A caller buffer is shorter (or, for the front rows, not exactly as long) as required.
-    Buffer {
-        /// Which buffer.
-        what: &'static str,
-        /// Elements required.
-        expected: usize,
-        /// Elements given.
-        got: usize,
-    },
+    Buffer(LengthError),
     /// The number of gap kernels is not `layers - 1`.
     Kernels {
         /// Kernels required.
@@ -64,9 +58,7 @@ impl fmt::Display for PipelineError {
         match *self {
             PipelineError::Geometry { what, value } => write!(f, "pipeline geometry: {what} = {value} is out of range"),
             PipelineError::TooLarge => write!(f, "pipeline buffers overflow usize"),
-            PipelineError::Buffer { what, expected, got } => {
-                write!(f, "pipeline buffer {what}: {got} elements, {expected} required")
-            }
+            PipelineError::Buffer(e) => write!(f, "pipeline buffer: {e}"),
             PipelineError::Kernels { expected, got } => write!(f, "{got} gap kernels, {expected} required"),
             PipelineError::Band { band, bands } => write!(f, "band {band} of a frame of {bands} bands"),
             PipelineError::Source { layer, row } => write!(f, "the MPI source failed at layer {layer}, row {row}"),

@@ -1,5 +1,6 @@
 //! The overlapped-band pipeline: C-RSD steps and occlusion compositing over one band, then the front rows.
 
+use crate::error::LengthError;
 use num_complex::Complex32;
 
 use super::{Geometry, MpiSource, PipelineError, SourceRow};
@@ -62,9 +63,9 @@ pub struct PipelineStats {
     pub merged_steps: u64,
 }
 
-impl PipelineStats {
+impl core::ops::AddAssign for PipelineStats {
     /// Adds another run's counters.
-    pub fn add(&mut self, o: &PipelineStats) {
+    fn add_assign(&mut self, o: PipelineStats) {
         self.step_done += o.step_done;
         self.step_skipped += o.step_skipped;
         self.composite_done += o.composite_done;
@@ -111,11 +112,11 @@ pub fn run<C: CrsdArith, M: MpiSource + ?Sized>(
     let w = g.width() as usize;
     let expected = w * g.height() as usize;
     if front.len() != expected {
-        return Err(PipelineError::Buffer { what: "front field", expected, got: front.len() });
+        return Err(PipelineError::Buffer(LengthError::exact("front field", expected, front.len())));
     }
     let mut stats = PipelineStats::default();
     for (b, rows) in front.chunks_mut(w * g.band() as usize).enumerate() {
-        stats.add(&run_band(g, f, source, b as u32, samples, reals, rows)?);
+        stats += run_band(g, f, source, b as u32, samples, reals, rows)?;
     }
     Ok(stats)
 }
@@ -145,17 +146,17 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
     }
     let lens = g.lens()?;
     if samples.len() < lens.samples() {
-        return Err(PipelineError::Buffer { what: "field samples", expected: lens.samples(), got: samples.len() });
+        return Err(PipelineError::Buffer(LengthError::at_least("field samples", lens.samples(), samples.len())));
     }
     if reals.len() < lens.reals {
-        return Err(PipelineError::Buffer { what: "source row reals", expected: lens.reals, got: reals.len() });
+        return Err(PipelineError::Buffer(LengthError::at_least("source row reals", lens.reals, reals.len())));
     }
     let (w, h, k) = (g.width() as usize, g.height() as usize, g.k() as usize);
     let r = k / 2;
     let y0 = band as usize * g.band() as usize;
     let y1 = (y0 + g.band() as usize).min(h);
     if front_rows.len() != w * (y1 - y0) {
-        return Err(PipelineError::Buffer { what: "front rows", expected: w * (y1 - y0), got: front_rows.len() });
+        return Err(PipelineError::Buffer(LengthError::exact("front rows", w * (y1 - y0), front_rows.len())));
     }
     let (field, rest) = samples.split_at_mut(lens.field);
     let (stepbuf, rest) = rest.split_at_mut(lens.step);

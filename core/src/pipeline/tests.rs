@@ -1,3 +1,4 @@
+use crate::error::LengthError;
 use std::vec;
 use std::vec::Vec;
 
@@ -156,7 +157,7 @@ fn exact_working_set_and_short_buffers() {
     let e = run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out);
     assert_eq!(
         e,
-        Err(PipelineError::Buffer { what: "field samples", expected: lens.samples(), got: lens.samples() - 1 })
+        Err(PipelineError::Buffer(LengthError::at_least("field samples", lens.samples(), lens.samples() - 1)))
     );
     let mut s = vec![Default::default(); lens.samples()];
     let mut r1 = vec![0.0; lens.reals - 1];

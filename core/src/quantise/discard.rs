@@ -1,5 +1,6 @@
 //! Amplitude discard: complex field -> phase -> level index.
 
+use crate::error::LengthError;
 use core::f32::consts::TAU;
 
 use num_complex::Complex32;
@@ -21,7 +22,7 @@ pub fn phase_of(v: Complex32) -> f32 {
 /// Quantises phases (radians, any range; NaN/inf -> level 0) to level indices.
 pub fn quantise_phases(levels: &PhaseLevels, phases: &[f32], out: &mut [u16]) -> Result<(), QuantiseError> {
     if out.len() != phases.len() {
-        return Err(QuantiseError::BufferLength { got: out.len(), expected: phases.len() });
+        return Err(QuantiseError::BufferLength(LengthError::exact("output", phases.len(), out.len())));
     }
     for (o, &p) in out.iter_mut().zip(phases) {
         *o = levels.nearest(p);
@@ -32,7 +33,7 @@ pub fn quantise_phases(levels: &PhaseLevels, phases: &[f32], out: &mut [u16]) ->
 /// Amplitude discard and quantisation in one pass: the level index of [`phase_of`] of every sample.
 pub fn quantise_field(levels: &PhaseLevels, field: &[Complex32], out: &mut [u16]) -> Result<(), QuantiseError> {
     if out.len() != field.len() {
-        return Err(QuantiseError::BufferLength { got: out.len(), expected: field.len() });
+        return Err(QuantiseError::BufferLength(LengthError::exact("output", field.len(), out.len())));
     }
     for (o, &v) in out.iter_mut().zip(field) {
         *o = levels.nearest(phase_of(v));

@@ -1,5 +1,6 @@
 //! Why a level table or a quantisation call was refused.
 
+use crate::error::LengthError;
 use core::fmt;
 
 /// A refused level table or buffer.
@@ -13,12 +14,9 @@ pub enum QuantiseError {
     /// exceeds 1e6 rad (so that levels stay finite in f32).
     NotFinite(f64),
     /// Input and output slices differ in length.
-    BufferLength {
-        /// Output samples.
-        got: usize,
-        /// Input samples.
-        expected: usize,
-    },
+    BufferLength(LengthError),
+    /// Level indices were asked for without levels (continuous phases).
+    NoLevels,
 }
 
 impl fmt::Display for QuantiseError {
@@ -31,9 +29,8 @@ impl fmt::Display for QuantiseError {
             QuantiseError::NotFinite(v) => {
                 write!(f, "phase level or wavelength {v}: expected finite, positive wavelengths and |level| <= 1e6 rad")
             }
-            QuantiseError::BufferLength { got, expected } => {
-                write!(f, "output holds {got} samples, the input {expected}")
-            }
+            QuantiseError::BufferLength(e) => write!(f, "{e}"),
+            QuantiseError::NoLevels => write!(f, "level indices need phase levels"),
         }
     }
 }

@@ -4,6 +4,7 @@
 //! [`FAST_PHASE_MAX_ERROR`] (plus the f32 rounding of a boundary) of a decision boundary, counted in the
 //! tests.
 
+use crate::error::LengthError;
 use core::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use num_complex::Complex32;
@@ -49,7 +50,7 @@ pub fn phase_fast(v: Complex32) -> f32 {
 /// Level indices of every sample's [`phase_fast`] into `out` (same length).
 pub fn quantise_field_fast(levels: &PhaseLevels, field: &[Complex32], out: &mut [u16]) -> Result<(), QuantiseError> {
     if out.len() != field.len() {
-        return Err(QuantiseError::BufferLength { got: out.len(), expected: field.len() });
+        return Err(QuantiseError::BufferLength(LengthError::exact("output", field.len(), out.len())));
     }
     // Phases a block at a time (a vectorised loop), then the level search per sample.
     let mut phase = [0.0f32; BLOCK];
@@ -71,7 +72,7 @@ const BLOCK: usize = 256;
 /// [`phase_fast`] of every sample into `out` (same length): continuous phases, no levels.
 pub fn phases_fast(field: &[Complex32], out: &mut [f32]) -> Result<(), QuantiseError> {
     if out.len() != field.len() {
-        return Err(QuantiseError::BufferLength { got: out.len(), expected: field.len() });
+        return Err(QuantiseError::BufferLength(LengthError::exact("output", field.len(), out.len())));
     }
     for (o, &v) in out.iter_mut().zip(field) {
         *o = phase_fast(v);

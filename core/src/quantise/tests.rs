@@ -1,3 +1,4 @@
+use crate::error::LengthError;
 use core::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use num_complex::Complex32;
@@ -139,7 +140,10 @@ fn quantise_buffers() {
         [Complex32::new(0.0, 0.0), Complex32::new(0.0, 2.0), Complex32::new(-1.0, 0.1), Complex32::new(f32::NAN, 0.0)];
     quantise_field(&t, &field, &mut out).unwrap();
     assert_eq!(out, [0, 1, 2, 0]);
-    assert_eq!(quantise_field(&t, &field, &mut out[..3]), Err(QuantiseError::BufferLength { got: 3, expected: 4 }));
+    assert_eq!(
+        quantise_field(&t, &field, &mut out[..3]),
+        Err(QuantiseError::BufferLength(LengthError::exact("output", 4, 3)))
+    );
     assert!(quantise_phases(&t, &[0.0], &mut []).is_err());
 }
 

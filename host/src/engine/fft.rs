@@ -6,6 +6,7 @@
 //! hold 0.49, 0.51, 0.64 of microfft's 2048 x 2048 samples. Columns are transformed in blocks gathered into contiguous memory, so every 1-D
 //! FFT reads consecutive samples; rows and column blocks are spread over rayon's pool.
 
+use rph_core::LengthError;
 use std::sync::{Arc, Mutex};
 
 use num_complex::Complex32;
@@ -84,7 +85,7 @@ impl RustFft {
 
     fn check(&self, data: &[Complex32]) -> Result<(), LongHopError> {
         if data.len() != self.n {
-            return Err(LongHopError::BufferLength { what: "FFT line", got: data.len(), expected: self.n });
+            return Err(LongHopError::BufferLength(LengthError::exact("FFT line", self.n, data.len())));
         }
         Ok(())
     }
@@ -139,7 +140,7 @@ impl Fft for RustFft {
     ) -> Result<(), LongHopError> {
         let h = self.n;
         if data.len() != width * h {
-            return Err(LongHopError::BufferLength { what: "2-D FFT grid", got: data.len(), expected: width * h });
+            return Err(LongHopError::BufferLength(LengthError::exact("2-D FFT grid", width * h, data.len())));
         }
         let mut t = self.transposed.lock().unwrap_or_else(|e| e.into_inner());
         t.resize(width * h, Complex32::new(0.0, 0.0));

@@ -14,6 +14,7 @@
 //! separate normalisation pass. Per colour it holds `H x gw` + `gw x H` samples and the quadrant (red at
 //! 1280 x 800 on 1728 x 1152: 11 + 11 + 4 MB) where the unfused hop holds three full grids (48 MB).
 
+use rph_core::LengthError;
 use std::sync::Arc;
 
 use num_complex::Complex32;
@@ -66,7 +67,7 @@ impl FusedHop {
         let (gw, gh) = plan.grid();
         let (left, top) = plan.offset();
         if left + w > gw || top + h > gh || w == 0 || h == 0 {
-            return Err(LongHopError::BufferLength { what: "long-hop window", got: w.max(h), expected: gw.min(gh) });
+            return Err(LongHopError::BufferLength(LengthError::exact("long-hop window", gw.min(gh), w.max(h))));
         }
         let mut planner = FftPlanner::new();
         let fx = (planner.plan_fft_forward(gw), planner.plan_fft_inverse(gw));
@@ -102,7 +103,7 @@ impl FusedHop {
         let (w, h, gw, gh, left, top) = (self.w, self.h, self.gw, self.gh, self.left, self.top);
         for (what, got) in [("long-hop input", input.len()), ("long-hop output", output.len())] {
             if got != w * h {
-                return Err(LongHopError::BufferLength { what, got, expected: w * h });
+                return Err(LongHopError::BufferLength(LengthError::exact(what, w * h, got)));
             }
         }
         // 1. Rows forward.

@@ -128,7 +128,7 @@ impl LaeData {
         let h = file.header();
         let (ty, ly) = (y / h.tile_height, y % h.tile_height);
         if scale.len() != h.width as usize || bias.len() != h.width as usize {
-            return Err(LaeError::BufferLength { what: "LAE row", got: scale.len(), expected: h.width as usize });
+            return Err(LaeError::BufferLength(rph_core::LengthError::exact("LAE row", h.width as usize, scale.len())));
         }
         for tx in 0..h.tiles_across() {
             let tile = file.tile(layer, frame, colour, tx, ty)?;
