@@ -1,5 +1,5 @@
-//! The streaming driver (`rph_core::pipeline::{run, run_band}`) on arbitrary geometry, kernels and MPI rows,
-//! through both arithmetics.
+//! The streaming driver (the first stage of the engine's entry point, `rph_core::Plan::front_with`, and
+//! `rph_core::pipeline::run_band`) on arbitrary geometry, kernels and MPI rows, through both arithmetics.
 //!
 //! Checks: no panic; geometry and buffer refusals are typed; a failing or lying source gives a typed
 //! error or a result, never a panic; every band height gives the whole-frame result bit for bit; skipping on
@@ -8,7 +8,7 @@
 //! and **every saturation is counted**: when Q12 reports none, its front field is
 //! within the derived rounding bound of the F32 run (an uncounted overflow would land far outside it).
 #![no_main]
-use std::cell::Cell;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
@@ -17,7 +17,8 @@ use rph_core::crsd::{CrsdArith, F32, Q12};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::Colour;
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, SourceRow, run, run_band};
+use rph_core::hologram::{BandWork, InOrder, Plan, Quantiser};
+use rph_core::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, SourceRow, run_band};
 use rph_fuzz::{k_of, kernel_file};
 
 #[derive(Arbitrary, Debug)]
@@ -55,7 +56,7 @@ struct Source<'a> {
     values: &'a [u32],
     lie: Option<(u32, u32, u32)>,
     fail_at: Option<u32>,
-    calls: Cell<u32>,
+    calls: AtomicU32,
 }
 
 impl Source<'_> {
@@ -106,8 +107,7 @@ impl MpiSource for Source<'_> {
         }
     }
     fn read_row(&self, _: Colour, _: u32, layer: u32, y: u32, mut row: SourceRow<'_>) -> Result<(), ()> {
-        let n = self.calls.get();
-        self.calls.set(n.wrapping_add(1));
+        let n = self.calls.fetch_add(1, Ordering::Relaxed);
         if self.fail_at == Some(n) {
             return Err(());
         }
@@ -160,18 +160,34 @@ fn merged_steps<T: Copy>(pairs: &[(u8, u8)], n: u32, taps: &[T]) -> Vec<MergedSt
         .collect()
 }
 
-/// Runs the whole frame with `band`-row bands; `Err` as the pipeline gives it.
+/// Runs the whole frame's front field with `band`-row bands through the engine's entry point; `Err` as the
+/// pipeline gives it.
 fn frame<C: CrsdArith>(
     g: &Geometry,
     f: &Frame<'_, C>,
     src: &Source<'_>,
-) -> Result<(Vec<Complex32>, rph_core::pipeline::PipelineStats), PipelineError> {
+) -> Result<(Vec<Complex32>, rph_core::pipeline::PipelineStats), PipelineError>
+where
+    C::Sample: Send,
+    C::Taps: Sync,
+{
     let lens = g.lens()?;
     let mut samples = vec![C::Sample::default(); lens.samples()];
     let mut reals = vec![0f32; lens.reals];
     let mut front = vec![Complex32::new(0.0, 0.0); (g.width() * g.height()) as usize];
-    src.calls.set(0);
-    let stats = run(g, f, src, &mut samples, &mut reals, &mut front)?;
+    src.calls.store(0, Ordering::Relaxed);
+    let plan = Plan::<C> {
+        geometry: *g,
+        colour: f.colour,
+        phases: f.phases,
+        table: f.table,
+        taps: f.taps,
+        merged: f.merged,
+        skip: f.skip,
+        quantiser: Quantiser { levels: None, fast: true, level_phases: &[] },
+    };
+    let bands = &mut [BandWork { samples: &mut samples, reals: &mut reals }];
+    let stats = plan.front_with(&mut InOrder, f.frame, src, bands, &mut front)?;
     Ok((front, stats))
 }
 
@@ -203,7 +219,7 @@ fuzz_target!(|inp: Input| {
         values: &inp.values,
         lie,
         fail_at: inp.fail_at.map(u32::from),
-        calls: Cell::new(0),
+        calls: AtomicU32::new(0),
     };
     let q_taps: Vec<_> = kernels.iter().map(Q12::prepare).collect();
     let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();

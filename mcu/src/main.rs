@@ -137,81 +137,91 @@ fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Comp
     (fwd, inv, err)
 }
 
-/// Frame of the timed pipeline run: 160 x 100, 21 layers, one band (no halo recomputation).
-const PW: usize = 160;
-const PH: usize = 100;
-const PLAYERS: u32 = 21;
-/// Field samples of that geometry (`Geometry::lens().samples()`: (PW + 8)(PH + 8) + PW PH + PW (PH + 8)).
-const PSAMPLES: usize = (PW + 8) * (PH + 8) + PW * PH + PW * (PH + 8);
-
-/// Pipeline buffers (330 KiB): field samples, source-row reals, the front field.
+/// The whole frame's buffers except the long-hop grid and column (which are `FFT_BUF` and `FFT_COL`):
+/// field samples, source-row reals, the front and SLM fields, the level indices (about 500 KiB).
 struct Pipe {
-    samples: [Q12Sample; PSAMPLES],
-    reals: [f32; 2 * PW],
-    front: [num_complex::Complex32; PW * PH],
+    samples: [Q12Sample; workload::FSAMPLES],
+    reals: [f32; 2 * workload::FW],
+    front: [num_complex::Complex32; workload::FW * workload::FH],
+    slm: [num_complex::Complex32; workload::FW * workload::FH],
+    levels: [u16; workload::FW * workload::FH],
 }
 
 static mut PIPE: Pipe = Pipe {
-    samples: [Complex::new(0, 0); PSAMPLES],
-    reals: [0.0; 2 * PW],
-    front: [num_complex::Complex32::new(0.0, 0.0); PW * PH],
+    samples: [Complex::new(0, 0); workload::FSAMPLES],
+    reals: [0.0; 2 * workload::FW],
+    front: [num_complex::Complex32::new(0.0, 0.0); workload::FW * workload::FH],
+    slm: [num_complex::Complex32::new(0.0, 0.0); workload::FW * workload::FH],
+    levels: [0; workload::FW * workload::FH],
 };
 
-/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns.
-struct Synthetic;
+/// The engine's [`Runner`](rph_core::Runner) in order, counting the instructions of each stage.
+#[derive(Default)]
+struct Timed {
+    last: u64,
+    /// Instructions of the pipeline, the long hop and the quantiser.
+    stages: [u64; 3],
+}
 
-impl rph_core::pipeline::MpiSource for Synthetic {
-    fn occupied_rows(&self, _: rph_core::optics::Colour, _: u32, _: u32) -> Option<(u32, u32)> {
-        Some((0, PH as u32))
+impl rph_core::Runner for Timed {
+    fn bands<T, W, F>(
+        &mut self,
+        data: &mut [T],
+        chunk: usize,
+        slots: &mut [W],
+        job: F,
+    ) -> Result<rph_core::PipelineStats, rph_core::pipeline::PipelineError>
+    where
+        T: Send,
+        W: Send,
+        F: Fn(usize, &mut [T], &mut W) -> Result<rph_core::PipelineStats, rph_core::pipeline::PipelineError> + Sync,
+    {
+        rph_core::InOrder.bands(data, chunk, slots, job)
     }
-    fn read_row(
-        &self,
-        _: rph_core::optics::Colour,
-        _: u32,
-        layer: u32,
-        y: u32,
-        row: rph_core::pipeline::SourceRow<'_>,
-    ) -> Result<(), ()> {
-        for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
-            let x = x as u32;
-            *a = 0.5 + ((3 * x + y + layer) % 8) as f32 / 16.0;
-            *al = ((x + 2 * y + layer) % 4) as f32 / 3.0;
-        }
-        Ok(())
+
+    fn rows<T, F>(&mut self, data: &mut [T], chunk: usize, job: F) -> Result<(), rph_core::QuantiseError>
+    where
+        T: Send,
+        F: Fn(usize, &mut [T]) -> Result<(), rph_core::QuantiseError> + Sync,
+    {
+        rph_core::InOrder.rows(data, chunk, job)
+    }
+
+    fn mark(&mut self, stage: rph_core::Stage) {
+        let now = ticks() * INSN_PER_TICK;
+        let i = match stage {
+            rph_core::Stage::Pipeline => 0,
+            rph_core::Stage::LongHop => 1,
+            rph_core::Stage::Quantise => 2,
+        };
+        self.stages[i] = now - self.last;
+        self.last = now;
     }
 }
 
-/// The core pipeline (`rph_core::pipeline::run`) over the 160 x 100, 21-layer frame with arithmetic `C`:
-/// instructions, stats, CRC of the front field (f32 bits).
-fn pipe_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
-    taps: &[TapsQ15],
+/// The whole frame (`workload::frame`, the engine's entry point) with arithmetic `C`: instructions per
+/// stage, and the results' frame lines.
+fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
+    taps: &TapsQ15,
     table: &rph_core::phase::PhasorTable,
     p: &mut Pipe,
-) -> (u64, Option<rph_core::pipeline::PipelineStats>, u32) {
-    use rph_core::pipeline::{Frame, Geometry, run};
-    let Ok(g) = Geometry::new(PW as u32, PH as u32, PLAYERS, 9, PH as u32, true, false) else {
-        return (0, None, 0);
+    grid: &mut [num_complex::Complex32],
+    column: &mut [num_complex::Complex32],
+) -> ([u64; 3], Option<rph_core::PipelineStats>, workload::Results) {
+    let bufs = workload::FrameBufs {
+        samples: &mut p.samples,
+        reals: &mut p.reals,
+        front: &mut p.front,
+        slm: &mut p.slm,
+        grid,
+        column,
+        levels: &mut p.levels,
     };
-    let f = Frame::<C> {
-        colour: rph_core::optics::Colour::Green,
-        frame: 0,
-        phases: rph_core::phase::RandomPhase::new(workload::SEED),
-        table,
-        taps,
-        skip: false,
-        merged: &[],
-    };
-    let (st, n) = insns(|| run(&g, &f, &Synthetic, &mut p.samples, &mut p.reals, &mut p.front).ok());
-    let mut crc = 0xFFFF_FFFFu32;
-    for v in p.front.iter() {
-        for b in v.re.to_bits().to_le_bytes().into_iter().chain(v.im.to_bits().to_le_bytes()) {
-            crc ^= b as u32;
-            for _ in 0..8 {
-                crc = (crc >> 1) ^ (0xEDB8_8320 & (crc & 1).wrapping_neg());
-            }
-        }
-    }
-    (n, st, !crc)
+    let mut timed = Timed { last: ticks() * INSN_PER_TICK, stages: [0; 3] };
+    let st = workload::frame::<C>(&mut timed, taps, table, bufs);
+    let mut res = workload::Results::default();
+    workload::frame_results(&st, &p.levels, &mut res);
+    (timed.stages, st.ok(), res)
 }
 
 /// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
@@ -437,35 +447,38 @@ fn main() -> ! {
         inv / fpx,
         fft_err
     );
-    let pipe_ok = {
-        let gaps = [taps; PLAYERS as usize - 1];
-        let table = rph_core::phase::PhasorTable::new();
-        #[allow(static_mut_refs)]
-        let pipe: &'static mut Pipe = unsafe { &mut PIPE };
-        let (gen_n, gen_st, gen_crc) = pipe_run::<Q12>(&gaps, &table, pipe);
-        let (dsp_n, dsp_st, dsp_crc) = pipe_run::<rph_core::crsd::Q12Dsp>(&gaps, &table, pipe);
-        let ok = gen_st.is_some() && gen_st == dsp_st && gen_crc == dsp_crc;
-        if let Some(st) = dsp_st {
-            let (sd, cd) = (st.step_done.max(1), st.composite_done.max(1));
-            hprintln!(
-                "core pipeline {}x{}, {} layers (K=9 separable Q12, one band): generic {} instructions, DSP {}; \
-                 {} step and {} composite pixel-layers; per step pixel-layer: generic {}, DSP {}; \
-                 saturated {}; identical: {}",
-                PW,
-                PH,
-                PLAYERS,
-                gen_n,
-                dsp_n,
-                st.step_done,
-                cd,
-                gen_n / sd,
-                dsp_n / sd,
-                st.saturated,
-                ok
-            );
-        }
-        ok
-    };
+    // The whole frame through the engine's entry point, generic and DSP step (the grid reuses FFT_BUF).
+    #[allow(static_mut_refs)]
+    let (pipe, fft_buf, fft_col): (&'static mut Pipe, _, _) = unsafe { (&mut PIPE, &mut FFT_BUF, &mut FFT_COL) };
+    let table = rph_core::phase::PhasorTable::new();
+    let (gen_n, gen_st, gen_res) = frame_run::<Q12>(&taps, &table, pipe, fft_buf, fft_col);
+    let (dsp_n, dsp_st, dsp_res) = frame_run::<rph_core::crsd::Q12Dsp>(&taps, &table, pipe, fft_buf, fft_col);
+    let pipe_ok = gen_st.is_some() && gen_st == dsp_st && gen_res == dsp_res;
+    let mut res = res;
+    (res.frame_crc, res.frame_sat, res.frame_steps) = (dsp_res.frame_crc, dsp_res.frame_sat, dsp_res.frame_steps);
+    if let Some(st) = dsp_st {
+        let sd = st.step_done.max(1);
+        hprintln!(
+            "whole frame {}x{}, {} layers (rph_core::Plan::frame: K=9 separable Q12 one band, microfft {}x{} long hop, \
+             TI PLM levels): pipeline generic {} instructions ({} per step pixel-layer), DSP {} ({}); long hop {}; \
+             quantise {}; {} step and {} composite pixel-layers; saturated {}; identical: {}",
+            workload::FW,
+            workload::FH,
+            workload::FLAYERS,
+            workload::FGRID,
+            workload::FGRID,
+            gen_n[0],
+            gen_n[0] / sd,
+            dsp_n[0],
+            dsp_n[0] / sd,
+            dsp_n[1],
+            dsp_n[2],
+            st.step_done,
+            st.composite_done,
+            st.saturated,
+            pipe_ok
+        );
+    }
     // For comparison: the 2-D step of the same kernel (81 taps; i64 accumulator for these taps).
     let (_, step2_insn) = insns(|| core::hint::black_box(Q12::step(&taps, &work.b, &mut work.c, T, T)));
     hprintln!(

@@ -1,12 +1,13 @@
 //! The core pipeline (rph_core::pipeline through rph_host::engine) against the same pipeline in f64 with
-//! the same kernels and phases, end to end through the core's long hop and quantiser.
+//! the same kernels and phases, end to end: the core's hologram through the engine's entry point
+//! (`rph_core::Plan::frame` via `core_holograms`), the f64 front field through the core's long hop.
 
 use num_complex::Complex32;
 use rph_core::crsd::{F32, Q12};
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::quantise::{PhaseLevels, phase_of};
-use rph_host::engine::{EngineOptions, core_holograms, front_field, gap_kernels};
+use rph_host::engine::{EngineOptions, LongHopFft, core_holograms, front_field, gap_kernels};
 use rph_host::holo::Levels;
 use rph_host::mpi::Mpi;
 use rph_host::scene::{SceneKind, SceneParams};
@@ -47,7 +48,10 @@ fn core_matches_f64_pipeline() {
         assert!(eq <= 2e-3, "{eq}");
         assert!(ef <= 1e-5, "{ef}");
         let pe = slm_phase(&optics, colour, &to_c32(&exact));
-        let pq = slm_phase(&optics, colour, &q);
+        // The whole chain through the entry point, with the same long hop (microfft grid, hard edge).
+        let oc = EngineOptions { colours: vec![colour], taper: 0.0, long_hop_fft: LongHopFft::Microfft, ..o.clone() };
+        let (set, _) = core_holograms(&mpi, &optics, &oc, &indicatif::ProgressBar::hidden()).unwrap();
+        let pq = set.phases(colour).unwrap()[0].data().to_vec();
         let rms = rms_wrapped(&pq, &pe);
         let levels = PhaseLevels::uniform(4).unwrap();
         let same = pq.iter().zip(&pe).filter(|(a, b)| levels.nearest(**a) == levels.nearest(**b)).count();
