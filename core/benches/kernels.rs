@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use num_complex::{Complex32, Complex64};
-use rph_core::crsd::{CrsdArith, F32, Q12, tile_lengths};
+use rph_core::crsd::{CrsdArith, F32, Isa, Q12, Simd, tile_lengths};
 use rph_core::kernel::{Kernel, KernelSpec};
 use rph_core::longhop::{FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
@@ -61,40 +61,21 @@ fn step_bench<C: CrsdArith>(c: &mut Criterion, name: &str) {
 }
 
 /// The Q4.12 separable step on each x86 SIMD pass the CPU has (the same bits; the default above is SSE2,
-/// the host switches the wider ones on after detecting them).
+/// the host's taps carry the best level it detects).
 #[cfg(target_arch = "x86_64")]
 fn simd_bench(c: &mut Criterion) {
-    use rph_core::crsd::{set_avx2, set_avx512};
-    let avx2 = std::is_x86_feature_detected!("avx2");
-    let avx512 = std::is_x86_feature_detected!("avx512f")
-        && std::is_x86_feature_detected!("avx512bw")
-        && std::is_x86_feature_detected!("avx512dq")
-        && std::is_x86_feature_detected!("avx512vl")
-        && std::is_x86_feature_detected!("avx512vnni");
     let mut g = c.benchmark_group("crsd_step_1280x800_k9");
     g.throughput(Throughput::Elements((W * H) as u64));
-    let taps = Q12::prepare(&kernel(true));
     let (ni, ns, no) = tile_lengths(9, W, H).expect("lengths");
     let input: Vec<_> = field(ni).into_iter().map(|v| Q12::from_c64(v).0).collect();
     let mut scratch = vec![Default::default(); ns];
     let mut out = vec![Default::default(); no];
-    for (name, on2, on512) in [("q4.12 avx2", true, false), ("q4.12 avx-512 vnni", true, true)] {
-        if (on2 && !avx2) || (on512 && !avx512) {
-            continue;
-        }
-        // SAFETY: each switch is on only where the CPU reports its features.
-        unsafe {
-            set_avx2(on2);
-            set_avx512(on512);
-        }
+    for (name, level) in [("q4.12 avx2", 1), ("q4.12 avx-512 vnni", 2)] {
+        let Some(simd) = simd_level(level) else { continue };
+        let taps = Q12::prepare(&kernel(true)).with_simd(simd);
         g.bench_function(BenchmarkId::new(name, "separable"), |b| {
             b.iter(|| Q12::step_separable(&taps, black_box(&input), &mut scratch, &mut out, W, H).expect("step"))
         });
-    }
-    // SAFETY: switching SIMD off is always sound.
-    unsafe {
-        set_avx2(false);
-        set_avx512(false);
     }
     g.finish();
 }
@@ -110,12 +91,11 @@ fn crsd(c: &mut Criterion) {
     composite_bench(c);
 }
 
-/// Switches the x86 passes and the row compositing to one SIMD level (0 SSE2, 1 AVX2, 2 AVX-512);
-/// `false` where the CPU lacks it.
-fn simd_level(level: u8) -> bool {
+/// The token of one SIMD level for the x86 passes and the row compositing (0 SSE2, 1 AVX2, 2 AVX-512);
+/// `None` where the CPU lacks it.
+fn simd_level(level: u8) -> Option<Simd> {
     #[cfg(target_arch = "x86_64")]
     {
-        use rph_core::crsd::{set_avx2, set_avx512};
         let avx2 = std::is_x86_feature_detected!("avx2");
         let avx512 = avx2
             && std::is_x86_feature_detected!("avx512f")
@@ -123,19 +103,18 @@ fn simd_level(level: u8) -> bool {
             && std::is_x86_feature_detected!("avx512dq")
             && std::is_x86_feature_detected!("avx512vl")
             && std::is_x86_feature_detected!("avx512vnni");
-        if (level >= 1 && !avx2) || (level >= 2 && !avx512) {
-            return false;
-        }
-        // SAFETY: each switch is on only where the CPU reports its features.
-        unsafe {
-            set_avx2(level >= 1);
-            set_avx512(level >= 2);
-        }
-        true
+        let isa = match level {
+            0 => Isa::Base,
+            1 if avx2 => Isa::Avx2,
+            2 if avx512 => Isa::Avx512Vnni,
+            _ => return None,
+        };
+        // SAFETY: each level only where the CPU reports its features.
+        Some(unsafe { Simd::assume(isa) })
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        level == 0
+        (level == 0).then_some(Simd::BASE)
     }
 }
 
@@ -144,8 +123,8 @@ fn simd_level(level: u8) -> bool {
 fn in_place_bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("crsd_step_1280x800_k9_into_field");
     g.throughput(Throughput::Elements((W * H) as u64));
-    simd_level(2);
-    let taps = Q12::prepare(&kernel(true));
+    let simd = simd_level(2).or_else(|| simd_level(1)).unwrap_or(Simd::BASE);
+    let taps = Q12::prepare(&kernel(true)).with_simd(simd);
     let (ni, ns, no) = tile_lengths(9, W, H).expect("lengths");
     let tile: Vec<_> = field(ni).into_iter().map(|v| Q12::from_c64(v).0).collect();
     let iw = W + 8;
@@ -170,7 +149,6 @@ fn in_place_bench(c: &mut Criterion) {
                 .expect("step")
         })
     });
-    simd_level(0);
     g.finish();
 }
 
@@ -194,16 +172,15 @@ fn composite_bench(c: &mut Criterion) {
         })
     });
     for (level, name) in [(0u8, "row sse2"), (1, "row avx2"), (2, "row avx-512")] {
-        if !simd_level(level) {
-            continue;
-        }
+        let Some(simd) = simd_level(level) else { continue };
         g.bench_function(name, |b| {
             b.iter(|| {
-                (0..H).map(|y| composite_row_q12(&mut f[y * W..(y + 1) * W], row, key, y as u32, &table)).sum::<u32>()
+                (0..H)
+                    .map(|y| composite_row_q12(&mut f[y * W..(y + 1) * W], row, key, y as u32, &table, simd))
+                    .sum::<u32>()
             })
         });
     }
-    simd_level(0);
     g.finish();
 }
 

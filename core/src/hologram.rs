@@ -108,9 +108,12 @@ impl<F: Fft> LongHop for FullFrameHop<'_, F> {
     }
 }
 
-/// A stage of [`Plan::frame`], reported to [`Runner::mark`] when it ends.
+/// A stage of [`Plan::frame`], reported to [`Runner::mark`] when it ends ([`Stage::Start`]: when the frame
+/// begins, after the buffer checks).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
+    /// The frame begins.
+    Start,
     /// Layer stepping and compositing into the front field.
     Pipeline,
     /// The long hop.
@@ -145,7 +148,7 @@ pub trait Runner {
         T: Send,
         F: Fn(usize, &mut [T]) -> Result<(), QuantiseError> + Sync;
 
-    /// Called when a stage of the frame ends (for timing; the default does nothing).
+    /// Called when the frame begins and when each of its stages ends (for timing; the default does nothing).
     fn mark(&mut self, stage: Stage) {
         let _ = stage;
     }
@@ -431,6 +434,7 @@ impl<C: CrsdArith> Plan<'_, C> {
                 return Err(FrameError::Buffer(LengthError::exact(what, n, got)));
             }
         }
+        runner.mark(Stage::Start);
         let stats = self.front_with(runner, frame, source, bands, front)?;
         runner.mark(Stage::Pipeline);
         let zero = Complex32::new(0.0, 0.0);

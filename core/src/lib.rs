@@ -115,7 +115,7 @@
 //! (C-RSD kernel design and files), [`phase`] (the counter-based random phase), [`lae`] (learned amplitude
 //! encoders), [`crsd`] (one propagation step, compositing), [`pipeline`] (the layers, band by band),
 //! [`longhop`] (the ASM hop), [`quantise`] (amplitude discard, levels), [`hologram`] (all of them, one frame).
-#![cfg_attr(not(test), no_std)]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
 // No unsafe code except two inner loops that allow it, each with SAFETY notes: `crsd::x86` (SSE2/AVX2
 // intrinsics, x86-64 hosts) and `crsd::arm_dsp` (inline assembly, bare-metal ARM). `deny`, not `forbid`, so
 // that those two modules can allow it.

@@ -8,6 +8,7 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use num_complex::{Complex, Complex32, Complex64};
 use rph_core::crsd::{CrsdArith, CrsdError, F32, Q12, Q12Sample, tile_lengths};
+use rph_core::LengthError;
 use rph_core::kernel::{Design, Kernel, KernelSpec, MAX_K};
 use rph_fuzz::{flipped_q15, k_of, kernel_file};
 
@@ -163,8 +164,8 @@ fuzz_target!(|inp: Input| {
     }
     assert_eq!(stats.saturated, sat, "2-D saturation count");
     // Typed length errors.
-    assert!(matches!(Q12::step(&taps, &input[1..], &mut out, w, h), Err(CrsdError::InputLength { .. })));
-    assert!(matches!(Q12::step(&taps, &input, &mut out[1..], w, h), Err(CrsdError::OutputLength { .. })));
+    assert!(matches!(Q12::step(&taps, &input[1..], &mut out, w, h), Err(CrsdError::Length(LengthError { what: "input tile", .. }))));
+    assert!(matches!(Q12::step(&taps, &input, &mut out[1..], w, h), Err(CrsdError::Length(LengthError { what: "output tile", .. }))));
     assert_eq!(Q12::step(&taps, &input, &mut out, usize::MAX, 2), Err(CrsdError::TooLarge));
 
     let mut scratch = vec![Complex::new(0i16, 0i16); n_scr];
@@ -187,7 +188,7 @@ fuzz_target!(|inp: Input| {
         assert_eq!(stats.saturated, sat, "separable saturation count");
         assert!(matches!(
             Q12::step_separable(&taps, &input, &mut scratch[1..], &mut out, w, h),
-            Err(CrsdError::ScratchLength { .. })
+            Err(CrsdError::Length(LengthError { what: "scratch", .. }))
         ));
     } else {
         assert_eq!(Q12::step_separable(&taps, &input, &mut scratch, &mut out, w, h), Err(CrsdError::NotSeparable));

@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use num_complex::Complex32;
 use rayon::prelude::*;
-use rph_core::crsd::{CrsdArith, F32, Q12};
+use rph_core::crsd::{CrsdArith, F32, Isa, Q12, Simd};
 use rph_core::hologram::{BandWork, FrameWork, LongHop, Output, Plan, Quantiser, Runner, Stage};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::lae::LaeFile;
@@ -105,7 +105,7 @@ pub struct EngineOptions {
     pub fast_phase: bool,
 }
 
-/// The long hop's default band-edge taper: 10 % raised cosine (DESIGN section 3). With it the
+/// The long hop's default band-edge taper: 10 % raised cosine (docs/DESIGN.md section 3). With it the
 /// impulse response ends, so the cropped window needs a grid of only `W + pad` per side
 /// ([`FullFrame::min_grid`]): 1600 x 1125 instead of 1728 x 1250 at 520 nm, 1280 x 800, 100 mm, at 1.5e-5
 /// relative L2 against the f64 hop with the same taper (the hard edge is 9e-3 off an f64 hop on
@@ -374,12 +374,13 @@ pub struct GapTaps<C: CrsdArith> {
 
 impl<C: CrsdArith> GapTaps<C> {
     /// Prepares the gap kernels and designs and prepares the merged kernels of `plan` (each distinct gap
-    /// sum designed once: equal gaps are the rule).
-    pub fn new(optics: &Optics, colour: Colour, kernels: &[Kernel], plan: &[(u32, u32)]) -> Result<Self>
+    /// sum designed once: equal gaps are the rule); the taps run with the instruction set `simd`.
+    pub fn new(optics: &Optics, colour: Colour, kernels: &[Kernel], plan: &[(u32, u32)], simd: Simd) -> Result<Self>
     where
         C::Taps: Send,
     {
-        let gaps = kernels.par_iter().map(C::prepare).collect();
+        let prepare = |k: &Kernel| C::with_simd(C::prepare(k), simd);
+        let gaps = kernels.par_iter().map(prepare).collect();
         let mut designed: Vec<(u64, Kernel)> = Vec::new();
         let mut merged = Vec::with_capacity(plan.len());
         for &(from, to) in plan {
@@ -397,7 +398,7 @@ impl<C: CrsdArith> GapTaps<C> {
                     k
                 }
             };
-            merged.push(MergedStep { from, to, taps: C::prepare(&kernel) });
+            merged.push(MergedStep { from, to, taps: prepare(&kernel) });
         }
         Ok(GapTaps { gaps, merged })
     }
@@ -423,7 +424,7 @@ where
         } else {
             Vec::new()
         };
-        GapTaps::new(optics, colour, kernels, &plan)
+        GapTaps::new(optics, colour, kernels, &plan, detect_simd(options.allow_avx2, options.allow_avx512))
     }
 }
 
@@ -545,6 +546,7 @@ impl Runner for Pool {
         let dt = (now - self.last).as_secs_f64();
         self.last = now;
         match stage {
+            Stage::Start => {}
             Stage::Pipeline => self.stages.crsd += dt,
             Stage::LongHop => self.stages.long_hop += dt,
             Stage::Quantise => self.stages.quantise += dt,
@@ -823,31 +825,16 @@ where
     (runs, setup)
 }
 
-/// Switches the core's Q4.12 passes to AVX-512 VNNI or AVX2 when allowed and the CPU has them, else to
-/// SSE2 (the same bits every way); returns whether AVX2 and AVX-512 are on.
-fn detect_simd(allow_avx2: bool, allow_avx512: bool) -> (bool, bool) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let avx2 = allow_avx2 && std::is_x86_feature_detected!("avx2");
-        let avx512 = allow_avx2
-            && allow_avx512
-            && std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512bw")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl")
-            && std::is_x86_feature_detected!("avx512vnni");
-        // SAFETY: each switch is on only where the CPU reports its features, their only requirement.
-        unsafe {
-            rph_core::crsd::set_avx2(avx2);
-            rph_core::crsd::set_avx512(avx512);
-        }
-        (avx2, avx512)
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = (allow_avx2, allow_avx512);
-        (false, false)
-    }
+/// The instruction set of the core's Q4.12 passes and row compositing, detected once: AVX-512 VNNI or
+/// AVX2 when allowed and the CPU has them, else the baseline (SSE2 on x86-64; the same bits every way).
+/// The prepared taps carry it ([`GapTaps::new`]); nothing global is switched.
+pub fn detect_simd(allow_avx2: bool, allow_avx512: bool) -> Simd {
+    let max = match (allow_avx2, allow_avx512) {
+        (false, _) => Isa::Base,
+        (true, false) => Isa::Avx2,
+        (true, true) => Isa::Avx512Vnni,
+    };
+    Simd::detect_up_to(max)
 }
 
 /// Runs the core engine for every (colour, frame): colours in parallel, frames in order. Returns the
@@ -865,7 +852,8 @@ pub fn core_holograms(
         lae.check(optics, &options.colours, options.frames)?;
     }
     let g = geometry(optics, options)?;
-    let (avx2, avx512) = detect_simd(options.allow_avx2, options.allow_avx512);
+    let simd = detect_simd(options.allow_avx2, options.allow_avx512);
+    let (avx2, avx512) = (simd.isa() == Isa::Avx2 || simd.isa() == Isa::Avx512Vnni, simd.isa() == Isa::Avx512Vnni);
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let start = Instant::now();
     let source = MpiRows::with_lae(mpi, options.lae.as_deref())?;

@@ -1,6 +1,6 @@
 //! Hologram generation drivers: MPI in, a [`HoloSet`] of SLM phase patterns out.
 //!
-//! [`reference_holograms`] runs the exact float64 pipeline (an ASM hop for every gap, DESIGN section 3)
+//! [`reference_holograms`] runs the exact float64 pipeline (an ASM hop for every gap, docs/DESIGN.md section 3)
 //! with host random phases: slow, but the ground truth the core engine's fast path is measured against.
 
 use std::str::FromStr;

@@ -27,7 +27,7 @@ use workload::{StepFn, T, T0, T1, Work};
 /// The Cortex-M4 DSP step (`rph_core::crsd::arm_dsp`).
 const DSP: StepFn = step_separable_q12_dsp;
 
-/// Instructions per SysTick tick under `-icount shift=0` (calibrated in rust-notes section 6).
+/// Instructions per SysTick tick under `-icount shift=0` (calibrated on a 10,000-instruction loop, docs/MCU.md).
 const INSN_PER_TICK: u64 = 40;
 const RELOAD: u32 = 0x00FF_FFFF;
 const GOLDEN: &str = include_str!("../golden.txt");
@@ -190,6 +190,10 @@ impl rph_core::Runner for Timed {
     fn mark(&mut self, stage: rph_core::Stage) {
         let now = ticks() * INSN_PER_TICK;
         let i = match stage {
+            rph_core::Stage::Start => {
+                self.last = now;
+                return;
+            }
             rph_core::Stage::Pipeline => 0,
             rph_core::Stage::LongHop => 1,
             rph_core::Stage::Quantise => 2,

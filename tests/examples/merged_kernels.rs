@@ -10,7 +10,7 @@ use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::{Colour, Optics};
 
 /// The exact transfer function of a hop over `z`, at frequency `(ux, uy)` in fractions of Nyquist
-/// (written here from DESIGN section 3, independently of the kernel designer); 0 outside the circle.
+/// (written here from docs/DESIGN.md section 3, independently of the kernel designer); 0 outside the circle.
 fn exact(z: f64, wavelength: f64, pitch: f64, ux: f64, uy: f64) -> Complex64 {
     let (fx, fy) = (ux / (2.0 * pitch), uy / (2.0 * pitch));
     let s2 = wavelength * wavelength * (fx * fx + fy * fy);

@@ -66,7 +66,7 @@ fn frequency_response_follows_the_host_transfer_function_in_band() {
 
 #[test]
 fn fixed_point_matches_f64_with_the_same_kernel_over_20_steps_and_21_layers() {
-    // Target (DESIGN section 4): relative L2 <= 2e-3 on the 21-layer composite front field. The f64
+    // Target (docs/DESIGN.md section 4): relative L2 <= 2e-3 on the 21-layer composite front field. The f64
     // reference uses the same Q1.15 taps, so what is measured is the Q4.12 rounding per step (per pass
     // for the separable form), the source quantisation, and saturation.
     let (w, h) = (48, 48);

@@ -51,7 +51,7 @@ fn core_matches_f64_pipeline() {
         // The whole chain through the entry point, with the same long hop (microfft grid, hard edge).
         let oc = EngineOptions { colours: vec![colour], taper: 0.0, long_hop_fft: LongHopFft::Microfft, ..o.clone() };
         let (set, _) = core_holograms(&mpi, &optics, &oc, &indicatif::ProgressBar::hidden()).unwrap();
-        let pq = set.phases(colour).unwrap()[0].data().to_vec();
+        let pq: Vec<f32> = set.phases(colour).unwrap()[0].data().iter().map(|&p| p as f32).collect();
         let rms = rms_wrapped(&pq, &pe);
         let levels = PhaseLevels::uniform(4).unwrap();
         let same = pq.iter().zip(&pe).filter(|(a, b)| levels.nearest(**a) == levels.nearest(**b)).count();

@@ -108,7 +108,7 @@ fn step_with<E: Engine>(
 /// [`Q12::step_separable`] with the Cortex-M4 DSP inner loop: same contract, same output bits and saturation
 /// count (module docs), about 6x fewer instructions for the default K = 9 kernel; other kernels and inputs
 /// outside |x| < 2 run the generic step. The scratch content differs from the generic step's.
-#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[cfg(rph_arm_dsp)]
 pub fn step_separable_q12_dsp(
     taps: &TapsQ15,
     input: &[Q12Sample],
@@ -122,11 +122,11 @@ pub fn step_separable_q12_dsp(
 
 /// [`Q12`] with [`step_separable_q12_dsp`] as its separable step, so that the pipeline
 /// (`rph_core::pipeline::run::<Q12Dsp, _>`) runs the DSP loop; everything else is [`Q12`]'s.
-#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[cfg(rph_arm_dsp)]
 #[derive(Clone, Copy, Debug)]
 pub struct Q12Dsp;
 
-#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[cfg(rph_arm_dsp)]
 impl CrsdArith for Q12Dsp {
     type Sample = Q12Sample;
     type Taps = TapsQ15;
@@ -171,7 +171,7 @@ impl CrsdArith for Q12Dsp {
     }
 }
 
-#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[cfg(rph_arm_dsp)]
 #[allow(unsafe_code)]
 mod asm {
     //! The Thumb-2 DSP code. Registers: r0 input window, r1 output, r2 output stride (bytes), r3 end of the

@@ -5,7 +5,7 @@
 //! pixel's phase index ([`RandomPhase::index_in`]), looks its phasor up and calls [`CrsdArith::blend`].
 //! The Q4.12 row ([`composite_row_q12`]) does the same arithmetic as [`super::Q12::blend_q12`] in blocks of
 //! [`BLOCK`] pixels, each stage a loop without branches that the compiler vectorises (x86-64: AVX-512 or
-//! AVX2 where [`super::set_avx512`] / [`super::set_avx2`] switched them on, else SSE2): the hashes and
+//! AVX2 where the taps' [`super::Simd`] token selects them, else SSE2): the hashes and
 //! the phasor gather, then the blend. It gives the same bits and the same saturation count, because:
 //! - a transparent pixel (clamped alpha 0) blended anyway is unchanged and unsaturated: `a30 = 0`, the
 //!   emission is `finite * 0 = +-0`, so the sum is `u 2^30 + 2^29`, and `>> 30` gives `u` back;
@@ -85,34 +85,43 @@ pub fn composite_row_scalar<C: CrsdArith + ?Sized>(
 
 /// The Q4.12 row, bit-identical to [`composite_row_scalar`]`::<Q12>` (module docs): the fastest body the
 /// switches allow on x86-64; the scalar loop elsewhere (the Cortex-M4F has no f64 unit).
-pub fn composite_row_q12(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
-    #[cfg(target_arch = "x86_64")]
+pub fn composite_row_q12(
+    out: &mut [Q12Sample],
+    row: RowSource<'_>,
+    key: u64,
+    y: u32,
+    table: &PhasorTable,
+    simd: super::Simd,
+) -> u32 {
+    #[cfg(rph_x86_simd)]
     {
-        #[allow(unsafe_code)]
-        if super::avx512_enabled() {
-            // SAFETY: set_avx512's contract: the CPU has AVX-512F, BW, DQ and VL.
-            return unsafe { row_avx512(out, row, key, y, table) };
+        use super::Isa;
+        match simd.isa() {
+            // SAFETY: a `Simd` of this level is made only where the CPU has AVX-512F, BW, DQ, VL and VNNI.
+            #[allow(unsafe_code)]
+            Isa::Avx512Vnni => unsafe { row_avx512(out, row, key, y, table) },
+            // SAFETY: a `Simd` of this level is made only where the CPU has AVX2.
+            #[allow(unsafe_code)]
+            Isa::Avx2 => unsafe { row_avx2(out, row, key, y, table) },
+            Isa::Base => row_blocks(out, row, key, y, table),
         }
-        #[allow(unsafe_code)]
-        if super::avx2_enabled() {
-            // SAFETY: set_avx2's contract: the CPU has AVX2.
-            return unsafe { row_avx2(out, row, key, y, table) };
-        }
-        row_blocks(out, row, key, y, table)
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    composite_row_scalar::<super::Q12>(out, row, key, y, table)
+    #[cfg(not(rph_x86_simd))]
+    {
+        let _ = simd;
+        composite_row_scalar::<super::Q12>(out, row, key, y, table)
+    }
 }
 
 /// The block body compiled for AVX-512 (8 x u64 hashes with `vpmullq`, 16 x f32, 8 x f64 lanes).
-#[cfg(target_arch = "x86_64")]
+#[cfg(rph_x86_simd)]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
 fn row_avx512(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
     row_blocks(out, row, key, y, table)
 }
 
 /// The block body compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
+#[cfg(rph_x86_simd)]
 #[target_feature(enable = "avx2")]
 fn row_avx2(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
     row_blocks(out, row, key, y, table)
@@ -120,7 +129,7 @@ fn row_avx2(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: 
 
 /// The row in blocks of [`BLOCK`] pixels (the last one shorter), with or without LAE.
 #[inline(always)]
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[cfg_attr(not(rph_x86_simd), allow(dead_code))]
 pub(super) fn row_blocks(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
     let n = out.len().min(row.len());
     let mut sat = 0u32;

@@ -25,8 +25,8 @@
 //! than the i16 lanes of `pmaddwd`. The Cortex-M4 DSP step (`arm_dsp.rs`) does fold, where it can prove the
 //! 16-bit pre-add cannot wrap (every input component in [-8192, 8191]); otherwise it runs the generic step.
 //!
-//! On x86-64 the i32-accumulator separable passes run as `pmaddwd` (`x86.rs`: SSE2, or AVX2 after
-//! [`set_avx2`]), bit-identical to the scalar passes here. On bare-metal ARM, `Q12Dsp` (= `Q12` with the DSP
+//! On x86-64 the i32-accumulator separable passes run as `pmaddwd` (`x86.rs`: SSE2, or AVX2 and
+//! AVX-512 VNNI where the prepared taps' [`Simd`] token says the CPU has them), bit-identical to the scalar passes here. On bare-metal ARM, `Q12Dsp` (= `Q12` with the DSP
 //! separable step, `arm_dsp.rs`) is bit-identical too; every other target runs the scalar passes.
 //!
 //! The pipeline's two other per-pixel jobs live here too, because they are arithmetic-specific:
@@ -35,20 +35,20 @@
 //! ([`CrsdArith::step_separable_in_place`], no output buffer and no copy). Both give the same bits as the
 //! per-pixel blend and the step into a buffer.
 
-#[cfg(any(test, all(target_arch = "arm", target_os = "none", target_abi = "eabihf")))]
+#[cfg(any(test, rph_arm_dsp))]
 mod arm_dsp;
 mod composite;
 #[cfg(test)]
 mod tests;
-#[cfg(target_arch = "x86_64")]
+#[cfg(rph_x86_simd)]
 mod x86;
 
+mod simd;
+
 pub use composite::{RowSource, composite_row_q12, composite_row_scalar};
+pub use simd::{Isa, Simd};
 
-#[cfg(target_arch = "x86_64")]
-pub use x86::{avx2_enabled, avx512_enabled, set_avx2, set_avx512};
-
-#[cfg(all(target_arch = "arm", target_os = "none", target_abi = "eabihf"))]
+#[cfg(rph_arm_dsp)]
 pub use arm_dsp::{Q12Dsp, step_separable_q12_dsp};
 
 use core::fmt;
@@ -176,8 +176,27 @@ pub trait CrsdArith {
     /// alpha, clamped to [0, 1] (non-finite: 0), is above 0, with the phasor of
     /// `RandomPhase::index_in(key, x, y)`; returns the saturated samples. The default is the scalar loop
     /// ([`composite_row_scalar`]); [`Q12`] overrides it with a row in wide lanes, bit-identical.
-    fn composite_row(out: &mut [Self::Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
+    /// `simd` is the instruction set of the taps the run was prepared with ([`CrsdArith::simd`]).
+    fn composite_row(
+        out: &mut [Self::Sample],
+        row: RowSource<'_>,
+        key: u64,
+        y: u32,
+        table: &PhasorTable,
+        simd: Simd,
+    ) -> u32 {
+        let _ = simd;
         composite_row_scalar::<Self>(out, row, key, y, table)
+    }
+    /// The instruction set prepared taps carry (the default: [`Simd::BASE`]).
+    fn simd(taps: &Self::Taps) -> Simd {
+        let _ = taps;
+        Simd::BASE
+    }
+    /// The taps with another instruction set (the default: unchanged, for arithmetics without levels).
+    fn with_simd(taps: Self::Taps, simd: Simd) -> Self::Taps {
+        let _ = simd;
+        taps
     }
     /// One 2-D step: `input` is `(w + K - 1) x (h + K - 1)`, `output` is `w x h`.
     fn step(
@@ -230,9 +249,19 @@ pub struct TapsQ15 {
     taps1: [Complex<i16>; MAX_K],
     wide2: bool,
     wide1: bool,
+    simd: Simd,
 }
 
 impl TapsQ15 {
+    /// The same taps run with the instruction set `simd` (the same bits; [`Simd::detect`] on a host).
+    pub const fn with_simd(mut self, simd: Simd) -> TapsQ15 {
+        self.simd = simd;
+        self
+    }
+    /// The instruction set these taps run with ([`Simd::BASE`] unless [`TapsQ15::with_simd`] chose one).
+    pub const fn simd(&self) -> Simd {
+        self.simd
+    }
     /// Kernel side K.
     pub fn k(&self) -> usize {
         self.k
@@ -401,6 +430,7 @@ impl Q12 {
 /// The i32-accumulator pass: the SIMD one on x86-64 (bit-identical, see `x86.rs`), else [`pass_q`].
 #[allow(clippy::too_many_arguments)]
 fn pass_i32(
+    simd: Simd,
     taps: &[Complex<i16>],
     input: &[Q12Sample],
     in_row: usize,
@@ -409,10 +439,11 @@ fn pass_i32(
     w: usize,
     h: usize,
 ) -> u32 {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(rph_x86_simd)]
     if x86::taps_fit(taps) {
-        return x86::pass(taps, input, in_row, step, output, w, h);
+        return x86::pass(simd, taps, input, in_row, step, output, w, h);
     }
+    let _ = simd;
     pass_q::<i32>(taps, input, in_row, step, output, w, h)
 }
 
@@ -445,6 +476,7 @@ impl CrsdArith for Q12 {
             taps1: [z; MAX_K],
             wide2: false,
             wide1: false,
+            simd: Simd::BASE,
         };
         for j in 0..k {
             for i in 0..k {
@@ -476,8 +508,23 @@ impl CrsdArith for Q12 {
     }
 
     #[inline]
-    fn composite_row(out: &mut [Q12Sample], row: RowSource<'_>, key: u64, y: u32, table: &PhasorTable) -> u32 {
-        composite_row_q12(out, row, key, y, table)
+    fn composite_row(
+        out: &mut [Q12Sample],
+        row: RowSource<'_>,
+        key: u64,
+        y: u32,
+        table: &PhasorTable,
+        simd: Simd,
+    ) -> u32 {
+        composite_row_q12(out, row, key, y, table, simd)
+    }
+
+    fn simd(taps: &TapsQ15) -> Simd {
+        taps.simd
+    }
+
+    fn with_simd(taps: TapsQ15, simd: Simd) -> TapsQ15 {
+        taps.with_simd(simd)
     }
 
     fn step(
@@ -506,7 +553,9 @@ impl CrsdArith for Q12 {
         let saturated = if t.wide1 {
             strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
         } else {
-            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| pass_i32(taps, i, r, st, o, w, rows))
+            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| {
+                pass_i32(t.simd, taps, i, r, st, o, w, rows)
+            })
         };
         Ok(StepStats { saturated })
     }
@@ -528,7 +577,9 @@ impl CrsdArith for Q12 {
         let saturated = if t.wide1 {
             strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
         } else {
-            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| pass_i32(taps, i, r, st, o, w, rows))
+            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| {
+                pass_i32(t.simd, taps, i, r, st, o, w, rows)
+            })
         };
         Some(Ok(StepStats { saturated }))
     }

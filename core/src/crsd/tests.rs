@@ -302,7 +302,7 @@ proptest::proptest! {
 }
 
 /// Random Q1.15 taps whose L1 sum stays under `l1` (real units), with extreme components mixed in.
-#[cfg(target_arch = "x86_64")]
+#[cfg(rph_x86_simd)]
 fn random_taps(k: usize, l1: f64, seed: &mut u64) -> Vec<Complex<i16>> {
     let raw: Vec<(f64, f64)> = (0..k).map(|_| (rng(seed) * 2.0 - 1.0, rng(seed) * 2.0 - 1.0)).collect();
     let sum: f64 = raw.iter().map(|(a, b)| a.abs() + b.abs()).sum();
@@ -311,7 +311,7 @@ fn random_taps(k: usize, l1: f64, seed: &mut u64) -> Vec<Complex<i16>> {
     raw.iter().map(|(a, b)| Complex::new(q(*a), q(*b))).collect()
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(rph_x86_simd)]
 #[test]
 #[allow(unsafe_code)]
 fn simd_pass_is_bit_identical_to_the_scalar_pass() {
@@ -319,20 +319,11 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
     // of the i32 path (L1 just under 2), every width 1..=35 and 64, 77, 130 (vector bodies of 4, 8, 16
     // and 4 x 16, scalar tails), row and column strides, SSE2 and (where the CPU has them) AVX2 and AVX-512 VNNI.
     let mut seed = 7u64;
-    let avx2 = std::is_x86_feature_detected!("avx2");
-    let avx512 = std::is_x86_feature_detected!("avx512f")
-        && std::is_x86_feature_detected!("avx512bw")
-        && std::is_x86_feature_detected!("avx512dq")
-        && std::is_x86_feature_detected!("avx512vl")
-        && std::is_x86_feature_detected!("avx512vnni");
-    let modes = [(false, false), (true, false), (false, true)];
     let mut saturated = 0u32;
-    for &(use_avx2, use_avx512) in modes.iter().filter(|m| (!m.0 || avx2) && (!m.1 || avx512)) {
-        // SAFETY: true only where the CPU reports the features.
-        unsafe {
-            set_avx2(use_avx2);
-            set_avx512(use_avx512);
-        }
+    let best = Simd::detect().isa();
+    let (avx2, avx512) = (best >= Isa::Avx2, best >= Isa::Avx512Vnni);
+    for simd in Simd::available() {
+        let (use_avx2, use_avx512) = (simd.isa() == Isa::Avx2, simd.isa() == Isa::Avx512Vnni);
         for k in [1usize, 3, 5, 9, 13] {
             for w in (1..=35usize).chain([64, 77, 130]) {
                 let h = 3;
@@ -351,7 +342,7 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
                         .collect();
                     let mut a = vec![Q12Sample::default(); w * h];
                     let mut b = vec![Q12Sample::default(); w * h];
-                    let sa = x86::pass(&taps, &input, in_row, step, &mut a, w, h);
+                    let sa = x86::pass(simd, &taps, &input, in_row, step, &mut a, w, h);
                     let sb = pass_scalar_i32(&taps, &input, in_row, step, &mut b, w, h);
                     assert_eq!(a, b, "k {k} w {w} step {step} avx2 {use_avx2} avx512 {use_avx512}");
                     assert_eq!(sa, sb);
@@ -361,11 +352,6 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
         }
     }
     std::println!("SIMD passes checked: SSE2, AVX2 {avx2}, AVX-512 VNNI {avx512}");
-    // SAFETY: switching SIMD off is always sound.
-    unsafe {
-        set_avx2(false);
-        set_avx512(false);
-    }
     assert!(saturated > 0, "the test must exercise saturation");
 }
 
@@ -545,32 +531,10 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
     use super::composite::{BLOCK, RowSource, scalar_q12};
     let table = crate::phase::PhasorTable::new();
     let mut seed = 23u64;
-    #[cfg(target_arch = "x86_64")]
-    let modes: Vec<(bool, bool)> = {
-        let avx2 = std::is_x86_feature_detected!("avx2");
-        let avx512 = avx2
-            && std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512bw")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl");
-        std::println!("composite modes: scalar-compiled blocks, AVX2 {avx2}, AVX-512 {avx512}");
-        [(false, false), (true, false), (true, true)]
-            .into_iter()
-            .filter(|m| (!m.0 || avx2) && (!m.1 || avx512))
-            .collect()
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let modes: Vec<(bool, bool)> = vec![(false, false)];
     let (mut saturated, mut pixels, mut skipped_blocks) = (0u64, 0u64, 0u64);
-    for &(use_avx2, use_avx512) in &modes {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: true only where the CPU reports the features (AVX-512F, BW, DQ, VL for the row; the
-        // passes, which also need VNNI, are not run here).
-        unsafe {
-            set_avx2(use_avx2);
-            set_avx512(use_avx512);
-        }
-        let _ = (use_avx2, use_avx512);
+    // Every instruction set this CPU has, each a value the taps carry: nothing global is switched.
+    for simd in Simd::available() {
+        let (use_avx2, use_avx512) = (simd.isa() == Isa::Avx2, simd.isa() == Isa::Avx512Vnni);
         for w in (1..=70usize).chain([95, 96, 97, 200, 1280]) {
             for trial in 0..6 {
                 let big = trial % 2 == 0;
@@ -602,7 +566,7 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
                 for lae in [None, Some((&s[..], &b[..]))] {
                     let row = RowSource { amplitude: &amp, alpha: &alpha, lae };
                     let (mut fast, mut slow) = (u.clone(), u.clone());
-                    let sf = super::composite_row_q12(&mut fast, row, key, y, &table);
+                    let sf = super::composite_row_q12(&mut fast, row, key, y, &table, simd);
                     let ss = scalar_q12(&mut slow, row, key, y, &table);
                     for x in 0..w {
                         assert_eq!(
@@ -618,7 +582,7 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
                     assert_eq!(sf, ss, "saturation count, w {w}");
                     // The trait method is the row.
                     let mut via = u.clone();
-                    assert_eq!(Q12::composite_row(&mut via, row, key, y, &table), ss);
+                    assert_eq!(Q12::composite_row(&mut via, row, key, y, &table, simd), ss);
                     assert_eq!(via, slow);
                     saturated += ss as u64;
                     pixels += w as u64;
@@ -626,12 +590,6 @@ fn composite_row_is_bit_identical_to_the_scalar_blend() {
                 }
             }
         }
-    }
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: switching SIMD off is always sound.
-    unsafe {
-        set_avx2(false);
-        set_avx512(false);
     }
     std::println!("composite rows: {pixels} pixels, {saturated} saturated, {skipped_blocks} transparent blocks");
     assert!(saturated > 100, "the test must exercise saturation");
@@ -648,14 +606,14 @@ fn composite_row_handles_short_slices_and_f32() {
     let amp = [1.0f32, 2.0, 3.0];
     let row = RowSource { amplitude: &amp, alpha: &alpha, lae: None };
     let mut q = vec![Complex::new(100i16, -100i16); 5];
-    Q12::composite_row(&mut q, row, 9, 3, &table);
+    Q12::composite_row(&mut q, row, 9, 3, &table, Simd::BASE);
     assert_eq!(q[3], Complex::new(100, -100));
     assert_eq!(q[4], Complex::new(100, -100));
     assert_eq!(q[2], Complex::new(100, -100));
     let p0 = table.phasor(crate::phase::RandomPhase::index_in(9, 0, 3));
     assert_eq!(q[0], Q12::blend(Complex::new(100, -100), 1.0, 1.0, None, p0).0);
     let mut f = vec![Complex32::new(0.25, -0.25); 5];
-    F32::composite_row(&mut f, row, 9, 3, &table);
+    F32::composite_row(&mut f, row, 9, 3, &table, Simd::BASE);
     let p1 = table.phasor(crate::phase::RandomPhase::index_in(9, 1, 3));
     assert_eq!(f[1], F32::blend(Complex32::new(0.25, -0.25), 0.5, 2.0, None, p1).0);
     assert_eq!(f[2], Complex32::new(0.25, -0.25));
@@ -672,32 +630,12 @@ fn composite_row_handles_short_slices_and_f32() {
 fn in_place_step_equals_the_step_and_the_copy() {
     let mut seed = 31u64;
     let mut saturated = 0u32;
-    #[cfg(target_arch = "x86_64")]
-    let modes: Vec<(bool, bool)> = {
-        let avx2 = std::is_x86_feature_detected!("avx2");
-        let avx512 = std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512bw")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl")
-            && std::is_x86_feature_detected!("avx512vnni");
-        [(false, false), (true, false), (false, true)]
-            .into_iter()
-            .filter(|m| (!m.0 || avx2) && (!m.1 || avx512))
-            .collect()
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let modes: Vec<(bool, bool)> = vec![(false, false)];
-    for &(use_avx2, use_avx512) in &modes {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: true only where the CPU reports the features.
-        unsafe {
-            set_avx2(use_avx2);
-            set_avx512(use_avx512);
-        }
-        let _ = (use_avx2, use_avx512);
+    // Every instruction set this CPU has, each a value the taps carry: nothing global is switched.
+    for simd in Simd::available() {
+        let (use_avx2, use_avx512) = (simd.isa() == Isa::Avx2, simd.isa() == Isa::Avx512Vnni);
         for k in [3usize, 5, 9, 13] {
             let kern = Kernel::design(&spec(k as u32, Design::BandFit, true, 520e-9)).unwrap();
-            let narrow = Q12::prepare(&kern);
+            let narrow = Q12::prepare(&kern).with_simd(simd);
             let mut wide = narrow;
             for t in wide.taps1.iter_mut().take(k) {
                 *t = Complex::new(t.re.saturating_mul(3), t.im.saturating_mul(3));
@@ -743,12 +681,6 @@ fn in_place_step_equals_the_step_and_the_copy() {
                 assert_eq!(got, expect, "f32 k {k} w {w} h {h}");
             }
         }
-    }
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: switching SIMD off is always sound.
-    unsafe {
-        set_avx2(false);
-        set_avx512(false);
     }
     assert!(saturated > 0, "the test must exercise saturation");
     // Bad buffers are refused, not indexed past.

@@ -1,5 +1,5 @@
 //! The Q4.12 1-D pass on x86-64 with SSE2 `pmaddwd` (baseline on every x86-64 CPU, so no runtime
-//! detection), and an AVX2 twin the host may switch on after detecting the feature ([`set_avx2`]).
+//! detection), and AVX2 and AVX-512 VNNI twins that the prepared taps' [`Simd`] token selects.
 //!
 //! A Q4.12 sample is the i16 pair (re, im). `pmaddwd` multiplies eight i16 lanes pairwise and adds
 //! neighbours into four i32 lanes, so with the tap broadcast as (tr, -ti) it gives `tr vr - ti vi` (the real
@@ -8,55 +8,17 @@
 //! every product is exact, i32 addition wraps (the same modular sum in any order), and the caller only
 //! comes here when the L1 bound keeps the true sum and its rounding constant inside i32 (so the scalar's
 //! saturating add never saturates). Taps with `ti = -32768` (whose negation has no i16) stay scalar.
-//! With AVX-512 VNNI ([`set_avx512`]) `vpdpwssd` fuses the multiply and both adds: sixteen samples per
+//! With AVX-512 VNNI (`Isa::Avx512Vnni`) `vpdpwssd` fuses the multiply and both adds: sixteen samples per
 //! instruction pair per tap.
 
 #![allow(unsafe_code)] // SIMD intrinsics; every block states why it is sound
 
 use core::arch::x86_64::*;
-use core::sync::atomic::{AtomicBool, Ordering};
 
 use num_complex::Complex;
 
-use super::Q12Sample;
+use super::{Isa, Q12Sample, Simd};
 use crate::kernel::MAX_K;
-
-static AVX2: AtomicBool = AtomicBool::new(false);
-static AVX512: AtomicBool = AtomicBool::new(false);
-
-/// Lets the Q4.12 passes use AVX2 (eight samples per instruction instead of four). Call it only after
-/// checking that the CPU has AVX2 (`is_x86_feature_detected!("avx2")` on the host); the results are the
-/// same bits either way.
-///
-/// # Safety
-/// Passing `true` on a CPU without AVX2 makes later steps execute illegal instructions.
-pub unsafe fn set_avx2(on: bool) {
-    AVX2.store(on, Ordering::Relaxed);
-}
-
-/// Whether [`set_avx2`] switched AVX2 on.
-pub fn avx2_enabled() -> bool {
-    AVX2.load(Ordering::Relaxed)
-}
-
-/// Lets the Q4.12 passes use AVX-512 with VNNI: `vpdpwssd` multiplies the i16 pairs and adds both
-/// products into the i32 accumulator in one instruction, sixteen samples wide (one instruction per tap and
-/// component where AVX2 needs two per eight samples). It takes precedence over [`set_avx2`]. The results are
-/// the same bits (`vpdpwssd`, unlike `vpdpwssds`, wraps like the modular sum).
-///
-/// The row compositing (`composite_row_q12`) then runs in AVX-512 lanes too, which needs DQ and VL.
-///
-/// # Safety
-/// Passing `true` on a CPU without AVX-512F, AVX-512BW, AVX-512DQ, AVX-512VL and AVX-512 VNNI makes later
-/// steps execute illegal instructions.
-pub unsafe fn set_avx512(on: bool) {
-    AVX512.store(on, Ordering::Relaxed);
-}
-
-/// Whether [`set_avx512`] switched AVX-512 on.
-pub fn avx512_enabled() -> bool {
-    AVX512.load(Ordering::Relaxed)
-}
 
 /// Whether these taps can take the vector path (every `-ti` representable).
 pub(super) fn taps_fit(taps: &[Complex<i16>]) -> bool {
@@ -97,6 +59,7 @@ fn scalar_one(taps: &[Complex<i16>], input: &[Q12Sample], base: usize, step: usi
 /// lengths, the L1 bound and [`taps_fit`].
 #[allow(clippy::too_many_arguments)]
 pub(super) fn pass(
+    simd: Simd,
     taps: &[Complex<i16>],
     input: &[Q12Sample],
     in_row: usize,
@@ -114,16 +77,15 @@ pub(super) fn pass(
     let last = (h - 1) * in_row + (w - 1) + (k - 1) * step;
     assert!(last < input.len() && w * h <= output.len());
     let (tre, tim) = tap_words(taps);
-    if avx512_enabled() {
-        // SAFETY: set_avx512's contract: AVX-512F, BW and VNNI are present; the bounds are asserted above.
-        return unsafe { pass_avx512(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) };
+    match simd.isa() {
+        // SAFETY: a `Simd` of this level is made only where the CPU has AVX-512F, BW, DQ, VL and VNNI
+        // (`Simd::detect`, or the caller's promise to `Simd::assume`); the bounds are asserted above.
+        Isa::Avx512Vnni => unsafe { pass_avx512(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
+        // SAFETY: as above, with AVX2.
+        Isa::Avx2 => unsafe { pass_avx2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
+        // SAFETY: SSE2 is part of x86-64; the bounds are asserted above.
+        Isa::Base => unsafe { pass_sse2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
     }
-    if avx2_enabled() {
-        // SAFETY: set_avx2's contract: AVX2 is present; the bounds are asserted above.
-        return unsafe { pass_avx2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) };
-    }
-    // SAFETY: SSE2 is part of x86-64; the bounds are asserted above.
-    unsafe { pass_sse2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) }
 }
 
 /// Saturated lanes of four i32 values: those that differ from their own low 16 bits sign-extended.

@@ -5,9 +5,9 @@
 //! `exp(i 2 pi z / lambda)` is kept (reduced mod 2 pi in f64), so a kernel's response is compared with H
 //! itself. The phase is evaluated as `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))` (no cancellation). The
 //! Matsushima band limit is not applied: for gaps up to [`MAX_GAP_M`] on a pixel grid it lies far above
-//! Nyquist (DESIGN section 3).
+//! Nyquist (docs/DESIGN.md section 3).
 //!
-//! Designs ([`Design`], `reference/crsd-study.md` section 1):
+//! Designs ([`Design`], docs/DESIGN.md section 3, docs/KERNELS.md):
 //! - [`Design::Crop`]: the centre K x K of the impulse response (the full-band least-squares kernel). Its
 //!   gain exceeds 1 (1.03-1.06 at K = 5): it grows the field when chained.
 //! - [`Design::CropBounded`]: full-band least squares with max |G| <= 1.

@@ -50,7 +50,7 @@ fn zero_gap_crop_is_the_identity() {
 
 #[test]
 fn crop_matches_the_study() {
-    // reference/crsd-study.md T1: trunc K = 5 at 520 nm has max|G| = 1.04 and a DC phase error of
+    // docs/DESIGN.md section 3: trunc K = 5 at 520 nm has max|G| = 1.04 and a DC phase error of
     // -0.036 .. -0.038 rad.
     let r = Kernel::design(&spec(5, Design::Crop, false, 520e-9)).unwrap().report();
     assert!((r.max_gain - 1.04).abs() < 0.005, "{r:?}");

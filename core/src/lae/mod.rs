@@ -1,7 +1,7 @@
 //! Linear amplitude encoders (LAE): per-pixel scale and bias of each layer's target amplitude.
 //!
 //! The layer source amplitude is `s * A + b` with `A` the target amplitude (square root of linear
-//! intensity) and `s`, `b` per (layer, frame, colour, pixel) (DESIGN section 3); identity (s = 1, b = 0) is
+//! intensity) and `s`, `b` per (layer, frame, colour, pixel) (docs/DESIGN.md section 3); identity (s = 1, b = 0) is
 //! plain amplitude discard. [`apply`] does the arithmetic; [`LaeFile`] reads the tiled binary format of
 //! `docs/LAE_FORMAT.md` zero-copy from `&[u8]`, validating everything and never panicking; [`write`]
 //! produces it into a caller's buffer.

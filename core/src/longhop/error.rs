@@ -17,7 +17,7 @@ pub enum LongHopError {
     /// The tolerance is outside the measured range [1e-4, 1e-2] the halo rule covers.
     Tolerance(f64),
     /// Without a band-edge taper no practical halo reaches a 1e-2..1e-4 tolerance (the hard band edge's
-    /// impulse response has 1/x tails: 1700-10000 px; crsd-study T8).
+    /// impulse response has 1/x tails: 1700-10000 px; docs/DESIGN.md section 3).
     NoPracticalHalo,
     /// The tile leaves no output block (tile <= 2 halo), or its grid undersamples the chirp of H (the band
     /// limit binds below Nyquist, `tile < lambda |z| / p^2` within the Matsushima bound).

@@ -145,7 +145,7 @@ fn halo_rule_and_refusals() {
     assert!(halo_margin_px(f64::NAN, 1e-3).is_err());
     let o = Optics::default();
     // The paper's display at 100 mm, 10 % taper, 1e-3: 217/247/308 px halos, at least the measured
-    // 208/238/298 (crsd-study section 3).
+    // 208/238/298 (docs/DESIGN.md section 3).
     let halos: Vec<usize> = [Colour::Blue, Colour::Green, Colour::Red]
         .iter()
         .map(|&c| Tiled::new(&o, c, 0.1, 1e-3, FftSize::N1024).unwrap().halo())

@@ -10,7 +10,7 @@ use crate::optics::{Colour, Optics};
 /// needs for a relative-L2 `tolerance` in [1e-4, 1e-2]: `ceil(K(tol) / taper)`, `K` = 0.8, 2.4, 6.4 at
 /// 1e-2, 1e-3, 1e-4 (piecewise linear in log10 tol).
 ///
-/// The rule bounds crsd-study section 3's overlap-save measurements (1280 x 800 random-phase field, 1024
+/// The rule bounds the overlap-save measurements of docs/DESIGN.md section 3 (1280 x 800 random-phase field, 1024
 /// tiles, 100 mm): halos 208/238/298 px (450/520/660 nm) for 1e-3 at a 10 % taper, against spreads of
 /// 193/223/284 px, give `K = 1.5`; 5 % needs up to 47 px (`K = 2.35`); 1e-4 needs 63 px at 10 % and
 /// 127 px at 5 % (`K = 6.35`). Without a taper no practical halo reaches these tolerances.

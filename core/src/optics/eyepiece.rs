@@ -83,7 +83,7 @@ mod tests {
     #[test]
     fn telecentric_default_focal_length_is_28_9_mm() {
         let m = Mapping::solve(EyepieceModel::Telecentric, 0.0, 6.0, 0.095, 0.100).unwrap();
-        // f^2 = 5 mm / 6 D  ->  f = sqrt(0.005 / 6) m = 28.87 mm (DESIGN section 2).
+        // f^2 = 5 mm / 6 D  ->  f = sqrt(0.005 / 6) m = 28.87 mm (docs/DESIGN.md section 2).
         let f = m.focal_length().unwrap();
         assert!((f - libm::sqrt(0.005 / 6.0)).abs() < 1e-15);
         assert!((m.distance(3.0) - 0.0975).abs() < 1e-15);

@@ -55,7 +55,7 @@ pub const MAX_LAYERS: u32 = 1024;
 /// (6 D / 0.3 D = 20.000000000000004 in f64) does not gain a layer.
 const STEP_COUNT_SLACK: f64 = 1e-9;
 
-/// Unvalidated optics parameters, SI units. [`Default`] is the paper's display (DESIGN section 2).
+/// Unvalidated optics parameters, SI units. [`Default`] is the paper's display (docs/DESIGN.md section 2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpticsParams {
     /// Phase pixels per row.
@@ -389,7 +389,7 @@ impl Optics {
     }
 
     /// Zero padding per side for a linear (non-wrapping) long hop of a colour, pixels: the diffraction
-    /// spread over [`Optics::long_hop_distance`], rounded up (DESIGN section 3).
+    /// spread over [`Optics::long_hop_distance`], rounded up (docs/DESIGN.md section 3).
     pub fn long_hop_padding_px(&self, colour: Colour) -> u32 {
         let px = libm::ceil(self.spread_px(colour, self.long_hop_distance()));
         if px < u32::MAX as f64 { px as u32 } else { u32::MAX }

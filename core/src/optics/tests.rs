@@ -61,7 +61,7 @@ fn thin_lens_gaps_shrink_towards_the_viewer_and_sum_to_the_depth() {
 #[test]
 fn diffraction_figures_match_design_section_3() {
     let o = Optics::default();
-    // Spread at 100 mm: 193 / 223 / 283 px for 450 / 520 / 660 nm (DESIGN, rounded); the padding is its
+    // Spread at 100 mm: 193 / 223 / 283 px for 450 / 520 / 660 nm (docs/DESIGN.md section 3, rounded); the padding is its
     // ceiling, so red (283.05 px) pads 284.
     for (c, spread, pad) in [(Colour::Blue, 192.94, 193), (Colour::Green, 222.97, 223), (Colour::Red, 283.05, 284)] {
         assert!((o.spread_px(c, 0.1) - spread).abs() < 0.01, "{c:?}: {}", o.spread_px(c, 0.1));

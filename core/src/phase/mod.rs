@@ -1,7 +1,7 @@
 //! Counter-based random phase: the fixed phase of every (seed, colour, frame, layer, x, y).
 //!
 //! Each phase is a pure function of its coordinates ([`RandomPhase::index`]), so a tile of any size at any
-//! offset is bit-identical to the same region of a whole frame, and nothing is stored (DESIGN section 3).
+//! offset is bit-identical to the same region of a whole frame, and nothing is stored (docs/DESIGN.md section 3).
 //! Phases are 16-bit indices (2^16 steps per turn); [`PhasorTable`] turns an index into a unit phasor
 //! without calling `sin`/`cos` per pixel.
 

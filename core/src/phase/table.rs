@@ -4,7 +4,7 @@
 //! index rounded to nearest ([`table_entry`]), so the phasor's phase is a multiple of 2 pi / 1024 =
 //! 6.1e-3 rad. Against the 16-bit index that is at most 3.1e-3 rad off (1.8e-3 rad RMS). That is enough:
 //! 4-bit SLM levels are 0.39 rad apart (the error is 1/127 of a step) and 8-bit levels 0.025 rad (1/8 of a
-//! step), and an RMS phase error far below 0.01 rad is invisible (DESIGN section 4). The error is also not
+//! step), and an RMS phase error far below 0.01 rad is invisible (docs/DESIGN.md section 4). The error is also not
 //! an error of the hologram: the pipeline's random phase *is* the table phase, and LAEs must be trained
 //! against [`index_to_radians`]`(`[`table_entry`]`(i) << 6)`, the phase this table really applies.
 

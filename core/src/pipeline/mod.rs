@@ -1,5 +1,5 @@
-//! The engine's per-colour, per-frame pipeline (DESIGN section 3), streaming in overlapped bands
-//! (DESIGN section 5):
+//! The engine's per-colour, per-frame pipeline (docs/DESIGN.md section 3), streaming in overlapped bands
+//! (docs/DESIGN.md section 5):
 //!
 //! ```text
 //! U = 0

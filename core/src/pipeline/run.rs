@@ -182,6 +182,8 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
     let used = (len(t0) + 2 * r) * pw;
     field[..used].iter_mut().for_each(|v| *v = C::Sample::default());
 
+    // The instruction set the taps were prepared with also runs the compositing.
+    let simd = f.taps.first().map_or(crate::crsd::Simd::BASE, C::simd);
     let mut stats = PipelineStats::default();
     let mut lit: Rows = (0, 0);
     // A merged step in flight: the layer it lands on and its taps.
@@ -282,7 +284,7 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
                     _ => None,
                 },
             };
-            stats.saturated += C::composite_row(&mut field[o..o + w], row, key, y as u32, f.table) as u64;
+            stats.saturated += C::composite_row(&mut field[o..o + w], row, key, y as u32, f.table, simd) as u64;
         }
         stats.composite_done += wide(len(c));
         stats.composite_skipped += wide(len(t) - len(c));

@@ -8,7 +8,7 @@ use num_complex::Complex32;
 use super::{PhaseLevels, QuantiseError};
 
 /// The phase of a field sample in [0, 2 pi), by `atan2`; 0 for a zero sample (either sign of zero) and for a
-/// NaN or infinite component, where the phase is undefined (such pixels carry no energy; DESIGN section 4).
+/// NaN or infinite component, where the phase is undefined (such pixels carry no energy; docs/DESIGN.md section 4).
 pub fn phase_of(v: Complex32) -> f32 {
     if !(v.re.is_finite() && v.im.is_finite()) || (v.re == 0.0 && v.im == 0.0) {
         return 0.0;

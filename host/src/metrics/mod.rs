@@ -3,7 +3,7 @@
 //! Every function states the domain of its inputs: *amplitude* (|U|), *linear intensity* (|U|^2, what a
 //! camera or the eye integrates) or *sRGB* (gamma-encoded display values; see [`domain`]). The same
 //! numbers in different domains give different scores, so a reported metric always names its domain
-//! (DESIGN section 6).
+//! (docs/DESIGN.md section 6).
 //!
 //! - [`basic`]: MSE, closed-form least-squares scale, means per colour.
 //! - [`psnr`](mod@psnr): PSNR after the least-squares scale or the paper's mean-ratio scale.

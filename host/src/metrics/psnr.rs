@@ -2,7 +2,7 @@
 //!
 //! A hologram's absolute brightness is arbitrary (laser power, the random-phase energy spread), so PSNR is
 //! taken after a scale: the closed-form least-squares one (neural-holography, TMNH) or the mean ratio the
-//! Instant RPH loss uses (DESIGN section 7). Both functions return the scale, so the two can be compared.
+//! Instant RPH loss uses (docs/DESIGN.md section 7). Both functions return the scale, so the two can be compared.
 
 use super::basic::{ls_scale_unchecked, scaled_mse};
 use super::error::{MetricError, check_finite, check_pair, check_positive};
@@ -54,7 +54,7 @@ pub fn psnr_least_squares(recon: &Plane, target: &Plane, peak: f64) -> Result<Ps
     Ok(finish(recon, target, peak, ls_scale_unchecked(recon, target)))
 }
 
-/// PSNR after the mean-ratio scale `s = mean(t) / mean(r)` of the Instant RPH loss (DESIGN section 7;
+/// PSNR after the mean-ratio scale `s = mean(t) / mean(r)` of the Instant RPH loss (docs/DESIGN.md section 7;
 /// the paper applies it to linear intensity).
 ///
 /// A reconstruction with zero mean gets `s = 0`, as in [`psnr_least_squares`].

@@ -47,7 +47,7 @@ impl AsmOptions {
 }
 
 /// A circular aperture in the angular spectrum, cycles per metre: the eye's pupil seen through a
-/// telecentric eyepiece (DESIGN section 6). Frequencies with `(fx - centre_fx)^2 + (fy - centre_fy)^2 <=
+/// telecentric eyepiece (docs/DESIGN.md section 6). Frequencies with `(fx - centre_fx)^2 + (fy - centre_fy)^2 <=
 /// radius^2` pass, the rest are blocked.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpectralAperture {

@@ -1,4 +1,4 @@
-//! Exact layered compositing of an MPI into the complex field at the SLM (DESIGN section 3).
+//! Exact layered compositing of an MPI into the complex field at the SLM (docs/DESIGN.md section 3).
 //!
 //! The ground truth that the core's C-RSD fast path approximates: every gap is a full band-limited ASM
 //! step, every layer is composited over the propagated field with its alpha, then one long ASM hop takes

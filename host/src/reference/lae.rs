@@ -1,6 +1,6 @@
 //! Linear amplitude encoders (LAE): the per-pixel scale and bias applied to each layer's amplitude.
 //!
-//! `E = (s * A + b) * exp(i phi)` with `s`, `b` of shape [L, T, C, H, W] (DESIGN section 3). Identity
+//! `E = (s * A + b) * exp(i phi)` with `s`, `b` of shape [L, T, C, H, W] (docs/DESIGN.md section 3). Identity
 //! (s = 1, b = 0) is plain amplitude discard; compositing takes `Option<&Lae>` and `None` means identity,
 //! so the common case stores nothing.
 

@@ -1,7 +1,7 @@
 //! Float64 reference optics: the yardstick every fast path is measured against.
 //!
 //! Straightforward, full-frame and in f64, so that the core's fixed-point, tiled, compact-kernel
-//! pipeline can be checked against it (DESIGN sections 2, 3 and 6). Conventions: SI units, exact FFT
+//! pipeline can be checked against it (docs/DESIGN.md sections 2, 3 and 6). Conventions: SI units, exact FFT
 //! frequencies ([`fft::fftfreq`]), numpy's FFT normalisation, layer 0 nearest the SLM.
 //!
 //! - [`fft`]: 2-D FFT on rustfft, `fftfreq`, smooth FFT sizes.

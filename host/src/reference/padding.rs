@@ -2,7 +2,7 @@
 //!
 //! The ASM multiplies spectra, which is a *circular* convolution: light that leaves one side of the grid
 //! comes back on the other. Padding each side by the diffraction spread `|z| tan(asin(lambda / 2p)) / p`
-//! (the farthest any propagating order travels) keeps the cropped output free of wrap-around (DESIGN
+//! (the farthest any propagating order travels) keeps the cropped output free of wrap-around (docs/DESIGN.md
 //! section 3). The padded sides are then rounded up to 2-3-5-7-smooth FFT sizes; the extra goes to the
 //! right and bottom, so the field always sits at offset (pad, pad).
 
@@ -97,7 +97,7 @@ mod tests {
 
     #[test]
     fn design_spreads_at_100_mm() {
-        // DESIGN section 3 quotes 193 / 223 / 283 px for 450 / 520 / 660 nm at 100 mm, 10.8 um: the
+        // docs/DESIGN.md section 3 quotes 193 / 223 / 283 px for 450 / 520 / 660 nm at 100 mm, 10.8 um: the
         // spreads are 192.9 / 222.97 / 283.09 px, so rounded up (no wrap-around) the red one is 284, as
         // `Optics::long_hop_padding_px` also gives.
         for (lambda, px) in [(450e-9, 193), (520e-9, 223), (660e-9, 284)] {

@@ -1,6 +1,6 @@
 //! The fixed random phases of the layers, as an input to compositing.
 //!
-//! The product's phases come from the core's counter-based generator (DESIGN section 3); the reference
+//! The product's phases come from the core's counter-based generator (docs/DESIGN.md section 3); the reference
 //! takes any [`PhaseSource`], and [`CorePhases`] feeds it exactly the phases the core applies.
 
 use std::f64::consts::TAU;

@@ -1,4 +1,4 @@
-//! The target focal stack: what a perfect display of the MPI would show at each focus (DESIGN section 6).
+//! The target focal stack: what a perfect display of the MPI would show at each focus (docs/DESIGN.md section 6).
 //!
 //! Occlusion-aware incoherent defocus: with focus at distance `z_f` from the SLM, layer `k` (at `z_k`) is
 //! blurred by a disc of radius `|z_k - z_f| tan(asin(lambda / 2p)) / p` pixels (the diffraction cone of the

@@ -7,7 +7,7 @@
 //!   falls below Nyquist `1 / (2 p)` (at 10.8 um and 100 mm with spread padding it never does);
 //! - an optional raised-cosine taper over the outer fraction `taper` of the band (per axis, towards the
 //!   nearer of Nyquist and the band limit, and radially towards the propagating circle), which shortens the
-//!   impulse response's tails (DESIGN section 3: 10 % removes 12 % of white-spectrum energy).
+//!   impulse response's tails (docs/DESIGN.md section 3: 10 % removes 12 % of white-spectrum energy).
 //!
 //! The phase is evaluated as `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`, free of the cancellation in
 //! `sqrt(1 - s^2) - 1`, and odd in `z`, so `H(z) H(-z) = 1` to rounding inside the band.
@@ -169,7 +169,7 @@ mod tests {
     #[test]
     fn ten_percent_taper_removes_twelve_percent_of_white_energy() {
         // Per axis the taper keeps 0.9 + 0.1 * mean(w^2) = 0.9 + 0.1 * 3/8 = 0.9375 of a white spectrum;
-        // both axes: 0.9375^2 = 0.8789, i.e. 12.1 % removed (DESIGN section 3). The grid sampling of the
+        // both axes: 0.9375^2 = 0.8789, i.e. 12.1 % removed (docs/DESIGN.md section 3). The grid sampling of the
         // taper region (100 of 1000 bins per axis) makes the discrete mean exact to ~1e-5.
         let h = transfer_function(1000, 1000, 10.8e-6, 520e-9, 0.05, 0.1).unwrap();
         let kept = h.data().iter().map(|v| v.norm_sqr()).sum::<f64>() / 1e6;

@@ -1,4 +1,4 @@
-//! What a viewer sees (DESIGN section 6): focal stacks and pupil-restricted views of SLM phase frames.
+//! What a viewer sees (docs/DESIGN.md section 6): focal stacks and pupil-restricted views of SLM phase frames.
 //!
 //! The SLM shows phase-only frames `exp(i slm_t)`, time-multiplexed, so the eye integrates intensities:
 //! `I(z) = mean_t |ASM(exp(i slm_t), z)|^2`. With the eye at the eyepiece's back focal plane (telecentric),

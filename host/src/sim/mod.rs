@@ -1,5 +1,5 @@
 //! What a viewer sees of a hologram set, in float64: focal stacks and pupil views, scored against the
-//! target focal stack of the MPI the holograms were made from (DESIGN section 6).
+//! target focal stack of the MPI the holograms were made from (docs/DESIGN.md section 6).
 //!
 //! [`simulate`] computes; [`report`] writes pictures and `metrics.json`. Intensities are linear
 //! throughout; PSNR is taken on linear intensity after the closed-form least-squares scale (and, for the

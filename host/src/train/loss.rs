@@ -1,4 +1,4 @@
-//! The training loss of DESIGN section 7: per focal plane `L_j = mean_i |k I_i - f_i|` with the mean colour
+//! The training loss of docs/DESIGN.md section 7: per focal plane `L_j = mean_i |k I_i - f_i|` with the mean colour
 //! balance `k = mean(f) / mean(I)`, averaged over the planes; and its exact gradient
 //! `dL_j/dI_m = (k / N) (r_m - sum_i r_i I_i / (N mean(I)))`, `r = sign(k I - f)`.
 

@@ -1,4 +1,4 @@
-//! Training linear amplitude encoders (LAE) on the host (DESIGN section 7).
+//! Training linear amplitude encoders (LAE) on the host (docs/DESIGN.md section 7).
 //!
 //! [`model`] is a differentiable f64 copy of the core pipeline for one colour (the core's gap kernels,
 //! counter-based phasors, compositing order, full-frame long hop grid and transfer table, amplitude

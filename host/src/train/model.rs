@@ -1,6 +1,6 @@
 //! The differentiable forward model of the core pipeline for one colour, in f64, and its reverse pass.
 //!
-//! Forward, per frame `t` (DESIGN section 3, exactly the core's order and operators):
+//! Forward, per frame `t` (docs/DESIGN.md section 3, exactly the core's order and operators):
 //! ```text
 //! U = 0
 //! for l in 0..L:  U = step_l(U) (l > 0, the core's gap kernel, zero outside the frame)

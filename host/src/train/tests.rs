@@ -177,7 +177,7 @@ fn whole_chain_gradient_matches_finite_differences() {
 ///
 /// Bounds: the engine's f32 arithmetic differs from the f64 model by f32 rounding over 20 steps and an
 /// f32 FFT (measured 1.3e-6 rad; bound 1e-5); its Q4.12 arithmetic adds the documented 5e-4 - 1.4e-3 relative field error
-/// (DESIGN section 4), i.e. ~1e-3 rad of phase (measured 1.5e-3): the issue's ~3e-3 rad bound. The LAE is applied in both
+/// (docs/DESIGN.md section 4), i.e. ~1e-3 rad of phase (measured 1.5e-3): the issue's ~3e-3 rad bound. The LAE is applied in both
 /// from the same decoded file (the model reads it back with `params_from_lae`).
 #[test]
 fn forward_model_matches_the_core_engine() {
