@@ -169,6 +169,27 @@ pub struct WorkCounts {
     pub merged_steps: u64,
 }
 
+impl std::ops::AddAssign<PipelineStats> for WorkCounts {
+    /// Adds a run's work counters (its saturations go to [`EngineReport::saturated`]).
+    fn add_assign(&mut self, s: PipelineStats) {
+        let PipelineStats {
+            step_done,
+            step_skipped,
+            composite_done,
+            composite_skipped,
+            saturated: _,
+            merged_over,
+            merged_steps,
+        } = s;
+        self.step_done += step_done;
+        self.step_skipped += step_skipped;
+        self.composite_done += composite_done;
+        self.composite_skipped += composite_skipped;
+        self.merged_over += merged_over;
+        self.merged_steps += merged_steps;
+    }
+}
+
 /// What a run measured.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct EngineReport {
@@ -893,13 +914,7 @@ pub fn core_holograms(
         s.crsd += run.stages.crsd;
         s.long_hop += run.stages.long_hop;
         s.quantise += run.stages.quantise;
-        let wk = &mut report.work;
-        wk.step_done += run.stats.step_done;
-        wk.step_skipped += run.stats.step_skipped;
-        wk.composite_done += run.stats.composite_done;
-        wk.composite_skipped += run.stats.composite_skipped;
-        wk.merged_over += run.stats.merged_over;
-        wk.merged_steps += run.stats.merged_steps;
+        report.work += run.stats;
         report.saturated += run.stats.saturated;
         report.long_hop_pad_px = report.long_hop_pad_px.max(run.pad);
         report.long_hop_bytes = report.long_hop_bytes.max(run.hop_bytes);

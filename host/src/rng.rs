@@ -1,15 +1,9 @@
 //! SplitMix64: rph's own PRNG, so that a seed gives the same scene, phase set or test noise forever (no
 //! dependency upgrade can change the stream). Sebastiano Vigna's public-domain reference algorithm.
 
-/// SplitMix64's increment, 2^64 / golden ratio.
-pub const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
-
-/// SplitMix64's output function: a bijective 64-bit mixer, also usable alone as a counter-based hash.
-pub fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// SplitMix64's increment, 2^64 / golden ratio, and its output function (a bijective 64-bit mixer, also
+/// usable alone as a counter-based hash): the core's, which its random phase hashes with.
+pub use rph_core::phase::{GAMMA as GOLDEN_GAMMA, mix64};
 
 /// A SplitMix64 generator.
 #[derive(Clone, Debug, PartialEq, Eq)]

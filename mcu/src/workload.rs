@@ -265,11 +265,8 @@ pub fn pipeline_results(work: &mut Work, res: &mut Results) {
 pub fn fill_random(s: &mut [Q12Sample], lo: i32, hi: i32, seed: u64) {
     let mut z = seed;
     let mut next = || {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut x = z;
-        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        (lo + ((x ^ (x >> 31)) % (hi - lo + 1) as u64) as i32) as i16
+        z = z.wrapping_add(rph_core::phase::GAMMA);
+        (lo + (rph_core::phase::mix64(z) % (hi - lo + 1) as u64) as i32) as i16
     };
     for v in s.iter_mut() {
         *v = Complex::new(next(), next());

@@ -1,4 +1,4 @@
-//! This machine's measured peaks, the denominators of the operation floor in docs/BENCHMARKS.md:
+//! This machine's measured peaks, the denominators of the operation floor in docs/BENCHMARKS_HISTORY.md:
 //! - i16 x i16 -> i32 multiply-accumulates per second: a plain dot-product loop over 8 KiB (L1-resident)
 //!   that the compiler vectorises (`pmaddwd` at the baseline SSE2; AVX2 via a `target_feature` copy where
 //!   the CPU has it), one thread and one thread per core; and with AVX-512 VNNI, `vpdpwssd` (32 MACs

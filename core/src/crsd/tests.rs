@@ -42,11 +42,8 @@ fn wrap<T: Copy>(f: &[T], w: usize, h: usize, r: usize) -> Vec<T> {
 }
 
 fn rng(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *seed;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    *seed = seed.wrapping_add(crate::phase::GAMMA);
+    (crate::phase::mix64(*seed) >> 11) as f64 / (1u64 << 53) as f64
 }
 
 fn random_phase(n: usize, amp: f64, seed: u64) -> Vec<Complex64> {

@@ -5,11 +5,12 @@ use core::fmt;
 
 use crate::optics::Colour;
 
-/// SplitMix64's increment, 2^64 / golden ratio.
-const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+/// SplitMix64's increment, 2^64 / golden ratio (the one copy in the tree: rph-host's generator and the
+/// firmware's test data use it too).
+pub const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
 /// SplitMix64's bijective output mixer (Vigna's public-domain reference constants).
-const fn mix64(mut z: u64) -> u64 {
+pub const fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

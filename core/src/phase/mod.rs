@@ -8,7 +8,7 @@
 mod hash;
 mod table;
 
-pub use hash::{PhaseError, RandomPhase};
+pub use hash::{GAMMA, PhaseError, RandomPhase, mix64};
 pub use table::{PHASOR_BITS, PHASOR_ENTRIES, PhasorTable, index_to_radians, table_entry};
 
 #[cfg(test)]

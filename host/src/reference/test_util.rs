@@ -54,13 +54,10 @@ pub fn gaussian(w: usize, h: usize, (cx, cy): (f64, f64), (wx, wy): (f64, f64), 
     })
 }
 
-/// SplitMix64 step, for deterministic test data.
+/// SplitMix64 step ([`crate::rng`]'s), for deterministic test data.
 pub fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    *state = state.wrapping_add(crate::rng::GOLDEN_GAMMA);
+    crate::rng::mix64(*state)
 }
 
 /// A white complex field, components uniform in [-1, 1).
