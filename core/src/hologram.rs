@@ -194,6 +194,39 @@ impl Runner for InOrder {
     }
 }
 
+/// [`InOrder`] that also reports every [`Runner::mark`] to `F` (a firmware's stage timer, for one).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InOrderMarked<F: FnMut(Stage)>(pub F);
+
+impl<F: FnMut(Stage)> Runner for InOrderMarked<F> {
+    fn bands<T, W, J>(
+        &mut self,
+        data: &mut [T],
+        chunk: usize,
+        slots: &mut [W],
+        job: J,
+    ) -> Result<PipelineStats, PipelineError>
+    where
+        T: Send,
+        W: Send,
+        J: Fn(usize, &mut [T], &mut W) -> Result<PipelineStats, PipelineError> + Sync,
+    {
+        InOrder.bands(data, chunk, slots, job)
+    }
+
+    fn rows<T, J>(&mut self, data: &mut [T], chunk: usize, job: J) -> Result<(), QuantiseError>
+    where
+        T: Send,
+        J: Fn(usize, &mut [T]) -> Result<(), QuantiseError> + Sync,
+    {
+        InOrder.rows(data, chunk, job)
+    }
+
+    fn mark(&mut self, stage: Stage) {
+        (self.0)(stage)
+    }
+}
+
 /// One band's working set: the field samples and the source-row reals of [`WorkLens`].
 #[derive(Debug)]
 pub struct BandWork<'a, S> {

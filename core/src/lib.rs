@@ -137,7 +137,8 @@ pub mod quantise;
 pub use crsd::{CrsdArith, F32, Q12, Q12Sample, TapsF32, TapsQ15};
 pub use error::LengthError;
 pub use hologram::{
-    BandWork, FrameError, FrameLens, FrameWork, FullFrameHop, InOrder, LongHop, Output, Plan, Quantiser, Runner, Stage,
+    BandWork, FrameError, FrameLens, FrameWork, FullFrameHop, InOrder, InOrderMarked, LongHop, Output, Plan, Quantiser,
+    Runner, Stage,
 };
 pub use kernel::{Design, Kernel, KernelSpec};
 pub use longhop::{Fft, FftSize, FullFrame};

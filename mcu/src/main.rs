@@ -155,54 +155,6 @@ static mut PIPE: Pipe = Pipe {
     levels: [0; workload::FW * workload::FH],
 };
 
-/// The engine's [`Runner`](rph_core::Runner) in order, counting the instructions of each stage.
-#[derive(Default)]
-struct Timed {
-    last: u64,
-    /// Instructions of the pipeline, the long hop and the quantiser.
-    stages: [u64; 3],
-}
-
-impl rph_core::Runner for Timed {
-    fn bands<T, W, F>(
-        &mut self,
-        data: &mut [T],
-        chunk: usize,
-        slots: &mut [W],
-        job: F,
-    ) -> Result<rph_core::PipelineStats, rph_core::pipeline::PipelineError>
-    where
-        T: Send,
-        W: Send,
-        F: Fn(usize, &mut [T], &mut W) -> Result<rph_core::PipelineStats, rph_core::pipeline::PipelineError> + Sync,
-    {
-        rph_core::InOrder.bands(data, chunk, slots, job)
-    }
-
-    fn rows<T, F>(&mut self, data: &mut [T], chunk: usize, job: F) -> Result<(), rph_core::QuantiseError>
-    where
-        T: Send,
-        F: Fn(usize, &mut [T]) -> Result<(), rph_core::QuantiseError> + Sync,
-    {
-        rph_core::InOrder.rows(data, chunk, job)
-    }
-
-    fn mark(&mut self, stage: rph_core::Stage) {
-        let now = ticks() * INSN_PER_TICK;
-        let i = match stage {
-            rph_core::Stage::Start => {
-                self.last = now;
-                return;
-            }
-            rph_core::Stage::Pipeline => 0,
-            rph_core::Stage::LongHop => 1,
-            rph_core::Stage::Quantise => 2,
-        };
-        self.stages[i] = now - self.last;
-        self.last = now;
-    }
-}
-
 /// The whole frame (`workload::frame`, the engine's entry point) with arithmetic `C`: instructions per
 /// stage, and the results' frame lines.
 fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
@@ -221,11 +173,25 @@ fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
         column,
         levels: &mut p.levels,
     };
-    let mut timed = Timed { last: ticks() * INSN_PER_TICK, stages: [0; 3] };
+    // Instructions of the pipeline, the long hop and the quantiser, from the engine's stage marks.
+    let (mut last, mut stages) = (0u64, [0u64; 3]);
+    let mut timed = rph_core::InOrderMarked(|stage| {
+        let now = ticks() * INSN_PER_TICK;
+        let i = match stage {
+            rph_core::Stage::Start => 3,
+            rph_core::Stage::Pipeline => 0,
+            rph_core::Stage::LongHop => 1,
+            rph_core::Stage::Quantise => 2,
+        };
+        if let Some(s) = stages.get_mut(i) {
+            *s = now - last;
+        }
+        last = now;
+    });
     let st = workload::frame::<C>(&mut timed, taps, table, bufs);
     let mut res = workload::Results::default();
     workload::frame_results(&st, &p.levels, &mut res);
-    (timed.stages, st.ok(), res)
+    (stages, st.ok(), res)
 }
 
 /// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
