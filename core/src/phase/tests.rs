@@ -40,7 +40,7 @@ fn fill_tile_rejects_bad_buffers_without_panicking() {
     let mut two = [0u16; 2];
     assert_eq!(
         g.fill_tile(Colour::Blue, 0, 0, (0, 0), (2, 2), &mut buf),
-        Err(PhaseError::BufferLength(LengthError::exact("output", 4, 6)))
+        Err(PhaseError::BufferLength(LengthError::exact("phase tile", 4, 6)))
     );
     assert_eq!(g.fill_tile(Colour::Blue, 0, 0, (u32::MAX, 0), (2, 1), &mut two), Err(PhaseError::OutOfRange));
     assert_eq!(g.fill_tile(Colour::Blue, 0, 0, (0, 0), (0, 5), &mut []), Ok(()));
