@@ -1,14 +1,16 @@
 //! The counter-based hash behind [`RandomPhase`].
 
+use crate::error::LengthError;
 use core::fmt;
 
 use crate::optics::Colour;
 
-/// SplitMix64's increment, 2^64 / golden ratio.
-const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+/// SplitMix64's increment, 2^64 / golden ratio (the one copy in the tree: rph-host's generator and the
+/// firmware's test data use it too).
+pub const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
 /// SplitMix64's bijective output mixer (Vigna's public-domain reference constants).
-const fn mix64(mut z: u64) -> u64 {
+pub const fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -18,12 +20,7 @@ const fn mix64(mut z: u64) -> u64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PhaseError {
     /// The output slice does not hold `width * height` samples.
-    BufferLength {
-        /// Samples in the slice.
-        got: usize,
-        /// Samples the tile needs.
-        expected: usize,
-    },
+    BufferLength(LengthError),
     /// The tile's last column or row would pass `u32::MAX`, or `width * height` overflows `usize`.
     OutOfRange,
 }
@@ -31,9 +28,7 @@ pub enum PhaseError {
 impl fmt::Display for PhaseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PhaseError::BufferLength { got, expected } => {
-                write!(f, "phase tile buffer holds {got} samples, the tile needs {expected}")
-            }
+            PhaseError::BufferLength(e) => write!(f, "{e}"),
             PhaseError::OutOfRange => write!(f, "phase tile coordinates pass u32::MAX"),
         }
     }
@@ -94,7 +89,7 @@ impl RandomPhase {
     ) -> Result<(), PhaseError> {
         let expected = (width as usize).checked_mul(height as usize).ok_or(PhaseError::OutOfRange)?;
         if out.len() != expected {
-            return Err(PhaseError::BufferLength { got: out.len(), expected });
+            return Err(PhaseError::BufferLength(LengthError::exact("phase tile", expected, out.len())));
         }
         let end = |start: u32, len: u32| start as u64 + len as u64 > u32::MAX as u64 + 1;
         if end(x0, width) || end(y0, height) {
