@@ -16,6 +16,7 @@ pub mod io;
 pub mod metrics;
 pub mod mpi;
 pub mod reference;
+pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod sim;

@@ -20,6 +20,10 @@ use crate::sim::{self, SimOptions, SimResult};
 /// The focal sweep animation (APNG) beside index.html, and its frame time.
 const SWEEP: &str = "focal_sweep.png";
 const SWEEP_MS: u16 = 250;
+/// The ordinary render (the MPI's all-in-focus centre view) beside the focal stack in the report.
+const RENDER_ROW: &str = "<h2>Ordinary render of the same view</h2><div class=\"row\"><figure><img src=\"render.png\">\
+<figcaption>the MPI composited front to back from the eye (pinhole, everything in focus, no hologram)\
+</figcaption></figure></div><h2>Focal stack";
 
 /// Arguments of `rph demo`.
 #[derive(clap::Args, Debug)]
@@ -27,9 +31,13 @@ pub struct DemoArgs {
     /// Output directory: mpi/, holo/, sim/, index.html and report.json.
     #[arg(long, value_name = "DIR", default_value = "out/demo")]
     out: PathBuf,
-    /// Scene: pillars, planes, random or chart, or an MPI directory.
+    /// Scene: pillars, planes, random or chart, an MPI directory, or a file `rph render` reads (.gltf,
+    /// .glb, .obj, .ply splats, or a colour .png with --depth), rendered through the optics' camera.
     #[arg(long, default_value = "pillars")]
     scene: String,
+    /// Depth map of an RGB-D --scene .png (16-bit PNG in mm, or .npy in metres).
+    #[arg(long, value_name = "FILE")]
+    depth: Option<PathBuf>,
     /// Reduced size (320 x 200, same optics otherwise): finishes in seconds.
     #[arg(long)]
     quick: bool,
@@ -76,7 +84,13 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let (mpi, scene_name) = match args.scene.parse::<SceneKind>() {
         Ok(kind) => (kind.generate(&SceneParams::for_optics(args.seed, &optics), &optics)?, kind.name().to_string()),
         Err(_) if Path::new(&args.scene).is_dir() => (mpi_dir::load_mpi(Path::new(&args.scene))?, args.scene.clone()),
-        Err(e) => anyhow::bail!("--scene {}: {e}, or an existing MPI directory", args.scene),
+        Err(_) if super::render_cmd::is_scene_file(Path::new(&args.scene)) => {
+            let file = Path::new(&args.scene);
+            (super::render_cmd::render_scene_file(file, args.depth.clone(), &optics, &progress)?, args.scene.clone())
+        }
+        Err(e) => {
+            anyhow::bail!("--scene {}: {e}, an existing MPI directory, or a .gltf/.glb/.obj/.ply/.png file", args.scene)
+        }
     };
     seconds.push(("scene", t.elapsed().as_secs_f64()));
     progress.note(&format!("scene {scene_name}: {} x {}, {} layers", mpi.width(), mpi.height(), mpi.layer_count()));
@@ -84,6 +98,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     // Everything is built in a temporary directory and renamed into place at the end.
     let dir = atomic::AtomicDir::create(&args.out, existing)?;
     mpi_dir::save_mpi(&dir.join("mpi"), &mpi, &mpi_dir::SaveOptions::default())?;
+    super::render_cmd::write_centre_view(&mpi, &dir.join("render.png"))?;
 
     let t = Instant::now();
     let colours = rph_core::optics::Colour::ALL.to_vec();
@@ -137,7 +152,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     let html = html_report(&optics, &result, &scene_name, args, &seconds, &command, &report["engine_report"])
-        .replace("</body>", &format!("{}</body>", lae_section.0));
+        .replace("</body>", &format!("{}</body>", lae_section.0))
+        .replacen("<h2>Focal stack", RENDER_ROW, 1);
     atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
     let out = dir.commit().context("moving the demo into place")?;
     progress.note(&format!(
@@ -169,6 +185,9 @@ fn reproduce_command(args: &DemoArgs) -> String {
     );
     if let Some(l) = &args.lae {
         c.push_str(&format!(" --lae {}", l.display()));
+    }
+    if let Some(d) = &args.depth {
+        c.push_str(&format!(" --depth {}", d.display()));
     }
     if args.quick {
         c.push_str(" --quick");

@@ -13,6 +13,7 @@ mod device_cmd;
 mod holo_cmd;
 pub mod progress;
 mod propagate_cmd;
+mod render_cmd;
 mod scene_cmd;
 mod show_cmd;
 mod sim_cmd;
@@ -65,6 +66,20 @@ pub enum Command {
     /// defaults). The directory is written whole or not at all; an existing non-empty one is refused
     /// unless --force.
     Scene(scene_cmd::SceneArgs),
+    /// Render 3D content into an MPI directory: glTF / GLB or OBJ meshes, 3DGS Gaussian splats (.ply),
+    /// or an RGB-D image (.png + --depth).
+    ///
+    /// The camera is the viewer's eye as the optics define it: the SLM's pixel grid, the field of view and
+    /// the per-layer focal length from the eyepiece model (docs/RENDER.md). Each layer receives the surfaces
+    /// whose diopter (1 / depth in metres) falls in its slab, rendered slab by slab, so that what nearer
+    /// slabs hide in the centre view is still present in its own layer (the pupil views need it for
+    /// parallax); --split linear shares each point between the two nearest layers. Meshes: unlit base
+    /// colour (factor x PNG texture), 16 samples per pixel of anti-aliased coverage into alpha. Splats: EWA
+    /// projection, SH colour for the view direction, front-to-back per layer, 16 x 16 tiles. RGB-D: each
+    /// pixel to its layer, alpha 1; it has NO hidden content (dark fringes in the pupil views; --dilate
+    /// guesses some). Scene units are metres; without a camera the eye is at the origin looking along -Z,
+    /// +Y up; --fit frames the scene and scales it into the diopter range. Written whole or not at all.
+    Render(render_cmd::RenderArgs),
     /// Propagate a complex field by the band-limited angular spectrum method (float64 reference).
     ///
     /// Reads a 2-D .npy field, propagates it by --distance-mm on the exact FFT grid (fftfreq), with
@@ -121,6 +136,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench_cmd::run(&a),
         Command::Config(a) => config_cmd::run(&a),
         Command::Scene(a) => scene_cmd::run(&a),
+        Command::Render(a) => render_cmd::run(&a),
         Command::Propagate(a) => propagate_cmd::run(&a),
         Command::Holo(a) => holo_cmd::run(&a),
         Command::Sim(a) => sim_cmd::run(&a),
