@@ -125,12 +125,16 @@ fn bad_inputs_are_refused_naming_the_file_and_nothing_is_written() {
     let d = tmp.path();
     std::fs::write(d.join("quarter.toml"), QUARTER).unwrap();
     let q = ["--config", "quarter.toml", "--quiet"];
+    // A complete 3DGS header declaring 10^9 vertices (56 GB) in a 400-byte file.
+    let mut huge = String::from("ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n");
+    for p in ["x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0", "scale_1", "scale_2"] {
+        huge.push_str(&format!("property float {p}\n"));
+    }
+    huge.push_str(
+        "property float rot_0\nproperty float rot_1\nproperty float rot_2\nproperty float rot_3\nend_header\n",
+    );
     let cases: [(&str, &[u8], &str); 5] = [
-        (
-            "huge.ply",
-            b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nend_header\n",
-            "huge.ply: header declares 1000000000 vertices",
-        ),
+        ("huge.ply", huge.as_bytes(), "huge.ply: header declares 1000000000 vertices"),
         ("junk.glb", b"glTF\x02\x00\x00\x00junk", "junk.glb: not a valid glTF"),
         ("junk.gltf", b"{\"asset\": 3}", "junk.gltf: not a valid glTF"),
         ("bad.obj", b"v 1 2\nf 1 1 1\n", "bad.obj"),
