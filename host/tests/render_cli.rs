@@ -113,8 +113,6 @@ fn rgbd_goes_to_layers_and_says_it_has_no_hidden_content() {
     std::fs::write(d.join("d8.png"), encode_png(w, h, 1, Depth::Eight, &vec![0.5; w * h]).unwrap()).unwrap();
     let e = failed(&rph(&[&["render", "c.png", "--depth", "d8.png", "--out", "x"][..], &q].concat(), d));
     assert!(e.contains("d8.png") && e.contains("expected a 16-bit grey PNG"), "{e}");
-    let help = ok(&rph(&["render", "--help"], d));
-    let _ = help;
     let help = rph(&["render", "--help"], d);
     assert!(String::from_utf8_lossy(&help.stdout).contains("NO HIDDEN CONTENT"));
 }

@@ -259,6 +259,7 @@ pub fn render_input(
 
 /// `--fit`: the pose (framing the bounds when no camera was given) and the scale about the eye that puts
 /// the nearest point in front of the eye at 1 / diopter_max.
+#[allow(clippy::needless_range_loop)]
 fn fit(points: &[Vec3], camera: &Camera, explicit: bool, diopter_max: f64) -> Result<(Pose, f64)> {
     ensure!(diopter_max > 0.0, "the optics' diopter_max is 0: there is no range to fit into");
     ensure!(!points.is_empty(), "the scene is empty");

@@ -11,6 +11,9 @@
 //! - [`sample`]: the project's sample scene (glTF and the same surfaces as splats).
 //! - [`composite`]: the centre view of an MPI (front-to-back over), PSNR.
 
+// Small fixed-size vector loops read best indexed.
+#![allow(clippy::needless_range_loop)]
+
 pub mod camera;
 pub mod composite;
 pub mod gltf_in;

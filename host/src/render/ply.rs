@@ -237,7 +237,7 @@ pub fn parse(bytes: &[u8], origin: &Path) -> Result<Splats, RenderError> {
         out.scale.push(s);
         let q = rot.map(|c| row[c]);
         let qn = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-        if !(qn > 1e-12) || !qn.is_finite() {
+        if qn.is_nan() || qn <= 1e-12 || !qn.is_finite() {
             return Err(bad(format!("vertex {i}: rotation quaternion is zero")));
         }
         out.rotation.push(q.map(|v| (v / qn) as f32));

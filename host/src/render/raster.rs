@@ -106,7 +106,10 @@ fn clip_project(v: [CVert; 3], material: u32) -> [Option<Tri>; 2] {
     if n < 3 {
         return out;
     }
-    let verts: Vec<_> = poly[..n].iter().map(|c| project(c.expect("filled"))).collect();
+    let mut verts = [([0.0f32; 2], 0.0f32, [0.0f32; 2]); 4];
+    for (v, c) in verts.iter_mut().zip(poly[..n].iter().flatten()) {
+        *v = project(*c);
+    }
     for (k, slot) in out.iter_mut().enumerate().take(n - 2) {
         let idx = [0, k + 1, k + 2];
         let tri = Tri {
@@ -215,9 +218,42 @@ struct TileBuf {
 }
 
 impl TileBuf {
+    /// Depth -inf and weight 0 everywhere; [`reset`] restores that after each layer, over what it touched.
     fn new() -> Self {
         let n = TILE * TILE * SPP;
-        TileBuf { depth: vec![0.0; n], wgt: vec![0.0; n], col: vec![[0.0; 3]; n], trans: vec![0.0; n] }
+        TileBuf { depth: vec![f32::NEG_INFINITY; n], wgt: vec![0.0; n], col: vec![[0.0; 3]; n], trans: vec![0.0; n] }
+    }
+
+    fn reset(&mut self, r: &Rect) {
+        for py in r.y0..r.y1 {
+            let (a, b) = ((py * TILE + r.x0) * SPP, (py * TILE + r.x1) * SPP);
+            self.depth[a..b].fill(f32::NEG_INFINITY);
+            self.wgt[a..b].fill(0.0);
+        }
+    }
+}
+
+/// A pixel rectangle inside a tile, `[x0, x1) x [y0, y1)`.
+#[derive(Clone, Copy, Debug)]
+struct Rect {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+}
+
+impl Rect {
+    const EMPTY: Rect = Rect { x0: TILE, x1: 0, y0: TILE, y1: 0 };
+    fn is_empty(&self) -> bool {
+        self.x0 >= self.x1 || self.y0 >= self.y1
+    }
+    fn union(&mut self, o: &Rect) {
+        if !o.is_empty() {
+            self.x0 = self.x0.min(o.x0);
+            self.x1 = self.x1.max(o.x1);
+            self.y0 = self.y0.min(o.y0);
+            self.y1 = self.y1.max(o.y1);
+        }
     }
 }
 
@@ -253,14 +289,16 @@ impl Ctx<'_> {
         [m.colour[0] * t[0], m.colour[1] * t[1], m.colour[2] * t[2]]
     }
 
-    /// Z-buffers `tri`'s part in layer `layer`'s support into the tile at pixel `(ox, oy)`.
-    fn raster(&self, buf: &mut TileBuf, tri: &Tri, layer: usize, ox: usize, oy: usize, tw: usize, th: usize) {
+    #[allow(clippy::too_many_arguments)]
+    /// Z-buffers `tri`'s part in layer `layer`'s support into the tile at pixel `(ox, oy)`; returns the
+    /// pixels it may have written.
+    fn raster(&self, buf: &mut TileBuf, tri: &Tri, layer: usize, ox: usize, oy: usize, tw: usize, th: usize) -> Rect {
         let f = self.camera.focal_px[layer];
         let s: [[f64; 2]; 3] =
             tri.t.map(|t| [self.camera.cx + f * t[0] as f64 - ox as f64, self.camera.cy + f * t[1] as f64 - oy as f64]);
         let area = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[1][1] - s[0][1]) * (s[2][0] - s[0][0]);
         if area.abs() < 1e-12 || !area.is_finite() {
-            return;
+            return Rect::EMPTY;
         }
         // lambda_k(p) = (A_k x + B_k y + C_k), the barycentric weight of vertex k.
         let mut abc = [[0.0f64; 3]; 3];
@@ -275,7 +313,7 @@ impl Ctx<'_> {
         let ymin = s.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min).floor().max(0.0);
         let ymax = s.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max).ceil().min(th as f64);
         if xmin >= xmax || ymin >= ymax {
-            return;
+            return Rect::EMPTY;
         }
         let (lo, hi) = self.slabs.support(layer);
         let (lo32, hi32) = (lo as f32, hi as f32);
@@ -291,8 +329,33 @@ impl Ctx<'_> {
             }
             off[sidx][3] = (dabc[0] * o[0] as f64 + dabc[1] * o[1] as f64) as f32;
         }
+        let mut touched = Rect::EMPTY;
         for py in ymin as usize..ymax as usize {
-            for px in xmin as usize..xmax as usize {
+            // The pixels of this row where the slab clip can pass: D = A x + B y + C is affine, so
+            // {x : some y in [py, py + 1] has lo <= D < hi} is an interval; widen it by a pixel.
+            let (b0, b1) = (dabc[1] * py as f64, dabc[1] * (py + 1) as f64);
+            let (bmin, bmax) = (b0.min(b1), b0.max(b1));
+            let (mut xl, mut xr) = (xmin, xmax);
+            let a = dabc[0];
+            if a.abs() > 1e-12 {
+                // A x + C + bmax >= lo and A x + C + bmin < hi.
+                let p = (lo - dabc[2] - bmax) / a;
+                let q = (hi - dabc[2] - bmin) / a;
+                let (from, to) = if a > 0.0 { (p, q) } else { (q, p) };
+                if from.is_finite() || from == f64::INFINITY {
+                    xl = xl.max(from.floor() - 1.0);
+                }
+                if to.is_finite() || to == f64::NEG_INFINITY {
+                    xr = xr.min(to.ceil() + 1.0);
+                }
+            } else if dabc[2] + bmax < lo || dabc[2] + bmin >= hi {
+                continue;
+            }
+            if xl >= xr {
+                continue;
+            }
+            touched.union(&Rect { x0: xl as usize, x1: xr as usize, y0: py, y1: py + 1 });
+            for px in xl as usize..xr as usize {
                 let (x, y) = (px as f64, py as f64);
                 let base: [f32; 4] = [
                     (abc[0][0] * x + abc[0][1] * y + abc[0][2]) as f32,
@@ -311,7 +374,7 @@ impl Ctx<'_> {
                     }
                     let d = base[3] + o[3];
                     let i = pix + sidx;
-                    if !(d >= lo32 && d < hi32 && d > buf.depth[i]) {
+                    if !(lo32..hi32).contains(&d) || d <= buf.depth[i] {
                         continue;
                     }
                     buf.depth[i] = d;
@@ -324,6 +387,7 @@ impl Ctx<'_> {
                 }
             }
         }
+        touched
     }
 }
 
@@ -374,30 +438,26 @@ fn render_tile(ctx: &Ctx, bins: &Bins, buf: &mut TileBuf, out: &mut [[&mut [f32]
     buf.trans.fill(1.0);
     for layer in (0..ctx.slabs.len()).rev() {
         let (lo, hi) = ctx.slabs.support(layer);
-        let mut touched = false;
+        let mut dirty = Rect::EMPTY;
         for &ti in list {
             let tri = &ctx.tris[ti as usize];
             if (tri.dhi as f64) < lo || (tri.dlo as f64) >= hi {
                 continue;
             }
-            if !touched {
-                buf.depth.fill(f32::NEG_INFINITY);
-                buf.wgt.fill(0.0);
-                touched = true;
-            }
-            ctx.raster(buf, tri, layer, ox, oy, tw, th);
+            dirty.union(&ctx.raster(buf, tri, layer, ox, oy, tw, th));
         }
-        if touched {
-            resolve(buf, &mut out[layer], ox, tw, th, w);
+        if !dirty.is_empty() {
+            resolve(buf, &mut out[layer], ox, &dirty, w);
+            buf.reset(&dirty);
         }
     }
 }
 
 /// Turns the tile's samples of one layer into pixels (see the module's note on alpha) and updates the
 /// samples' transmittance.
-fn resolve(buf: &mut TileBuf, out: &mut [&mut [f32]; 4], ox: usize, tw: usize, th: usize, w: usize) {
-    for py in 0..th {
-        for px in 0..tw {
+fn resolve(buf: &mut TileBuf, out: &mut [&mut [f32]; 4], ox: usize, r: &Rect, w: usize) {
+    for py in r.y0..r.y1 {
+        for px in r.x0..r.x1 {
             let pix = (py * TILE + px) * SPP;
             let (mut f, mut g, mut t) = (0.0f32, 0.0f32, 0.0f32);
             let (mut cv, mut ca) = ([0.0f32; 3], [0.0f32; 3]);

@@ -149,13 +149,13 @@ pub fn render_rgbd(img: &Rgbd, intr: Intrinsics, camera: &Camera, slabs: &Slabs,
             for v in 0..h {
                 let ty = (v as f64 + 0.5 - camera.cy) / f;
                 let sy = (intr.cy + intr.fy * ty).floor();
-                if !(sy >= 0.0 && sy < img.height as f64) {
+                if !(0.0..img.height as f64).contains(&sy) {
                     continue;
                 }
                 for u in 0..w {
                     let tx = (u as f64 + 0.5 - camera.cx) / f;
                     let sx = (intr.cx + intr.fx * tx).floor();
-                    if !(sx >= 0.0 && sx < img.width as f64) {
+                    if !(0.0..img.width as f64).contains(&sx) {
                         continue;
                     }
                     let s = sy as usize * img.width + sx as usize;

@@ -88,7 +88,7 @@ impl Slabs {
     /// Alpha weight in layer `i` of a point at diopter `d` (0 outside its support).
     pub fn weight(&self, i: usize, d: f64) -> f32 {
         let (lo, hi) = self.support(i);
-        if !(d >= lo && d < hi) {
+        if !(lo..hi).contains(&d) {
             return 0.0;
         }
         match self.mode {

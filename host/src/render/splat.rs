@@ -175,7 +175,7 @@ fn entries(s: &Splats, camera: &Camera, slabs: &Slabs) -> Vec<Entry> {
             let f = camera.focal_px[shares[0].layer];
             let (a, b, c) = (f * f * p.cov[0] + LOW_PASS, f * f * p.cov[1], f * f * p.cov[2] + LOW_PASS);
             let det = a * c - b * b;
-            if !(det > 0.0) || s.opacity[i] < 1.0 / 255.0 {
+            if det.is_nan() || det <= 0.0 || s.opacity[i] < 1.0 / 255.0 {
                 return None;
             }
             let r = (CUT_R2 as f64).sqrt();
