@@ -123,10 +123,11 @@ fn background(img: &Rgbd, dilate: usize) -> Vec<Option<([f32; 3], f32)>> {
                         continue;
                     }
                     let cand = prev[j].or((img.depth[j] > 0.0).then(|| (img.colour[j], img.depth[j])));
-                    if let Some((c, dj)) = cand {
-                        if dj > d * (1.0 + EDGE_STEP) && best.is_none_or(|b| dj > b.1) {
-                            best = Some((c, dj));
-                        }
+                    if let Some((c, dj)) = cand
+                        && dj > d * (1.0 + EDGE_STEP)
+                        && best.is_none_or(|b| dj > b.1)
+                    {
+                        best = Some((c, dj));
                     }
                 }
                 bg[i] = best;

@@ -131,7 +131,7 @@ pub fn objects() -> Vec<Object> {
         cuboid("mid_box", [0.16, -0.06, -1.5], [0.06, 0.06, 0.06], 0.5, [0.8, 0.4, 0.7]),
         sphere("far_sphere", [-0.35, 0.02, -2.4], 0.14, [0.3, 0.5, 0.95]),
         cuboid("tall_box", [0.45, 0.1, -2.9], [0.08, 0.22, 0.08], -0.3, [0.95, 0.55, 0.3]),
-        sphere("closest", [-0.02, 0.035, -0.2], 0.006, [1.0, 1.0, 1.0]),
+        sphere("closest", [-0.02, 0.02, -0.2], 0.006, [1.0, 1.0, 1.0]),
     ]
 }
 
@@ -241,7 +241,7 @@ pub fn glb_of(objects: Vec<Object>) -> Vec<u8> {
     let mut nodes = Vec::new();
     let mut materials = Vec::new();
     let align = |bin: &mut Vec<u8>| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
     };
@@ -310,7 +310,7 @@ pub fn glb_of(objects: Vec<Object>) -> Vec<u8> {
         "cameras": [{"type": "perspective", "perspective": {"yfov": 0.3, "znear": 0.01}}],
     });
     let mut js = serde_json::to_vec(&json).expect("json");
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.len();
