@@ -196,10 +196,15 @@ pub fn render_input(
             }
             progress.note(&format!("{}: {} triangles, read in {read_s:.3} s", input.display(), mesh.triangles.len()));
             let bar = progress.bar(0, "rasterising tile rows");
-            let t = Instant::now();
+            let (t, cpu) = (Instant::now(), cpu_seconds());
             let l = raster::render_mesh(&mesh, &camera, &slabs, &bar);
             bar.finish_and_clear();
-            progress.note(&format!("rasterised {} layers in {:.3} s", l.len(), t.elapsed().as_secs_f64()));
+            progress.note(&format!(
+                "rasterised {} layers in {:.3} s{}",
+                l.len(),
+                t.elapsed().as_secs_f64(),
+                cpu_note(cpu)
+            ));
             l
         }
         InputKind::Splats => {
@@ -232,10 +237,15 @@ pub fn render_input(
                 s.degree
             ));
             let bar = progress.bar(0, "splatting tile rows");
-            let t = Instant::now();
+            let (t, cpu) = (Instant::now(), cpu_seconds());
             let l = splat::render_splats(&s, &camera, &slabs, &bar);
             bar.finish_and_clear();
-            progress.note(&format!("splatted {} layers in {:.3} s", l.len(), t.elapsed().as_secs_f64()));
+            progress.note(&format!(
+                "splatted {} layers in {:.3} s{}",
+                l.len(),
+                t.elapsed().as_secs_f64(),
+                cpu_note(cpu)
+            ));
             l
         }
         InputKind::Rgbd => {
@@ -310,4 +320,22 @@ pub fn write_centre_view(mpi: &Mpi, path: &Path) -> Result<()> {
     let (r, g, b) = (grid(r), grid(g), grid(b));
     crate::io::image::write_rgb8(path, [&r, &g, &b], crate::io::image::Encoding::Linear)?;
     Ok(())
+}
+
+/// CPU seconds (user + system) of this process so far, from /proc/self/stat (Linux); `None` elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// ", 1.23 CPU-s" since `start`, or nothing where CPU time is not known.
+fn cpu_note(start: Option<f64>) -> String {
+    match (start, cpu_seconds()) {
+        (Some(a), Some(b)) => format!(" ({:.2} CPU-s over all threads)", b - a),
+        _ => String::new(),
+    }
 }
