@@ -107,6 +107,17 @@ fn rgbd_goes_to_layers_and_says_it_has_no_hidden_content() {
     let note = ok(&rph(&[&["render", "c.png", "--depth", "d.png", "--out", "mpi"][..], &q].concat(), d));
     assert!(note.contains("no hidden content"), "{note}");
     assert_eq!(occupied(&d.join("mpi")), vec![2, 13]);
+    // The same depth as .npy in metres (float32), with a no-data pixel (NaN) and a bad shape refused.
+    let mut metres: Vec<f64> = (0..w * h).map(|i| if i % w < w / 2 { 2.0 } else { 0.25 }).collect();
+    metres[0] = f64::NAN;
+    let plane = rph_host::grid::Grid::from_vec(w, h, metres).unwrap();
+    rph_host::io::npy::write_plane_f32(&d.join("d.npy"), &plane).unwrap();
+    ok(&rph(&[&["render", "c.png", "--depth", "d.npy", "--out", "npy", "--dilate", "2"][..], &q].concat(), d));
+    assert_eq!(occupied(&d.join("npy")), vec![2, 13]);
+    let small = rph_host::grid::Grid::from_vec(2, 2, vec![1.0; 4]).unwrap();
+    rph_host::io::npy::write_plane_f32(&d.join("small.npy"), &small).unwrap();
+    let e = failed(&rph(&[&["render", "c.png", "--depth", "small.npy", "--out", "x"][..], &q].concat(), d));
+    assert!(e.contains("small.npy: 2 x 2: expected the colour image's size, 64 x 40"), "{e}");
     let e = failed(&rph(&[&["render", "c.png", "--out", "x"][..], &q].concat(), d));
     assert!(e.contains("c.png: a colour PNG needs --depth"), "{e}");
     // 8-bit depth is refused: millimetres need 16 bits.

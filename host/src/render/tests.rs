@@ -478,3 +478,45 @@ fn rgbd_pixels_go_to_their_layers_with_nothing_behind() {
     assert_eq!(dil[2].alpha[row + w / 2 + 3], 0.0);
     assert_eq!(dil[13].alpha, layers[13].alpha, "the foreground is unchanged");
 }
+
+/// Mutated and truncated versions of valid files through every reader: an error or a value, never a
+/// panic (a cheap stand-in for the fuzz targets in `fuzz/`, run in every `cargo test`).
+#[test]
+fn readers_survive_mutated_files() {
+    let mut rng = crate::rng::SplitMix64::new(14);
+    let small_ply = {
+        let s = sample::splats(0.02);
+        let mut s2 = ply::Splats { degree: 0, ..ply::Splats::default() };
+        for i in 0..s.len().min(40) {
+            s2.position.push(s.position[i]);
+            s2.opacity.push(s.opacity[i]);
+            s2.scale.push(s.scale[i]);
+            s2.rotation.push(s.rotation[i]);
+            s2.sh.push(s.sh[i]);
+        }
+        ply::encode(&s2)
+    };
+    let obj_text = b"mtllib m.mtl\nv 0 0 -1\nv 1 0 -1\nv 1 1 -1\nv 0 1 -1\nvt 0 0\nvt 1 1\nusemtl a\nf 1/1 2/2 3/1 4/2\nf -1 -2 -3\n".to_vec();
+    let none: &dyn Fn(&str) -> Result<Vec<u8>, RenderError> = &|n| Err(RenderError::input(Path::new(n), "absent"));
+    let inputs: [(&str, Vec<u8>); 3] = [("glb", sample::glb()), ("ply", small_ply), ("obj", obj_text)];
+    for (kind, good) in inputs {
+        for round in 0..300 {
+            let mut b = good.clone();
+            let flips = 1 + (rng.next_u64() % 8) as usize;
+            for _ in 0..flips {
+                let at = (rng.next_u64() % b.len() as u64) as usize;
+                b[at] = rng.next_u64() as u8;
+            }
+            if round % 3 == 0 {
+                let keep = (rng.next_u64() % b.len() as u64) as usize;
+                b.truncate(keep);
+            }
+            let path = Path::new("mutated");
+            match kind {
+                "glb" => drop(gltf_in::from_bytes(&b, path, none)),
+                "ply" => drop(ply::parse(&b, path)),
+                _ => drop(obj::from_bytes(&b, path, none)),
+            }
+        }
+    }
+}
