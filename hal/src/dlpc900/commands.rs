@@ -1,5 +1,5 @@
 //! DLPC900 command codes and payloads for pattern-on-the-fly mode (TI DLPC900 Programmer's
-//! Guide; payload layouts as summarised in the project's hal-notes §1.3-1.4). All fields are
+//! Guide; payload layouts as summarised in docs/HAL.md). All fields are
 //! little-endian. Payload builders return fixed arrays: no allocation.
 
 /// Read error code (1 byte reply).

@@ -1,5 +1,5 @@
 //! The 48-byte image ("splash") header that precedes every image loaded with 0x1A2A/0x1A2B.
-//! Layout from TI's splash code as matched by a TI GUI USB capture (hal-notes §1.5).
+//! Layout from TI's splash code as matched by a TI GUI USB capture (docs/HAL.md).
 
 /// Header length.
 pub const HEADER_LEN: usize = 48;

@@ -1,6 +1,6 @@
 //! Typed replies of the identification reads: 0x0205 (version) and 0x0206 (firmware type).
 //!
-//! Layouts as summarised in the project's hal-notes §1.3 (TI DLPC900 Programmer's Guide; type
+//! Layouts as summarised in docs/HAL.md (TI DLPC900 Programmer's Guide; type
 //! codes as listed by mcSIM):
 //! * 0x0205: 16 bytes, four u32 (little-endian like every field): application, API, software
 //!   configuration, sequence configuration. Each u32 is patch (u16, bits 15:0), minor (u8,

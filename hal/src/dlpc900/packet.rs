@@ -251,7 +251,7 @@ mod tests {
         assert_eq!(h.report_count(), 1);
     }
 
-    /// hal-notes §1.8: a full 504-byte image chunk is a 512-byte message = 8 reports, the
+    /// A full 504-byte image chunk is a 512-byte message = 8 reports, the
     /// continuation reports carry no header.
     #[test]
     fn full_chunk_is_eight_headerless_reports() {

@@ -3,7 +3,7 @@
 //! A LUT entry (image k, bit position b) shows plane b of image k, and 1-bit pattern j sits at
 //! k = j / 24, b = j % 24. Plane b is bit b of the pixel word `W`; in the stream a pixel is the
 //! three bytes `[W >> 16, W >> 8, W]` (planes 16-23, 8-15, 0-7). Three hardware-tested community
-//! drivers and a trace of TI's GUI code agree on that order (hal-notes §1.7); it is UNVERIFIED by
+//! drivers and a trace of TI's GUI code agree on that order (docs/HAL.md); it is UNVERIFIED by
 //! us on hardware, so it lives here and nowhere else.
 
 /// Planes per 24-bit image.

@@ -1,7 +1,7 @@
 //! TI phase light modulator (PLM) encoding: a 4-bit phase level becomes a 4-bit electrode code
 //! spread over a 2 × 2 block of binary memory cells, so one phase frame is one bit-plane at twice
 //! the resolution. Tables from TI's own `ti-plm` package (`p67.json`), cross-checked against two
-//! independent implementations (hal-notes §2.2).
+//! independent implementations (docs/HAL.md).
 
 use super::erle::Image24;
 use super::planes::PLANES;
@@ -32,7 +32,7 @@ pub use rph_core::quantise::TI_PLM_FRACTIONS as DISPLACEMENT_RATIOS;
 
 /// How many DLPC900s drive the DMD behind the PLM. A dual-controller board splits every image into a left
 /// half (primary controller, 0x1A2A/0x1A2B) and a right half (secondary, 0x1A2C/0x1A2D), each with its own
-/// header (width = half the mirror width) and compressed on its own (hal-notes 1.7; TI's guide, 0x1A2B).
+/// header (width = half the mirror width) and compressed on its own (TI's guide, 0x1A2B; docs/HAL.md).
 /// Which one a PLM board is has not been checked on hardware: single is the default.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Controllers {

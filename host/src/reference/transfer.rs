@@ -153,7 +153,7 @@ mod tests {
     #[test]
     fn band_limit_binds_only_at_long_distances() {
         // 2x-padded 1280 px at 10.8 um (L = 27.6 mm): inactive at 100 mm, binding beyond ~0.57 m
-        // (holography-notes section 3).
+        // (the band limit 1 / (lambda sqrt((2 z / L)^2 + 1)) of the band-limited ASM).
         let l = 2560.0 * 10.8e-6;
         let nyquist = 1.0 / (2.0 * 10.8e-6);
         assert!(band_limit(520e-9, 0.1, l) > nyquist);
