@@ -863,6 +863,7 @@ fn every_malformed_input_is_refused_cleanly() {
     let work = tmp.path().join("cases");
     let all = cases();
     assert!(all.len() >= 80, "{} cases", all.len());
+    println!("{} malformed inputs", all.len());
     let failures: Vec<String> = all.iter().filter_map(|(c, p)| check(&fixtures, &work, c, p.as_ref()).err()).collect();
     assert!(failures.is_empty(), "{} of {} cases failed:\n\n{}", failures.len(), all.len(), failures.join("\n\n"));
 }
