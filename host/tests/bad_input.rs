@@ -733,6 +733,27 @@ fn cases() -> Vec<(Case, Prepare)> {
         args.extend(extra);
         add(case(n, &args, names, Some("d")), none());
     }
+    // --- 3D content (rph render) ---
+    let render = |name: &str, input: &str| {
+        case(name, &["render", input, "--config", "small.toml", "--out", "r", "--quiet"], input, Some("r"))
+    };
+    add(
+        render("render ply declaring 10^9 splats", "huge.ply"),
+        Box::new(|d| {
+            let header = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\n\
+                      property float z\nproperty float f_dc_0\nproperty float f_dc_1\nproperty float f_dc_2\nproperty float opacity\n\
+                      property float scale_0\nproperty float scale_1\nproperty float scale_2\nproperty float rot_0\n\
+                      property float rot_1\nproperty float rot_2\nproperty float rot_3\nend_header\n";
+            let mut b = header.as_bytes().to_vec();
+            b.extend([0u8; 64]);
+            fs::write(d.join("huge.ply"), b).unwrap()
+        }),
+    );
+    add(render("render glb is /dev/zero", "z.glb"), Box::new(|d| link_dev_zero(&d.join("z.glb"))));
+    add(render("render obj garbage", "g.obj"), Box::new(|d| fs::write(d.join("g.obj"), "v 1 2\nf 1 2 99\n").unwrap()));
+    add(render("render gltf not json", "n.gltf"), Box::new(|d| fs::write(d.join("n.gltf"), "{ nope").unwrap()));
+    add(render("render unknown kind", "scene.xyz"), Box::new(|d| fs::write(d.join("scene.xyz"), "x").unwrap()));
+    add(render("render rgb-d without depth", "m/layer_00.png"), Box::new(|d| copy_dir(&d.join("mpi"), &d.join("m"))));
     add(case("bench size tiny", &["bench", "--quick", "--size", "5x5", "--out", "b"], "--size", Some("b")), none());
 
     // --- output paths ---

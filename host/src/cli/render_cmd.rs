@@ -113,18 +113,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         return write_sample(dir, existing, args.bench_inputs);
     }
     let (Some(input), Some(out)) = (&args.input, &args.out) else { bail!("INPUT and --out are required") };
-    atomic::check_target(out, existing).with_context(|| format!("--out {}", out.display()))?;
+    // Claimed before the render: a refusal comes at once, and nothing appears until it is whole.
+    let dir = atomic::AtomicDir::create(out, existing).with_context(|| format!("--out {}", out.display()))?;
     let started = Instant::now();
-    let optics = crate::config::load_optics(args.config.config.as_deref())?;
+    let config = args.config.config.as_deref();
+    let optics = crate::config::load_optics(config)?;
     let progress = Progress::new(args.quiet);
     let mpi = render_input(input, args, &optics, &progress)?;
     let t = Instant::now();
     let options = SaveOptions {
         depth: if args.eight_bit { Depth::Eight } else { Depth::Sixteen },
-        existing,
+        made_for: Some(crate::config::describe(config)),
         ..SaveOptions::default()
     };
-    mpi_dir::save_mpi(out, &mpi, &options)?;
+    mpi_dir::write_mpi_into(&dir, &mpi, &options)?;
+    dir.commit()?;
     let occupied = mpi.layers().iter().filter(|l| !l.is_empty()).count();
     progress.note(&format!(
         "wrote {} ({} x {}, {} layers, {} with content; PNGs in {:.2} s) in {:.2} s",
@@ -148,7 +151,7 @@ fn write_sample(dir: &Path, existing: Existing, bench: bool) -> Result<()> {
         atomic::write_file(&tmp.join("bench_splats.ply"), &ply::encode(&sample::bench_splats(1_000_000)))?;
     }
     let out = tmp.commit()?;
-    eprintln!("wrote {} (sample.glb, sample_splats.ply)", out.display());
+    say_err!("wrote {} (sample.glb, sample_splats.ply)", out.display());
     Ok(())
 }
 
