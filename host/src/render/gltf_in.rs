@@ -63,11 +63,30 @@ fn decode_data_uri(uri: &str, origin: &Path) -> Option<Result<Vec<u8>, RenderErr
     )
 }
 
+/// Refuses a GLB whose header's total length is shorter than the 12-byte header itself or longer than
+/// the file: the `gltf` crate (1.4) subtracts the header size from that length unchecked, which panics
+/// with overflow checks on (found by the `gltf_mpi` fuzz target).
+fn check_glb_header(bytes: &[u8], origin: &Path) -> Result<(), RenderError> {
+    const HEADER: usize = 12;
+    if bytes.len() < HEADER || &bytes[..4] != b"glTF" {
+        return Ok(()); // JSON glTF, or too short for a GLB: the crate's own checks apply
+    }
+    let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+    if length < HEADER || length > bytes.len() {
+        return Err(RenderError::input(
+            origin,
+            format!("GLB header says {length} bytes, expected 12..={} (the file's length)", bytes.len()),
+        ));
+    }
+    Ok(())
+}
+
 type Resolver<'a> = &'a dyn Fn(&str) -> Result<Vec<u8>, RenderError>;
 
 /// Parses glTF or GLB bytes; `resolve` reads external files named by URIs (tests and fuzzing pass one
 /// that refuses). Never panics on malformed input.
 pub fn from_bytes(bytes: &[u8], origin: &Path, resolve: Resolver) -> Result<TriMesh, RenderError> {
+    check_glb_header(bytes, origin)?;
     let gltf = gltf::Gltf::from_slice(bytes)
         .map_err(|e| RenderError::input(origin, format!("not a valid glTF 2.0 / GLB file: {e}")))?;
     let doc = &gltf.document;

@@ -30,13 +30,27 @@ pub fn load(path: &Path) -> Result<TriMesh, RenderError> {
 
 type Resolver<'a> = &'a dyn Fn(&str) -> Result<Vec<u8>, RenderError>;
 
+/// Refuses an MTL colour line (`Ka`, `Kd`, `Ks`, `Ke`) with fewer than three values: `tobj` (4.0)
+/// unwraps a three-element conversion there and panics (found by the `obj_mesh` fuzz target).
+fn check_mtl(bytes: &[u8], origin: &Path) -> Result<(), RenderError> {
+    for (n, line) in String::from_utf8_lossy(bytes).lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+            && words.count() < 3
+        {
+            return Err(RenderError::input(origin, format!("line {}: {key} needs three numbers (r g b)", n + 1)));
+        }
+    }
+    Ok(())
+}
+
 /// Parses OBJ bytes; `resolve` reads the MTL and texture files it names. Never panics on malformed input.
 pub fn from_bytes(bytes: &[u8], origin: &Path, resolve: Resolver) -> Result<TriMesh, RenderError> {
     let options = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
     let mtl_error = std::cell::RefCell::new(None);
     let loaded = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| {
         let name = p.to_string_lossy().to_string();
-        match resolve(&name) {
+        match resolve(&name).and_then(|b| check_mtl(&b, Path::new(&name)).map(|()| b)) {
             Ok(b) => tobj::load_mtl_buf(&mut Cursor::new(b)),
             Err(e) => {
                 *mtl_error.borrow_mut() = Some(e);

@@ -520,3 +520,21 @@ fn readers_survive_mutated_files() {
         }
     }
 }
+
+#[test]
+fn a_glb_whose_header_length_is_below_the_header_is_refused_not_a_panic() {
+    // The gltf_mpi fuzz target's finding (fuzz/regressions/gltf_mpi): header length 0.
+    let bytes = [0x67, 0x6c, 0x54, 0x46, 0xcb, 0x2d, 0, 0, 0, 0, 0, 0, 0, 0, 0xfe, 0xff, 0xca, 0xc8];
+    let refuse = |_: &str| -> Result<Vec<u8>, RenderError> { Err(RenderError::input(Path::new("x"), "no files")) };
+    let e = super::gltf_in::from_bytes(&bytes, Path::new("f.glb"), &refuse).unwrap_err().to_string();
+    assert!(e.contains("f.glb") && e.contains("GLB header says 0 bytes"), "{e}");
+}
+
+#[test]
+fn an_mtl_colour_with_fewer_than_three_values_is_refused_not_a_panic() {
+    // The obj_mesh fuzz target's finding (fuzz/regressions/obj_mesh): `Kd` with one value.
+    let obj = b"mtllib m.mtl\nusemtl a\nv 0 0 -1\nv 1 0 -1\nv 0 1 -1\nf 1 2 3\n";
+    let mtl = |_: &str| -> Result<Vec<u8>, RenderError> { Ok(b"newmtl a\nKd 0.5\n".to_vec()) };
+    let e = super::obj::from_bytes(obj, Path::new("f.obj"), &mtl).unwrap_err().to_string();
+    assert!(e.contains("m.mtl") && e.contains("Kd needs three numbers"), "{e}");
+}
