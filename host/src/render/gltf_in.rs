@@ -75,7 +75,10 @@ fn check_glb_header(bytes: &[u8], origin: &Path) -> Result<(), RenderError> {
     if length < HEADER || length > bytes.len() {
         return Err(RenderError::input(
             origin,
-            format!("GLB header says {length} bytes, expected 12..={} (the file's length)", bytes.len()),
+            format!(
+                "not a valid glTF 2.0 / GLB file: its header says {length} bytes, expected 12..={} (the file's length)",
+                bytes.len()
+            ),
         ));
     }
     Ok(())

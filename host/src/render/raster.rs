@@ -182,19 +182,27 @@ fn bin(tris: &[Tri], camera: &Camera) -> Bins {
         Some([tx(x0), tx(x1), ty(y0), ty(y1)])
     };
     let rects: Vec<Option<[usize; 4]>> = tris.par_iter().map(rect).collect();
-    let mut count = vec![0usize; tiles_x * tiles_y + 1];
+    let (count, items) = bin_by_tile(&rects, tiles_x, tiles_y);
+    Bins { tiles_x, start: count, items }
+}
+
+/// Counting sort of items into the tiles their rectangles `[x0, x1, y0, y1]` (inclusive tile indices)
+/// cover: `start[k]..start[k + 1]` indexes tile `k`'s items (in item order) in the returned list. Shared
+/// by the triangle and the splat rasterisers.
+pub(crate) fn bin_by_tile(rects: &[Option<[usize; 4]>], tiles_x: usize, tiles_y: usize) -> (Vec<usize>, Vec<u32>) {
+    let mut start = vec![0usize; tiles_x * tiles_y + 1];
     for r in rects.iter().flatten() {
         for ty in r[2]..=r[3] {
             for tx in r[0]..=r[1] {
-                count[ty * tiles_x + tx + 1] += 1;
+                start[ty * tiles_x + tx + 1] += 1;
             }
         }
     }
-    for k in 1..count.len() {
-        count[k] += count[k - 1];
+    for k in 1..start.len() {
+        start[k] += start[k - 1];
     }
-    let mut fill = count.clone();
-    let mut items = vec![0u32; count[tiles_x * tiles_y]];
+    let mut fill = start.clone();
+    let mut items = vec![0u32; start[tiles_x * tiles_y]];
     for (i, r) in rects.iter().enumerate() {
         if let Some(r) = r {
             for ty in r[2]..=r[3] {
@@ -206,7 +214,7 @@ fn bin(tris: &[Tri], camera: &Camera) -> Bins {
             }
         }
     }
-    Bins { tiles_x, start: count, items }
+    (start, items)
 }
 
 /// Per-tile sample buffers, reused across layers and tiles.

@@ -212,30 +212,7 @@ pub fn render_splats(s: &Splats, camera: &Camera, slabs: &Slabs, progress: &Prog
         Some([tx(x0), tx(x1), ty(y0), ty(y1)])
     };
     let rects: Vec<Option<[usize; 4]>> = items.par_iter().map(rect).collect();
-    let mut start = vec![0usize; tiles_x * tiles_y + 1];
-    for r in rects.iter().flatten() {
-        for ty in r[2]..=r[3] {
-            for tx in r[0]..=r[1] {
-                start[ty * tiles_x + tx + 1] += 1;
-            }
-        }
-    }
-    for k in 1..start.len() {
-        start[k] += start[k - 1];
-    }
-    let mut fill = start.clone();
-    let mut list = vec![0u32; start[tiles_x * tiles_y]];
-    for (i, r) in rects.iter().enumerate() {
-        if let Some(r) = r {
-            for ty in r[2]..=r[3] {
-                for tx in r[0]..=r[1] {
-                    let k = ty * tiles_x + tx;
-                    list[fill[k]] = i as u32;
-                    fill[k] += 1;
-                }
-            }
-        }
-    }
+    let (start, mut list) = super::raster::bin_by_tile(&rects, tiles_x, tiles_y);
     // Sort each tile's entries front to back by depth.
     {
         let mut rest: &mut [u32] = &mut list;

@@ -527,7 +527,7 @@ fn a_glb_whose_header_length_is_below_the_header_is_refused_not_a_panic() {
     let bytes = [0x67, 0x6c, 0x54, 0x46, 0xcb, 0x2d, 0, 0, 0, 0, 0, 0, 0, 0, 0xfe, 0xff, 0xca, 0xc8];
     let refuse = |_: &str| -> Result<Vec<u8>, RenderError> { Err(RenderError::input(Path::new("x"), "no files")) };
     let e = super::gltf_in::from_bytes(&bytes, Path::new("f.glb"), &refuse).unwrap_err().to_string();
-    assert!(e.contains("f.glb") && e.contains("GLB header says 0 bytes"), "{e}");
+    assert!(e.contains("f.glb") && e.contains("its header says 0 bytes"), "{e}");
 }
 
 #[test]
