@@ -119,4 +119,6 @@ pub fn planes_to_mpi(
 }
 
 #[cfg(test)]
+mod parallax_tests;
+#[cfg(test)]
 mod tests;

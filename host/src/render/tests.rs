@@ -23,7 +23,7 @@ fn tiny_optics() -> Optics {
     OpticsParams { width: 160, height: 100, pitch_m: p.pitch_m * 8.0, ..p }.validate().unwrap()
 }
 
-fn hidden() -> ProgressBar {
+pub(super) fn hidden() -> ProgressBar {
     ProgressBar::hidden()
 }
 
@@ -41,7 +41,7 @@ fn overlap(i: usize, lo: f64, hi: f64) -> f64 {
 }
 
 /// A fronto-parallel rectangle spanning pixel coordinates [u0, u1) x [v0, v1) at depth `d`.
-fn rect_mesh(cam: &Camera, d: f64, u: (f64, f64), v: (f64, f64), colour: [f32; 3]) -> TriMesh {
+pub(super) fn rect_mesh(cam: &Camera, d: f64, u: (f64, f64), v: (f64, f64), colour: [f32; 3]) -> TriMesh {
     let f = cam.focal_px[0];
     let x = |u: f64| (u - cam.cx) * d / f;
     let y = |v: f64| (cam.cy - v) * d / f;
