@@ -5,9 +5,13 @@
 //! winit (X11 backend) makes the window, softbuffer copies the frames into it without any scaling. The
 //! output must already run at the board's resolution: a frame scaled by the window system would mix bit
 //! planes, so any other size is refused. Wayland without XWayland is not supported (the X11 backend only).
+//!
+//! [`show_frames`] cycles a fixed list of frames (`rph show`); [`show_source`] asks a source for the next
+//! frame at every redraw, so frames can be shown as they are produced (`rph stream`). One event loop for both.
 
 use std::num::NonZeroU32;
 use std::rc::Rc;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rph_hal::dlpc900::erle::Image24;
@@ -121,12 +125,27 @@ pub struct WindowOptions {
     pub hold: Option<Duration>,
 }
 
-struct App {
-    frames: Vec<WindowFrame>,
+/// What a frame source gives the window at a redraw.
+#[derive(Debug)]
+pub enum Next {
+    /// A new frame: present it (it stays up until the next one).
+    Frame(Arc<WindowFrame>),
+    /// Present the frame that is up again.
+    Same,
+    /// Nothing to present yet (no frame has been given): ask again at the next redraw. The source should
+    /// wait a little before answering this, so that the loop does not spin.
+    Wait,
+    /// Stop: close the window and return.
+    End,
+}
+
+struct App<'a> {
+    size: (u32, u32),
+    source: Box<dyn FnMut() -> Next + 'a>,
+    current: Option<Arc<WindowFrame>>,
     opts: WindowOptions,
     window: Option<Rc<Window>>,
     surface: Option<softbuffer::Surface<Rc<Window>, Rc<Window>>>,
-    next: usize,
     first: Option<Instant>,
     last: Option<Instant>,
     stats: FrameStats,
@@ -137,9 +156,9 @@ fn monitor_name(m: &MonitorHandle) -> String {
     m.name().unwrap_or_else(|| "(unnamed)".into())
 }
 
-impl App {
+impl App<'_> {
     fn open(&mut self, el: &ActiveEventLoop) -> Result<(), DisplayError> {
-        let (w, h) = (self.frames[0].width, self.frames[0].height);
+        let (w, h) = self.size;
         let monitor = match &self.opts.output {
             Some(name) => {
                 el.available_monitors().find(|m| m.name().as_deref() == Some(name.as_str())).ok_or_else(|| {
@@ -184,7 +203,18 @@ impl App {
 
     fn draw(&mut self) -> Result<bool, DisplayError> {
         let Some(surface) = self.surface.as_mut() else { return Ok(true) };
-        let frame = &self.frames[self.next % self.frames.len()];
+        match (self.source)() {
+            Next::Frame(f) => {
+                if (f.width, f.height) != self.size || f.pixels.len() != (f.width * f.height) as usize {
+                    return Err(DisplayError::Frames("frames of different sizes"));
+                }
+                self.current = Some(f);
+            }
+            Next::Same => {}
+            Next::Wait => return Ok(true),
+            Next::End => return Ok(false),
+        }
+        let Some(frame) = self.current.as_deref() else { return Ok(true) };
         let mut buffer = surface.buffer_mut().map_err(|e| DisplayError::Window(e.to_string()))?;
         if buffer.len() != frame.pixels.len() {
             return Err(DisplayError::Window(format!(
@@ -204,7 +234,6 @@ impl App {
         }
         let first = *self.first.get_or_insert(now);
         self.last = Some(now);
-        self.next += 1;
         self.stats.presented += 1;
         self.stats.elapsed = now - first;
         if self.stats.presented > 1 {
@@ -214,7 +243,7 @@ impl App {
     }
 }
 
-impl ApplicationHandler for App {
+impl ApplicationHandler for App<'_> {
     fn resumed(&mut self, el: &ActiveEventLoop) {
         if self.window.is_none()
             && let Err(e) = self.open(el)
@@ -257,16 +286,39 @@ pub fn show_frames(frames: Vec<WindowFrame>, opts: WindowOptions) -> Result<Fram
     if frames.iter().any(|f| (f.width, f.height) != size || f.pixels.len() != (f.width * f.height) as usize) {
         return Err(DisplayError::Frames("frames of different sizes"));
     }
+    let frames: Vec<Arc<WindowFrame>> = frames.into_iter().map(Arc::new).collect();
+    let mut next = 0usize;
+    let cycle = move || {
+        let f =
+            if frames.len() == 1 && next > 0 { Next::Same } else { Next::Frame(frames[next % frames.len()].clone()) };
+        next += 1;
+        f
+    };
+    show_source(size, cycle, opts)
+}
+
+/// Show what `source` gives at each redraw (see [`Next`]) in a borderless full-screen window of `size`
+/// (width, height) until the source says [`Next::End`], `opts.hold` has passed since the first present,
+/// or the window is closed; returns the frame timing. One call per process (winit's rule).
+pub fn show_source<'a>(
+    size: (u32, u32),
+    source: impl FnMut() -> Next + 'a,
+    opts: WindowOptions,
+) -> Result<FrameStats, DisplayError> {
+    if size.0 == 0 || size.1 == 0 {
+        return Err(DisplayError::Frames("empty frame"));
+    }
     let mut builder = EventLoop::builder();
     builder.with_any_thread(true);
     let event_loop = builder.build().map_err(|e| DisplayError::Window(e.to_string()))?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
-        frames,
+        size,
+        source: Box::new(source),
+        current: None,
         opts,
         window: None,
         surface: None,
-        next: 0,
         first: None,
         last: None,
         stats: FrameStats::default(),

@@ -4,8 +4,10 @@
 //! the emulated controller in video-pattern mode to the exact levels. Needs `Xvfb` on the PATH (Debian:
 //! `apt-get install -y xvfb`); without it the test says so and passes.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
+#[path = "common/x11.rs"]
+mod x11;
+
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use rph_core::optics::{Colour, OpticsParams};
@@ -19,48 +21,7 @@ use rph_hal::{FrameTiming, PhaseSequence};
 use rph_host::grid::Plane;
 use rph_host::io::atomic::Existing;
 use rph_host::io::holo_dir::{HoloSet, save_holo};
-use x11rb::connection::Connection;
-use x11rb::protocol::xproto::{ConnectionExt, ImageFormat, ImageOrder};
-
-struct Killed(Child);
-
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// An X server of `w x h` at 24-bit depth, and its display name; `None` when Xvfb is not installed.
-fn xvfb(w: u16, h: u16) -> Option<(Killed, String)> {
-    let mut child = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", &format!("{w}x{h}x24"), "-nolisten", "tcp"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .ok()?;
-    let mut line = String::new();
-    BufReader::new(child.stdout.take()?).read_line(&mut line).ok()?;
-    let n = line.trim().parse::<u32>().ok()?;
-    Some((Killed(child), format!(":{n}")))
-}
-
-/// The root window's pixels as R, G, B bytes.
-fn screenshot(display: &str, w: u16, h: u16) -> Option<Vec<u8>> {
-    let (conn, screen) = x11rb::connect(Some(display)).ok()?;
-    let root = conn.setup().roots[screen].root;
-    let order = conn.setup().image_byte_order;
-    let img = conn.get_image(ImageFormat::Z_PIXMAP, root, 0, 0, w, h, !0).ok()?.reply().ok()?;
-    if img.data.len() != 4 * w as usize * h as usize {
-        return None;
-    }
-    Some(
-        img.data
-            .chunks_exact(4)
-            .flat_map(|p| if order == ImageOrder::LSB_FIRST { [p[2], p[1], p[0]] } else { [p[1], p[2], p[3]] })
-            .collect(),
-    )
-}
+use x11::{Killed, screenshot, xvfb};
 
 #[test]
 fn video_window_shows_the_expected_frame_bit_for_bit() {

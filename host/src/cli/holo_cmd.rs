@@ -85,9 +85,9 @@ pub struct HoloArgs {
 
 /// The colours of `--colours`, in the order given.
 #[derive(Clone, Debug, PartialEq)]
-struct ColourSet(Vec<Colour>);
+pub(crate) struct ColourSet(pub(crate) Vec<Colour>);
 
-fn parse_colours(s: &str) -> Result<ColourSet, String> {
+pub(crate) fn parse_colours(s: &str) -> Result<ColourSet, String> {
     let mut out = Vec::new();
     for ch in s.chars() {
         let c = match ch {
@@ -123,7 +123,7 @@ fn parse_design(s: &str) -> Result<Design, String> {
     }
 }
 
-fn parse_arithmetic(s: &str) -> Result<Arithmetic, String> {
+pub(crate) fn parse_arithmetic(s: &str) -> Result<Arithmetic, String> {
     match s {
         "fixed" | "q12" => Ok(Arithmetic::Fixed),
         "f32" => Ok(Arithmetic::F32),

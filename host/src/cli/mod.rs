@@ -46,6 +46,7 @@ mod render_cmd;
 mod scene_cmd;
 mod show_cmd;
 mod sim_cmd;
+pub(crate) mod slm_frames;
 mod train_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase

@@ -21,27 +21,23 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use super::slm_frames::{BoardArgs, MAX_TIME_US, Times, decoded_equal, quantise_with};
 use crate::display::{WindowFrame, WindowOptions, show_frames};
 use crate::io::atomic::{Existing, OutputFile};
 use crate::io::holo_dir::{HoloSet, load_holo};
 use anyhow::{Context, Result, anyhow, bail};
-use rph_core::optics::Colour as CoreColour;
-use rph_hal::board::{self, Board, Placed, Placement};
+use rph_hal::board::Placed;
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::{Options, UploadRecord};
-use rph_hal::dlpc900::plm::{Controllers, PlmConfig};
 use rph_hal::dlpc900::video;
 use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
 use rph_hal::laser::sequencer::{show, stop_show, watch};
 use rph_hal::mock::{MockLasers, MockSlm};
 use rph_hal::transport::Transport;
-use rph_hal::transport::emulator::{Emulator, ShownFrame};
+use rph_hal::transport::emulator::Emulator;
 use rph_hal::transport::record::Recorder;
-use rph_hal::{Colour, FrameTiming, PhaseSequence, Slm};
-
-/// The largest exposure or dark time, microseconds: the DLPC900's pattern LUT holds 24-bit times.
-const MAX_TIME_US: i64 = (1 << 24) - 1;
+use rph_hal::{PhaseSequence, Slm};
 
 /// Which SLM to show on.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,21 +74,8 @@ pub struct ShowArgs {
     /// Replace an existing --record file.
     #[arg(long)]
     pub force: bool,
-    /// Board profile: the PLM frame and its controllers (dlp670s: TI DLP670S board, 1358 x 800 phase
-    /// pixels, two controllers; p67-1280: 1280 x 800, one controller). Facts unverified on hardware are
-    /// listed in docs/HAL.md.
-    #[arg(long, value_name = "NAME", default_value = board::DEFAULT_BOARD.name, value_parser = parse_board)]
-    pub board: Board,
-    /// Override the board's controller count: single, or dual (each image split into a left half for the
-    /// primary controller and a right half for the secondary).
-    #[arg(long, value_enum)]
-    pub controllers: Option<ControllersArg>,
-    /// Where the holograms' top-left pixel sits in the PLM frame, in phase pixels (default: centred).
-    #[arg(long, value_name = "X,Y", value_parser = parse_offset)]
-    pub offset: Option<(u16, u16)>,
-    /// Phase level (0..=15) of the PLM pixels outside the holograms.
-    #[arg(long, default_value_t = board::DEFAULT_BORDER_LEVEL)]
-    pub border_level: u8,
+    #[command(flatten)]
+    pub place: BoardArgs,
     /// Display output (monitor name) for `--device video`; the primary output when absent.
     #[arg(long, value_name = "NAME")]
     pub output: Option<String>,
@@ -102,111 +85,13 @@ pub struct ShowArgs {
     pub hold_s: f64,
 }
 
-fn parse_board(s: &str) -> std::result::Result<Board, String> {
-    board::by_name(s).copied().ok_or_else(|| {
-        let names: Vec<_> = board::BOARDS.iter().map(|b| b.name).collect();
-        format!("unknown board {s:?}; known boards: {}", names.join(", "))
-    })
-}
-
-fn parse_offset(s: &str) -> std::result::Result<(u16, u16), String> {
-    let (x, y) = s.split_once(',').ok_or_else(|| format!("expected X,Y (phase pixels), got {s:?}"))?;
-    let n = |v: &str| v.trim().parse::<u16>().map_err(|e| format!("{v:?} in --offset: {e}"));
-    Ok((n(x)?, n(y)?))
-}
-
-/// `--controllers`.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ControllersArg {
-    /// One DLPC900 takes the whole image.
-    Single,
-    /// Two DLPC900s, left and right halves.
-    Dual,
-}
-
-fn hal_colour(c: CoreColour) -> Colour {
-    match c {
-        CoreColour::Red => Colour::Red,
-        CoreColour::Green => Colour::Green,
-        CoreColour::Blue => Colour::Blue,
-    }
-}
-
-/// A hologram set quantised to the SLM's levels, colour-major (every frame of the first colour, then the next),
-/// at the holograms' own size (placed in the PLM frame by [`placement`]).
+/// A hologram set quantised to the SLM's levels ([`quantise_with`] with the SLM's table).
 fn quantise<S: Slm>(slm: &S, set: &HoloSet, args: &ShowArgs) -> Result<FrameList> {
-    quantise_with(|nm| slm.phase_levels(nm), set, args)
+    quantise_with(|nm| slm.phase_levels(nm), set, times(args))
 }
 
-/// [`quantise`] with the phase levels of each wavelength given by `levels_at`.
-fn quantise_with(
-    levels_at: impl Fn(u32) -> std::result::Result<rph_hal::PhaseLevels, rph_hal::ErrorKind>,
-    set: &HoloSet,
-    args: &ShowArgs,
-) -> Result<FrameList> {
-    let o = set.optics();
-    let (w, h) = (o.width() as usize, o.height() as usize);
-    let mut q = FrameList::new(w as u16, h as u16);
-    for &c in set.colours() {
-        let nm = (o.wavelength(c) * 1e9).round() as u32;
-        let levels = levels_at(nm).map_err(|e| anyhow!("the SLM has no phase levels at {nm} nm ({c:?}): {e}"))?;
-        if levels.len() > 256 {
-            bail!("the SLM reports {} phase levels at {nm} nm; a sequence carries at most 256", levels.len());
-        }
-        for plane in set.phases(c).unwrap_or(&[]) {
-            let mut out = Vec::with_capacity(w * h);
-            for y in 0..h {
-                for x in 0..w {
-                    out.push(levels.nearest(plane[(x, y)] as f32) as u8);
-                }
-            }
-            let timing = FrameTiming { colour: hal_colour(c), exposure_us: args.exposure_us, dark_us: args.dark_us };
-            q.push(timing, out).map_err(|e| anyhow!("frame of {w} x {h} levels: {e}"))?;
-        }
-    }
-    Ok(q)
-}
-
-/// The board's PLM configuration, with `--controllers` if given; the holograms' pixel pitch must be the board's.
-fn plm_config(set: &HoloSet, args: &ShowArgs) -> Result<PlmConfig> {
-    let mut cfg = args.board.plm;
-    if let Some(c) = args.controllers {
-        cfg.controllers = match c {
-            ControllersArg::Single => Controllers::Single,
-            ControllersArg::Dual => Controllers::Dual,
-        };
-    }
-    let pitch_nm = set.optics().pitch() * 1e9;
-    if (pitch_nm - cfg.pitch_nm as f64).abs() > 0.5 {
-        bail!(
-            "the holograms were computed for a {pitch_nm:.1} nm pixel pitch; board {} has {} nm",
-            args.board.name,
-            cfg.pitch_nm
-        );
-    }
-    Ok(cfg)
-}
-
-/// Where the holograms sit in the board's PLM frame (`--offset`, else centred) and the border level.
-fn placement(set: &HoloSet, cfg: &PlmConfig, args: &ShowArgs) -> Result<Placement> {
-    let o = set.optics();
-    let (w, h) =
-        (u16::try_from(o.width()).context("hologram width")?, u16::try_from(o.height()).context("hologram height")?);
-    let frame = (cfg.width, cfg.height);
-    let placed = match args.offset {
-        Some(off) => Placement::at(frame, (w, h), off, args.border_level),
-        None => Placement::centred(frame, (w, h), args.border_level),
-    };
-    placed.map_err(|_| {
-        let at = args.offset.map_or("centred".to_string(), |(x, y)| format!("at {x},{y}"));
-        anyhow!(
-            "the {w} x {h} holograms do not fit {at} in board {}'s {} x {} PLM frame (or --border-level {} is not 0..=15)",
-            args.board.name,
-            cfg.width,
-            cfg.height,
-            args.border_level
-        )
-    })
+fn times(args: &ShowArgs) -> Times {
+    Times { exposure_us: args.exposure_us, dark_us: args.dark_us }
 }
 
 /// One line about the uploads of a load: how many in each form and the bytes sent.
@@ -236,16 +121,6 @@ fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile
     Ok(())
 }
 
-/// Whether the frames the emulator decoded are `seq` (frame size `w x h`), level for level and timing for timing.
-fn decoded_equal<Q: PhaseSequence>(shown: &[ShownFrame], seq: &Q, w: u16, h: u16) -> bool {
-    shown.len() == seq.frame_count()
-        && shown.iter().enumerate().all(|(j, s)| {
-            s.timing == seq.timing(j)
-                && s.levels.len() == w as usize * h as usize
-                && (0..h).all(|y| (0..w).all(|x| s.levels[y as usize * w as usize + x as usize] == seq.level(j, x, y)))
-        })
-}
-
 /// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
 fn hold_polls(args: &ShowArgs) -> Result<usize> {
     if !args.hold_s.is_finite() || args.hold_s < 0.0 || args.hold_s > 1e6 {
@@ -271,16 +146,13 @@ pub fn run(args: &ShowArgs) -> Result<()> {
     let set = load_holo(&args.holo_dir)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("loading {}", args.holo_dir.display()))?;
-    let cfg = plm_config(&set, args)?;
-    let place = placement(&set, &cfg, args)?;
+    let cfg = args.place.plm_config(set.optics())?;
+    let place = args.place.placement(set.optics(), &cfg)?;
     let power = [Permille(500); 3];
-    let frame = format!(
-        "board {}: {} x {} holograms at {},{} of the {} x {} PLM frame (border level {})",
-        args.board.name, place.width, place.height, place.x0, place.y0, cfg.width, cfg.height, place.border_level
-    );
+    let frame = args.place.describe(&place, &cfg);
     match args.device {
         DeviceKind::Video => {
-            let holo = quantise_with(|nm| cfg.phase_levels(nm), &set, args)?;
+            let holo = quantise_with(|nm| cfg.phase_levels(nm), &set, times(args))?;
             let seq = Placed::new(&holo, place);
             let frames: Vec<WindowFrame> = (0..seq.frame_count().div_ceil(24))
                 .map(|k| WindowFrame::pack(&video::frame(cfg, &seq, 24 * k, seq.frame_count() - 24 * k)))
@@ -389,7 +261,7 @@ mod tests {
     use crate::grid::Plane;
     use crate::io::atomic::Existing;
     use crate::io::holo_dir::save_holo;
-    use rph_core::optics::OpticsParams;
+    use rph_core::optics::{Colour as CoreColour, OpticsParams};
 
     fn holo_dir(dir: &std::path::Path) {
         let optics = OpticsParams { width: 16, height: 8, ..OpticsParams::default() }.validate().unwrap();
@@ -404,19 +276,6 @@ mod tests {
     }
 
     #[test]
-    fn board_and_offset_arguments() {
-        assert_eq!(parse_board("dlp670s").unwrap().plm.width, 1358);
-        assert_eq!(parse_board("p67-1280").unwrap().plm.width, 1280);
-        let e = parse_board("dlp9000").unwrap_err();
-        assert_eq!(e, "unknown board \"dlp9000\"; known boards: dlp670s, p67-1280");
-        assert_eq!(parse_offset("39,0"), Ok((39, 0)));
-        assert_eq!(parse_offset(" 1 , 2 "), Ok((1, 2)));
-        assert!(parse_offset("39").unwrap_err().contains("expected X,Y"));
-        assert!(parse_offset("-1,0").is_err());
-        assert!(parse_offset("70000,0").is_err());
-    }
-
-    #[test]
     fn show_on_mock_and_emulated_with_a_capture() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("holo");
@@ -427,10 +286,7 @@ mod tests {
             exposure_us: 500,
             dark_us: 10,
             record: None,
-            board: board::DEFAULT_BOARD,
-            controllers: None,
-            offset: None,
-            border_level: 0,
+            place: BoardArgs::default(),
             force: false,
             output: None,
             hold_s: 0.0,
@@ -445,22 +301,22 @@ mod tests {
         assert!(format!("{e:#}").contains("--force"), "{e:#}");
         args.force = true;
         // The one-controller board, an explicit offset and border level; a controller override.
-        args.board = *board::by_name("p67-1280").unwrap();
-        args.offset = Some((1264, 792));
-        args.border_level = 5;
+        args.place.board = *rph_hal::board::by_name("p67-1280").unwrap();
+        args.place.offset = Some((1264, 792));
+        args.place.border_level = 5;
         run(&args).unwrap();
-        args.controllers = Some(ControllersArg::Dual);
+        args.place.controllers = Some(super::super::slm_frames::ControllersArg::Dual);
         run(&args).unwrap();
         // Offsets that do not fit, and a border level that is not a level.
-        args.offset = Some((1265, 0));
+        args.place.offset = Some((1265, 0));
         let e = run(&args).unwrap_err().to_string();
         assert!(e.contains("do not fit at 1265,0 in board p67-1280's 1280 x 800 PLM frame"), "{e}");
-        args.offset = None;
-        args.border_level = 16;
+        args.place.offset = None;
+        args.place.border_level = 16;
         assert!(run(&args).is_err());
-        args.border_level = 0;
-        args.controllers = None;
-        args.board = board::DEFAULT_BOARD;
+        args.place.border_level = 0;
+        args.place.controllers = None;
+        args.place.board = rph_hal::board::DEFAULT_BOARD;
         args.hold_s = 0.2;
         run(&args).unwrap();
         args.hold_s = f64::NAN;

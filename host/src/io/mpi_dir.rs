@@ -171,6 +171,13 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, MpiDirError> {
 /// costs nothing, and every layer PNG is decoded within the optics' size.
 pub fn load_mpi_for(dir: &Path, optics: &Optics, config: Option<&Path>) -> Result<Mpi, MpiDirError> {
     let m = read_manifest(dir)?;
+    check_manifest_for(dir, &m, optics, config)?;
+    load_layers(dir, m)
+}
+
+/// Checks the manifest `m` of `dir` against `optics` (`config` as the user gave it, for messages): an
+/// error naming `dir`, what does not fit, and the configuration the MPI was made for when it differs.
+pub fn check_manifest_for(dir: &Path, m: &Manifest, optics: &Optics, config: Option<&Path>) -> Result<(), MpiDirError> {
     if let Err(mismatch) = check_layout_against_optics((m.width as usize, m.height as usize), &m.diopters, optics) {
         let ours = crate::config::describe(config);
         let hint = match &m.made_for {
@@ -180,7 +187,7 @@ pub fn load_mpi_for(dir: &Path, optics: &Optics, config: Option<&Path>) -> Resul
         };
         return err(dir, format!("does not fit the optics of {ours}: {mismatch}{hint}"));
     }
-    load_layers(dir, m)
+    Ok(())
 }
 
 /// Loads and validates a whole MPI directory: a complete [`Mpi`] or an error naming the file. Layers
