@@ -47,6 +47,7 @@ mod scene_cmd;
 mod show_cmd;
 mod sim_cmd;
 pub(crate) mod slm_frames;
+mod stream_cmd;
 mod train_cmd;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
@@ -148,6 +149,19 @@ pub enum Command {
     /// exposure and dark time), arms the lasers and starts. --record writes every USB report sent and
     /// received as a capture file (docs/HAL.md). Real hardware has not been tried yet.
     Show(show_cmd::ShowArgs),
+    /// Stream holograms of a sequence of MPIs as they are computed: mock, emulated DLPC900 or video output.
+    ///
+    /// INPUT holds one MPI directory per frame (as rph scene / rph render write them), shown in name order.
+    /// A producer thread computes frame k + 1 with the engine of rph holo (quantised to the SLM's levels and
+    /// placed on the board as rph show does) while frame k is presented; a queue of 2 frames sits between
+    /// them: when the presenter is behind, the oldest waiting frame is dropped (counted); when the producer
+    /// is behind, the previous frame stays up (counted as a repeat). Each frame is one video frame of a
+    /// DLPC900 in video-pattern mode (colours x --frames <= 24 phase frames as bit planes). At the end it
+    /// prints frames produced / presented / dropped / repeated, the rates and the compute time per frame.
+    /// --device emulated drives Dlpc900::start_video_pattern against the emulated controller and checks that
+    /// every frame decodes back to the quantised holograms. --configure-usb (with --device video) does the
+    /// same set-up on a DLPC900 over USB: never tried on hardware.
+    Stream(stream_cmd::StreamArgs),
     /// Train linear amplitude encoders (LAE) for the core pipeline (see docs/TRAINING.md).
     ///
     /// Learns a per-pixel scale s and bias b of every layer's amplitude, per frame and colour, so that the
@@ -187,6 +201,7 @@ pub fn main() -> ExitCode {
         Command::Sim(a) => sim_cmd::run(&a),
         Command::Device(a) => device_cmd::run(&a),
         Command::Show(a) => show_cmd::run(&a),
+        Command::Stream(a) => stream_cmd::run(&a),
         Command::Train(a) => train_cmd::run(&a),
     };
     match result {
