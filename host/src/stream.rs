@@ -295,16 +295,19 @@ where
         }
         run(d)
     })();
-    let stopped = d.stop().or_else(|_| d.stop());
+    let stopped = match d.stop() {
+        Ok(()) => Ok(()),
+        Err(_) => d.stop().map_err(|e| StreamFault::of(STOP_PHASE, e)),
+    };
     let off = lasers.all_off();
     match r {
         Ok(v) => {
-            stopped.map_err(|e| StreamFault { stop_failed: Some(e.to_string()), ..StreamFault::of(STOP_PHASE, e) })?;
+            stopped.map_err(|f| StreamFault { stop_failed: Some(f.message.clone()), ..f })?;
             off.map_err(|e| StreamFault::of("switching the lasers off", e))?;
             Ok(v)
         }
         Err(mut f) => {
-            f.stop_failed = stopped.err().map(|e| e.to_string());
+            f.stop_failed = stopped.err().map(|e| e.message);
             Err(f)
         }
     }
@@ -402,7 +405,7 @@ mod tests {
     }
 
     #[test]
-    fn the_paced_presenter_takes_frames_in_order_and_counts_repeats() {
+    fn the_paced_presenter_takes_frames_in_order() {
         // A producer that is slower than the ticks: every frame is presented, repeats in between.
         let q = FrameQueue::new(QUEUE_DEPTH);
         let mut seen = Vec::new();
@@ -440,7 +443,7 @@ mod tests {
         // An error of the presenter ends it; nothing produced: nothing presented.
         let q = FrameQueue::new(2);
         q.push(7);
-        assert_eq!(present_paced(&q, Duration::ZERO, |k| Err::<(), i32>(k)), Err(7));
+        assert_eq!(present_paced(&q, Duration::ZERO, Err::<(), i32>), Err(7));
         let q = FrameQueue::<u8>::new(2);
         q.finish();
         assert_eq!(present_paced(&q, Duration::ZERO, |_| Ok::<(), ()>(())).unwrap().presented, 0);
