@@ -211,6 +211,7 @@ fn every_subcommand_has_help_that_says_what_it_reads_and_writes() {
         ("propagate", [".npy", "distance"]),
         ("holo", ["MPI", "phase"]),
         ("sim", ["holo.json", "metrics.json"]),
+        ("stream", ["MPI", "rph stream seq --config small.toml --device emulated"]),
     ] {
         let out = ok(&rph(&[cmd, "--help"], tmp.path()));
         for w in words {
