@@ -153,6 +153,23 @@ fn stream_refuses_bad_input_before_showing_anything() {
     let e = failed(&out);
     assert!(e.contains("seq/f0: does not fit the optics of the built-in defaults"), "{e}");
 
+    // A layer PNG that does not decode is found when its frame is computed: the stream stops there, dark,
+    // with the file named (the frames before it were shown), exit 1.
+    for k in 0..3 {
+        let to = d.join(format!("corrupt/f{k}"));
+        std::fs::create_dir_all(&to).unwrap();
+        for e in std::fs::read_dir(d.join(format!("seq/f{k}"))).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+    std::fs::write(d.join("corrupt/f2/layer_02.png"), b"not a png").unwrap();
+    let out = rph(&["stream", "corrupt", "--config", "small.toml", "--quiet", "--device", "emulated"], d);
+    let e = failed(&out);
+    assert!(e.contains("the stream stopped there") && e.contains("frame 2 (corrupt/f2)"), "{e}");
+    assert!(e.contains("corrupt/f2/layer_02.png: not a valid PNG"), "{e}");
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("frames: "));
+
     // Flags.
     let e = stream("seq", &["--frames", "9"]);
     assert!(e.contains("--frames 9 with 3 colours is 27 phase frames") && e.contains("at most 24"), "{e}");

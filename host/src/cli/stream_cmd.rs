@@ -230,7 +230,9 @@ fn pipeline<F: Send, R>(
         (r, produced)
     });
     bar.finish_and_clear();
-    Ok((r, produced?, queue.counts()))
+    let produced =
+        produced.context("the stream stopped there (the frames before it were presented; the output was stopped)")?;
+    Ok((r, produced, queue.counts()))
 }
 
 /// Runs `rph stream`.
