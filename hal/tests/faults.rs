@@ -15,7 +15,7 @@ use rph_hal::laser::Permille;
 use rph_hal::laser::mock::MockLasers;
 use rph_hal::laser::sequencer::show_for;
 use rph_hal::transport::emulator::{Emulator, Fault};
-use rph_hal::{Colour, Error, ErrorKind, FrameTiming, PhaseSequence, Slm};
+use rph_hal::{Colour, Error, FrameTiming, PhaseSequence, Slm};
 
 struct Frames(usize);
 
@@ -62,16 +62,6 @@ fn phase_bounds(cfg: PlmConfig, seq: &Frames) -> [u64; 5] {
     b
 }
 
-fn allowed(f: Fault, k: ErrorKind) -> bool {
-    match f {
-        Fault::DropWrite => matches!(k, ErrorKind::Timeout | ErrorKind::Device | ErrorKind::Protocol),
-        Fault::Timeout => k == ErrorKind::Timeout,
-        Fault::Truncated => k == ErrorKind::Protocol,
-        Fault::DeviceError(_) => matches!(k, ErrorKind::Device | ErrorKind::Protocol),
-        Fault::Disconnect | Fault::Reconnect => k == ErrorKind::Disconnected,
-    }
-}
-
 #[test]
 fn every_fault_at_every_write_of_every_phase_ends_dark_with_one_error() {
     let seq = Frames(30); // two 24-bit images (each two halves on the DLP670S board)
@@ -103,7 +93,7 @@ fn every_fault_at_every_write_of_every_phase_ends_dark_with_one_error() {
                 let outcome = match &r {
                     Ok(()) => "ok (fault absorbed)".to_string(),
                     Err(e) => {
-                        assert!(allowed(fault, e.kind()), "{} at write {n} ({}): {e:?}", fault.name(), PHASES[p]);
+                        assert!(fault.fits(e.kind()), "{} at write {n} ({}): {e:?}", fault.name(), PHASES[p]);
                         let text = e.to_string();
                         assert!(text.contains("lasers switched off"), "{text}");
                         format!("error: {}{}", e.kind(), if unplugged { ", unplugged" } else { "" })

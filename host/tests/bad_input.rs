@@ -8,10 +8,11 @@
 
 mod common;
 
+use common::rph;
+
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// A small display so that the valid inputs are made in a second: 48 x 32 px, 5 layers over 0-6 D.
 const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
@@ -35,10 +36,6 @@ fn case(name: &str, args: &[&str], names: &str, output: Option<&str>) -> Case {
         names: names.to_string(),
         output: output.map(str::to_string),
     }
-}
-
-fn rph(args: &[String], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
 }
 
 fn must(args: &[&str], dir: &Path) {

@@ -2,12 +2,10 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::{Command, Output};
+use common::rph;
 
-fn rph(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
-}
+use std::path::Path;
+use std::process::Output;
 
 fn ok(out: &Output) -> String {
     assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));

@@ -1,18 +1,18 @@
 //! `rph render` end to end: the sample scene as glTF and splats, OBJ, RGB-D, bad input, and the
 //! rendered MPI going on through `rph holo` and `rph demo --scene FILE`.
 
+mod common;
+
+use common::rph;
+
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use rph_host::io::image::{Depth, encode_png};
 use rph_host::io::mpi_dir::load_mpi;
 
 /// The default display at a quarter of its size (same field of view: pixels 4 x larger).
 const QUARTER: &str = "[slm]\nwidth = 320\nheight = 200\npitch_um = 43.2\n";
-
-fn rph(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
-}
 
 fn ok(out: &Output) -> String {
     assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));

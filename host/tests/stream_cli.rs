@@ -4,6 +4,10 @@
 //! video window: the last frame on the screen must equal bit for bit the packed holograms that
 //! `rph holo` computes for the last MPI.
 
+mod common;
+
+use common::rph;
+
 #[path = "common/x11.rs"]
 mod x11;
 
@@ -16,10 +20,6 @@ use rph_hal::dlpc900::video;
 use rph_hal::frames::FrameList;
 use rph_hal::{FrameTiming, PhaseSequence};
 use rph_host::io::holo_dir::load_holo;
-
-fn rph(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
-}
 
 fn ok(out: &Output) -> String {
     assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));

@@ -90,16 +90,6 @@ fn phase_bounds(cfg: PlmConfig) -> [u64; 4] {
     [0, b1, b1 + FRAMES as u64, total]
 }
 
-fn allowed(f: Fault, k: ErrorKind) -> bool {
-    match f {
-        Fault::DropWrite => matches!(k, ErrorKind::Timeout | ErrorKind::Device | ErrorKind::Protocol),
-        Fault::Timeout => k == ErrorKind::Timeout,
-        Fault::Truncated => k == ErrorKind::Protocol,
-        Fault::DeviceError(_) => matches!(k, ErrorKind::Device | ErrorKind::Protocol),
-        Fault::Disconnect | Fault::Reconnect => k == ErrorKind::Disconnected,
-    }
-}
-
 #[test]
 fn every_fault_at_every_write_of_a_stream_ends_dark_with_one_error() {
     let mut table: BTreeMap<(usize, usize), BTreeMap<String, usize>> = BTreeMap::new();
@@ -129,7 +119,7 @@ fn every_fault_at_every_write_of_a_stream_ends_dark_with_one_error() {
                             "ok (fault absorbed)".to_string()
                         }
                         Err(e) => {
-                            assert!(allowed(fault, e.kind), "{at}: {e}");
+                            assert!(fault.fits(e.kind), "{at}: {e}");
                             let text = e.to_string();
                             assert!(text.contains("lasers switched off"), "{at}: {text}");
                             assert_eq!(e.stop_failed.is_some(), unplugged, "{at}: {text}");

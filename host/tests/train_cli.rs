@@ -1,12 +1,12 @@
 //! `rph train` end to end: a tiny run, its checkpoint and resume, the exported files, and `rph holo --lae`
 //! accepting the LAE for its own run and refusing it for another seed, frame count, size or optics.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn rph(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
-}
+use common::rph;
+
+use std::path::Path;
+use std::process::Output;
 
 fn ok(out: &Output) -> String {
     assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));

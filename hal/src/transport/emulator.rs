@@ -102,6 +102,19 @@ impl Fault {
             Fault::Reconnect => "reconnect",
         }
     }
+
+    /// Whether an error of `kind` is a fitting report of this fault: a lost report surfaces as the
+    /// timeout of its reply, or as the device's refusal of the message it broke (read back as a protocol
+    /// error when the driver asks for the error code); an unplug, or a re-enumeration, as disconnected.
+    pub fn fits(self, kind: ErrorKind) -> bool {
+        match self {
+            Fault::DropWrite => matches!(kind, ErrorKind::Timeout | ErrorKind::Device | ErrorKind::Protocol),
+            Fault::Timeout => kind == ErrorKind::Timeout,
+            Fault::Truncated => kind == ErrorKind::Protocol,
+            Fault::DeviceError(_) => matches!(kind, ErrorKind::Device | ErrorKind::Protocol),
+            Fault::Disconnect | Fault::Reconnect => kind == ErrorKind::Disconnected,
+        }
+    }
 }
 
 /// What the emulated controller's video port is locked to.

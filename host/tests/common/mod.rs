@@ -1,4 +1,14 @@
 //! Helpers shared by the binary's integration tests.
+#![allow(dead_code)] // each test binary uses the helpers it needs
+
+use std::ffi::OsStr;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the built `rph` with `args` in `dir`.
+pub fn rph<S: AsRef<OsStr>>(args: &[S], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
+}
 
 /// The bytes of an LAE file (version 1, i8) written with the core writer: every (layer, frame, colour)
 /// gets scale `s` and, on layer 1 only, bias `b`; tiles of `tile` (width, height).
