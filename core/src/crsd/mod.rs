@@ -80,11 +80,6 @@ pub fn q12_bits(v: f64) -> (i16, bool) {
     }
 }
 
-/// A Q4.12 sample as `fixed`'s `I4F12` pair (re, im), for callers that use the `fixed` types.
-pub fn q12_to_fixed(s: Q12Sample) -> (fixed::types::I4F12, fixed::types::I4F12) {
-    (fixed::types::I4F12::from_bits(s.re), fixed::types::I4F12::from_bits(s.im))
-}
-
 /// Counters of one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StepStats {
