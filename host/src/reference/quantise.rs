@@ -212,8 +212,8 @@ mod tests {
     proptest! {
         #[test]
         fn table_nearest_is_the_brute_force_argmin(phase in proptest::num::f64::ANY, seed in 0u64..1000) {
-            let mut s = seed;
-            let levels: Vec<f64> = (0..7).map(|_| (crate::reference::test_util::splitmix(&mut s) >> 11) as f64 * 1e-15).collect();
+            let mut rng = crate::rng::SplitMix64::new(seed);
+            let levels: Vec<f64> = (0..7).map(|_| (rng.next_u64() >> 11) as f64 * 1e-15).collect();
             let t = PhaseLevels::table(levels.clone()).unwrap();
             let i = t.nearest(phase) as usize;
             prop_assert!(i < 7);

@@ -54,21 +54,14 @@ pub fn gaussian(w: usize, h: usize, (cx, cy): (f64, f64), (wx, wy): (f64, f64), 
     })
 }
 
-/// SplitMix64 step ([`crate::rng`]'s), for deterministic test data.
-pub fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(crate::rng::GOLDEN_GAMMA);
-    crate::rng::mix64(*state)
-}
-
 /// A white complex field, components uniform in [-1, 1).
 pub fn random_field(w: usize, h: usize, seed: u64) -> Field {
-    let mut s = seed;
-    let mut u = move || (splitmix(&mut s) >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
-    Field::from_fn(w, h, |_, _| Complex64::new(u(), u()))
+    let mut rng = crate::rng::SplitMix64::new(seed);
+    Field::from_fn(w, h, |_, _| Complex64::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)))
 }
 
 /// A real plane, uniform in [0, 1).
 pub fn random_plane(w: usize, h: usize, seed: u64) -> Plane {
-    let mut s = seed;
-    Plane::from_fn(w, h, |_, _| (splitmix(&mut s) >> 11) as f64 / (1u64 << 53) as f64)
+    let mut rng = crate::rng::SplitMix64::new(seed);
+    Plane::from_fn(w, h, |_, _| rng.next_f64())
 }
