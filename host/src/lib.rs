@@ -23,4 +23,5 @@ pub mod rng;
 pub mod scene;
 pub mod sim;
 pub mod srgb;
+pub mod test_support;
 pub mod train;

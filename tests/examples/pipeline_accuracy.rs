@@ -15,7 +15,8 @@ use rph_host::reference::asm::AsmPropagator;
 use rph_host::reference::composite::{CompositeOptions, composite};
 use rph_host::reference::phases::CorePhases;
 use rph_host::scene::{SceneKind, SceneParams};
-use rph_tests::pipeline_f64::{rel_l2, rms_wrapped};
+use rph_host::test_support::rel_l2;
+use rph_tests::pipeline_f64::rms_wrapped;
 
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();

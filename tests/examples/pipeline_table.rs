@@ -30,7 +30,8 @@ use rph_host::reference::composite::{CompositeOptions, composite};
 use rph_host::reference::fft::{Fft2, fftfreq};
 use rph_host::reference::phases::CorePhases;
 use rph_host::scene::{SceneKind, SceneParams};
-use rph_tests::pipeline_f64::{rel_l2, rms_wrapped, to_c32};
+use rph_host::test_support::rel_l2;
+use rph_tests::pipeline_f64::{rms_wrapped, to_c32};
 
 /// The in-band limit, a fraction of Nyquist (the kernels' design band).
 const IN_BAND: f64 = 0.8;

@@ -14,6 +14,7 @@ use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_host::engine::fft::{RustFft, smooth_5};
 use rph_host::grid::Field;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
+use rph_host::test_support::rel_l2;
 
 const W: usize = 256;
 const H: usize = 160;
@@ -46,15 +47,6 @@ fn reference(optics: &Optics, colour: Colour, x: &[Complex32]) -> Vec<(f64, f64)
     let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper: TAPER };
     let out = AsmPropagator::with_cache_limit(0).propagate(&field, optics, colour, Z, &options).unwrap();
     out.data().iter().map(|v| (v.re, v.im)).collect()
-}
-
-fn rel_l2(got: &[Complex32], want: &[(f64, f64)]) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for (g, w) in got.iter().zip(want) {
-        num += (g.re as f64 - w.0).powi(2) + (g.im as f64 - w.1).powi(2);
-        den += w.0 * w.0 + w.1 * w.1;
-    }
-    (num / den).sqrt()
 }
 
 #[test]

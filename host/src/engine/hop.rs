@@ -241,14 +241,7 @@ mod tests {
     use crate::reference::{AsmOptions, AsmPropagator, Padding};
     use rph_core::optics::{Colour, Optics, OpticsParams};
 
-    fn rel_l2(got: &[Complex32], want: &[(f64, f64)]) -> f64 {
-        let (mut num, mut den) = (0.0, 0.0);
-        for (g, w) in got.iter().zip(want) {
-            num += (g.re as f64 - w.0).powi(2) + (g.im as f64 - w.1).powi(2);
-            den += w.0 * w.0 + w.1 * w.1;
-        }
-        (num / den).sqrt()
-    }
+    use crate::test_support::rel_l2;
 
     /// The fused hop against the unfused one (same plan, same FFTs: they differ by f32 rounding in
     /// another order, bound 1e-6 relative L2, 40x the f32 epsilon of 1.2e-7 for ~20 roundings) and both

@@ -86,9 +86,7 @@ pub fn from_samples<A: CrsdArith>(s: &[A::Sample], w: usize, h: usize) -> Field 
 
 /// Relative L2 error `|a - b| / |b|`.
 pub fn rel_l2(a: &Field, b: &Field) -> f64 {
-    let num: f64 = a.data().iter().zip(b.data()).map(|(x, y)| (x - y).norm_sqr()).sum();
-    let den: f64 = b.data().iter().map(|y| y.norm_sqr()).sum();
-    (num / den).sqrt()
+    rph_host::test_support::rel_l2(a.data(), b.data())
 }
 
 /// Relative L2 error restricted to the square band |ux|, |uy| <= band (fractions of Nyquist).
