@@ -10,35 +10,14 @@ use rph_core::LengthError;
 use std::sync::{Arc, Mutex};
 
 use num_complex::Complex32;
-use rayon::prelude::*;
 use rph_core::longhop::{Fft, LongHopError};
 use rustfft::FftPlanner;
 
-/// Columns gathered per transpose block: 16 complex f32 = 128 bytes of each row per gather.
-const BLOCK: usize = 16;
-/// FFT lines per rayon task.
-const LINES: usize = 8;
+use crate::fft::{columns, lines, next_smooth};
 
-/// True when `n >= 1` has no prime factor above 5.
-pub fn is_5_smooth(mut n: usize) -> bool {
-    if n == 0 {
-        return false;
-    }
-    for p in [2, 3, 5] {
-        while n.is_multiple_of(p) {
-            n /= p;
-        }
-    }
-    n == 1
-}
-
-/// The smallest 5-smooth size `>= n` (`None` on overflow).
+/// The smallest 5-smooth size `>= n` (`None` on overflow): the long hop's grid sides.
 pub fn smooth_5(n: usize) -> Option<usize> {
-    let mut m = n.max(1);
-    while !is_5_smooth(m) {
-        m = m.checked_add(1)?;
-    }
-    Some(m)
+    next_smooth(n, &[2, 3, 5])
 }
 
 /// One transform length planned with rustfft (forward and inverse). Rows and columns of a grid are spread
@@ -48,7 +27,6 @@ pub struct RustFft {
     n: usize,
     forward: Arc<dyn rustfft::Fft<f32>>,
     inverse: Arc<dyn rustfft::Fft<f32>>,
-    scratch_len: usize,
     transposed: Mutex<Vec<Complex32>>,
 }
 
@@ -63,24 +41,17 @@ impl RustFft {
     pub fn new(planner: &mut FftPlanner<f32>, n: usize) -> RustFft {
         let forward = planner.plan_fft_forward(n.max(1));
         let inverse = planner.plan_fft_inverse(n.max(1));
-        let scratch_len = forward.get_inplace_scratch_len().max(inverse.get_inplace_scratch_len());
-        RustFft { n: n.max(1), forward, inverse, scratch_len, transposed: Mutex::new(Vec::new()) }
+        RustFft { n: n.max(1), forward, inverse, transposed: Mutex::new(Vec::new()) }
     }
 
-    /// Transforms whole lines of `data` (a multiple of n), `LINES` per rayon task, inverse divided by n.
+    /// Transforms whole lines of `data` (a multiple of n), inverse divided by n.
     fn lines(&self, data: &mut [Complex32], inverse: bool) {
-        let n = self.n;
-        let plan = if inverse { &self.inverse } else { &self.forward };
-        let s = 1.0 / n as f32;
-        data.par_chunks_mut(n * LINES).for_each_init(
-            || vec![Complex32::new(0.0, 0.0); self.scratch_len],
-            |scratch, chunk| {
-                plan.process_with_scratch(chunk, scratch);
-                if inverse {
-                    chunk.iter_mut().for_each(|v| *v *= s);
-                }
-            },
-        );
+        let (plan, scale) = self.plan(inverse);
+        lines(&**plan, data, scale);
+    }
+
+    fn plan(&self, inverse: bool) -> (&Arc<dyn rustfft::Fft<f32>>, Option<f32>) {
+        if inverse { (&self.inverse, Some(1.0 / self.n as f32)) } else { (&self.forward, None) }
     }
 
     fn check(&self, data: &[Complex32]) -> Result<(), LongHopError> {
@@ -89,20 +60,6 @@ impl RustFft {
         }
         Ok(())
     }
-}
-
-/// `dst` (`w` rows of `h`) = transpose of `src` (`h` rows of `w`), in blocks of [`BLOCK`] output rows per
-/// rayon task (each task reads BLOCK consecutive samples of every input row).
-fn transpose(src: &[Complex32], dst: &mut [Complex32], w: usize, h: usize) {
-    dst.par_chunks_mut(BLOCK * h).enumerate().for_each(|(b, out)| {
-        let x0 = b * BLOCK;
-        let bw = out.len() / h;
-        for (y, row) in src.chunks_exact(w).enumerate() {
-            for (c, v) in row[x0..x0 + bw].iter().enumerate() {
-                out[c * h + y] = *v;
-            }
-        }
-    });
 }
 
 impl Fft for RustFft {
@@ -143,10 +100,8 @@ impl Fft for RustFft {
             return Err(LongHopError::BufferLength(LengthError::exact("2-D FFT grid", width * h, data.len())));
         }
         let mut t = self.transposed.lock().unwrap_or_else(|e| e.into_inner());
-        t.resize(width * h, Complex32::new(0.0, 0.0));
-        transpose(data, &mut t, width, h);
-        self.lines(&mut t, inverse);
-        transpose(&t, data, h, width);
+        let (plan, scale) = self.plan(inverse);
+        columns(&**plan, data, width, &mut t, scale);
         Ok(())
     }
 }
@@ -155,14 +110,6 @@ impl Fft for RustFft {
 mod tests {
     use super::*;
     use rph_core::longhop::FftSize;
-
-    #[test]
-    fn smooth_sizes() {
-        assert_eq!(smooth_5(1666), Some(1728));
-        assert_eq!(smooth_5(1368), Some(1440));
-        assert_eq!(smooth_5(1), Some(1));
-        assert!(is_5_smooth(1875) && !is_5_smooth(1680) && !is_5_smooth(7) && !is_5_smooth(0));
-    }
 
     #[test]
     fn matches_microfft_lines_and_columns() {

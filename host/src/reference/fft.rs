@@ -13,11 +13,6 @@ use rustfft::{Fft, FftDirection, FftPlanner};
 
 use crate::grid::Field;
 
-/// Columns per transpose block: 16 complex values = 256 bytes, a few cache lines per row read.
-const TRANSPOSE_BLOCK: usize = 16;
-/// Rows per rayon task, so that tiny rows do not drown in scheduling.
-const ROWS_PER_TASK: usize = 8;
-
 /// Sample frequencies of an `n`-point DFT with sample spacing `pitch`, exactly as `numpy.fft.fftfreq`:
 /// `k * (1 / (n * pitch))` for k = 0, 1, .., ceil(n/2)-1, -floor(n/2), .., -1.
 ///
@@ -30,26 +25,10 @@ pub fn fftfreq(n: usize, pitch: f64) -> Vec<f64> {
     (0..positive).map(|k| k as f64 * val).chain((1..=n / 2).rev().map(|k| -(k as f64) * val)).collect()
 }
 
-/// True when `n` has no prime factor above 7 (rustfft's fastest mixed-radix sizes).
-pub fn is_smooth(mut n: usize) -> bool {
-    if n == 0 {
-        return false;
-    }
-    for p in [2, 3, 5, 7] {
-        while n.is_multiple_of(p) {
-            n /= p;
-        }
-    }
-    n == 1
-}
-
-/// The smallest size `>= n` whose prime factors are all 2, 3, 5 or 7 (`None` on overflow).
+/// The smallest size `>= n` whose prime factors are all 2, 3, 5 or 7 (rustfft's fastest mixed-radix
+/// sizes; `None` on overflow).
 pub fn smooth_size(n: usize) -> Option<usize> {
-    let mut m = n.max(1);
-    while !is_smooth(m) {
-        m = m.checked_add(1)?;
-    }
-    Some(m)
+    crate::fft::next_smooth(n, &[2, 3, 5, 7])
 }
 
 /// A reusable 2-D FFT: one [`FftPlanner`] behind a mutex, so plans (and their twiddles) are built once per
@@ -106,16 +85,7 @@ impl Fft2 {
             return;
         }
         let whole = data.len() / width * width;
-        let data = &mut data[..whole];
-        let fft = self.plan(width, direction);
-        let scratch_len = fft.get_inplace_scratch_len();
-        data.par_chunks_mut(width * ROWS_PER_TASK).for_each_init(
-            || vec![Complex64::new(0.0, 0.0); scratch_len],
-            |scratch, rows| {
-                // `rows` is a whole number of `width`-long rows; rustfft transforms each in turn.
-                fft.process_with_scratch(rows, scratch);
-            },
-        );
+        crate::fft::lines(&*self.plan(width, direction), &mut data[..whole], None);
     }
 
     /// Unnormalised 1-D FFTs of every column of a `width` x `height` row-major array (does nothing when
@@ -124,26 +94,8 @@ impl Fft2 {
         if width == 0 || height == 0 || data.len() != width * height {
             return;
         }
-        let mut transposed = vec![Complex64::new(0.0, 0.0); data.len()];
-        transpose(data, &mut transposed, width, height);
-        self.rows(&mut transposed, height, direction);
-        transpose(&transposed, data, height, width);
+        crate::fft::columns(&*self.plan(height, direction), data, width, &mut Vec::new(), None);
     }
-}
-
-/// `dst` (height x width, row-major) = transpose of `src` (width x height, row-major), in blocks of
-/// [`TRANSPOSE_BLOCK`] source columns so that reads are contiguous.
-fn transpose(src: &[Complex64], dst: &mut [Complex64], width: usize, height: usize) {
-    dst.par_chunks_mut(height * TRANSPOSE_BLOCK).enumerate().for_each(|(b, block)| {
-        let x0 = b * TRANSPOSE_BLOCK;
-        let cols = block.len() / height;
-        for y in 0..height {
-            let src_row = &src[y * width + x0..y * width + x0 + cols];
-            for (dx, &v) in src_row.iter().enumerate() {
-                block[dx * height + y] = v;
-            }
-        }
-    });
 }
 
 #[cfg(test)]
@@ -151,11 +103,7 @@ mod tests {
     use super::*;
     use std::f64::consts::TAU;
 
-    fn rel_l2(a: &[Complex64], b: &[Complex64]) -> f64 {
-        let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).norm_sqr()).sum();
-        let den: f64 = b.iter().map(|y| y.norm_sqr()).sum();
-        (num / den).sqrt()
-    }
+    use crate::test_support::rel_l2;
 
     fn test_field(w: usize, h: usize) -> Field {
         Field::from_fn(w, h, |x, y| {
@@ -241,8 +189,8 @@ mod tests {
     fn smooth_sizes_are_minimal() {
         for n in 0..3000 {
             let m = smooth_size(n).unwrap();
-            assert!(m >= n.max(1) && is_smooth(m));
-            assert!((n.max(1)..m).all(|k| !is_smooth(k)), "{n} -> {m}");
+            assert!(m >= n.max(1) && crate::fft::is_smooth(m, &[2, 3, 5, 7]));
+            assert!((n.max(1)..m).all(|k| !crate::fft::is_smooth(k, &[2, 3, 5, 7])), "{n} -> {m}");
         }
         assert_eq!(smooth_size(1846), Some(1875));
         assert_eq!(smooth_size(1366), Some(1372));

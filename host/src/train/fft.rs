@@ -88,29 +88,7 @@ impl<T: Real> PaddedFft<T> {
     }
 
     fn columns(&self, work: &mut [Complex<T>], fft: &Arc<dyn Fft<T>>) {
-        let (gw, gh) = (self.gw, self.gh);
-        // Columns in blocks of 8 so that each gather touches whole cache lines.
-        const B: usize = 8;
-        let mut col = vec![Complex::new(T::zero(), T::zero()); gh * B];
-        let mut scratch = vec![Complex::new(T::zero(), T::zero()); fft.get_inplace_scratch_len()];
-        let mut x0 = 0;
-        while x0 < gw {
-            let nb = B.min(gw - x0);
-            for y in 0..gh {
-                let row = &work[y * gw + x0..y * gw + x0 + nb];
-                for (b, v) in row.iter().enumerate() {
-                    col[b * gh + y] = *v;
-                }
-            }
-            fft.process_with_scratch(&mut col[..nb * gh], &mut scratch);
-            for y in 0..gh {
-                let row = &mut work[y * gw + x0..y * gw + x0 + nb];
-                for (b, v) in row.iter_mut().enumerate() {
-                    *v = col[b * gh + y];
-                }
-            }
-            x0 += nb;
-        }
+        crate::fft::columns(&**fft, work, self.gw, &mut Vec::new(), None);
     }
 
     /// `work = FFT(pad(frame))` (unnormalised); `frame` is `w * h`, row-major.
