@@ -11,7 +11,8 @@ use rph_host::engine::{EngineOptions, LongHopFft, core_holograms, front_field, g
 use rph_host::holo::Levels;
 use rph_host::mpi::Mpi;
 use rph_host::scene::{SceneKind, SceneParams};
-use rph_tests::pipeline_f64::{front_f64, rel_l2, rms_wrapped, to_c32};
+use rph_host::test_support::rel_l2;
+use rph_tests::pipeline_f64::{front_f64, rms_wrapped, to_c32};
 
 fn small() -> (Optics, Mpi) {
     let optics = OpticsParams { width: 64, height: 48, ..OpticsParams::default() }.validate().unwrap();

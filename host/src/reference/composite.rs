@@ -22,6 +22,7 @@ use rph_core::optics::{Colour, Optics};
 use super::asm::{AsmOptions, AsmPropagator};
 use super::error::{ReferenceError, check_shape};
 use super::lae::Lae;
+use super::layered::run_layers;
 use super::phases::PhaseSource;
 use crate::grid::Field;
 use crate::mpi::Mpi;
@@ -80,14 +81,17 @@ pub fn composite(
     let (w, h) = (mpi.width(), mpi.height());
     let c = colour.index();
     let mut u = Field::new(w, h, Complex64::new(0.0, 0.0));
-    let mut lit = false;
-    for (l, layer) in optics.layers().enumerate() {
-        if lit && layer.gap_before_m != 0.0 {
-            u = prop.propagate(&u, optics, colour, layer.gap_before_m, &options.gap)?;
+    let gaps: Vec<f64> = optics.layers().map(|layer| layer.gap_before_m).collect();
+    let gap = |l: usize, u: &mut Field| -> Result<(), ReferenceError> {
+        if gaps[l] != 0.0 {
+            *u = prop.propagate(u, optics, colour, gaps[l], &options.gap)?;
         }
+        Ok(())
+    };
+    let lit = run_layers(gaps.len(), &mut u, gap, |l, u| {
         let src = mpi.layer(l);
         if src.is_empty() {
-            continue;
+            return Ok(false);
         }
         let phi = phases.phase(colour, frame, l as u32, w, h);
         check_shape(|| format!("phase plane of layer {l}"), phi.shape(), (w, h))?;
@@ -107,8 +111,8 @@ pub fn composite(
             let e = Complex64::from_polar(amp, phi.data()[i]);
             *v = *v * (1.0 - a) + e * a;
         }
-        lit = lit || u.data().iter().any(|v| *v != Complex64::new(0.0, 0.0));
-    }
+        Ok(u.data().iter().any(|v| *v != Complex64::new(0.0, 0.0)))
+    })?;
     if !lit {
         return Ok(u);
     }

@@ -9,6 +9,7 @@
 //! - [`transfer`]: the band-limited ASM transfer function (Matsushima limit, band-edge taper).
 //! - [`asm`]: propagation with cached transfer functions ([`AsmPropagator`]).
 //! - [`phases`], [`lae`], [`mod@composite`]: the exact layered compositing of an MPI to the SLM plane.
+//! - [`layered`]: the layer loop every f64 model shares, and the core's C-RSD step in f64.
 //! - [`quantise`]: amplitude discard and SLM phase levels (uniform, TI PLM table).
 //! - [`viewer`]: what a viewer sees: focal stacks and pupil views.
 //! - [`target_stack`]: the target focal stack (occlusion-aware incoherent defocus of the MPI).
@@ -19,6 +20,7 @@ pub mod composite;
 pub mod error;
 pub mod fft;
 pub mod lae;
+pub mod layered;
 pub mod padding;
 pub mod phases;
 pub mod quantise;

@@ -2,7 +2,7 @@
 //!
 //! [`model`] is a differentiable f64 copy of the core pipeline for one colour (the core's gap kernels,
 //! counter-based phasors, compositing order, full-frame long hop grid and transfer table, amplitude
-//! discard) followed by the focal-stack viewer; its reverse pass is written by hand ([`conv`], [`fft`],
+//! discard) followed by the focal-stack viewer; its reverse pass is written by hand ([`crate::reference::layered`], [`fft`],
 //! [`model`], [`loss`]) and checked against central finite differences (`tests`). [`step`] evaluates the
 //! loss and gradient of a sample with the frames in parallel, [`adam`] updates, [`data`] makes samples,
 //! [`trainer`] runs the loop with validation, [`checkpoint`] saves and resumes it, [`export`] writes the
@@ -10,7 +10,6 @@
 
 pub mod adam;
 pub mod checkpoint;
-pub mod conv;
 pub mod data;
 pub mod export;
 pub mod fft;
@@ -22,6 +21,6 @@ pub mod step;
 pub mod trainer;
 
 #[cfg(test)]
-mod testing;
+pub(crate) mod testing;
 #[cfg(test)]
 mod tests;

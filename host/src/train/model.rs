@@ -23,8 +23,8 @@ use rph_core::longhop::Transfer;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 
-use super::conv::{Taps, step};
 use super::fft::{PaddedFft, Real, to_grid};
+use crate::reference::layered::{Taps, front_crsd, step};
 
 /// One layer of a training scene at one colour: amplitude `sqrt(linear colour)` and alpha in [0, 1].
 #[derive(Clone, Debug, PartialEq)]
@@ -187,20 +187,12 @@ impl<T: Real> ColourModel<T> {
     /// The field just after the last layer (before the long hop) of frame `t`.
     pub fn front(&self, sample: &Sample, params: &Params, t: usize) -> Vec<Complex64> {
         let n = self.pixels();
-        let zero = Complex64::new(0.0, 0.0);
-        let mut u = vec![zero; n];
-        let mut next = vec![zero; n];
-        let mut scratch = vec![zero; n];
-        let mut lit = false;
-        for l in 0..self.layers {
-            if l > 0 && lit {
-                step(&self.taps[l - 1], &u, &mut next, &mut scratch, self.w, self.h);
-                std::mem::swap(&mut u, &mut next);
-            }
-            let Some(layer) = &sample.layers[l] else { continue };
+        front_crsd(&self.taps, self.w, self.h, |l, u| {
+            let Some(layer) = &sample.layers[l] else { return false };
             let o = (l * self.frames + t) * n;
             let (s, b) = (&params.s[o..o + n], &params.b[o..o + n]);
             let ph = &self.phasors[l * self.frames + t];
+            let mut lit = false;
             for i in 0..n {
                 let a = layer.alpha[i];
                 if a > 0.0 {
@@ -209,8 +201,8 @@ impl<T: Real> ColourModel<T> {
                     lit = true;
                 }
             }
-        }
-        u
+            lit
+        })
     }
 
     /// The SLM-plane field `V` of frame `t` (zero when nothing is lit, as the core skips the hop).

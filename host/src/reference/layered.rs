@@ -1,9 +1,54 @@
-//! The C-RSD step of the core in f64: a K x K convolution of the frame with zero outside it
-//! (`out(x, y) = sum tap(dx, dy) u(x - dx, y - dy)`, `rph_core::crsd`), separable or 2-D, and its adjoint
-//! (correlation with the conjugate taps: `g_in(x) = sum conj(tap(d)) g_out(x + d)`).
+//! The float64 model of the layered pipeline (docs/DESIGN.md section 3), one for every f64 user: the
+//! layer loop ([`run_layers`]: propagate across the gap, composite the layer, skip the propagation while
+//! the field is dark), and the core's C-RSD step in f64 ([`Taps`], [`step`], [`front_crsd`]).
+//!
+//! [`super::composite`] runs the loop with exact ASM gaps; the trainer (`crate::train::model`, forward and
+//! reverse) and the cross-crate pipeline tests run it with the core's kernels. The step is a K x K
+//! convolution of the frame with zero outside it (`out(x, y) = sum tap(dx, dy) u(x - dx, y - dy)`,
+//! `rph_core::crsd`), separable or 2-D; its adjoint is the correlation with the conjugate taps
+//! (`g_in(x) = sum conj(tap(d)) g_out(x + d)`).
 
 use num_complex::Complex64;
 use rph_core::kernel::Kernel;
+
+/// The layer loop: for each of `count` layers, `gap(l, field)` across the gap before layer `l` (not before
+/// layer 0, nor while nothing is lit: a dark field stays dark), then `layer(l, field)`, which composites
+/// layer `l` and says whether it lit anything. Returns whether anything was lit.
+pub fn run_layers<F, E>(
+    count: usize,
+    field: &mut F,
+    mut gap: impl FnMut(usize, &mut F) -> Result<(), E>,
+    mut layer: impl FnMut(usize, &mut F) -> Result<bool, E>,
+) -> Result<bool, E> {
+    let mut lit = false;
+    for l in 0..count {
+        if l > 0 && lit {
+            gap(l, field)?;
+        }
+        lit |= layer(l, field)?;
+    }
+    Ok(lit)
+}
+
+/// The front field of a `w x h` frame through the core's gap kernels in f64 (`taps[l - 1]` is the gap
+/// before layer `l`): [`run_layers`] with [`step`], zero to start; `layer` composites one layer in place.
+pub fn front_crsd(
+    taps: &[Taps],
+    w: usize,
+    h: usize,
+    mut layer: impl FnMut(usize, &mut [Complex64]) -> bool,
+) -> Vec<Complex64> {
+    let zero = Complex64::new(0.0, 0.0);
+    let mut u = vec![zero; w * h];
+    let (mut next, mut scratch) = (vec![zero; w * h], vec![zero; w * h]);
+    let gap = |l: usize, u: &mut Vec<Complex64>| -> Result<(), std::convert::Infallible> {
+        step(&taps[l - 1], u, &mut next, &mut scratch, w, h);
+        std::mem::swap(u, &mut next);
+        Ok(())
+    };
+    run_layers(taps.len() + 1, &mut u, gap, |l, u| Ok(layer(l, u))).unwrap_or_else(|e| match e {});
+    u
+}
 
 /// The taps of one gap kernel in f64, indexed `d + r`.
 #[derive(Clone, Debug, PartialEq)]
