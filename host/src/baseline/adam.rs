@@ -1,49 +1,42 @@
 //! Adam on the SLM phase against the focal-stack loss ([`FocalLoss`]), for a fixed number of iterations:
 //! the "gradient descent" baseline, the iterative way to a hologram that one-step RPH is compared with.
 
-use anyhow::Result;
-
+use super::BaselineError;
 use super::loss::FocalLoss;
 use crate::grid::Plane;
 use crate::reference::asm::AsmPropagator;
+use crate::train::adam::{Adam, AdamConfig};
 
-/// Adam's settings.
+/// Adam's settings: the iteration count and the optimiser's hyper-parameters (no weight decay).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdamParams {
     /// Iterations (one loss-and-gradient evaluation each).
     pub iterations: u32,
-    /// Step size, radians.
-    pub learning_rate: f64,
-    /// First-moment decay.
-    pub beta1: f64,
-    /// Second-moment decay.
-    pub beta2: f64,
-    /// Denominator guard.
-    pub epsilon: f64,
+    /// Step size (radians), decays and denominator guard.
+    pub config: AdamConfig,
 }
 
 impl AdamParams {
     /// The usual decays (0.9, 0.999, 1e-8) with a step of 0.05 rad.
     pub fn new(iterations: u32) -> Self {
-        AdamParams { iterations, learning_rate: 0.05, beta1: 0.9, beta2: 0.999, epsilon: 1e-8 }
+        AdamParams { iterations, config: AdamConfig { lr: 0.05, ..AdamConfig::default() } }
     }
 }
 
 /// Runs Adam from `start`; returns the final phase and the loss before each iteration and after the last.
-pub fn adam(prop: &AsmPropagator, loss: &FocalLoss, start: &Plane, params: &AdamParams) -> Result<(Plane, Vec<f64>)> {
+pub fn adam(
+    prop: &AsmPropagator,
+    loss: &FocalLoss,
+    start: &Plane,
+    params: &AdamParams,
+) -> Result<(Plane, Vec<f64>), BaselineError> {
     let mut phase = start.clone();
-    let n = phase.len();
-    let (mut m, mut v) = (vec![0.0; n], vec![0.0; n]);
+    let mut state = Adam::new(phase.len());
     let mut history = Vec::with_capacity(params.iterations as usize + 1);
     for t in 1..=params.iterations {
         let (l, g) = loss.value_and_gradient(prop, &phase)?;
         history.push(l);
-        let (c1, c2) = (1.0 - params.beta1.powi(t as i32), 1.0 - params.beta2.powi(t as i32));
-        for (((p, g), m), v) in phase.data_mut().iter_mut().zip(g.data()).zip(&mut m).zip(&mut v) {
-            *m = params.beta1 * *m + (1.0 - params.beta1) * g;
-            *v = params.beta2 * *v + (1.0 - params.beta2) * g * g;
-            *p -= params.learning_rate * (*m / c1) / ((*v / c2).sqrt() + params.epsilon);
-        }
+        state.update(phase.data_mut(), g.data(), u64::from(t), &params.config, 0.0);
     }
     history.push(loss.value(prop, &phase)?);
     Ok((phase, history))

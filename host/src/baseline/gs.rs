@@ -2,10 +2,10 @@
 //! the plane (keep the phase, impose the target amplitude). The classic iterative phase retrieval; it
 //! fits one plane and knows nothing of the others, which is what the bench's focal-stack scores show.
 
-use anyhow::Result;
 use num_complex::Complex64;
 use rph_core::optics::{Colour, Optics};
 
+use super::BaselineError;
 use crate::grid::Plane;
 use crate::reference::asm::{AsmOptions, AsmPropagator};
 
@@ -19,8 +19,10 @@ pub fn gerchberg_saxton(
     target: &Plane,
     start: &Plane,
     iterations: u32,
-) -> Result<Plane> {
-    anyhow::ensure!(target.shape() == start.shape(), "GS: target {:?} vs start {:?}", target.shape(), start.shape());
+) -> Result<Plane, BaselineError> {
+    if target.shape() != start.shape() {
+        return Err(BaselineError::GsShape(target.shape(), start.shape()));
+    }
     let asm = AsmOptions::default();
     let amplitude = target.map(|&t| t.max(0.0).sqrt());
     let mut u = start.map(|&p| Complex64::from_polar(1.0, p));

@@ -15,10 +15,10 @@
 //! mean ratio to a starting pattern's intensities (the absolute brightness of a hologram is arbitrary),
 //! and held fixed, so the loss is a fixed function of `phi` and the gradient is exact for it.
 
-use anyhow::{Context, Result};
 use num_complex::Complex64;
 use rph_core::optics::{Colour, Optics};
 
+use super::BaselineError;
 use crate::grid::{Field, Plane};
 use crate::reference::asm::{AsmOptions, AsmPropagator};
 
@@ -46,23 +46,17 @@ impl FocalLoss {
         distances: &[f64],
         targets: &[Plane],
         start: &Plane,
-    ) -> Result<Self> {
-        anyhow::ensure!(
-            distances.len() == targets.len() && !targets.is_empty(),
-            "focal loss: {} distances for {} targets (expected the same number, at least one)",
-            distances.len(),
-            targets.len()
-        );
+    ) -> Result<Self, BaselineError> {
+        if distances.len() != targets.len() || targets.is_empty() {
+            return Err(BaselineError::Counts { distances: distances.len(), targets: targets.len() });
+        }
         let asm = AsmOptions::default();
         let u = unit_field(start);
         let mut scaled = Vec::with_capacity(targets.len());
         for (&z, t) in distances.iter().zip(targets) {
-            anyhow::ensure!(
-                t.shape() == start.shape(),
-                "focal loss: target shape {:?} vs {:?}",
-                t.shape(),
-                start.shape()
-            );
+            if t.shape() != start.shape() {
+                return Err(BaselineError::LossShape(t.shape(), start.shape()));
+            }
             let v = prop.propagate(&u, optics, colour, z, &asm)?;
             let mean_i = v.data().iter().map(|c| c.norm_sqr()).sum::<f64>();
             let mean_t = t.data().iter().sum::<f64>();
@@ -78,7 +72,7 @@ impl FocalLoss {
     }
 
     /// The loss at `phase`.
-    pub fn value(&self, prop: &AsmPropagator, phase: &Plane) -> Result<f64> {
+    pub fn value(&self, prop: &AsmPropagator, phase: &Plane) -> Result<f64, BaselineError> {
         let u = unit_field(phase);
         let mut l = 0.0;
         for (&z, t) in self.distances.iter().zip(&self.targets) {
@@ -90,28 +84,30 @@ impl FocalLoss {
     }
 
     /// The loss and its gradient with respect to every SLM phase.
-    pub fn value_and_gradient(&self, prop: &AsmPropagator, phase: &Plane) -> Result<(f64, Plane)> {
+    pub fn value_and_gradient(&self, prop: &AsmPropagator, phase: &Plane) -> Result<(f64, Plane), BaselineError> {
         let u = unit_field(phase);
         let (w, h) = phase.shape();
         let mut l = 0.0;
         let mut back = Field::new(w, h, Complex64::new(0.0, 0.0));
         for (&z, t) in self.distances.iter().zip(&self.targets) {
-            let mut v =
-                prop.propagate(&u, &self.optics, self.colour, z, &self.asm).context("focal loss forward hop")?;
+            let mut v = prop
+                .propagate(&u, &self.optics, self.colour, z, &self.asm)
+                .map_err(|e| BaselineError::Hop("forward", e))?;
             let n = v.len() as f64;
             for (v, &t) in v.data_mut().iter_mut().zip(t.data()) {
                 let d = v.norm_sqr() - t;
                 l += d * d / n;
                 *v *= 2.0 * d / n;
             }
-            let adj = prop.propagate(&v, &self.optics, self.colour, -z, &self.asm).context("focal loss adjoint hop")?;
+            let adj = prop
+                .propagate(&v, &self.optics, self.colour, -z, &self.asm)
+                .map_err(|e| BaselineError::Hop("adjoint", e))?;
             for (b, a) in back.data_mut().iter_mut().zip(adj.data()) {
                 *b += a;
             }
         }
         let grad =
-            Plane::from_vec(w, h, u.data().iter().zip(back.data()).map(|(u, w)| -2.0 * (u * w.conj()).im).collect())
-                .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            Plane::from_vec(w, h, u.data().iter().zip(back.data()).map(|(u, w)| -2.0 * (u * w.conj()).im).collect())?;
         Ok((l, grad))
     }
 }

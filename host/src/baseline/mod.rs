@@ -6,9 +6,11 @@
 //! SLM is phase-only (unit amplitude), as for the engine.
 
 pub mod adam;
+mod error;
 pub mod gs;
 pub mod loss;
 
 pub use adam::{AdamParams, adam};
+pub use error::BaselineError;
 pub use gs::gerchberg_saxton;
 pub use loss::FocalLoss;

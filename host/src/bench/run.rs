@@ -277,7 +277,7 @@ impl Ctx<'_> {
             Method::GerchbergSaxton { iterations } => {
                 let mut rng = SplitMix64::new(self.options.seed ^ 0x6753);
                 let start_phase = Plane::from_fn(w, h, |_, _| rng.range(0.0, std::f64::consts::TAU));
-                let out: Vec<Result<Plane>> = Colour::ALL
+                let out: Vec<Result<Plane, baseline::BaselineError>> = Colour::ALL
                     .par_iter()
                     .map(|&c| {
                         let t = &scene.targets[mid][c.index()];
@@ -294,7 +294,7 @@ impl Ctx<'_> {
                 let (start_phases, t0) =
                     self.default_start.clone().ok_or_else(|| anyhow::anyhow!("Adam starts from the default row"))?;
                 extra = t0;
-                let out: Vec<Result<Plane>> = Colour::ALL
+                let out: Vec<Result<Plane, baseline::BaselineError>> = Colour::ALL
                     .par_iter()
                     .map(|&c| {
                         let targets: Vec<Plane> = scene.targets.iter().map(|t| t[c.index()].clone()).collect();
