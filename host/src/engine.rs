@@ -47,11 +47,12 @@ pub enum LongHopFft {
 }
 
 /// The C-RSD field arithmetic.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Arithmetic {
     /// Q4.12 field, Q1.15 taps ([`Q12`]).
     #[default]
+    #[value(alias = "q12")]
     Fixed,
     /// f32 ([`F32`]).
     F32,

@@ -45,10 +45,7 @@ pub struct BenchArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("{s:?}: expected WIDTHxHEIGHT, e.g. 640x400, each 16..=4096");
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    let (w, h) = (w.trim().parse::<u32>().map_err(|_| bad())?, h.trim().parse::<u32>().map_err(|_| bad())?);
-    if (16..=4096).contains(&w) && (16..=4096).contains(&h) { Ok((w, h)) } else { Err(bad()) }
+    super::values::parse_wxh(s, 16..=4096, "640x400")
 }
 
 /// `YYYY-MM-DD HH:MM UTC` of now (days to civil date: Howard Hinnant's algorithm).

@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use rph_core::kernel::Design;
-use rph_core::optics::Colour;
 
 use super::progress::Progress;
+use super::values::ColourSet;
 use super::{ConfigOpt, OutputOpt};
 use crate::budget::{self, Estimate};
 use crate::engine::{Arithmetic, EngineOptions, core_holograms};
@@ -35,7 +35,7 @@ pub struct HoloArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Colours to compute: any of r, g, b.
-    #[arg(long, default_value = "rgb", value_parser = parse_colours)]
+    #[arg(long, default_value = "rgb", value_parser = super::values::parse_colours)]
     colours: ColourSet,
     /// SLM phase levels after amplitude discard: none (continuous), plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "none")]
@@ -56,7 +56,7 @@ pub struct HoloArgs {
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     separable: bool,
     /// C-RSD field arithmetic: fixed (Q4.12) or f32.
-    #[arg(long, default_value = "fixed", value_parser = parse_arithmetic)]
+    #[arg(long, default_value = "fixed", value_enum)]
     arithmetic: Arithmetic,
     /// Output rows per pipeline band (default: the whole frame, no halo recomputation).
     #[arg(long, value_name = "ROWS", value_parser = clap::value_parser!(u32).range(1..))]
@@ -83,30 +83,6 @@ pub struct HoloArgs {
     output: OutputOpt,
 }
 
-/// The colours of `--colours`, in the order given.
-#[derive(Clone, Debug, PartialEq)]
-struct ColourSet(Vec<Colour>);
-
-fn parse_colours(s: &str) -> Result<ColourSet, String> {
-    let mut out = Vec::new();
-    for ch in s.chars() {
-        let c = match ch {
-            'r' => Colour::Red,
-            'g' => Colour::Green,
-            'b' => Colour::Blue,
-            _ => return Err(format!("{s:?}: expected letters from r, g, b (e.g. rgb or g)")),
-        };
-        if out.contains(&c) {
-            return Err(format!("{s:?}: colour {ch} given twice"));
-        }
-        out.push(c);
-    }
-    if out.is_empty() {
-        return Err("empty: expected letters from r, g, b".into());
-    }
-    Ok(ColourSet(out))
-}
-
 fn parse_kernel_size(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
         Ok(k) if rph_core::kernel::SUPPORTED_K.contains(&k) => Ok(k),
@@ -120,14 +96,6 @@ fn parse_design(s: &str) -> Result<Design, String> {
         "bounded" | "crop-bounded" => Ok(Design::CropBounded),
         "band-fit" | "bandfit" => Ok(Design::BandFit),
         _ => Err(format!("{s:?}: expected crop, bounded or band-fit")),
-    }
-}
-
-fn parse_arithmetic(s: &str) -> Result<Arithmetic, String> {
-    match s {
-        "fixed" | "q12" => Ok(Arithmetic::Fixed),
-        "f32" => Ok(Arithmetic::F32),
-        _ => Err(format!("{s:?}: expected fixed or f32")),
     }
 }
 

@@ -47,6 +47,7 @@ mod scene_cmd;
 mod show_cmd;
 mod sim_cmd;
 mod train_cmd;
+mod values;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
 /// holograms for a phase-only SLM, and simulates what a viewer sees.

@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::ConfigOpt;
 use super::progress::Progress;
+use super::values::ColourSet;
 use crate::train::schedule::Decay;
 use crate::train::trainer::{Mode, Sampling, Settings, Trainer, train};
 
@@ -35,7 +36,7 @@ pub struct TrainArgs {
     #[arg(long)]
     resume: bool,
     /// 2d: one opaque layer and one focal plane; 3d: every layer, the focal stack at every layer.
-    #[arg(long, default_value = "3d", value_parser = parse_mode)]
+    #[arg(long, default_value = "3d", value_enum)]
     mode: Mode,
     /// 2D training images: every .png of this folder, resampled to the resolution (validation stays on
     /// random scenes).
@@ -45,8 +46,8 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
-    #[arg(long, default_value = "g")]
-    colours: String,
+    #[arg(long, default_value = "g", value_parser = super::values::parse_colours)]
+    colours: ColourSet,
     /// Peak Adam learning rate (after --warmup; then --decay).
     #[arg(long, default_value_t = 0.02)]
     lr: f64,
@@ -54,7 +55,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 50)]
     warmup: u64,
     /// After the warm-up: cosine (to --lr-final x --lr at --schedule-steps) or constant.
-    #[arg(long, default_value = "cosine", value_parser = parse_decay)]
+    #[arg(long, default_value = "cosine", value_enum)]
     decay: Decay,
     /// The step at which the cosine reaches its floor (default: --steps). A resume keeps the checkpoint's,
     /// so a run cut short and resumed follows its original plan.
@@ -73,7 +74,7 @@ pub struct TrainArgs {
     weight_decay: f64,
     /// fresh: a new random scene at every step (seeds --train-first + step mod --train-count), so no scene
     /// repeats; pool: --train-count scenes prepared once and drawn at random (--images is always a pool).
-    #[arg(long, default_value = "fresh", value_parser = parse_sampling)]
+    #[arg(long, default_value = "fresh", value_enum)]
     sampling: Sampling,
     /// Validate and export the exponential moving average of the parameters with this decay (0: the last
     /// step's parameters). 0.99 averages about the last 100 steps: one scene per step makes Adam's steps
@@ -113,49 +114,14 @@ pub struct TrainArgs {
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?}: expected WxH, e.g. 256x160"))?;
-    let p = |v: &str| v.trim().parse::<u32>().ok().filter(|&v| v >= 1);
-    Ok((p(w).ok_or(format!("{s:?}: bad width"))?, p(h).ok_or(format!("{s:?}: bad height"))?))
+    super::values::parse_wxh(s, 1..=u32::MAX, "256x160")
 }
 
-fn parse_mode(s: &str) -> Result<Mode, String> {
-    match s {
-        "2d" | "2D" => Ok(Mode::TwoD),
-        "3d" | "3D" => Ok(Mode::ThreeD),
-        _ => Err(format!("{s:?}: expected 2d or 3d")),
-    }
-}
-
-fn parse_decay(s: &str) -> Result<Decay, String> {
-    match s {
-        "cosine" => Ok(Decay::Cosine),
-        "constant" => Ok(Decay::Constant),
-        _ => Err(format!("{s:?}: expected cosine or constant")),
-    }
-}
-
-fn parse_sampling(s: &str) -> Result<Sampling, String> {
-    match s {
-        "fresh" => Ok(Sampling::Fresh),
-        "pool" => Ok(Sampling::Pool),
-        _ => Err(format!("{s:?}: expected fresh or pool")),
-    }
-}
-
-fn parse_colours(s: &str) -> Result<Vec<usize>> {
-    let mut v: Vec<usize> = s
-        .chars()
-        .map(|c| match c {
-            'r' | 'R' => Ok(0),
-            'g' | 'G' => Ok(1),
-            'b' | 'B' => Ok(2),
-            _ => anyhow::bail!("--colours {s:?}: expected letters r, g, b"),
-        })
-        .collect::<Result<_>>()?;
+/// The trainer's colour indices, ascending.
+fn colour_indices(set: &ColourSet) -> Vec<usize> {
+    let mut v: Vec<usize> = set.0.iter().map(|c| c.index()).collect();
     v.sort_unstable();
-    v.dedup();
-    anyhow::ensure!(!v.is_empty(), "--colours: expected at least one of r, g, b");
-    Ok(v)
+    v
 }
 
 /// Runs `rph train`.
@@ -168,7 +134,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         layers: if args.mode == Mode::TwoD { 1 } else { args.layers },
         frames: args.frames,
         seed: args.seed,
-        colours: parse_colours(&args.colours)?,
+        colours: colour_indices(&args.colours),
         lr: args.lr,
         planes_per_step: args.planes_per_step,
         train_seeds: (args.train_first, args.train_count),

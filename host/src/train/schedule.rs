@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// How the rate evolves after the warm-up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Decay {
     /// The peak rate until the end.

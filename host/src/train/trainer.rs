@@ -24,17 +24,19 @@ use crate::metrics::psnr::psnr_least_squares;
 use crate::rng::SplitMix64;
 
 /// 2D (one opaque layer, one focal plane) or 3D (the optics' layers and one focal plane per layer).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// One layer, one focal plane.
+    #[value(name = "2d", alias = "2D")]
     TwoD,
     /// Every layer of the optics.
+    #[value(name = "3d", alias = "3D")]
     ThreeD,
 }
 
 /// Where training samples come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Sampling {
     /// A new `random` scene every step (seed `first + (step - 1) mod count`): no scene is seen twice within

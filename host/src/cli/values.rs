@@ -1,0 +1,76 @@
+//! Value parsers that more than one command uses (clap `value_parser`s: `Err` is the reason, clap adds
+//! the flag and the value).
+
+use rph_core::optics::Colour;
+
+/// The colours of a `--colours` flag, in the order given (a newtype: clap would read a `Vec` field as a
+/// repeated flag).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourSet(pub Vec<Colour>);
+
+/// A set of colours as letters r, g, b (either case), in the order given; a colour given twice or an
+/// empty set is refused.
+pub fn parse_colours(s: &str) -> Result<ColourSet, String> {
+    let mut out = Vec::new();
+    for ch in s.chars() {
+        let c = match ch.to_ascii_lowercase() {
+            'r' => Colour::Red,
+            'g' => Colour::Green,
+            'b' => Colour::Blue,
+            _ => return Err(format!("{s:?}: expected letters from r, g, b (e.g. rgb or g)")),
+        };
+        if out.contains(&c) {
+            return Err(format!("{s:?}: colour {ch} given twice"));
+        }
+        out.push(c);
+    }
+    if out.is_empty() {
+        return Err("empty: expected letters from r, g, b".into());
+    }
+    Ok(ColourSet(out))
+}
+
+/// `WIDTHxHEIGHT` (or `X`), each side in `sides`; `example` goes into the message.
+pub fn parse_wxh(s: &str, sides: std::ops::RangeInclusive<u32>, example: &str) -> Result<(u32, u32), String> {
+    let bad = || {
+        let range = if *sides.end() == u32::MAX {
+            format!("at least {}", sides.start())
+        } else {
+            format!("{}..={}", sides.start(), sides.end())
+        };
+        format!("{s:?}: expected WIDTHxHEIGHT, e.g. {example}, each {range}")
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let side = |v: &str| v.trim().parse::<u32>().ok().filter(|v| sides.contains(v)).ok_or_else(bad);
+    Ok((side(w)?, side(h)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_in_order_either_case_never_twice() {
+        use Colour::{Blue, Green, Red};
+        assert_eq!(parse_colours("gr"), Ok(ColourSet(vec![Green, Red])));
+        // The two parsers this replaces disagreed here: `rph holo` refused upper case and `rph train`
+        // merged repeats; both now take either case and refuse a repeat, even in other case.
+        assert_eq!(parse_colours("RGB"), Ok(ColourSet(vec![Red, Green, Blue])));
+        assert!(parse_colours("rr").unwrap_err().contains("given twice"));
+        assert!(parse_colours("rR").unwrap_err().contains("given twice"));
+        assert!(parse_colours("").is_err());
+        assert!(parse_colours("rgx").unwrap_err().contains("r, g, b"));
+    }
+
+    #[test]
+    fn sizes_within_their_range() {
+        assert_eq!(parse_wxh("640x400", 16..=4096, "640x400"), Ok((640, 400)));
+        assert_eq!(parse_wxh(" 32 X 16 ", 16..=4096, "640x400"), Ok((32, 16)));
+        assert_eq!(parse_wxh("1x1", 1..=u32::MAX, "256x160"), Ok((1, 1)));
+        let e = parse_wxh("0x0", 1..=u32::MAX, "256x160").unwrap_err();
+        assert!(e.contains("each at least 1") && e.contains("\"0x0\""), "{e}");
+        let e = parse_wxh("8x400", 16..=4096, "640x400").unwrap_err();
+        assert!(e.contains("16..=4096"), "{e}");
+        assert!(parse_wxh("big", 16..=4096, "640x400").is_err());
+    }
+}
