@@ -40,9 +40,14 @@ impl std::fmt::Display for Levels {
     }
 }
 
+/// A `--levels` spelling that is none of [`Levels`]'.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0:?}: expected none, plm or uniform:BITS with BITS in 1..=16")]
+pub struct LevelsError(pub String);
+
 impl FromStr for Levels {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = LevelsError;
+    fn from_str(s: &str) -> Result<Self, LevelsError> {
         match s {
             "none" | "continuous" => Ok(Levels::Continuous),
             "plm" | "ti-plm" => Ok(Levels::TiPlm),
@@ -51,7 +56,7 @@ impl FromStr for Levels {
                 .and_then(|b| b.parse::<u32>().ok())
                 .filter(|b| (1..=16).contains(b))
                 .map(Levels::Uniform)
-                .ok_or_else(|| format!("{s:?}: expected none, plm or uniform:BITS with BITS in 1..=16")),
+                .ok_or_else(|| LevelsError(s.to_string())),
         }
     }
 }

@@ -128,45 +128,99 @@ enum Patterns {
     F32(Vec<Grid<f32>>, OnceLock<Vec<Plane>>),
 }
 
+/// Why phase patterns do not make a [`HoloSet`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PatternError {
+    /// No colour, or not one pattern list per colour.
+    #[error("{colours} colours for {lists} pattern lists; need at least one colour")]
+    Lists {
+        /// Colours given.
+        colours: usize,
+        /// Pattern lists given.
+        lists: usize,
+    },
+    /// A colour appears twice.
+    #[error("colour {0} listed twice")]
+    Twice(&'static str),
+    /// Too few or too many frames.
+    #[error("{0} frames: expected 1..={MAX_FRAMES}")]
+    Frames(usize),
+    /// A colour with another frame count than the first.
+    #[error("{colour}: {got} frames, expected {expected} like {first}")]
+    FrameCount {
+        /// The colour.
+        colour: &'static str,
+        /// Its frames.
+        got: usize,
+        /// The first colour's frames.
+        expected: usize,
+        /// The first colour.
+        first: &'static str,
+    },
+    /// A pattern of another size than the SLM.
+    #[error("{colour} frame {frame}: {got:?}, expected the SLM's {expected:?} (width, height)")]
+    Shape {
+        /// The colour.
+        colour: &'static str,
+        /// The frame.
+        frame: usize,
+        /// The pattern's (width, height).
+        got: (usize, usize),
+        /// The SLM's.
+        expected: (usize, usize),
+    },
+    /// A phase that is not a usable number of radians.
+    #[error(
+        "{colour} frame {frame}: the phase at pixel (x {x}, y {y}) is NaN, infinite or beyond +-{MAX_PHASE_RAD} rad \
+         (expected radians, usually in [0, 2 pi); wrapping larger values keeps no precision)"
+    )]
+    Phase {
+        /// The colour.
+        colour: &'static str,
+        /// The frame.
+        frame: usize,
+        /// Column.
+        x: usize,
+        /// Row.
+        y: usize,
+    },
+}
+
 /// Checks `phases[i][t]` against the colours and the SLM's shape; returns the frames per colour.
 fn check_patterns<T>(
     optics: &Optics,
     colours: &[Colour],
     phases: &[Vec<Grid<T>>],
     finite: impl Fn(&T) -> bool,
-) -> Result<usize, String> {
+) -> Result<usize, PatternError> {
     if colours.is_empty() || colours.len() != phases.len() {
-        return Err(format!("{} colours for {} pattern lists; need at least one colour", colours.len(), phases.len()));
+        return Err(PatternError::Lists { colours: colours.len(), lists: phases.len() });
     }
     for (i, c) in colours.iter().enumerate() {
         if colours[..i].contains(c) {
-            return Err(format!("colour {} listed twice", c.name()));
+            return Err(PatternError::Twice(c.name()));
         }
     }
     let frames = phases[0].len();
     if frames == 0 || frames > MAX_FRAMES {
-        return Err(format!("{frames} frames: expected 1..={MAX_FRAMES}"));
+        return Err(PatternError::Frames(frames));
     }
     let shape = (optics.width() as usize, optics.height() as usize);
     for (c, list) in colours.iter().zip(phases) {
         if list.len() != frames {
-            return Err(format!("{}: {} frames, expected {frames} like {}", c.name(), list.len(), colours[0].name()));
+            return Err(PatternError::FrameCount {
+                colour: c.name(),
+                got: list.len(),
+                expected: frames,
+                first: colours[0].name(),
+            });
         }
         for (t, p) in list.iter().enumerate() {
             if p.shape() != shape {
-                return Err(format!(
-                    "{} frame {t}: {:?}, expected the SLM's {shape:?} (width, height)",
-                    c.name(),
-                    p.shape()
-                ));
+                return Err(PatternError::Shape { colour: c.name(), frame: t, got: p.shape(), expected: shape });
             }
             if let Some(i) = p.data().iter().position(|v| !finite(v)) {
-                let (x, y) = (i % shape.0, i / shape.0);
-                return Err(format!(
-                    "{} frame {t}: the phase at pixel (x {x}, y {y}) is NaN, infinite or beyond +-{MAX_PHASE_RAD} rad \
-                     (expected radians, usually in [0, 2 pi); wrapping larger values keeps no precision)",
-                    c.name()
-                ));
+                return Err(PatternError::Phase { colour: c.name(), frame: t, x: i % shape.0, y: i / shape.0 });
             }
         }
     }
@@ -187,7 +241,7 @@ impl PartialEq for HoloSet {
 
 impl HoloSet {
     /// Validates and wraps `phases[i][t]`, the pattern of `colours[i]` at frame `t` (radians).
-    pub fn new(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Plane>>) -> Result<Self, String> {
+    pub fn new(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Plane>>) -> Result<Self, PatternError> {
         let frames = check_patterns(&optics, &colours, &phases, |v| v.abs() <= MAX_PHASE_RAD)?;
         let patterns = Patterns::F64(phases.into_iter().flatten().collect());
         Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
@@ -195,7 +249,7 @@ impl HoloSet {
 
     /// [`HoloSet::new`] with f32 patterns, kept as f32 (the f64 view of [`HoloSet::phases`] is made when
     /// first asked for; [`save_holo`] writes without it).
-    pub fn from_f32(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Grid<f32>>>) -> Result<Self, String> {
+    pub fn from_f32(optics: Optics, colours: Vec<Colour>, phases: Vec<Vec<Grid<f32>>>) -> Result<Self, PatternError> {
         let frames = check_patterns(&optics, &colours, &phases, |v| v.abs() as f64 <= MAX_PHASE_RAD)?;
         let patterns = Patterns::F32(phases.into_iter().flatten().collect(), OnceLock::new());
         Ok(HoloSet { optics, frames, colours, patterns, description: String::new(), quantisation: "none".into() })
@@ -409,7 +463,7 @@ pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
     for (k, file) in checked.files.iter().enumerate() {
         let path = dir.join(file);
         let phase = if file.ends_with(".npy") {
-            read_npy_phase(&path)
+            read_npy_phase(&path).map_err(|e| e.to_string())
         } else {
             image::read_phase_png(&path).map_err(|e| e.problem)
         }
@@ -434,12 +488,23 @@ pub fn load_holo(dir: &Path) -> Result<HoloSet, HoloDirError> {
     Ok(set.with_description(&checked.manifest.description).with_quantisation(&checked.manifest.quantisation))
 }
 
+/// Why a pattern file is not a phase plane (the reader adds the file's name).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum PhaseFileError {
+    /// Not a readable `.npy` plane.
+    #[error("{0}")]
+    Npy(#[from] npy::Problem),
+    /// Not radians.
+    #[error("dtype {0}: expected float32 or float64 radians")]
+    DType(String),
+}
+
 /// A float32/float64 phase plane from `.npy` (bytes are refused: they are levels, not radians).
-fn read_npy_phase(path: &Path) -> Result<Plane, String> {
-    let array = npy::read(path).map_err(|e| e.problem.to_string())?;
+fn read_npy_phase(path: &Path) -> Result<Plane, PhaseFileError> {
+    let array = npy::read(path).map_err(|e| e.problem)?;
     match array.data.dtype() {
-        npy::DType::F4 | npy::DType::F8 => array.into_plane().map_err(|e| e.to_string()),
-        d => Err(format!("dtype {}: expected float32 or float64 radians", d.descr())),
+        npy::DType::F4 | npy::DType::F8 => Ok(array.into_plane()?),
+        d => Err(PhaseFileError::DType(d.descr().to_string())),
     }
 }
 
@@ -491,9 +556,11 @@ mod tests {
         assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![]]).is_err());
         assert!(HoloSet::new(o, vec![Colour::Red, Colour::Red], vec![vec![ramp(&o, 0.)], vec![ramp(&o, 0.)]]).is_err());
         let wrong = Plane::new(3, 3, 0.0);
-        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![wrong]]).unwrap_err().contains("expected the SLM"));
+        assert!(
+            HoloSet::new(o, vec![Colour::Red], vec![vec![wrong]]).unwrap_err().to_string().contains("expected the SLM")
+        );
         let nan = Plane::new(8, 4, f64::NAN);
-        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![nan]]).unwrap_err().contains("NaN"));
+        assert!(HoloSet::new(o, vec![Colour::Red], vec![vec![nan]]).unwrap_err().to_string().contains("NaN"));
     }
 
     #[test]

@@ -132,15 +132,20 @@ pub fn decode_png(bytes: &[u8], origin: &str) -> Result<DecodedPng, ImageError> 
     decode_png_with(bytes, origin, PngLimits::default())
 }
 
+/// A `PLTE` chunk of this many bytes, which the `png` crate would panic on.
+#[derive(Debug, thiserror::Error)]
+#[error("PLTE chunk of {0} bytes (a palette is 1 to 256 RGB triples)")]
+struct BadPalette(usize);
+
 /// Checks the chunks the `png` crate (0.18.1) trusts: a `PLTE` whose length is not a multiple of 3
 /// (or holds more than 256 entries) makes its palette expansion panic, so such files are refused here.
 /// Stops quietly at truncation; the decoder reports that.
-fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+fn check_chunks(bytes: &[u8]) -> Result<(), BadPalette> {
     let mut at = 8usize;
     while let Some(head) = bytes.get(at..at.saturating_add(8)) {
         let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
         if &head[4..8] == b"PLTE" && (!len.is_multiple_of(3) || len == 0 || len > 768) {
-            return Err(format!("PLTE chunk of {len} bytes (a palette is 1 to 256 RGB triples)"));
+            return Err(BadPalette(len));
         }
         if &head[4..8] == b"IDAT" || &head[4..8] == b"IEND" {
             break;

@@ -97,34 +97,70 @@ pub fn layer_file_name(index: usize) -> String {
     format!("layer_{index:02}.png")
 }
 
+/// A manifest value serde accepts and the format does not (the reader adds the file's name).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ManifestError {
+    /// Another format version.
+    #[error("version = {0}: this rph reads version {VERSION}")]
+    Version(u32),
+    /// A side of 0 or past [`MAX_SIDE`].
+    #[error("{key} = {value}: expected 1..={MAX_SIDE}")]
+    Side {
+        /// `width` or `height`.
+        key: &'static str,
+        /// The value.
+        value: u32,
+    },
+    /// A bit depth other than 8 or 16.
+    #[error("bit_depth = {0}: expected 8 or 16")]
+    BitDepth(u8),
+    /// No layers or too many.
+    #[error("diopters has {0} entries: expected 1..={MAX_LAYERS}")]
+    Layers(usize),
+    /// A negative or non-finite diopter value.
+    #[error("diopters[{index}] = {value}: expected a finite value >= 0")]
+    Diopter {
+        /// The layer.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// Diopters not strictly increasing.
+    #[error("diopters[{index}] = {value}: must be greater than diopters[{}] = {previous} (layer 0 is the lowest diopter)", index - 1)]
+    Order {
+        /// The layer.
+        index: usize,
+        /// Its value.
+        value: f64,
+        /// The layer before's value.
+        previous: f64,
+    },
+}
+
 impl Manifest {
     /// Checks the values serde cannot: version, sizes, bit depth, diopter order.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ManifestError> {
         if self.version != VERSION {
-            return Err(format!("version = {}: this rph reads version {VERSION}", self.version));
+            return Err(ManifestError::Version(self.version));
         }
-        for (key, v) in [("width", self.width), ("height", self.height)] {
-            if v == 0 || v > MAX_SIDE {
-                return Err(format!("{key} = {v}: expected 1..={MAX_SIDE}"));
+        for (key, value) in [("width", self.width), ("height", self.height)] {
+            if value == 0 || value > MAX_SIDE {
+                return Err(ManifestError::Side { key, value });
             }
         }
         if self.bit_depth != 8 && self.bit_depth != 16 {
-            return Err(format!("bit_depth = {}: expected 8 or 16", self.bit_depth));
+            return Err(ManifestError::BitDepth(self.bit_depth));
         }
         let n = self.diopters.len();
         if n == 0 || n > MAX_LAYERS as usize {
-            return Err(format!("diopters has {n} entries: expected 1..={MAX_LAYERS}"));
+            return Err(ManifestError::Layers(n));
         }
-        for (i, &d) in self.diopters.iter().enumerate() {
-            if !d.is_finite() || d < 0.0 {
-                return Err(format!("diopters[{i}] = {d}: expected a finite value >= 0"));
+        for (index, &value) in self.diopters.iter().enumerate() {
+            if !value.is_finite() || value < 0.0 {
+                return Err(ManifestError::Diopter { index, value });
             }
-            if i > 0 && d <= self.diopters[i - 1] {
-                return Err(format!(
-                    "diopters[{i}] = {d}: must be greater than diopters[{}] = {} (layer 0 is the lowest diopter)",
-                    i - 1,
-                    self.diopters[i - 1]
-                ));
+            if index > 0 && value <= self.diopters[index - 1] {
+                return Err(ManifestError::Order { index, value, previous: self.diopters[index - 1] });
             }
         }
         Ok(())

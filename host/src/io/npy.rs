@@ -507,9 +507,7 @@ pub fn parse(bytes: &[u8], origin: &str) -> Result<NpyArray, NpyError> {
 /// at most [`MAX_FILE_BYTES`], so nothing the header declares is allocated before it is bounded.
 pub fn read(path: &Path) -> Result<NpyArray, NpyError> {
     let origin = path.display().to_string();
-    let total = |prefix: &[u8]| {
-        parse_preamble(prefix).map(|(_, start, needed)| (start + needed) as u64).map_err(|p| p.to_string())
-    };
+    let total = |prefix: &[u8]| parse_preamble(prefix).map(|(_, start, needed)| (start + needed) as u64);
     let bytes = crate::io::read::read_sized(path, 12 + MAX_HEADER, MAX_FILE_BYTES, "an .npy file here", total)
         .map_err(|e| NpyError { origin: origin.clone(), problem: Problem::Io(e.problem()) })?;
     parse(&bytes, &origin)

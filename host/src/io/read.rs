@@ -90,20 +90,21 @@ pub fn read_text_capped(path: &Path, cap: u64, what: &str) -> Result<String, Rea
 
 /// Reads a file whose fixed-size header gives its total length: the first `header_len` bytes (or the
 /// whole file if shorter) go to `total_len`, which checks them and returns the file's length in bytes
-/// (or an error message); the file is then read to exactly that length, refusing more than `cap`.
-pub fn read_sized(
+/// (or the format's error, whose message becomes the problem); the file is then read to exactly that
+/// length, refusing more than `cap`.
+pub fn read_sized<E: std::fmt::Display>(
     path: &Path,
     header_len: usize,
     cap: u64,
     what: &str,
-    total_len: impl FnOnce(&[u8]) -> Result<u64, String>,
+    total_len: impl FnOnce(&[u8]) -> Result<u64, E>,
 ) -> Result<Vec<u8>, ReadError> {
     let name = || path.display().to_string();
     let io_err = |error| ReadError::Io { path: name(), error };
     let mut file = open(path)?;
     let mut bytes = Vec::with_capacity(header_len);
     (&mut file).take(header_len as u64).read_to_end(&mut bytes).map_err(io_err)?;
-    let total = total_len(&bytes).map_err(|problem| ReadError::Length { path: name(), problem })?;
+    let total = total_len(&bytes).map_err(|e| ReadError::Length { path: name(), problem: e.to_string() })?;
     if total > cap {
         return Err(ReadError::TooLarge { path: name(), cap, what: format!("{what} (its header says {total} bytes)") });
     }
@@ -146,16 +147,7 @@ mod tests {
         }
         let e = read_capped(zero, 1000, "a test file").unwrap_err();
         assert!(e.to_string().contains("/dev/zero: more than 1000 bytes, the most a test file can hold"), "{e}");
-        let e =
-            read_sized(
-                zero,
-                8,
-                1 << 20,
-                "a test file",
-                |h| {
-                    if h == [0u8; 8] { Err("bad magic".into()) } else { Ok(8) }
-                },
-            )
+        let e = read_sized(zero, 8, 1 << 20, "a test file", |h| if h == [0u8; 8] { Err("bad magic") } else { Ok(8) })
             .unwrap_err();
         assert!(e.to_string().contains("bad magic"), "{e}");
     }
@@ -165,7 +157,7 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("f");
         std::fs::write(&p, [4u8, 1, 2, 3]).unwrap();
-        let len_from_first = |h: &[u8]| Ok(h[0] as u64);
+        let len_from_first = |h: &[u8]| Ok::<u64, String>(h[0] as u64);
         assert_eq!(read_sized(&p, 1, 100, "x", len_from_first).unwrap(), [4, 1, 2, 3]);
         std::fs::write(&p, [9u8, 1, 2, 3]).unwrap();
         let e = read_sized(&p, 1, 100, "x", len_from_first).unwrap_err();

@@ -150,7 +150,7 @@ pub fn from_bytes(bytes: &[u8], origin: &Path, resolve: Resolver) -> Result<TriM
     if out.triangles.is_empty() {
         return Err(RenderError::input(origin, "the scene has no triangles to render"));
     }
-    out.check().map_err(|e| RenderError::input(origin, e))?;
+    out.check().map_err(|e| RenderError::input(origin, e.to_string()))?;
     Ok(out)
 }
 

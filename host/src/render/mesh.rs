@@ -74,6 +74,39 @@ pub struct TriMesh {
     pub camera: Option<Pose>,
 }
 
+/// A broken invariant of a [`TriMesh`] (the reader adds the file's name).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// Not one texture coordinate per vertex.
+    #[error("{uvs} texture coordinates for {vertices} vertices")]
+    Uvs {
+        /// Texture coordinates.
+        uvs: usize,
+        /// Vertices.
+        vertices: usize,
+    },
+    /// Not one material per triangle.
+    #[error("a triangle without a material")]
+    Unmaterialised,
+    /// A vertex index past the vertices.
+    #[error("triangle {triangle:?} indexes past the {vertices} vertices")]
+    Index {
+        /// The triangle.
+        triangle: [u32; 3],
+        /// Vertices.
+        vertices: usize,
+    },
+    /// A material index past the materials.
+    #[error("a triangle names a missing material")]
+    Material,
+    /// A texture index past the textures.
+    #[error("a material names a missing texture")]
+    Texture,
+    /// A NaN or infinite coordinate.
+    #[error("vertex {0:?} is not finite")]
+    NotFinite(Vec3),
+}
+
 impl TriMesh {
     /// Adds a material and returns its index.
     pub fn add_material(&mut self, m: Material) -> u32 {
@@ -118,25 +151,25 @@ impl TriMesh {
 
     /// Checks the invariants the rasteriser relies on: indices in range, one material per triangle,
     /// materials' textures present, finite positions. Readers call it before returning.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), MeshError> {
         if self.uvs.len() != self.positions.len() {
-            return Err(format!("{} texture coordinates for {} vertices", self.uvs.len(), self.positions.len()));
+            return Err(MeshError::Uvs { uvs: self.uvs.len(), vertices: self.positions.len() });
         }
         if self.tri_material.len() != self.triangles.len() {
-            return Err("a triangle without a material".into());
+            return Err(MeshError::Unmaterialised);
         }
         let n = self.positions.len();
         if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
-            return Err(format!("triangle {t:?} indexes past the {n} vertices"));
+            return Err(MeshError::Index { triangle: *t, vertices: n });
         }
         if self.tri_material.iter().any(|&m| m as usize >= self.materials.len()) {
-            return Err("a triangle names a missing material".into());
+            return Err(MeshError::Material);
         }
         if self.materials.iter().any(|m| m.texture.is_some_and(|t| t >= self.textures.len())) {
-            return Err("a material names a missing texture".into());
+            return Err(MeshError::Texture);
         }
         if let Some(p) = self.positions.iter().find(|p| p.iter().any(|v| !v.is_finite())) {
-            return Err(format!("vertex {p:?} is not finite"));
+            return Err(MeshError::NotFinite(*p));
         }
         Ok(())
     }

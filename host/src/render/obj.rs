@@ -106,6 +106,6 @@ pub fn from_bytes(bytes: &[u8], origin: &Path, resolve: Resolver) -> Result<TriM
     if out.triangles.is_empty() {
         return Err(RenderError::input(origin, "no faces: expected at least one 'f' line with three vertices"));
     }
-    out.check().map_err(|e| RenderError::input(origin, e))?;
+    out.check().map_err(|e| RenderError::input(origin, e.to_string()))?;
     Ok(out)
 }

@@ -66,17 +66,37 @@ pub struct ColourState {
 /// The most bytes of a checkpoint's JSON header.
 const MAX_HEADER_JSON: usize = 1 << 20;
 
+/// What is wrong with a checkpoint's header (the reader adds the file's name).
+#[derive(Debug, thiserror::Error)]
+pub enum HeaderError {
+    /// The magic is missing.
+    #[error("not an rph training checkpoint (expected the magic RPHCKPT1)")]
+    Magic,
+    /// The JSON length is past the bound.
+    #[error("header of {0} bytes, expected at most {MAX_HEADER_JSON}")]
+    TooLong(u64),
+    /// The file ends inside the JSON.
+    #[error("truncated header")]
+    Truncated,
+    /// The JSON does not parse as the metadata.
+    #[error("bad header: {0}")]
+    Json(#[from] serde_json::Error),
+    /// The array sizes it gives do not fit a u64.
+    #[error("its header's array sizes overflow")]
+    Overflow,
+}
+
 /// The header of a checkpoint at the start of `bytes`: its metadata and the JSON length.
-fn parse_header(bytes: &[u8]) -> Result<(Meta, usize), String> {
+fn parse_header(bytes: &[u8]) -> Result<(Meta, usize), HeaderError> {
     if bytes.len() < 16 || &bytes[..8] != MAGIC {
-        return Err("not an rph training checkpoint (expected the magic RPHCKPT1)".into());
+        return Err(HeaderError::Magic);
     }
     let jl = u64::from_le_bytes(bytes[8..16].try_into().unwrap_or_default());
     if jl > MAX_HEADER_JSON as u64 {
-        return Err(format!("header of {jl} bytes, expected at most {MAX_HEADER_JSON}"));
+        return Err(HeaderError::TooLong(jl));
     }
-    let json = bytes.get(16..16 + jl as usize).ok_or("truncated header")?;
-    let meta: Meta = serde_json::from_slice(json).map_err(|e| format!("bad header: {e}"))?;
+    let json = bytes.get(16..16 + jl as usize).ok_or(HeaderError::Truncated)?;
+    let meta: Meta = serde_json::from_slice(json)?;
     Ok((meta, jl as usize))
 }
 
@@ -113,14 +133,14 @@ pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
 /// long as the header's array sizes say, within the memory budget, before the arrays are read.
 pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
     let name = path.display();
-    let total = |prefix: &[u8]| -> Result<u64, String> {
+    let total = |prefix: &[u8]| -> Result<u64, HeaderError> {
         let (meta, jl) = parse_header(prefix)?;
         let arrays = if meta.averaged { 8u64 } else { 6 };
         (meta.colours as u64)
             .checked_mul(arrays * 8)
             .and_then(|v| v.checked_mul(meta.len as u64))
             .and_then(|v| v.checked_add(16 + jl as u64))
-            .ok_or_else(|| "its header's array sizes overflow".to_string())
+            .ok_or(HeaderError::Overflow)
     };
     let cap = crate::budget::budget_bytes();
     let bytes = crate::io::read::read_sized(path, 16 + MAX_HEADER_JSON, cap, "a checkpoint on this machine", total)?;
