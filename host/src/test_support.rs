@@ -3,6 +3,8 @@
 
 use num_complex::{Complex32, Complex64};
 
+use crate::grid::Field;
+
 /// A complex sample as f64, whatever its storage.
 pub trait AsComplex64 {
     /// The sample in f64.
@@ -33,4 +35,23 @@ pub fn rel_l2<A: AsComplex64, B: AsComplex64>(a: &[A], b: &[B]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (x.c64() - y.c64()).norm_sqr()).sum();
     let den: f64 = b.iter().map(|y| y.c64().norm_sqr()).sum();
     (num / den).sqrt()
+}
+
+/// `n` unit-amplitude random phasors (a speckle field, the long hop's typical input) from a 64-bit LCG
+/// (Knuth's MMIX constants), phase = the top 24 bits of the state; the same values the long-hop tests and
+/// docs/ACCURACY.md's figures were measured with.
+pub fn speckle(n: usize, seed: u64) -> Vec<Complex32> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
+            Complex32::new(p.cos() as f32, p.sin() as f32)
+        })
+        .collect()
+}
+
+/// An f32 frame (`w * h`, row-major) as an f64 [`Field`].
+pub fn field_of(w: usize, h: usize, x: &[Complex32]) -> Field {
+    Field::from_fn(w, h, |i, j| x[j * w + i].c64())
 }

@@ -9,8 +9,8 @@ use std::time::Instant;
 use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics};
 use rph_host::engine::fft::RustFft;
-use rph_host::grid::Field;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
+use rph_host::test_support::{field_of, rel_l2, speckle};
 
 const TAPER: f64 = 0.1;
 
@@ -18,19 +18,8 @@ fn main() {
     let optics = Optics::default();
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     let z = -optics.long_hop_distance();
-    let mut s = 0x5EED_u64;
-    let x: Vec<Complex32> = (0..w * h)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
-            Complex32::new(p.cos() as f32, p.sin() as f32)
-        })
-        .collect();
-    let mut field = Field::new(w, h, Default::default());
-    for (d, v) in field.data_mut().iter_mut().zip(&x) {
-        d.re = v.re as f64;
-        d.im = v.im as f64;
-    }
+    let x = speckle(w * h, 0x5EED);
+    let field = field_of(w, h, &x);
     let asm = AsmPropagator::with_cache_limit(0);
     println!("{w} x {h}, z = {:.1} mm, taper {TAPER}, reference: host f64 ASM padded 2x the spread per side", z * 1e3);
     for colour in Colour::ALL {
@@ -38,14 +27,7 @@ fn main() {
         let options = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: TAPER };
         let reference = asm.propagate(&field, &optics, colour, z, &options).expect("reference");
         let t_ref = t.elapsed().as_secs_f64();
-        let err = |got: &[Complex32]| {
-            let (mut num, mut den) = (0.0, 0.0);
-            for (g, r) in got.iter().zip(reference.data()) {
-                num += (g.re as f64 - r.re).powi(2) + (g.im as f64 - r.im).powi(2);
-                den += r.norm_sqr();
-            }
-            (num / den).sqrt()
-        };
+        let err = |got: &[Complex32]| rel_l2(got, reference.data());
 
         let full = FullFrame::new(&optics, colour, TAPER).expect("full-frame plan");
         let mut out = vec![Complex32::new(0.0, 0.0); w * h];

@@ -14,7 +14,7 @@ use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_host::engine::fft::{RustFft, smooth_5};
 use rph_host::grid::Field;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
-use rph_host::test_support::rel_l2;
+use rph_host::test_support::{field_of, rel_l2, speckle};
 
 const W: usize = 256;
 const H: usize = 160;
@@ -27,26 +27,13 @@ fn optics() -> Optics {
 
 /// Unit-amplitude random phases (the long hop's input is a random-phase speckle field).
 fn input() -> Vec<Complex32> {
-    let mut s = 0x5EED_u64;
-    (0..W * H)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
-            Complex32::new(p.cos() as f32, p.sin() as f32)
-        })
-        .collect()
+    speckle(W * H, 0x5EED)
 }
 
 /// The host's f64 reference: padded by 3x the spread (the taper makes the result converge long before).
-fn reference(optics: &Optics, colour: Colour, x: &[Complex32]) -> Vec<(f64, f64)> {
-    let mut field = Field::new(W, H, Default::default());
-    for (d, s) in field.data_mut().iter_mut().zip(x) {
-        d.re = s.re as f64;
-        d.im = s.im as f64;
-    }
+fn reference(optics: &Optics, colour: Colour, x: &[Complex32]) -> Field {
     let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper: TAPER };
-    let out = AsmPropagator::with_cache_limit(0).propagate(&field, optics, colour, Z, &options).unwrap();
-    out.data().iter().map(|v| (v.re, v.im)).collect()
+    AsmPropagator::with_cache_limit(0).propagate(&field_of(W, H, x), optics, colour, Z, &options).unwrap()
 }
 
 #[test]
@@ -61,7 +48,7 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
         let mut column = vec![Complex32::new(0.0, 0.0); full.column_len()];
         full.run(&x, &mut out, &mut work, &mut column, None).unwrap();
-        let e_full = rel_l2(&out, &want);
+        let e_full = rel_l2(&out, want.data());
 
         let tiled = Tiled::with_distance(&optics, colour, Z, TAPER, 1e-3, FftSize::N256).unwrap();
         let mut tile = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
@@ -69,7 +56,7 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
         tiled.transfer().fill(&mut table).unwrap();
         tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).unwrap();
-        let e_tiled = rel_l2(&out, &want);
+        let e_tiled = rel_l2(&out, want.data());
 
         // The host's rustfft on the smallest 5-smooth grid (what `rph holo` runs), same bound.
         let (mw, mh) = FullFrame::min_grid(&optics, colour, Z, TAPER).unwrap();
@@ -82,7 +69,7 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let mut table = vec![Complex32::new(0.0, 0.0); mixed.work_len()];
         mixed.transfer().fill(&mut table).unwrap();
         mixed.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, Some(&table)).unwrap();
-        let e_mixed = rel_l2(&out, &want);
+        let e_mixed = rel_l2(&out, want.data());
         println!("{colour:?}: rustfft {grid:?} grid, err {e_mixed:.2e}");
         assert!(e_mixed <= 1e-3, "{colour:?} rustfft full frame: {e_mixed}");
 

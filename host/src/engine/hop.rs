@@ -237,11 +237,9 @@ fn sin_cos(p: f64) -> (f64, f64) {
 mod tests {
     use super::*;
     use crate::engine::fft::{RustFft, smooth_5};
-    use crate::grid::Field;
     use crate::reference::{AsmOptions, AsmPropagator, Padding};
+    use crate::test_support::{field_of, rel_l2, speckle};
     use rph_core::optics::{Colour, Optics, OpticsParams};
-
-    use crate::test_support::rel_l2;
 
     /// The fused hop against the unfused one (same plan, same FFTs: they differ by f32 rounding in
     /// another order, bound 1e-6 relative L2, 40x the f32 epsilon of 1.2e-7 for ~20 roundings) and both
@@ -252,14 +250,7 @@ mod tests {
         let (w, h, z, taper) = (203usize, 77usize, -15e-3, 0.1);
         let optics: Optics =
             OpticsParams { width: w as u32, height: h as u32, ..OpticsParams::default() }.validate().unwrap();
-        let mut s = 0x5EED_u64;
-        let x: Vec<Complex32> = (0..w * h)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                let p = (s >> 40) as f64 / (1u64 << 24) as f64 * std::f64::consts::TAU;
-                Complex32::new(p.cos() as f32, p.sin() as f32)
-            })
-            .collect();
+        let x = speckle(w * h, 0x5EED);
         for colour in Colour::ALL {
             let (mw, mh) = FullFrame::min_grid(&optics, colour, z, taper).unwrap();
             let grid = (smooth_5(mw).unwrap(), smooth_5(mh).unwrap());
@@ -280,23 +271,13 @@ mod tests {
             plan.transfer().fill(&mut table).unwrap();
             let mut b = vec![ZERO; w * h];
             plan.run_with(&fx, &fy, &x, &mut b, &mut work, &mut column, Some(&table)).unwrap();
-            let bb: Vec<(f64, f64)> = b.iter().map(|v| (v.re as f64, v.im as f64)).collect();
-            let e_unfused = rel_l2(&a, &bb);
+            let e_unfused = rel_l2(&a, &b);
 
-            let mut field = Field::new(w, h, Default::default());
-            for (d, s) in field.data_mut().iter_mut().zip(&x) {
-                d.re = s.re as f64;
-                d.im = s.im as f64;
-            }
             let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper };
-            let want: Vec<(f64, f64)> = AsmPropagator::with_cache_limit(0)
-                .propagate(&field, &optics, colour, z, &options)
-                .unwrap()
-                .data()
-                .iter()
-                .map(|v| (v.re, v.im))
-                .collect();
-            let (e_fused, e_ref) = (rel_l2(&a, &want), rel_l2(&b, &want));
+            let want = AsmPropagator::with_cache_limit(0)
+                .propagate(&field_of(w, h, &x), &optics, colour, z, &options)
+                .unwrap();
+            let (e_fused, e_ref) = (rel_l2(&a, want.data()), rel_l2(&b, want.data()));
             println!(
                 "{colour:?} {grid:?}: fused vs unfused {e_unfused:.2e}, vs f64 {e_fused:.2e} (unfused {e_ref:.2e})"
             );
