@@ -5,8 +5,9 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
-use rph_core::optics::{EyepieceModel, Optics, OpticsParams};
+use rph_core::optics::{ConfigError as OpticsError, EyepieceModel, Optics, OpticsParams};
+
+use crate::io::read::ReadError;
 use serde::{Deserialize, Serialize};
 
 /// The whole file.
@@ -148,8 +149,8 @@ impl ConfigFile {
     }
 
     /// Parses TOML text; `origin` names the source in errors.
-    pub fn parse(text: &str, origin: &str) -> Result<Self> {
-        toml::from_str(text).with_context(|| format!("{origin}: not a valid rph optics configuration"))
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|error| ConfigError::Toml { origin: origin.to_string(), error })
     }
 
     /// The file as TOML text.
@@ -158,10 +159,35 @@ impl ConfigFile {
     }
 }
 
+/// Why an optics configuration was refused; every message names its origin.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// Not TOML of the configuration's shape (the parser's message is the source).
+    #[error("{origin}: not a valid rph optics configuration")]
+    Toml {
+        /// The file or other source.
+        origin: String,
+        /// What the TOML parser found.
+        #[source]
+        error: toml::de::Error,
+    },
+    /// A value out of its range.
+    #[error("{origin}: {error}")]
+    Optics {
+        /// The file, or "built-in defaults".
+        origin: String,
+        /// The field, the value and the bound.
+        error: OpticsError,
+    },
+}
+
 /// Parses and validates configuration text; errors name `origin`, the field, the value and the bound.
-pub fn optics_from_str(text: &str, origin: &str) -> Result<Optics> {
+pub fn optics_from_str(text: &str, origin: &str) -> Result<Optics, ConfigError> {
     let file = ConfigFile::parse(text, origin)?;
-    file.to_params().validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))
+    file.to_params().validate().map_err(|error| ConfigError::Optics { origin: origin.to_string(), error })
 }
 
 /// How messages name the optics a command runs with: the `--config` file as given, or the defaults.
@@ -173,9 +199,11 @@ pub fn describe(path: Option<&Path>) -> String {
 }
 
 /// Loads the optics from `path`, or the defaults when `path` is `None`.
-pub fn load_optics(path: Option<&Path>) -> Result<Optics> {
+pub fn load_optics(path: Option<&Path>) -> Result<Optics, ConfigError> {
     match path {
-        None => OpticsParams::default().validate().map_err(|e| anyhow::anyhow!("built-in defaults: {e}")),
+        None => OpticsParams::default()
+            .validate()
+            .map_err(|error| ConfigError::Optics { origin: "built-in defaults".into(), error }),
         Some(p) => {
             let text =
                 crate::io::read::read_text_capped(p, crate::io::read::MAX_TEXT_BYTES, "an optics configuration")?;
@@ -206,7 +234,8 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_rejected_with_their_name() {
-        let e = optics_from_str("[slm]\npitch_mm = 0.0108\n", "cfg.toml").unwrap_err();
+        // The chain as the CLI prints it (anyhow's alternate form: the message, then the TOML parser's).
+        let e = anyhow::Error::from(optics_from_str("[slm]\npitch_mm = 0.0108\n", "cfg.toml").unwrap_err());
         let msg = format!("{e:#}");
         assert!(msg.contains("cfg.toml") && msg.contains("pitch_mm"), "{msg}");
         assert!(optics_from_str("[lens]\nf = 1\n", "x").is_err());
@@ -222,7 +251,7 @@ mod tests {
     fn wavelengths_must_be_exactly_three() {
         for list in ["[600.0, 500.0, 400.0, 300.0]", "[600.0, 500.0]", "[]"] {
             let e = optics_from_str(&format!("[light]\nwavelengths_nm = {list}\n"), "cfg.toml").unwrap_err();
-            let msg = format!("{e:#}");
+            let msg = format!("{:#}", anyhow::Error::from(e));
             assert!(msg.contains("cfg.toml") && msg.contains("expected exactly 3"), "{msg}");
         }
         let o = optics_from_str("[light]\nwavelengths_nm = [640.0, 530.0, 460.0]\n", "c").unwrap();

@@ -5,12 +5,12 @@
 
 use std::str::FromStr;
 
-use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Optics};
 
-use crate::io::holo_dir::HoloSet;
-use crate::mpi::Mpi;
+use crate::io::holo_dir::{HoloSet, PatternError};
+use crate::mpi::{Mpi, OpticsMismatch};
+use crate::reference::ReferenceError;
 use crate::reference::asm::AsmPropagator;
 use crate::reference::composite::{CompositeOptions, composite};
 use crate::reference::lae::Lae;
@@ -74,13 +74,41 @@ pub struct HoloOptions {
     pub levels: Levels,
 }
 
+/// Why the reference pipeline could not make a hologram set.
+#[derive(Debug, thiserror::Error)]
+pub enum HoloError {
+    /// The MPI's size or layers are not the optics' (the mismatch is the source).
+    #[error("the MPI does not fit the optics configuration")]
+    Mpi(#[source] OpticsMismatch),
+    /// No frames asked for.
+    #[error("frames = 0: expected at least 1")]
+    NoFrames,
+    /// The SLM levels could not be made.
+    #[error(transparent)]
+    Levels(ReferenceError),
+    /// The pipeline refused one pattern (colour and frame; the cause is the source).
+    #[error("{colour} frame {frame}")]
+    Frame {
+        /// The colour.
+        colour: &'static str,
+        /// The frame.
+        frame: u32,
+        /// What the reference refused.
+        #[source]
+        error: ReferenceError,
+    },
+    /// The patterns do not make a set.
+    #[error(transparent)]
+    Patterns(#[from] PatternError),
+}
+
 /// Runs the exact float64 pipeline for every (colour, frame); `progress` advances once per pattern.
 pub fn reference_holograms(
     mpi: &Mpi,
     optics: &Optics,
     options: &HoloOptions,
     progress: &ProgressBar,
-) -> Result<HoloSet> {
+) -> Result<HoloSet, HoloError> {
     reference_holograms_with_lae(mpi, optics, options, None, progress)
 }
 
@@ -91,9 +119,11 @@ pub fn reference_holograms_with_lae(
     options: &HoloOptions,
     lae: Option<(&str, &Lae)>,
     progress: &ProgressBar,
-) -> Result<HoloSet> {
-    crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the optics configuration")?;
-    anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
+) -> Result<HoloSet, HoloError> {
+    crate::mpi::check_against_optics(mpi, optics).map_err(HoloError::Mpi)?;
+    if options.frames < 1 {
+        return Err(HoloError::NoFrames);
+    }
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let prop = AsmPropagator::new();
     let phases = CorePhases::new(options.seed);
@@ -101,13 +131,13 @@ pub fn reference_holograms_with_lae(
     for &c in &options.colours {
         let levels = match options.levels {
             Levels::Continuous => None,
-            Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits)?),
-            Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, c)?),
+            Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits).map_err(HoloError::Levels)?),
+            Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, c).map_err(HoloError::Levels)?),
         };
         let mut frames = Vec::with_capacity(options.frames as usize);
         for t in 0..options.frames {
             let v = composite(&prop, mpi, optics, c, t, &phases, lae.map(|l| l.1), &CompositeOptions::default())
-                .with_context(|| format!("{} frame {t}", c.name()))?;
+                .map_err(|error| HoloError::Frame { colour: c.name(), frame: t, error })?;
             let phase = amplitude_discard(&v);
             frames.push(match &levels {
                 Some(l) => l.quantise(&phase).phases,
@@ -124,6 +154,6 @@ pub fn reference_holograms_with_lae(
     if let Some((name, _)) = lae {
         description += &format!(", LAE {name}");
     }
-    let set = HoloSet::new(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
+    let set = HoloSet::new(*optics, options.colours.clone(), all)?;
     Ok(set.with_description(&description).with_quantisation(&options.levels.to_string()))
 }

@@ -1,14 +1,36 @@
 //! The bench's errors: the SLM field against the f64 pipeline's (relative L2, RMS wrapped phase), and the
 //! simulated focal stack against the f64 pipeline's reconstruction and against the target stack.
 
-use anyhow::Result;
 use num_complex::{Complex32, Complex64};
 use rph_core::optics::{Colour, Optics};
 
-use crate::grid::{Field, Plane};
-use crate::metrics::{self, PhaseErrorOptions};
+use crate::grid::{Field, Plane, ShapeError};
+use crate::metrics::{self, MetricError, PhaseErrorOptions};
+use crate::reference::ReferenceError;
 use crate::reference::asm::{AsmOptions, AsmPropagator};
 use crate::reference::viewer;
+
+/// Why a score could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ScoreError {
+    /// Not one engine field per reference field.
+    #[error("{engine} engine fields for {reference} reference")]
+    Fields {
+        /// Engine fields.
+        engine: usize,
+        /// Reference fields.
+        reference: usize,
+    },
+    /// An engine field of another length than its reference.
+    #[error(transparent)]
+    Shape(#[from] ShapeError),
+    /// A metric refused its inputs.
+    #[error(transparent)]
+    Metric(#[from] MetricError),
+    /// The reference viewer refused.
+    #[error(transparent)]
+    Reference(#[from] ReferenceError),
+}
 
 /// Field errors pooled over the colours.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,18 +43,14 @@ pub struct FieldError {
 }
 
 /// The engine's f32 SLM fields (one per colour) against the reference's.
-pub fn field_error(engine: &[Vec<Complex32>], reference: &[Field]) -> Result<FieldError> {
-    anyhow::ensure!(
-        engine.len() == reference.len(),
-        "{} engine fields for {} reference",
-        engine.len(),
-        reference.len()
-    );
+pub fn field_error(engine: &[Vec<Complex32>], reference: &[Field]) -> Result<FieldError, ScoreError> {
+    if engine.len() != reference.len() {
+        return Err(ScoreError::Fields { engine: engine.len(), reference: reference.len() });
+    }
     let (mut d2, mut r2, mut p2) = (0.0, 0.0, 0.0);
     for (e, r) in engine.iter().zip(reference) {
         let (w, h) = r.shape();
-        let a = Field::from_vec(w, h, e.iter().map(|v| Complex64::new(v.re as f64, v.im as f64)).collect())
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let a = Field::from_vec(w, h, e.iter().map(|v| Complex64::new(v.re as f64, v.im as f64)).collect())?;
         let rel = metrics::relative_l2(&a, r)?;
         let e2: f64 = r.data().iter().map(|v| v.norm_sqr()).sum();
         d2 += if rel.is_finite() { rel * rel * e2 } else { a.data().iter().map(|v| v.norm_sqr()).sum() };
@@ -57,19 +75,10 @@ pub fn reconstruct(
     optics: &Optics,
     phases: &[Vec<Plane>; 3],
     distances: &[f64],
-) -> Result<Vec<[Plane; 3]>> {
-    let mut per_colour = Vec::with_capacity(3);
-    for c in Colour::ALL {
-        per_colour.push(viewer::focal_stack(
-            prop,
-            &phases[c.index()],
-            optics,
-            c,
-            Some(distances),
-            &AsmOptions::default(),
-        )?);
-    }
-    let [r, g, b]: [Vec<Plane>; 3] = per_colour.try_into().map_err(|_| anyhow::anyhow!("three colours"))?;
+) -> Result<Vec<[Plane; 3]>, ScoreError> {
+    let stack =
+        |c: Colour| viewer::focal_stack(prop, &phases[c.index()], optics, c, Some(distances), &AsmOptions::default());
+    let (r, g, b) = (stack(Colour::Red)?, stack(Colour::Green)?, stack(Colour::Blue)?);
     Ok(r.into_iter().zip(g).zip(b).map(|((r, g), b)| [r, g, b]).collect())
 }
 
@@ -77,7 +86,7 @@ pub fn reconstruct(
 /// least-squares scale, peak = the reference plane's maximum (each plane normalised to its own
 /// peak, as a [0, 1] image). Planes whose reference is zero (a colour the scene does not emit) are left
 /// out; `None` if none is left.
-pub fn stack_psnr(recon: &[[Plane; 3]], reference: &[[Plane; 3]], peak_one: bool) -> Result<Option<f64>> {
+pub fn stack_psnr(recon: &[[Plane; 3]], reference: &[[Plane; 3]], peak_one: bool) -> Result<Option<f64>, ScoreError> {
     let mut sum = 0.0;
     let mut n = 0usize;
     for (r, t) in recon.iter().zip(reference) {

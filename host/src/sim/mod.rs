@@ -11,16 +11,16 @@ pub mod sweep;
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Layer};
 
 use crate::grid::Plane;
 use crate::io::holo_dir::HoloSet;
-use crate::metrics::{self, FlatRegion, Psnr, SpeckleContrast, SsimParams};
-use crate::mpi::Mpi;
+use crate::metrics::{self, FlatRegion, MetricError, Psnr, SpeckleContrast, SsimParams};
+use crate::mpi::{Mpi, OpticsMismatch};
+use crate::reference::ReferenceError;
 use crate::reference::asm::{AsmOptions, AsmPropagator};
-use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, target_plane};
+use crate::reference::target_stack::{DEFAULT_PUPIL_FRACTION, TargetStackError, target_plane};
 use crate::reference::viewer::{self, DEFAULT_PUPIL_OFFSET_M, DEFAULT_PUPIL_RADIUS_M, PupilViews};
 
 /// What to simulate.
@@ -92,21 +92,68 @@ pub struct SimResult {
     pub seconds: Vec<(&'static str, f64)>,
 }
 
-fn layer_of(set: &HoloSet, index: u32) -> Result<Layer> {
+/// Why a simulation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A layer index past the optics' layers.
+    #[error("layer {index}: the optics have layers 0..{last}")]
+    Layer {
+        /// The index asked for.
+        index: u32,
+        /// The last layer.
+        last: u32,
+    },
+    /// The MPI's size or layers are not the holograms' optics (the mismatch is the source).
+    #[error("the MPI does not fit the holograms' optics")]
+    Mpi(#[source] OpticsMismatch),
+    /// A focal plane could not be simulated (the cause is the source).
+    #[error("focal plane at layer {layer} ({colour})")]
+    FocalPlane {
+        /// The layer.
+        layer: u32,
+        /// The colour.
+        colour: &'static str,
+        /// Why.
+        #[source]
+        error: ReferenceError,
+    },
+    /// The pupil views could not be simulated (the cause is the source).
+    #[error("pupil views ({colour})")]
+    Views {
+        /// The colour.
+        colour: &'static str,
+        /// Why.
+        #[source]
+        error: ReferenceError,
+    },
+    /// The target plane could not be made.
+    #[error(transparent)]
+    Target(#[from] TargetStackError),
+    /// A score could not be computed.
+    #[error(transparent)]
+    Metric(#[from] MetricError),
+}
+
+fn layer_of(set: &HoloSet, index: u32) -> Result<Layer, SimError> {
     let n = set.optics().layer_count();
-    set.optics().layer(index).with_context(|| format!("layer {index}: the optics have layers 0..{}", n - 1))
+    set.optics().layer(index).ok_or(SimError::Layer { index, last: n - 1 })
 }
 
 /// Simulates the focal stack and pupil views of `set`, and scores them against `mpi`'s target stack.
 /// `progress` advances once per (plane, colour) and per view colour.
-pub fn simulate(set: &HoloSet, mpi: Option<&Mpi>, options: &SimOptions, progress: &ProgressBar) -> Result<SimResult> {
+pub fn simulate(
+    set: &HoloSet,
+    mpi: Option<&Mpi>,
+    options: &SimOptions,
+    progress: &ProgressBar,
+) -> Result<SimResult, SimError> {
     let optics = set.optics();
     if let Some(mpi) = mpi {
-        crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the holograms' optics")?;
+        crate::mpi::check_against_optics(mpi, optics).map_err(SimError::Mpi)?;
     }
     let indices: Vec<u32> =
         if options.planes.is_empty() { (0..optics.layer_count()).collect() } else { options.planes.clone() };
-    let layers = indices.iter().map(|&i| layer_of(set, i)).collect::<Result<Vec<_>>>()?;
+    let layers = indices.iter().map(|&i| layer_of(set, i)).collect::<Result<Vec<_>, _>>()?;
     let view_layer = layer_of(set, options.view_layer.unwrap_or(optics.layer_count() / 2))?;
     progress.set_length((layers.len() * set.colours().len() + set.colours().len()) as u64);
 
@@ -120,7 +167,7 @@ pub fn simulate(set: &HoloSet, mpi: Option<&Mpi>, options: &SimOptions, progress
         for &c in set.colours() {
             let frames = set.phases(c).unwrap_or_default();
             let stack = viewer::focal_stack(&prop, frames, optics, c, Some(&[layer.distance_m]), &options.asm)
-                .with_context(|| format!("focal plane at layer {} ({})", layer.index, c.name()))?;
+                .map_err(|error| SimError::FocalPlane { layer: layer.index, colour: c.name(), error })?;
             recon[c.index()] = stack.into_iter().next();
             progress.inc(1);
         }
@@ -162,7 +209,7 @@ pub fn simulate(set: &HoloSet, mpi: Option<&Mpi>, options: &SimOptions, progress
             options.pupil_offset_m,
             &options.asm,
         )
-        .with_context(|| format!("pupil views ({})", c.name()))?;
+        .map_err(|error| SimError::Views { colour: c.name(), error })?;
         views[c.index()] = Some(v);
         progress.inc(1);
     }
@@ -177,7 +224,7 @@ pub fn is_empty_target(t: &Plane) -> bool {
 }
 
 /// Scores each present colour of one plane against its target; colours whose target is empty get none.
-fn score_plane(recon: &[Option<Plane>; 3], target: &[Plane; 3]) -> Result<[Option<ColourScore>; 3]> {
+fn score_plane(recon: &[Option<Plane>; 3], target: &[Plane; 3]) -> Result<[Option<ColourScore>; 3], MetricError> {
     let mut out = [None, None, None];
     for c in Colour::ALL {
         let (Some(r), t) = (&recon[c.index()], &target[c.index()]) else { continue };

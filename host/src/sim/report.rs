@@ -6,14 +6,31 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use rph_core::optics::Colour;
 use serde_json::{Value, json};
 
 use super::{ColourScore, SimResult};
+
 use crate::grid::{Grid, Plane};
 use crate::io::atomic::{self, AtomicDir, Existing};
-use crate::io::image::{self, Encoding};
+use crate::io::image::{self, Encoding, ImageError};
+
+/// Why a simulation's report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A picture could not be written.
+    #[error(transparent)]
+    Image(#[from] ImageError),
+    /// The output directory could not be claimed or committed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// `metrics.json` could not be written (the cause is the source).
+    #[error("metrics.json")]
+    Metrics(#[source] std::io::Error),
+    /// The report could not be serialised.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+}
 
 /// Rec. 709 luminance weights of linear red, green, blue (for the red-cyan overlay).
 const LUMA: [f64; 3] = [0.2126, 0.7152, 0.0722];
@@ -54,7 +71,12 @@ fn display_scales(result: &SimResult) -> [f64; 3] {
 }
 
 /// An RGB picture from per-colour planes (absent: black), each multiplied by its scale.
-fn write_rgb(path: &Path, planes: [Option<&Plane>; 3], scales: [f64; 3], shape: (usize, usize)) -> Result<()> {
+fn write_rgb(
+    path: &Path,
+    planes: [Option<&Plane>; 3],
+    scales: [f64; 3],
+    shape: (usize, usize),
+) -> Result<(), ReportError> {
     let grids = Colour::ALL.map(|c| match planes[c.index()] {
         Some(p) => p.map(|&v| (v * scales[c.index()]) as f32),
         None => Grid::new(shape.0, shape.1, 0.0f32),
@@ -77,7 +99,7 @@ fn score_json(s: &ColourScore) -> Value {
 
 /// Writes the pictures and `metrics.json` into `out` (whole or not at all); `source` describes the input
 /// for the JSON. Returns the directory written.
-pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) -> Result<PathBuf> {
+pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) -> Result<PathBuf, ReportError> {
     let dir = AtomicDir::create(out, existing)?;
     write_into(&dir, result, source)?;
     Ok(dir.commit()?)
@@ -85,7 +107,7 @@ pub fn write(out: &Path, result: &SimResult, source: Value, existing: Existing) 
 
 /// Writes the pictures and `metrics.json` into the uncommitted directory `dir` (claimed by the caller
 /// before the simulation, so that a refusal comes first).
-pub fn write_into(dir: &AtomicDir, result: &SimResult, source: Value) -> Result<()> {
+pub fn write_into(dir: &AtomicDir, result: &SimResult, source: Value) -> Result<(), ReportError> {
     let shape = result.planes.iter().flat_map(|p| p.recon.iter().flatten()).map(|p| p.shape()).next().unwrap_or((1, 1));
     let scales = display_scales(result);
     let mut planes_json = Vec::new();
@@ -128,12 +150,12 @@ pub fn write_into(dir: &AtomicDir, result: &SimResult, source: Value) -> Result<
         "seconds": result.seconds.iter().map(|(k, v)| json!({ "stage": k, "seconds": v })).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&report)?;
-    atomic::write_file(&dir.join("metrics.json"), text.as_bytes()).context("metrics.json")?;
+    atomic::write_file(&dir.join("metrics.json"), text.as_bytes()).map_err(ReportError::Metrics)?;
     Ok(())
 }
 
 /// The three pupil views and their red-cyan overlay; returns the JSON describing them.
-fn write_views(dir: &AtomicDir, result: &SimResult, shape: (usize, usize)) -> Result<Value> {
+fn write_views(dir: &AtomicDir, result: &SimResult, shape: (usize, usize)) -> Result<Value, ReportError> {
     // One scale per colour for all three views (from the centre view), so they compare.
     let scales =
         Colour::ALL.map(|c| inverse_or_one(high_percentile(result.views[c.index()].iter().map(|v| &v.centre))));

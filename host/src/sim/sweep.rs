@@ -4,21 +4,74 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
-
 use crate::io::atomic;
-use crate::io::image::read_png;
+use crate::io::image::{ImageError, read_png};
+
+/// Why a focal sweep could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// No frames.
+    #[error("an animation needs at least one frame")]
+    Empty,
+    /// A frame of another byte length than the size says.
+    #[error("frame {index} has {got} bytes, expected {width} x {height} x 3 = {expected}")]
+    FrameBytes {
+        /// The frame.
+        index: usize,
+        /// Its bytes.
+        got: usize,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// `width * height * 3`.
+        expected: usize,
+    },
+    /// The PNG encoder refused.
+    #[error(transparent)]
+    Encode(#[from] png::EncodingError),
+    /// A picture could not be read (the cause is the source).
+    #[error("focal sweep frame {path}")]
+    Frame {
+        /// The picture.
+        path: String,
+        /// Why.
+        #[source]
+        error: ImageError,
+    },
+    /// A picture of another size than the first.
+    #[error("{path}: {width} x {height} differs from the other frames")]
+    Shape {
+        /// The picture.
+        path: String,
+        /// Its width.
+        width: usize,
+        /// Its height.
+        height: usize,
+    },
+    /// The animation could not be written (the cause is the source).
+    #[error("writing {path}")]
+    Write {
+        /// The output file.
+        path: String,
+        /// Why.
+        #[source]
+        error: std::io::Error,
+    },
+}
 
 /// Frames wider than this are halved (2 x 2 box average), so a full-size sweep stays a few MB.
 pub const MAX_WIDTH: usize = 640;
 
 /// Encodes 8-bit RGB frames (`width * height * 3` bytes each) as an endlessly looping APNG, each frame
 /// shown `delay_ms` milliseconds.
-pub fn encode_apng(frames: &[Vec<u8>], width: u32, height: u32, delay_ms: u16) -> Result<Vec<u8>> {
-    anyhow::ensure!(!frames.is_empty(), "an animation needs at least one frame");
+pub fn encode_apng(frames: &[Vec<u8>], width: u32, height: u32, delay_ms: u16) -> Result<Vec<u8>, SweepError> {
+    if frames.is_empty() {
+        return Err(SweepError::Empty);
+    }
     let n = width as usize * height as usize * 3;
-    if let Some(i) = frames.iter().position(|f| f.len() != n) {
-        anyhow::bail!("frame {i} has {} bytes, expected {width} x {height} x 3 = {n}", frames[i].len());
+    if let Some(index) = frames.iter().position(|f| f.len() != n) {
+        return Err(SweepError::FrameBytes { index, got: frames[index].len(), width, height, expected: n });
     }
     let mut out = Vec::new();
     {
@@ -37,7 +90,7 @@ pub fn encode_apng(frames: &[Vec<u8>], width: u32, height: u32, delay_ms: u16) -
 }
 
 /// RGB8 bytes of a PNG on disk, halved while wider than [`MAX_WIDTH`]; returns (bytes, width, height).
-fn frame(path: &Path) -> Result<(Vec<u8>, usize, usize)> {
+fn frame(path: &Path) -> Result<(Vec<u8>, usize, usize), ImageError> {
     let png = read_png(path)?;
     let (mut w, mut h) = png.rgba.shape();
     let mut px: Vec<[f32; 3]> = png.rgba.data().iter().map(|p| [p[0], p[1], p[2]]).collect();
@@ -62,18 +115,21 @@ fn frame(path: &Path) -> Result<(Vec<u8>, usize, usize)> {
 }
 
 /// Writes `out` (an APNG) from the PNGs `pictures` in order (they share one size), `delay_ms` per frame.
-pub fn write_sweep(pictures: &[&Path], out: &Path, delay_ms: u16) -> Result<()> {
+pub fn write_sweep(pictures: &[&Path], out: &Path, delay_ms: u16) -> Result<(), SweepError> {
     let mut frames = Vec::with_capacity(pictures.len());
     let mut shape = None;
     for p in pictures {
-        let (bytes, w, h) = frame(p).with_context(|| format!("focal sweep frame {}", p.display()))?;
-        anyhow::ensure!(shape.is_none_or(|s| s == (w, h)), "{}: {w} x {h} differs from the other frames", p.display());
+        let path = || p.display().to_string();
+        let (bytes, w, h) = frame(p).map_err(|error| SweepError::Frame { path: path(), error })?;
+        if shape.is_some_and(|s| s != (w, h)) {
+            return Err(SweepError::Shape { path: path(), width: w, height: h });
+        }
         shape = Some((w, h));
         frames.push(bytes);
     }
     let (w, h) = shape.unwrap_or((1, 1));
     let bytes = encode_apng(&frames, w as u32, h as u32, delay_ms)?;
-    atomic::write_file(out, &bytes).with_context(|| format!("writing {}", out.display()))
+    atomic::write_file(out, &bytes).map_err(|error| SweepError::Write { path: out.display().to_string(), error })
 }
 
 #[cfg(test)]
