@@ -7,14 +7,14 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use num_complex::Complex32;
 use rayon::prelude::*;
 use rph_core::crsd::{CrsdArith, F32, Isa, Q12, Simd};
+use rph_core::hologram::FrameError;
 use rph_core::hologram::{BandWork, FrameWork, LongHop, Output, Plan, Quantiser, Runner, Stage};
-use rph_core::kernel::{Design, Kernel, KernelSpec};
-use rph_core::lae::LaeFile;
+use rph_core::kernel::{Design, Kernel, KernelError, KernelSpec};
+use rph_core::lae::{LaeError, LaeFile};
 use rph_core::longhop::{FullFrame, LongHopError};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
@@ -22,11 +22,11 @@ use rph_core::pipeline::{Geometry, MergedStep, MpiSource, PipelineError, Pipelin
 use rph_core::quantise::{PhaseLevels, QuantiseError};
 use serde::Serialize;
 
-use crate::grid::Grid;
+use crate::grid::{Grid, ShapeError};
 use crate::holo::Levels;
-use crate::io::holo_dir::HoloSet;
-use crate::io::lae_file::LaeData;
-use crate::mpi::Mpi;
+use crate::io::holo_dir::{HoloSet, PatternError};
+use crate::io::lae_file::{LaeData, LaeFileError};
+use crate::mpi::{Mpi, OpticsMismatch};
 
 pub mod fft;
 pub mod hop;
@@ -44,6 +44,89 @@ pub enum LongHopFft {
     RustfftUnfused,
     /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
     Microfft,
+}
+
+/// Why the core engine could not run; contexts are the message and their cause the source, as the CLI
+/// prints them.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The MPI's size or layers are not the optics' (the mismatch is the source).
+    #[error("the MPI does not fit the optics configuration")]
+    Mpi(#[source] OpticsMismatch),
+    /// No frames asked for.
+    #[error("frames = 0: expected at least 1")]
+    NoFrames,
+    /// No colours asked for.
+    #[error("no colours to compute")]
+    NoColours,
+    /// The LAE does not fit the run.
+    #[error(transparent)]
+    Lae(#[from] LaeFileError),
+    /// The LAE's bytes are not a valid file.
+    #[error("the LAE file {name} is not valid: {error}")]
+    LaeInvalid {
+        /// The file.
+        name: String,
+        /// What the core's parser found.
+        error: LaeError,
+    },
+    /// A gap kernel could not be designed (the cause is the source).
+    #[error("kernel for the gap before layer {layer}")]
+    Kernel {
+        /// The layer after the gap.
+        layer: u32,
+        /// Why.
+        #[source]
+        error: KernelError,
+    },
+    /// A merged step ends where there is no gap kernel.
+    #[error("merged step {from} -> {to}: no gap kernel before layer {to}")]
+    NoGapKernel {
+        /// The first layer.
+        from: u32,
+        /// The last.
+        to: u32,
+    },
+    /// A merged kernel could not be designed.
+    #[error("merged kernel for layers {from} -> {to}: {error}")]
+    Merged {
+        /// The first layer.
+        from: u32,
+        /// The last.
+        to: u32,
+        /// Why.
+        error: KernelError,
+    },
+    /// The core pipeline refused.
+    #[error("{0}")]
+    Pipeline(PipelineError),
+    /// The core frame refused.
+    #[error("{0}")]
+    Frame(FrameError),
+    /// The long hop could not be planned.
+    #[error("long hop: {0}")]
+    LongHop(LongHopError),
+    /// No 5-smooth FFT size fits.
+    #[error("long hop: no FFT size >= {0}")]
+    NoFftSize(usize),
+    /// The SLM levels could not be made.
+    #[error("{0}")]
+    Levels(QuantiseError),
+    /// A phase plane of the wrong length (a bug).
+    #[error("{0:?}")]
+    Shape(ShapeError),
+    /// A colour's run failed (the cause is the source).
+    #[error("colour {colour}")]
+    Colour {
+        /// The colour.
+        colour: &'static str,
+        /// Why.
+        #[source]
+        error: Box<EngineError>,
+    },
+    /// The patterns do not make a set.
+    #[error(transparent)]
+    Patterns(#[from] PatternError),
 }
 
 /// The C-RSD field arithmetic.
@@ -255,10 +338,10 @@ pub struct MpiRows<'a> {
 impl<'a> MpiRows<'a> {
     /// [`MpiRows::new`] with an LAE (`None`: identity). The LAE must already fit the run
     /// ([`LaeData::check`]); rows it cannot give fail the run.
-    pub fn with_lae(mpi: &'a Mpi, lae: Option<&'a LaeData>) -> Result<Self> {
+    pub fn with_lae(mpi: &'a Mpi, lae: Option<&'a LaeData>) -> Result<Self, EngineError> {
         let mut rows = MpiRows::new(mpi);
         if let Some(l) = lae {
-            rows.lae = Some(l.file().map_err(|e| anyhow::anyhow!("the LAE file {} is not valid: {e}", l.name()))?);
+            rows.lae = Some(l.file().map_err(|error| EngineError::LaeInvalid { name: l.name().to_string(), error })?);
         }
         Ok(rows)
     }
@@ -324,7 +407,7 @@ impl MpiSource for MpiRows<'_> {
 }
 
 /// The gap kernels of a colour (index `l - 1`: the gap before layer `l`).
-pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Vec<Kernel>> {
+pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Vec<Kernel>, EngineError> {
     let specs: Vec<(u32, KernelSpec)> = optics
         .layers()
         .skip(1)
@@ -349,9 +432,9 @@ pub fn gap_kernels(optics: &Optics, colour: Colour, options: &EngineOptions) -> 
     let designed: Vec<(KernelSpec, Kernel)> = distinct
         .into_par_iter()
         .map(|(index, spec)| {
-            Kernel::design(&spec).map(|k| (spec, k)).with_context(|| format!("kernel for the gap before layer {index}"))
+            Kernel::design(&spec).map(|k| (spec, k)).map_err(|error| EngineError::Kernel { layer: index, error })
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<_, _>>()?;
     Ok(specs
         .iter()
         .map(|(_, spec)| designed.iter().find(|(s, _)| s == spec).map(|(_, k)| *k).expect("every spec was designed"))
@@ -397,7 +480,13 @@ pub struct GapTaps<C: CrsdArith> {
 impl<C: CrsdArith> GapTaps<C> {
     /// Prepares the gap kernels and designs and prepares the merged kernels of `plan` (each distinct gap
     /// sum designed once: equal gaps are the rule); the taps run with the instruction set `simd`.
-    pub fn new(optics: &Optics, colour: Colour, kernels: &[Kernel], plan: &[(u32, u32)], simd: Simd) -> Result<Self>
+    pub fn new(
+        optics: &Optics,
+        colour: Colour,
+        kernels: &[Kernel],
+        plan: &[(u32, u32)],
+        simd: Simd,
+    ) -> Result<Self, EngineError>
     where
         C::Taps: Send,
     {
@@ -406,20 +495,18 @@ impl<C: CrsdArith> GapTaps<C> {
         let mut designed: Vec<(u64, Kernel)> = Vec::new();
         let mut merged = Vec::with_capacity(plan.len());
         for &(from, to) in plan {
-            let spec = *kernels
-                .get(to as usize - 1)
-                .with_context(|| format!("merged step {from} -> {to}: no gap kernel before layer {to}"))?
-                .spec();
+            let spec = *kernels.get(to as usize - 1).ok_or(EngineError::NoGapKernel { from, to })?.spec();
             let gap: f64 = (from + 1..=to).filter_map(|i| optics.layer(i)).map(|l| l.gap_before_m).sum();
-            let kernel = match designed.iter().find(|(g, _)| *g == gap.to_bits()) {
-                Some((_, k)) => *k,
-                None => {
-                    let k = Kernel::merged(optics, colour, from, to, &spec)
-                        .map_err(|e| anyhow::anyhow!("merged kernel for layers {from} -> {to}: {e}"))?;
-                    designed.push((gap.to_bits(), k));
-                    k
-                }
-            };
+            let kernel =
+                match designed.iter().find(|(g, _)| *g == gap.to_bits()) {
+                    Some((_, k)) => *k,
+                    None => {
+                        let k = Kernel::merged(optics, colour, from, to, &spec)
+                            .map_err(|error| EngineError::Merged { from, to, error })?;
+                        designed.push((gap.to_bits(), k));
+                        k
+                    }
+                };
             merged.push(MergedStep { from, to, taps: prepare(&kernel) });
         }
         Ok(GapTaps { gaps, merged })
@@ -438,7 +525,7 @@ where
         colour: Colour,
         kernels: &[Kernel],
         options: &EngineOptions,
-    ) -> Result<Self> {
+    ) -> Result<Self, EngineError> {
         let plan = if options.skip {
             let occupied: Vec<bool> =
                 (0..optics.layer_count()).map(|l| source.occupied_rows(colour, 0, l).is_some()).collect();
@@ -458,7 +545,7 @@ pub fn front_field<C: CrsdArith>(
     frame: u32,
     kernels: &[Kernel],
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)>
+) -> Result<(Vec<Complex32>, PipelineStats), EngineError>
 where
     C::Taps: Sync + Send,
     C::Sample: Send,
@@ -472,7 +559,7 @@ where
     front_with::<C>(&source, optics, colour, frame, &taps, &table, options)
 }
 
-fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
+fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry, EngineError> {
     Geometry::for_optics(
         optics,
         options.kernel_size,
@@ -480,7 +567,7 @@ fn geometry(optics: &Optics, options: &EngineOptions) -> Result<Geometry> {
         options.separable,
         options.lae.is_some(),
     )
-    .map_err(|e| anyhow::anyhow!("{e}"))
+    .map_err(EngineError::Pipeline)
 }
 
 /// The band height the host runs: the requested one, or with [`EngineOptions::split_bands`] and a band
@@ -505,8 +592,8 @@ impl<C: CrsdArith> BandBuffers<C> {
     }
 
     /// One working set per band of `g` (what [`Pool`] hands out), as the core's [`BandWork`]s.
-    fn for_geometry(&mut self, g: &Geometry) -> Result<Vec<BandWork<'_, C::Sample>>> {
-        let lens = g.lens().map_err(|e| anyhow::anyhow!("{e}"))?;
+    fn for_geometry(&mut self, g: &Geometry) -> Result<Vec<BandWork<'_, C::Sample>>, EngineError> {
+        let lens = g.lens().map_err(EngineError::Pipeline)?;
         self.bands
             .resize_with(g.bands() as usize, || (vec![C::Sample::default(); lens.samples()], vec![0.0f32; lens.reals]));
         Ok(self.bands.iter_mut().map(|(samples, reals)| BandWork { samples, reals }).collect())
@@ -606,7 +693,7 @@ fn front_with<C: CrsdArith>(
     taps: &GapTaps<C>,
     table: &PhasorTable,
     options: &EngineOptions,
-) -> Result<(Vec<Complex32>, PipelineStats)>
+) -> Result<(Vec<Complex32>, PipelineStats), EngineError>
 where
     C::Taps: Sync,
     C::Sample: Send,
@@ -618,7 +705,7 @@ where
     let mut bufs = BandBuffers::<C>::new();
     let mut bands = bufs.for_geometry(&g)?;
     let stats =
-        plan.front_with(&mut Pool::new(), frame, source, &mut bands, &mut front).map_err(|e| anyhow::anyhow!("{e}"))?;
+        plan.front_with(&mut Pool::new(), frame, source, &mut bands, &mut front).map_err(EngineError::Pipeline)?;
     Ok((front, stats))
 }
 
@@ -646,17 +733,17 @@ struct Hop {
 /// The long hop `rph holo` runs by default (`LongHopFft::Rustfft`): the core's full-frame hop on the smallest
 /// 5-smooth grid that holds the frame and its padding. The LAE training model uses the same plan, so that
 /// it computes what the engine computes.
-pub fn rustfft_long_hop(optics: &Optics, colour: Colour, taper: f64) -> Result<FullFrame> {
-    let e = |e| anyhow::anyhow!("long hop: {e}");
+pub fn rustfft_long_hop(optics: &Optics, colour: Colour, taper: f64) -> Result<FullFrame, EngineError> {
+    let e = EngineError::LongHop;
     let z = -optics.long_hop_distance();
     let (mw, mh) = FullFrame::min_grid(optics, colour, z, taper).map_err(e)?;
-    let side = |n| fft::smooth_5(n).ok_or_else(|| anyhow::anyhow!("long hop: no FFT size >= {n}"));
+    let side = |n| fft::smooth_5(n).ok_or(EngineError::NoFftSize(n));
     FullFrame::with_grid(optics, colour, z, taper, (side(mw)?, side(mh)?)).map_err(e)
 }
 
 impl Hop {
-    fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop> {
-        let e = |e| anyhow::anyhow!("long hop: {e}");
+    fn new(optics: &Optics, colour: Colour, options: &EngineOptions) -> Result<Hop, EngineError> {
+        let e = EngineError::LongHop;
         let z = -optics.long_hop_distance();
         let (w, h) = (optics.width() as usize, optics.height() as usize);
         let zero = Complex32::new(0.0, 0.0);
@@ -734,7 +821,7 @@ fn prepare_colour<C: CrsdArith>(
     optics: &Optics,
     colour: Colour,
     options: &EngineOptions,
-) -> Result<Prepared<C>>
+) -> Result<Prepared<C>, EngineError>
 where
     C::Taps: Sync + Send,
 {
@@ -765,8 +852,8 @@ where
     out.hop_bytes = hop.bytes();
     let levels = match options.levels {
         Levels::Continuous => None,
-        Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits).map_err(|e| anyhow::anyhow!("{e}"))?),
-        Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, colour).map_err(|e| anyhow::anyhow!("{e}"))?),
+        Levels::Uniform(bits) => Some(PhaseLevels::uniform(bits).map_err(EngineError::Levels)?),
+        Levels::TiPlm => Some(PhaseLevels::ti_plm_for(optics, colour).map_err(EngineError::Levels)?),
     };
     Ok(Prepared { colour, taps, table, hop: Some(hop), levels, out })
 }
@@ -777,7 +864,7 @@ fn run_colour<C: CrsdArith>(
     p: Prepared<C>,
     options: &EngineOptions,
     progress: &ProgressBar,
-) -> Result<ColourRun>
+) -> Result<ColourRun, EngineError>
 where
     C::Taps: Sync + Send,
     C::Sample: Send,
@@ -812,9 +899,9 @@ where
         };
         let stats = plan
             .frame_with(&mut pool, frame, source, &mut hop, work, Output::Phases(&mut phases))
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(EngineError::Frame)?;
         out.stats += stats;
-        out.phases.push(Grid::from_vec(w, h, phases).map_err(|e| anyhow::anyhow!("{e:?}"))?);
+        out.phases.push(Grid::from_vec(w, h, phases).map_err(EngineError::Shape)?);
         progress.inc(1);
     }
     let s = &mut out.stages;
@@ -832,12 +919,12 @@ fn run_all<C: CrsdArith>(
     options: &EngineOptions,
     progress: &ProgressBar,
     start: Instant,
-) -> (Vec<Result<ColourRun>>, f64)
+) -> (Vec<Result<ColourRun, EngineError>>, f64)
 where
     C::Taps: Sync + Send,
     C::Sample: Send,
 {
-    let prepared: Vec<Result<Prepared<C>>> =
+    let prepared: Vec<Result<Prepared<C>, EngineError>> =
         options.colours.par_iter().map(|&c| prepare_colour::<C>(source, optics, c, options)).collect();
     let setup = start.elapsed().as_secs_f64();
     let runs = prepared
@@ -866,10 +953,14 @@ pub fn core_holograms(
     optics: &Optics,
     options: &EngineOptions,
     progress: &ProgressBar,
-) -> Result<(HoloSet, EngineReport)> {
-    crate::mpi::check_against_optics(mpi, optics).context("the MPI does not fit the optics configuration")?;
-    anyhow::ensure!(options.frames >= 1, "frames = 0: expected at least 1");
-    anyhow::ensure!(!options.colours.is_empty(), "no colours to compute");
+) -> Result<(HoloSet, EngineReport), EngineError> {
+    crate::mpi::check_against_optics(mpi, optics).map_err(EngineError::Mpi)?;
+    if options.frames < 1 {
+        return Err(EngineError::NoFrames);
+    }
+    if options.colours.is_empty() {
+        return Err(EngineError::NoColours);
+    }
     if let Some(lae) = &options.lae {
         lae.check(optics, &options.colours, options.frames)?;
     }
@@ -894,7 +985,7 @@ pub fn core_holograms(
             Arithmetic::Fixed => working_set_bytes::<Q12>(&g),
             Arithmetic::F32 => working_set_bytes::<F32>(&g),
         }
-        .map_err(|e| anyhow::anyhow!("{e}"))?,
+        .map_err(EngineError::Pipeline)?,
         arithmetic: options.arithmetic,
         kernel_size: options.kernel_size,
         kernel_design: options.design.name().to_string(),
@@ -909,7 +1000,7 @@ pub fn core_holograms(
     };
     let mut all = Vec::with_capacity(runs.len());
     for (run, &c) in runs.into_iter().zip(&options.colours) {
-        let run = run.with_context(|| format!("colour {}", c.name()))?;
+        let run = run.map_err(|error| EngineError::Colour { colour: c.name(), error: Box::new(error) })?;
         let s = &mut report.stages;
         s.kernels += run.stages.kernels;
         s.crsd += run.stages.crsd;
@@ -941,7 +1032,7 @@ pub fn core_holograms(
     if options.skip && options.merge_gaps >= 2 {
         description += &format!(", merged steps of up to {} gaps over empty layers", options.merge_gaps);
     }
-    let set = HoloSet::from_f32(*optics, options.colours.clone(), all).map_err(anyhow::Error::msg)?;
+    let set = HoloSet::from_f32(*optics, options.colours.clone(), all)?;
     Ok((set.with_description(&description).with_quantisation(&options.levels.to_string()), report))
 }
 

@@ -216,7 +216,7 @@ impl Ctx<'_> {
             Hop::Full => {
                 let hidden = ProgressBar::hidden();
                 let (times, (set, report)) =
-                    timed(reps, budget, || core_holograms(&scene.mpi, &self.optics, &o, &hidden))?;
+                    timed(reps, budget, || Ok(core_holograms(&scene.mpi, &self.optics, &o, &hidden)?))?;
                 row.seconds_per_rgb_frame = Some(min(&times) / v.frames as f64);
                 row.reps = times.len() as u32;
                 row.saturated = Some(report.saturated);

@@ -16,9 +16,9 @@
 //! `i V / |V|^2 Im(conj(p) g_p)` (0 where `V = 0`); and `dL/ds = A Re(conj(phasor) a g_U)`, `dL/db` the same
 //! without `A`. The composited field itself is never needed in reverse, so nothing per layer is stored.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use num_complex::{Complex, Complex64};
-use rph_core::kernel::{Kernel, KernelSpec};
+use rph_core::kernel::Kernel;
 use rph_core::longhop::Transfer;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
@@ -104,17 +104,10 @@ fn table<T: Real>(t: &Transfer) -> Vec<Complex<T>> {
     v
 }
 
-/// The core engine's default gap kernels for a colour (`KernelSpec::recommended`, as `engine::gap_kernels`
-/// with `EngineOptions::new`).
+/// The core engine's default gap kernels for a colour (`engine::gap_kernels` with `EngineOptions::new`).
 pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>> {
-    optics
-        .layers()
-        .skip(1)
-        .map(|layer| {
-            let spec = KernelSpec::recommended(layer.gap_before_m, optics.wavelength(colour), optics.pitch());
-            Kernel::design(&spec).with_context(|| format!("kernel for the gap before layer {}", layer.index))
-        })
-        .collect()
+    let options = crate::engine::EngineOptions::new(vec![colour], 1, 0, crate::holo::Levels::Continuous);
+    Ok(crate::engine::gap_kernels(optics, colour, &options)?)
 }
 
 impl<T: Real> ColourModel<T> {
