@@ -49,6 +49,7 @@ mod sim_cmd;
 pub(crate) mod slm_frames;
 mod stream_cmd;
 mod train_cmd;
+mod values;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
 /// holograms for a phase-only SLM, and simulates what a viewer sees.

@@ -25,9 +25,9 @@ use rph_hal::transport::emulator::{Emulator, VideoSource};
 use rph_hal::{ErrorKind, FrameTiming, PhaseLevels, PhaseSequence, Slm};
 
 use super::ConfigOpt;
-use super::holo_cmd::{ColourSet, parse_arithmetic, parse_colours};
 use super::progress::Progress;
 use super::slm_frames::{BoardArgs, MAX_TIME_US, Times, quantise_with};
+use super::values::{ColourSet, parse_colours};
 use crate::budget::{self, Estimate};
 use crate::display::{Next, WindowFrame, WindowOptions, show_source};
 use crate::engine::{Arithmetic, EngineOptions, core_holograms};
@@ -82,9 +82,9 @@ pub struct StreamArgs {
     pub seed: u64,
     /// Colours to compute: any of r, g, b.
     #[arg(long, default_value = "rgb", value_parser = parse_colours)]
-    pub(crate) colours: ColourSet,
+    pub colours: ColourSet,
     /// C-RSD field arithmetic of the engine: fixed (Q4.12) or f32.
-    #[arg(long, default_value = "fixed", value_parser = parse_arithmetic)]
+    #[arg(long, default_value = "fixed", value_enum)]
     pub arithmetic: Arithmetic,
     /// Exposure of each phase frame, microseconds (1..=16777215; 694 fits 24 in a 60 Hz frame).
     #[arg(long, default_value_t = 694, value_parser = clap::value_parser!(u32).range(1..=MAX_TIME_US))]

@@ -16,15 +16,15 @@
 //! `i V / |V|^2 Im(conj(p) g_p)` (0 where `V = 0`); and `dL/ds = A Re(conj(phasor) a g_U)`, `dL/db` the same
 //! without `A`. The composited field itself is never needed in reverse, so nothing per layer is stored.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use num_complex::{Complex, Complex64};
-use rph_core::kernel::{Kernel, KernelSpec};
+use rph_core::kernel::Kernel;
 use rph_core::longhop::Transfer;
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{PhasorTable, RandomPhase};
 
-use super::conv::{Taps, step};
 use super::fft::{PaddedFft, Real, to_grid};
+use crate::reference::layered::{Taps, front_crsd, step};
 
 /// One layer of a training scene at one colour: amplitude `sqrt(linear colour)` and alpha in [0, 1].
 #[derive(Clone, Debug, PartialEq)]
@@ -104,17 +104,10 @@ fn table<T: Real>(t: &Transfer) -> Vec<Complex<T>> {
     v
 }
 
-/// The core engine's default gap kernels for a colour (`KernelSpec::recommended`, as `engine::gap_kernels`
-/// with `EngineOptions::new`).
+/// The core engine's default gap kernels for a colour (`engine::gap_kernels` with `EngineOptions::new`).
 pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>> {
-    optics
-        .layers()
-        .skip(1)
-        .map(|layer| {
-            let spec = KernelSpec::recommended(layer.gap_before_m, optics.wavelength(colour), optics.pitch());
-            Kernel::design(&spec).with_context(|| format!("kernel for the gap before layer {}", layer.index))
-        })
-        .collect()
+    let options = crate::engine::EngineOptions::new(vec![colour], 1, 0, crate::holo::Levels::Continuous);
+    Ok(crate::engine::gap_kernels(optics, colour, &options)?)
 }
 
 impl<T: Real> ColourModel<T> {
@@ -187,20 +180,12 @@ impl<T: Real> ColourModel<T> {
     /// The field just after the last layer (before the long hop) of frame `t`.
     pub fn front(&self, sample: &Sample, params: &Params, t: usize) -> Vec<Complex64> {
         let n = self.pixels();
-        let zero = Complex64::new(0.0, 0.0);
-        let mut u = vec![zero; n];
-        let mut next = vec![zero; n];
-        let mut scratch = vec![zero; n];
-        let mut lit = false;
-        for l in 0..self.layers {
-            if l > 0 && lit {
-                step(&self.taps[l - 1], &u, &mut next, &mut scratch, self.w, self.h);
-                std::mem::swap(&mut u, &mut next);
-            }
-            let Some(layer) = &sample.layers[l] else { continue };
+        front_crsd(&self.taps, self.w, self.h, |l, u| {
+            let Some(layer) = &sample.layers[l] else { return false };
             let o = (l * self.frames + t) * n;
             let (s, b) = (&params.s[o..o + n], &params.b[o..o + n]);
             let ph = &self.phasors[l * self.frames + t];
+            let mut lit = false;
             for i in 0..n {
                 let a = layer.alpha[i];
                 if a > 0.0 {
@@ -209,8 +194,8 @@ impl<T: Real> ColourModel<T> {
                     lit = true;
                 }
             }
-        }
-        u
+            lit
+        })
     }
 
     /// The SLM-plane field `V` of frame `t` (zero when nothing is lit, as the core skips the hop).
