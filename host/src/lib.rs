@@ -12,6 +12,7 @@ pub mod cli;
 pub mod config;
 pub mod display;
 pub mod engine;
+pub mod failed;
 pub mod fft;
 pub mod grid;
 pub mod holo;

@@ -69,3 +69,5 @@ impl fmt::Display for LaeError {
         }
     }
 }
+
+impl core::error::Error for LaeError {}

@@ -46,3 +46,5 @@ impl fmt::Display for LongHopError {
         }
     }
 }
+
+impl core::error::Error for LongHopError {}

@@ -45,17 +45,14 @@ pub fn adam(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
-    use rph_core::optics::{Colour, OpticsParams};
+    use crate::baseline::testing::random_start;
+    use rph_core::optics::Colour;
 
     /// Adam must lower the loss it descends (from a random start, 20 steps): a check that the sign and
     /// the update are right, not a quality claim.
     #[test]
     fn lowers_the_loss() {
-        let optics = OpticsParams { width: 32, height: 24, ..OpticsParams::default() }.validate().unwrap();
-        let prop = AsmPropagator::new();
-        let mut rng = SplitMix64::new(5);
-        let start = Plane::from_fn(32, 24, |_, _| rng.range(0.0, std::f64::consts::TAU));
+        let (optics, prop, _, start) = random_start(32, 24, 5);
         let target = Plane::from_fn(32, 24, |x, y| if (x / 8 + y / 8) % 2 == 0 { 1.0 } else { 0.1 });
         let z = [optics.layer(10).unwrap().distance_m];
         let loss = FocalLoss::new(&prop, &optics, Colour::Red, &z, &[target], &start).unwrap();

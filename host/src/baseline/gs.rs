@@ -40,17 +40,13 @@ pub fn gerchberg_saxton(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
-    use rph_core::optics::OpticsParams;
+    use crate::baseline::testing::random_start;
 
     /// GS is an alternating projection: the distance of the plane's amplitude to the target amplitude
     /// cannot grow from one round to the next, so ten rounds must end no worse than one.
     #[test]
     fn amplitude_error_does_not_grow() {
-        let optics = OpticsParams { width: 32, height: 24, ..OpticsParams::default() }.validate().unwrap();
-        let prop = AsmPropagator::new();
-        let mut rng = SplitMix64::new(9);
-        let start = Plane::from_fn(32, 24, |_, _| rng.range(0.0, std::f64::consts::TAU));
+        let (optics, prop, _, start) = random_start(32, 24, 9);
         let target = Plane::from_fn(32, 24, |x, _| if x < 16 { 1.0 } else { 0.2 });
         let z = optics.layer(10).unwrap().distance_m;
         let err = |phase: &Plane| {

@@ -115,8 +115,7 @@ impl FocalLoss {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
-    use rph_core::optics::OpticsParams;
+    use crate::baseline::testing::random_start;
 
     /// The analytic gradient against central finite differences at a sample of pixels. With step
     /// `h = 1e-5` rad the truncation error of the central difference is `O(h^2 L''') ~ 1e-10` relative,
@@ -125,10 +124,7 @@ mod tests {
     /// leaves a margin of ten.
     #[test]
     fn gradient_matches_central_differences() {
-        let optics = OpticsParams { width: 24, height: 16, ..OpticsParams::default() }.validate().unwrap();
-        let prop = AsmPropagator::new();
-        let mut rng = SplitMix64::new(11);
-        let phase = Plane::from_fn(24, 16, |_, _| rng.range(0.0, std::f64::consts::TAU));
+        let (optics, prop, mut rng, phase) = random_start(24, 16, 11);
         let targets: Vec<Plane> = (0..2).map(|_| Plane::from_fn(24, 16, |_, _| rng.next_f64())).collect();
         let z = [optics.layer(0).unwrap().distance_m, optics.layer(20).unwrap().distance_m];
         let loss = FocalLoss::new(&prop, &optics, Colour::Green, &z, &targets, &phase).unwrap();

@@ -9,6 +9,8 @@ pub mod adam;
 mod error;
 pub mod gs;
 pub mod loss;
+#[cfg(test)]
+mod testing;
 
 pub use adam::{AdamParams, adam};
 pub use error::BaselineError;

@@ -8,6 +8,7 @@
 //! f64 pipeline's reconstruction and against the target focal stack. [`output`] writes the table, CSV
 //! and JSON, [`svg`] the time-against-error plot with the Pareto fronts.
 
+mod error;
 pub mod output;
 pub mod pareto;
 pub mod pieces;
@@ -16,5 +17,6 @@ pub mod run;
 pub mod scores;
 pub mod svg;
 
+pub use error::BenchError;
 pub use plan::{Hop, Method, SceneChoice, Variant, plan};
 pub use run::{BenchOptions, BenchResult, Row, run};

@@ -3,7 +3,6 @@
 //! discard, and the tiled long hop. Same kernels, phases and arithmetic as the engine, colours in
 //! parallel as it runs them.
 
-use anyhow::{Result, anyhow};
 use num_complex::Complex32;
 use rayon::prelude::*;
 use rph_core::crsd::{CrsdArith, F32, Q12};
@@ -11,9 +10,11 @@ use rph_core::longhop::{FftSize, FullFrame, Tiled};
 use rph_core::optics::{Colour, Optics};
 use rph_core::quantise::phase_of;
 
+use super::BenchError;
 use super::plan::{Hop, TILE_TAPER, TILE_TOLERANCE};
 use crate::engine::fft::RustFft;
 use crate::engine::{Arithmetic, EngineOptions, MpiRows, front_field, gap_kernels, rustfft_long_hop};
+use crate::failed::Context;
 use crate::grid::Plane;
 use crate::mpi::Mpi;
 
@@ -33,30 +34,31 @@ enum HopRun {
 }
 
 impl HopRun {
-    fn new(optics: &Optics, colour: Colour, hop: Hop, taper: f64) -> Result<HopRun> {
+    fn new(optics: &Optics, colour: Colour, hop: Hop, taper: f64) -> Result<HopRun, BenchError> {
         let zero = Complex32::new(0.0, 0.0);
         Ok(match hop {
             Hop::Full => {
-                let h = rustfft_long_hop(optics, colour, taper)?;
+                let h = rustfft_long_hop(optics, colour, taper).context("the long hop")?;
                 let mut planner = rustfft::FftPlanner::new();
                 let ffts = (RustFft::new(&mut planner, h.grid().0), RustFft::new(&mut planner, h.grid().1));
                 HopRun::Full(h, ffts, vec![zero; h.work_len()], vec![zero; h.column_len()])
             }
             Hop::Tiled(t) => {
-                let size = FftSize::new(t).map_err(|e| anyhow!("tile {t}: {e}"))?;
+                let size = FftSize::new(t).with_context(|| format!("tile {t}"))?;
                 let h = Tiled::new(optics, colour, TILE_TAPER, TILE_TOLERANCE, size)
-                    .map_err(|e| anyhow!("tiled long hop, tile {t}: {e}"))?;
+                    .with_context(|| format!("tiled long hop, tile {t}"))?;
                 HopRun::Tiled(h, vec![zero; h.tile_len()], vec![zero; h.tile()])
             }
         })
     }
 
-    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<()> {
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<(), BenchError> {
         match self {
             HopRun::Full(h, (fx, fy), work, column) => h.run_with(fx, fy, front, slm, work, column, None),
             HopRun::Tiled(h, buf, column) => h.run(front, slm, buf, column, None),
         }
-        .map_err(|e| anyhow!("long hop: {e}"))
+        .context("long hop")?;
+        Ok(())
     }
 }
 
@@ -66,7 +68,7 @@ fn colour_run<C: CrsdArith>(
     colour: Colour,
     o: &EngineOptions,
     hop: Hop,
-) -> Result<ColourOut>
+) -> Result<ColourOut, BenchError>
 where
     C::Taps: Sync + Send,
     C::Sample: Send,
@@ -84,7 +86,7 @@ where
         let (front, _) = front_field::<C>(mpi, optics, colour, frame, &kernels, o)?;
         hop.run(&front, &mut slm)?;
         let p: Vec<f64> = slm.iter().map(|&v| phase_of(v) as f64).collect();
-        out.phases.push(Plane::from_vec(w, h, p).map_err(|e| anyhow!("{e:?}"))?);
+        out.phases.push(Plane::from_vec(w, h, p).context("a phase plane")?);
         if frame == 0 {
             out.field0 = slm.clone();
         }
@@ -93,7 +95,7 @@ where
 }
 
 /// Every colour of `o.colours` (in parallel), `o.frames` frames, with the given long hop.
-pub fn frames(mpi: &Mpi, optics: &Optics, o: &EngineOptions, hop: Hop) -> Result<Vec<ColourOut>> {
+pub fn frames(mpi: &Mpi, optics: &Optics, o: &EngineOptions, hop: Hop) -> Result<Vec<ColourOut>, BenchError> {
     o.colours
         .par_iter()
         .map(|&c| match o.arithmetic {

@@ -4,17 +4,18 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use serde::Serialize;
 
+use super::BenchError;
 use super::pieces;
 use super::plan::{Hop, Method, SceneChoice, Variant};
 use super::scores::{self, FieldError};
 use crate::baseline::{self, AdamParams, FocalLoss};
 use crate::engine::{EngineOptions, core_holograms};
+use crate::failed::Context;
 use crate::grid::{Field, Plane};
 use crate::holo::Levels;
 use crate::mpi::Mpi;
@@ -128,7 +129,7 @@ fn first_frames(phases: &[Vec<Plane>; 3], t: u32) -> [Vec<Plane>; 3] {
 
 /// Calls `f` up to `reps` times (stopping once the runs add up to `budget` seconds); returns each run's
 /// seconds and the last result.
-fn timed<T>(reps: u32, budget: f64, mut f: impl FnMut() -> Result<T>) -> Result<(Vec<f64>, T)> {
+fn timed<T>(reps: u32, budget: f64, mut f: impl FnMut() -> Result<T, BenchError>) -> Result<(Vec<f64>, T), BenchError> {
     let mut times = Vec::new();
     loop {
         let t = Instant::now();
@@ -144,7 +145,13 @@ fn min(v: &[f64]) -> f64 {
     v.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
-fn reference(prop: &AsmPropagator, mpi: &Mpi, optics: &Optics, seed: u64, frames: u32) -> Result<Reference> {
+fn reference(
+    prop: &AsmPropagator,
+    mpi: &Mpi,
+    optics: &Optics,
+    seed: u64,
+    frames: u32,
+) -> Result<Reference, BenchError> {
     let phase_source = CorePhases::new(seed);
     let start = Instant::now();
     let mut phases: [Vec<Plane>; 3] = Default::default();
@@ -164,12 +171,12 @@ fn reference(prop: &AsmPropagator, mpi: &Mpi, optics: &Optics, seed: u64, frames
 }
 
 impl Ctx<'_> {
-    fn scene(&self, s: SceneChoice) -> Result<&Scene> {
-        self.scenes.get(&s).ok_or_else(|| anyhow::anyhow!("scene {} not prepared", s.name()))
+    fn scene(&self, s: SceneChoice) -> Result<&Scene, BenchError> {
+        self.scenes.get(&s).ok_or_else(|| BenchError::Plan(format!("scene {} not prepared", s.name())))
     }
 
     /// The reference reconstruction of a scene with `t` frames (computed once).
-    fn reference_recon(&mut self, s: SceneChoice, t: u32) -> Result<Vec<[Plane; 3]>> {
+    fn reference_recon(&mut self, s: SceneChoice, t: u32) -> Result<Vec<[Plane; 3]>, BenchError> {
         if let Some(r) = self.scene(s)?.reference.recon.get(&t) {
             return Ok(r.clone());
         }
@@ -192,7 +199,7 @@ impl Ctx<'_> {
         o
     }
 
-    fn score(&mut self, row: &mut Row, phases: &[Vec<Plane>; 3], field: Option<FieldError>) -> Result<()> {
+    fn score(&mut self, row: &mut Row, phases: &[Vec<Plane>; 3], field: Option<FieldError>) -> Result<(), BenchError> {
         let v = &row.variant;
         let recon = scores::reconstruct(&self.prop, &self.optics, phases, &self.distances)?;
         let reference = self.reference_recon(v.scene, v.frames)?;
@@ -207,7 +214,7 @@ impl Ctx<'_> {
         Ok(())
     }
 
-    fn engine_row(&mut self, row: &mut Row) -> Result<()> {
+    fn engine_row(&mut self, row: &mut Row) -> Result<(), BenchError> {
         let v = row.variant.clone();
         let o = self.engine_options(&v, v.frames);
         let (reps, budget) = (self.options.reps, self.options.rep_budget_s);
@@ -259,7 +266,7 @@ impl Ctx<'_> {
         Ok(())
     }
 
-    fn baseline_row(&mut self, row: &mut Row) -> Result<()> {
+    fn baseline_row(&mut self, row: &mut Row) -> Result<(), BenchError> {
         let v = row.variant.clone();
         let scene = self.scene(v.scene)?;
         let (w, h) = (self.optics.width() as usize, self.optics.height() as usize);
@@ -291,8 +298,10 @@ impl Ctx<'_> {
                 row.note = format!("{iterations} rounds towards the middle plane's target, random start");
             }
             Method::Adam { iterations } => {
-                let (start_phases, t0) =
-                    self.default_start.clone().ok_or_else(|| anyhow::anyhow!("Adam starts from the default row"))?;
+                let (start_phases, t0) = self
+                    .default_start
+                    .clone()
+                    .ok_or_else(|| BenchError::Plan("Adam starts from the default row, which has not run".into()))?;
                 extra = t0;
                 let out: Vec<Result<Plane, baseline::BaselineError>> = Colour::ALL
                     .par_iter()
@@ -311,7 +320,7 @@ impl Ctx<'_> {
                      pattern (its time included)"
                 );
             }
-            Method::Engine => anyhow::bail!("an engine row is not a baseline"),
+            Method::Engine => return Err(BenchError::Plan("an engine row is not a baseline".into())),
         }
         if v.method != Method::Reference {
             row.seconds_per_rgb_frame = Some(start.elapsed().as_secs_f64() + extra);
@@ -321,24 +330,31 @@ impl Ctx<'_> {
     }
 }
 
-fn scene_mpi(s: SceneChoice, seed: u64, optics: &Optics) -> Result<Mpi> {
+fn scene_mpi(s: SceneChoice, seed: u64, optics: &Optics) -> Result<Mpi, BenchError> {
     let p = SceneParams::for_optics(seed, optics);
     Ok(match s {
-        SceneChoice::Dense => pillars::pillars(&p, optics)?,
-        SceneChoice::Sparse => sparse::sparse(&p, optics)?,
+        SceneChoice::Dense => pillars::pillars(&p, optics).context("the dense scene")?,
+        SceneChoice::Sparse => sparse::sparse(&p, optics).context("the sparse scene")?,
     })
 }
 
 /// Runs every row of `options.plan` on `base` optics resized to the options' frame; `progress` advances
 /// once per scene prepared and once per row, and `log` gets one line per finished step (for a log file,
 /// where a progress bar does not show).
-pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar, log: &dyn Fn(&str)) -> Result<BenchResult> {
+pub fn run(
+    base: &Optics,
+    options: &BenchOptions,
+    progress: &ProgressBar,
+    log: &dyn Fn(&str),
+) -> Result<BenchResult, BenchError> {
     let started = Instant::now();
-    let optics = OpticsParams { width: options.width, height: options.height, ..*base.params() }.validate()?;
+    let optics = OpticsParams { width: options.width, height: options.height, ..*base.params() }
+        .validate()
+        .context("the optics at the bench size")?;
     let n = optics.layer_count();
     let planes = vec![0, n / 2, n - 1];
     let distances = planes.iter().map(|&i| optics.layer(i).map(|l| l.distance_m)).collect::<Option<Vec<_>>>();
-    let distances = distances.ok_or_else(|| anyhow::anyhow!("optics without layers"))?;
+    let distances = distances.ok_or_else(|| BenchError::Plan("optics without layers".into()))?;
     let mut wanted: Vec<(SceneChoice, u32)> = Vec::new();
     for v in &options.plan {
         match wanted.iter_mut().find(|(s, _)| *s == v.scene) {
@@ -356,7 +372,8 @@ pub fn run(base: &Optics, options: &BenchOptions, progress: &ProgressBar, log: &
             .distances
             .iter()
             .map(|&z| target_plane(&mpi, &optics, z, DEFAULT_PUPIL_FRACTION))
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect::<Result<Vec<_>, _>>()
+            .context("the target focal stack")?;
         let reference = reference(&ctx.prop, &mpi, &optics, options.seed, frames)?;
         log(&format!(
             "f64 reference, {} scene, {frames} frame(s): {:.2} s per RGB frame",

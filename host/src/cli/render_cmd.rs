@@ -198,17 +198,9 @@ pub fn render_input(
                 }
             }
             progress.note(&format!("{}: {} triangles, read in {read_s:.3} s", input.display(), mesh.triangles.len()));
-            let bar = progress.bar(0, "rasterising tile rows");
-            let (t, cpu) = (Instant::now(), cpu_seconds());
-            let l = raster::render_mesh(&mesh, &camera, &slabs, &bar);
-            bar.finish_and_clear();
-            progress.note(&format!(
-                "rasterised {} layers in {:.3} s{}",
-                l.len(),
-                t.elapsed().as_secs_f64(),
-                cpu_note(cpu)
-            ));
-            l
+            timed(progress, "rasterising tile rows", "rasterised", |bar| {
+                raster::render_mesh(&mesh, &camera, &slabs, bar)
+            })
         }
         InputKind::Splats => {
             let t = Instant::now();
@@ -239,17 +231,7 @@ pub fn render_input(
                 s.len(),
                 s.degree
             ));
-            let bar = progress.bar(0, "splatting tile rows");
-            let (t, cpu) = (Instant::now(), cpu_seconds());
-            let l = splat::render_splats(&s, &camera, &slabs, &bar);
-            bar.finish_and_clear();
-            progress.note(&format!(
-                "splatted {} layers in {:.3} s{}",
-                l.len(),
-                t.elapsed().as_secs_f64(),
-                cpu_note(cpu)
-            ));
-            l
+            timed(progress, "splatting tile rows", "splatted", |bar| splat::render_splats(&s, &camera, &slabs, bar))
         }
         InputKind::Rgbd => {
             let depth = args.depth.as_deref().with_context(|| {
@@ -323,6 +305,23 @@ pub fn write_centre_view(mpi: &Mpi, path: &Path) -> Result<()> {
     let (r, g, b) = (grid(r), grid(g), grid(b));
     crate::io::image::write_rgb8(path, [&r, &g, &b], crate::io::image::Encoding::Linear)?;
     Ok(())
+}
+
+/// Runs a tile-row renderer under its own progress bar (`what`) and notes "`done` N layers in T s" with
+/// the CPU time beside it (the wall time alone hides how busy the machine was).
+fn timed(
+    progress: &Progress,
+    what: &str,
+    done: &str,
+    render: impl FnOnce(&indicatif::ProgressBar) -> Vec<raster::LayerPlanes>,
+) -> Vec<raster::LayerPlanes> {
+    let bar = progress.bar(0, what);
+    let (t, cpu) = (Instant::now(), cpu_seconds());
+    let layers = render(&bar);
+    bar.finish_and_clear();
+    let secs = t.elapsed().as_secs_f64();
+    progress.note(&format!("{done} {} layers in {secs:.3} s{}", layers.len(), cpu_note(cpu)));
+    layers
 }
 
 /// CPU seconds (user + system) of this process so far, from /proc/self/stat (Linux); `None` elsewhere.

@@ -22,6 +22,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::slm_frames::{BoardArgs, MAX_TIME_US, Times, decoded_equal, quantise_with};
+use super::values;
 use crate::display::{WindowFrame, WindowOptions, show_frames};
 use crate::io::atomic::{Existing, OutputFile};
 use crate::io::holo_dir::{HoloSet, load_holo};
@@ -76,12 +77,9 @@ pub struct ShowArgs {
     pub force: bool,
     #[command(flatten)]
     pub place: BoardArgs,
-    /// Display output (monitor name) for `--device video`; the primary output when absent.
-    #[arg(long, value_name = "NAME")]
-    pub output: Option<String>,
     /// Keep showing for this many seconds, reading the controller's status every 0.5 s, then stop and
     /// switch the lasers off (0: mock and emulated stop at once; a DLPC900 is left running).
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = values::parse_hold_seconds)]
     pub hold_s: f64,
 }
 
@@ -122,11 +120,8 @@ fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile
 }
 
 /// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
-fn hold_polls(args: &ShowArgs) -> Result<usize> {
-    if !args.hold_s.is_finite() || args.hold_s < 0.0 || args.hold_s > 1e6 {
-        bail!("--hold-s must be 0..=1000000 seconds, got {}", args.hold_s);
-    }
-    Ok(if args.hold_s > 0.0 { ((args.hold_s / 0.5).round() as usize).max(1) } else { 0 })
+fn hold_polls(args: &ShowArgs) -> usize {
+    if args.hold_s > 0.0 { ((args.hold_s / 0.5).round() as usize).max(1) } else { 0 }
 }
 
 fn hold_sleep(args: &ShowArgs, polls: usize) -> impl FnMut(usize) {
@@ -139,7 +134,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
     if args.record.is_some() && matches!(args.device, DeviceKind::Mock | DeviceKind::Video) {
         bail!("--record needs --device emulated or dlpc900 (the mock and the video output send nothing over USB)");
     }
-    let polls = hold_polls(args)?;
+    let polls = hold_polls(args);
     // Claimed before any work: an existing capture without --force is refused at once.
     let capture =
         args.record.as_deref().map(|p| OutputFile::create(p, Existing::from_force(args.force))).transpose()?;
@@ -169,7 +164,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
                 seq.frame_count()
             )?;
             let hold = (args.hold_s > 0.0).then(|| std::time::Duration::from_secs_f64(args.hold_s));
-            let stats = show_frames(frames, WindowOptions { output: args.output.clone(), hold })
+            let stats = show_frames(frames, WindowOptions { output: args.place.output.clone(), hold })
                 .map_err(|e| anyhow!("video output: {e}"))?;
             say_out!(
                 "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max {:.3} ms",
@@ -288,7 +283,6 @@ mod tests {
             record: None,
             place: BoardArgs::default(),
             force: false,
-            output: None,
             hold_s: 0.0,
         };
         run(&args).unwrap();
@@ -319,9 +313,13 @@ mod tests {
         args.place.board = rph_hal::board::DEFAULT_BOARD;
         args.hold_s = 0.2;
         run(&args).unwrap();
-        args.hold_s = f64::NAN;
-        assert!(run(&args).unwrap_err().to_string().contains("--hold-s"));
         args.hold_s = 0.0;
+        // A hold that is not a finite number of seconds in range is refused when the flags are parsed.
+        for bad in ["nan", "-1", "1e7"] {
+            let e =
+                <crate::cli::Cli as clap::Parser>::try_parse_from(["rph", "show", "h", "--hold-s", bad]).unwrap_err();
+            assert!(e.to_string().contains("--hold-s"), "{e}");
+        }
         let text = std::fs::read_to_string(&capture).unwrap();
         // The default board's headers: 1358 x 1600 to the primary and to the secondary.
         assert!(text.contains("53706c644e054006"), "no Spld header of 1358 x 1600 in the capture");

@@ -15,8 +15,8 @@ use crate::io::holo_dir::HoloSet;
 /// The largest exposure or dark time, microseconds: the DLPC900's pattern LUT holds 24-bit times.
 pub const MAX_TIME_US: i64 = (1 << 24) - 1;
 
-/// `--board`, `--controllers`, `--offset`, `--border-level`: which board and where the holograms sit in
-/// its PLM frame.
+/// `--board`, `--controllers`, `--offset`, `--border-level`, `--output`: which board, where the holograms
+/// sit in its PLM frame, and which monitor shows them under `--device video`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct BoardArgs {
     /// Board profile: the PLM frame and its controllers (dlp670s: TI DLP670S board, 1358 x 800 phase
@@ -34,11 +34,14 @@ pub struct BoardArgs {
     /// Phase level (0..=15) of the PLM pixels outside the holograms.
     #[arg(long, default_value_t = board::DEFAULT_BORDER_LEVEL)]
     pub border_level: u8,
+    /// Display output (monitor name) for `--device video`; the primary output when absent.
+    #[arg(long, value_name = "NAME")]
+    pub output: Option<String>,
 }
 
 impl Default for BoardArgs {
     fn default() -> Self {
-        BoardArgs { board: board::DEFAULT_BOARD, controllers: None, offset: None, border_level: 0 }
+        BoardArgs { board: board::DEFAULT_BOARD, controllers: None, offset: None, border_level: 0, output: None }
     }
 }
 

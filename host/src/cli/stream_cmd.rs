@@ -27,7 +27,7 @@ use rph_hal::{ErrorKind, FrameTiming, PhaseLevels, PhaseSequence, Slm};
 use super::ConfigOpt;
 use super::progress::Progress;
 use super::slm_frames::{BoardArgs, MAX_TIME_US, Times, quantise_with};
-use super::values::{ColourSet, parse_colours};
+use super::values::{self, ColourSet, parse_colours};
 use crate::budget::{self, Estimate};
 use crate::display::{Next, WindowFrame, WindowOptions, show_source};
 use crate::engine::{Arithmetic, EngineOptions, core_holograms};
@@ -98,11 +98,8 @@ pub struct StreamArgs {
     pub period_us: u32,
     #[command(flatten)]
     pub place: BoardArgs,
-    /// Display output (monitor name) for `--device video`; the primary output when absent.
-    #[arg(long, value_name = "NAME")]
-    pub output: Option<String>,
     /// `--device video`: keep the last frame up this many seconds after the stream ends.
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = values::parse_hold_seconds)]
     pub hold_s: f64,
     /// `--device video`: first put the DLPC900 on USB in video-pattern mode (Dlpc900::start_video_pattern,
     /// the LUT of one frame), and stop it at the end. NEVER TRIED ON HARDWARE.
@@ -237,9 +234,6 @@ fn pipeline<F: Send, R>(
 
 /// Runs `rph stream`.
 pub fn run(args: &StreamArgs) -> Result<()> {
-    if !args.hold_s.is_finite() || args.hold_s < 0.0 || args.hold_s > 1e6 {
-        bail!("--hold-s must be 0..=1000000 seconds, got {}", args.hold_s);
-    }
     if args.configure_usb && args.device != StreamDevice::Video {
         bail!("--configure-usb needs --device video (it sets up the DLPC900 that the video output feeds)");
     }
@@ -382,7 +376,7 @@ pub fn run(args: &StreamArgs) -> Result<()> {
                 WindowFrame::pack(&video::frame(cfg, &seq, 0, seq.frame_count()))
             };
             let hold = Duration::from_secs_f64(args.hold_s);
-            let opts = WindowOptions { output: args.output.clone(), hold: None };
+            let opts = WindowOptions { output: args.place.output.clone(), hold: None };
             let size = (cfg.mirror_width() as u32, cfg.mirror_height() as u32);
             let window = |q: &FrameQueue<WindowFrame>| window_stream(q, size, opts.clone(), hold);
             let (r, produced, counts) = if args.configure_usb {

@@ -45,9 +45,32 @@ pub fn parse_wxh(s: &str, sides: std::ops::RangeInclusive<u32>, example: &str) -
     Ok((side(w)?, side(h)?))
 }
 
+/// The most seconds `--hold-s` takes (about 11.6 days: long enough for any showing, short enough that
+/// `Duration::from_secs_f64` and the poll count cannot overflow).
+pub const MAX_HOLD_S: f64 = 1e6;
+
+/// `--hold-s`: seconds in 0..=[`MAX_HOLD_S`], finite.
+pub fn parse_hold_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("{s:?}: expected a number of seconds"))?;
+    if !(0.0..=MAX_HOLD_S).contains(&v) {
+        return Err(format!("{s:?}: must be 0..=1000000 seconds"));
+    }
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hold_seconds_finite_and_in_range() {
+        assert_eq!(parse_hold_seconds("0"), Ok(0.0));
+        assert_eq!(parse_hold_seconds("2.5"), Ok(2.5));
+        assert_eq!(parse_hold_seconds("1e6"), Ok(1e6));
+        for bad in ["nan", "inf", "-1", "1000001", "", "x"] {
+            assert!(parse_hold_seconds(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn colours_in_order_either_case_never_twice() {

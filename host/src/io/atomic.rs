@@ -442,12 +442,18 @@ mod tests {
         assert!(e.to_string().contains("no/such"), "{e}");
     }
 
+    /// `target` claimed with `existing`, holding one file `name` (its own name as content).
+    fn staged(target: &Path, existing: Existing, name: &str) -> AtomicDir {
+        let dir = AtomicDir::create(target, existing).unwrap();
+        write_file(&dir.join(name), name.as_bytes()).unwrap();
+        dir
+    }
+
     #[test]
     fn directory_appears_only_at_commit() {
         let d = tempfile::tempdir().unwrap();
         let target = d.path().join("out");
-        let dir = AtomicDir::create(&target, Existing::Refuse).unwrap();
-        write_file(&dir.join("x.txt"), b"x").unwrap();
+        let dir = staged(&target, Existing::Refuse, "x.txt");
         assert!(!target.exists());
         assert_eq!(dir.commit().unwrap(), target);
         assert_eq!(names(&target), ["x.txt"]);
@@ -457,10 +463,7 @@ mod tests {
     #[test]
     fn dropped_directory_leaves_nothing() {
         let d = tempfile::tempdir().unwrap();
-        {
-            let dir = AtomicDir::create(&d.path().join("out"), Existing::Refuse).unwrap();
-            write_file(&dir.join("x.txt"), b"x").unwrap();
-        }
+        drop(staged(&d.path().join("out"), Existing::Refuse, "x.txt"));
         assert!(names(d.path()).is_empty());
     }
 
@@ -470,15 +473,11 @@ mod tests {
         let target = d.path().join("out");
         fs::create_dir(&target).unwrap();
         // An empty directory may be filled.
-        let dir = AtomicDir::create(&target, Existing::Refuse).unwrap();
-        write_file(&dir.join("a"), b"a").unwrap();
-        dir.commit().unwrap();
+        staged(&target, Existing::Refuse, "a").commit().unwrap();
         let e = AtomicDir::create(&target, Existing::Refuse).unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::AlreadyExists);
         assert!(e.to_string().contains("not empty"), "{e}");
-        let dir = AtomicDir::create(&target, Existing::Replace).unwrap();
-        write_file(&dir.join("b"), b"b").unwrap();
-        dir.commit().unwrap();
+        staged(&target, Existing::Replace, "b").commit().unwrap();
         assert_eq!(names(&target), ["b"]);
         assert_eq!(names(d.path()), ["out"]);
     }
@@ -499,8 +498,7 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let target = d.path().join("a/b/out");
         {
-            let dir = AtomicDir::create(&target, Existing::Refuse).unwrap();
-            write_file(&dir.join("x"), b"x").unwrap();
+            let _dir = staged(&target, Existing::Refuse, "x");
             assert!(d.path().join("a/b").is_dir());
         }
         assert!(names(d.path()).is_empty(), "{:?}", names(d.path()));

@@ -29,7 +29,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigFile;
 use crate::grid::{Grid, Plane};
+use crate::io::FileError;
 use crate::io::atomic::{self, AtomicDir, Existing};
+use crate::io::file_error::fail as err;
 use crate::io::{image, npy};
 
 /// The manifest's file name.
@@ -91,19 +93,8 @@ pub struct HoloManifest {
     pub patterns: Vec<PatternEntry>,
 }
 
-/// Why a hologram directory could not be loaded or saved; names the offending file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{origin}: {problem}")]
-pub struct HoloDirError {
-    /// The file or directory at fault.
-    pub origin: String,
-    /// What is wrong.
-    pub problem: String,
-}
-
-fn err<T>(origin: impl AsRef<Path>, problem: impl std::fmt::Display) -> Result<T, HoloDirError> {
-    Err(HoloDirError { origin: origin.as_ref().display().to_string(), problem: problem.to_string() })
-}
+/// Why a hologram directory could not be loaded or saved: a [`FileError`] naming the offending file.
+pub type HoloDirError = FileError;
 
 /// A validated set of phase patterns: for each colour present, `frames` patterns at the SLM resolution,
 /// every phase finite. Only [`HoloSet::new`], [`HoloSet::from_f32`] and [`load_holo`] build one.

@@ -10,11 +10,15 @@
 //! - [`holo_dir`]: the hologram directory (`holo.toml` + one phase pattern per colour and frame).
 //! - [`lae_file`]: learned linear amplitude encoder files (read and validated whole).
 //! - [`read`]: bounded reads: the most bytes each format can hold, checked before allocating.
+//! - [`FileError`]: the directory formats' error, naming the file at fault.
 
 pub mod atomic;
+mod file_error;
 pub mod holo_dir;
 pub mod image;
 pub mod lae_file;
 pub mod mpi_dir;
 pub mod npy;
 pub mod read;
+
+pub use file_error::FileError;

@@ -33,7 +33,9 @@ use rph_core::optics::{MAX_LAYERS, MAX_SIDE};
 use serde::{Deserialize, Serialize};
 
 use crate::grid::Grid;
+use crate::io::FileError;
 use crate::io::atomic::{self, AtomicDir, Existing};
+use crate::io::file_error::fail as err;
 use crate::io::image::{self, Depth, PngColour, PngLimits, linear_to_srgb, srgb_to_linear};
 use crate::io::read::{MAX_TEXT_BYTES, read_capped, read_text_capped};
 use crate::mpi::{Mpi, MpiLayer, check_layout_against_optics};
@@ -78,19 +80,8 @@ pub struct Manifest {
     pub made_for: Option<String>,
 }
 
-/// Why an MPI directory could not be loaded or saved; names the offending file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{origin}: {problem}")]
-pub struct MpiDirError {
-    /// The file or directory at fault.
-    pub origin: String,
-    /// What is wrong.
-    pub problem: String,
-}
-
-fn err<T>(origin: impl AsRef<Path>, problem: impl std::fmt::Display) -> Result<T, MpiDirError> {
-    Err(MpiDirError { origin: origin.as_ref().display().to_string(), problem: problem.to_string() })
-}
+/// Why an MPI directory could not be loaded or saved: a [`FileError`] naming the offending file.
+pub type MpiDirError = FileError;
 
 /// The file name of layer `index`: `layer_00.png`, ..., `layer_99.png`, `layer_100.png`.
 pub fn layer_file_name(index: usize) -> String {

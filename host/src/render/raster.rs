@@ -50,6 +50,25 @@ impl LayerPlanes {
     pub fn transparent(len: usize) -> Self {
         LayerPlanes { alpha: vec![0.0; len], colour: [vec![0.0; len], vec![0.0; len], vec![0.0; len]] }
     }
+
+    /// Splits every layer into `bands` horizontal bands of `band_len` pixels, grouped by band: band `k`
+    /// gets `[alpha, r, g, b]` of each layer in order, so that the bands can be filled in parallel.
+    pub fn split_bands(layers: &mut [LayerPlanes], band_len: usize, bands: usize) -> Vec<Vec<[&mut [f32]; 4]>> {
+        let mut per_band: Vec<Vec<[&mut [f32]; 4]>> = (0..bands).map(|_| Vec::with_capacity(layers.len())).collect();
+        for layer in layers.iter_mut() {
+            let [r, g, b] = &mut layer.colour;
+            let chunks = layer
+                .alpha
+                .chunks_mut(band_len)
+                .zip(r.chunks_mut(band_len))
+                .zip(g.chunks_mut(band_len))
+                .zip(b.chunks_mut(band_len));
+            for (slot, (((a, r), g), b)) in per_band.iter_mut().zip(chunks) {
+                slot.push([a, r, g, b]);
+            }
+        }
+        per_band
+    }
 }
 
 /// A projected triangle: tangent-plane coordinates (`x / z_eye`, `-y / z_eye`), diopters, `uv * D`.
@@ -408,21 +427,8 @@ pub fn render_mesh(mesh: &TriMesh, camera: &Camera, slabs: &Slabs, progress: &Pr
     let bins = bin(&tris, camera);
     let ctx = Ctx { tris: &tris, materials: &mesh.materials, mesh, camera, slabs, offsets: sample_offsets() };
     let mut layers: Vec<LayerPlanes> = (0..n).map(|_| LayerPlanes::transparent(w * h)).collect();
-    let band_len = TILE * w;
     let bands = h.div_ceil(TILE);
-    let mut per_band: Vec<Vec<[&mut [f32]; 4]>> = (0..bands).map(|_| Vec::with_capacity(n)).collect();
-    for layer in layers.iter_mut() {
-        let [r, g, b] = &mut layer.colour;
-        let chunks = layer
-            .alpha
-            .chunks_mut(band_len)
-            .zip(r.chunks_mut(band_len))
-            .zip(g.chunks_mut(band_len))
-            .zip(b.chunks_mut(band_len));
-        for (slot, (((a, r), g), b)) in per_band.iter_mut().zip(chunks) {
-            slot.push([a, r, g, b]);
-        }
-    }
+    let per_band = LayerPlanes::split_bands(&mut layers, TILE * w, bands);
     progress.set_length(bands as u64);
     per_band.into_par_iter().enumerate().for_each(|(by, mut out)| {
         let mut buf = TileBuf::new();

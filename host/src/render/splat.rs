@@ -225,20 +225,7 @@ pub fn render_splats(s: &Splats, camera: &Camera, slabs: &Slabs, progress: &Prog
         chunks.into_par_iter().for_each(|c| c.sort_unstable_by_key(|&i| items[i as usize].depth.to_bits()));
     }
     let mut layers: Vec<LayerPlanes> = (0..n).map(|_| LayerPlanes::transparent(w * h)).collect();
-    let band_len = TILE * w;
-    let mut per_band: Vec<Vec<[&mut [f32]; 4]>> = (0..tiles_y).map(|_| Vec::with_capacity(n)).collect();
-    for layer in layers.iter_mut() {
-        let [r, g, b] = &mut layer.colour;
-        let chunks = layer
-            .alpha
-            .chunks_mut(band_len)
-            .zip(r.chunks_mut(band_len))
-            .zip(g.chunks_mut(band_len))
-            .zip(b.chunks_mut(band_len));
-        for (slot, (((a, r), g), b)) in per_band.iter_mut().zip(chunks) {
-            slot.push([a, r, g, b]);
-        }
-    }
+    let per_band = LayerPlanes::split_bands(&mut layers, TILE * w, tiles_y);
     progress.set_length(tiles_y as u64);
     per_band.into_par_iter().enumerate().for_each(|(ty, mut out)| {
         let mut acc = Accumulators::new(n);

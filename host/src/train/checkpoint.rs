@@ -8,7 +8,8 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use super::TrainError;
+use crate::failed::Context;
 use serde::{Deserialize, Serialize};
 
 use super::adam::Adam;
@@ -101,8 +102,8 @@ fn parse_header(bytes: &[u8]) -> Result<(Meta, usize), HeaderError> {
 }
 
 /// Writes a checkpoint to `path` atomically.
-pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
-    let json = serde_json::to_vec(meta)?;
+pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<(), TrainError> {
+    let json = serde_json::to_vec(meta).context("encoding the checkpoint header")?;
     crate::io::atomic::write_file_with(path, |w| {
         w.write_all(MAGIC)?;
         w.write_all(&(json.len() as u64).to_le_bytes())?;
@@ -124,14 +125,15 @@ pub fn save(path: &Path, meta: &Meta, states: &[ColourState]) -> Result<()> {
         }
         Ok(())
     })
-    .with_context(|| format!("writing the checkpoint {}", path.display()))
+    .with_context(|| format!("writing the checkpoint {}", path.display()))?;
+    Ok(())
 }
 
 /// Reads a checkpoint, checking its structure and lengths.
 ///
 /// The header (magic, JSON length, JSON) is read and checked first; the file must then be exactly as
 /// long as the header's array sizes say, within the memory budget, before the arrays are read.
-pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
+pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>), TrainError> {
     let name = path.display();
     let total = |prefix: &[u8]| -> Result<u64, HeaderError> {
         let (meta, jl) = parse_header(prefix)?;
@@ -148,13 +150,17 @@ pub fn load(path: &Path) -> Result<(Meta, Vec<ColourState>)> {
 }
 
 /// Parses a whole checkpoint held in memory; `name` names it in errors. Never panics.
-pub fn parse(bytes: &[u8], name: &str) -> Result<(Meta, Vec<ColourState>)> {
-    let (meta, jl) = parse_header(bytes).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+pub fn parse(bytes: &[u8], name: &str) -> Result<(Meta, Vec<ColourState>), TrainError> {
+    let (meta, jl) = parse_header(bytes).map_err(|e| TrainError::Mismatch(format!("{name}: {e}")))?;
     let body = &bytes[16 + jl..];
     let arrays = if meta.averaged { 8 } else { 6 };
     let expected = meta.colours.checked_mul(arrays * 8).and_then(|v| v.checked_mul(meta.len));
     if expected != Some(body.len()) {
-        bail!("{name}: {} bytes of arrays, expected {:?} (truncated or corrupt)", body.len(), expected);
+        return Err(TrainError::Mismatch(format!(
+            "{name}: {} bytes of arrays, expected {:?} (truncated or corrupt)",
+            body.len(),
+            expected
+        )));
     }
     let mut it = body.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default()));
     let mut take = || -> Vec<f64> { (&mut it).take(meta.len).collect() };

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use super::TrainError;
+use crate::failed::Context;
 use rayon::prelude::*;
 use rph_core::optics::{Colour, Optics};
 
@@ -37,7 +38,7 @@ pub fn layer_inputs(mpi: &Mpi, colour: Colour) -> Vec<Option<LayerInput>> {
 }
 
 /// The 3D sample of one seed: the `random` scene's MPI and its target focal stack at `planes_m`.
-pub fn random_scene(optics: &Optics, colours: &[Colour], seed: u64, planes_m: &[f64]) -> Result<Scene> {
+pub fn random_scene(optics: &Optics, colours: &[Colour], seed: u64, planes_m: &[f64]) -> Result<Scene, TrainError> {
     random_scene_dense(optics, colours, seed, planes_m, 1.0)
 }
 
@@ -48,7 +49,7 @@ pub fn random_scene_dense(
     seed: u64,
     planes_m: &[f64],
     density: f64,
-) -> Result<Scene> {
+) -> Result<Scene, TrainError> {
     let mpi = random_dense(&SceneParams::for_optics(seed, optics), optics, density)
         .with_context(|| format!("random scene {seed}"))?;
     let params = TargetStackParams { pupil_fraction: DEFAULT_PUPIL_FRACTION, focus_m: Some(planes_m.to_vec()) };
@@ -64,7 +65,12 @@ pub fn random_scene_dense(
 }
 
 /// A 3D sample set: [`random_scene`] of each seed.
-pub fn random_scenes(optics: &Optics, colours: &[Colour], seeds: &[u64], planes_m: &[f64]) -> Result<Vec<Scene>> {
+pub fn random_scenes(
+    optics: &Optics,
+    colours: &[Colour],
+    seeds: &[u64],
+    planes_m: &[f64],
+) -> Result<Vec<Scene>, TrainError> {
     seeds.par_iter().map(|&seed| random_scene(optics, colours, seed, planes_m)).collect()
 }
 
@@ -86,24 +92,24 @@ pub fn image_scene(image: &[Plane; 3], colours: &[Colour]) -> Scene {
 
 /// The 2D sample of one seed: the `random` scene's all-in-focus composite (no defocus blur), at the size of
 /// `optics2d` (one layer), generated on the default 21-layer diopter range.
-pub fn random_image(optics2d: &Optics, colours: &[Colour], seed: u64) -> Result<Scene> {
+pub fn random_image(optics2d: &Optics, colours: &[Colour], seed: u64) -> Result<Scene, TrainError> {
     random_image_dense(optics2d, colours, seed, 1.0)
 }
 
 /// [`random_image`] of a scene with `density` times the shapes.
-pub fn random_image_dense(optics2d: &Optics, colours: &[Colour], seed: u64, density: f64) -> Result<Scene> {
+pub fn random_image_dense(optics2d: &Optics, colours: &[Colour], seed: u64, density: f64) -> Result<Scene, TrainError> {
     let mut p = *optics2d.params();
     p.layers = None;
-    let optics3d = p.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let optics3d = p.validate().context("the optics of the 2D sample")?;
     let mpi = random_dense(&SceneParams::for_optics(seed, &optics3d), &optics3d, density)
         .with_context(|| format!("random scene {seed}"))?;
     let focus = optics3d.layers().last().map_or(0.1, |l| l.distance_m);
-    let img = target_plane(&mpi, &optics3d, focus, 0.0)?;
+    let img = target_plane(&mpi, &optics3d, focus, 0.0).with_context(|| format!("the image of random scene {seed}"))?;
     Ok(image_scene(&img, colours))
 }
 
 /// 2D samples: [`random_image`] of each seed.
-pub fn random_images(optics2d: &Optics, colours: &[Colour], seeds: &[u64]) -> Result<Vec<Scene>> {
+pub fn random_images(optics2d: &Optics, colours: &[Colour], seeds: &[u64]) -> Result<Vec<Scene>, TrainError> {
     seeds.par_iter().map(|&seed| random_image(optics2d, colours, seed)).collect()
 }
 
@@ -126,19 +132,23 @@ fn resample(rgba: &crate::grid::Grid<[f32; 4]>, w: usize, h: usize) -> [Plane; 3
 }
 
 /// Every `*.png` of a folder (sorted by name), resampled to the optics' frame, as 2D samples.
-pub fn folder_images(dir: &Path, optics: &Optics, colours: &[Colour]) -> Result<Vec<Scene>> {
+pub fn folder_images(dir: &Path, optics: &Optics, colours: &[Colour]) -> Result<Vec<Scene>, TrainError> {
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .with_context(|| format!("--images {}: cannot list the folder", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("png")))
         .collect();
     paths.sort();
-    anyhow::ensure!(!paths.is_empty(), "--images {}: no .png files found (expected at least 2)", dir.display());
+    super::error::refuse_unless!(
+        !paths.is_empty(),
+        "--images {}: no .png files found (expected at least 2)",
+        dir.display()
+    );
     let (w, h) = (optics.width() as usize, optics.height() as usize);
     paths
         .iter()
         .map(|p| {
-            let img = read_png(p)?;
+            let img = read_png(p).context("--images")?;
             Ok(image_scene(&resample(&img.rgba, w, h), colours))
         })
         .collect()

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use anyhow::{Result, anyhow};
+use super::TrainError;
+use crate::failed::Context;
 use rph_core::lae::{LaeBinding, LaeHeader, Storage, write};
 use rph_core::optics::Colour;
 
@@ -42,7 +43,7 @@ pub fn lae_bytes(
     params: &[Params],
     storage: Storage,
     binding: Option<LaeBinding>,
-) -> Result<Vec<u8>> {
+) -> Result<Vec<u8>, TrainError> {
     let ncol = 3u32;
     let header = LaeHeader {
         storage,
@@ -55,7 +56,7 @@ pub fn lae_bytes(
         tile_height: TILE.min(shape.h as u32),
         binding,
     };
-    let e = |e| anyhow!("encoding the LAE: {e}");
+    let e = |e: rph_core::lae::LaeError| crate::failed::Failed { what: "encoding the LAE".into(), cause: e.into() };
     let mut buf = vec![0u8; write::file_len(&header).map_err(e)?];
     write::start(&header, &mut buf).map_err(e)?;
     let n = shape.w * shape.h;
@@ -89,8 +90,8 @@ pub fn lae_bytes(
 }
 
 /// Reads the planes of `colours` back from an LAE file (what the engine will apply).
-pub fn params_from_lae(lae: &LaeData, colours: &[Colour]) -> Result<Vec<Params>> {
-    let r = lae.to_reference()?;
+pub fn params_from_lae(lae: &LaeData, colours: &[Colour]) -> Result<Vec<Params>, TrainError> {
+    let r = lae.to_reference().context("reading the LAE back")?;
     let (w, h) = r.shape();
     colours
         .iter()
@@ -98,19 +99,27 @@ pub fn params_from_lae(lae: &LaeData, colours: &[Colour]) -> Result<Vec<Params>>
             let mut p = Params { s: Vec::new(), b: Vec::new() };
             for l in 0..r.layers() {
                 for t in 0..r.frames() {
-                    let (s, b) = r.get(l, t, c).ok_or_else(|| anyhow!("LAE lacks layer {l} frame {t}"))?;
+                    let (s, b) = r
+                        .get(l, t, c)
+                        .ok_or_else(|| TrainError::Mismatch(format!("the LAE lacks layer {l} frame {t}")))?;
                     p.s.extend_from_slice(s.data());
                     p.b.extend_from_slice(b.data());
                 }
             }
-            anyhow::ensure!(p.s.len() == r.layers() * r.frames() * w * h, "LAE size");
+            if p.s.len() != r.layers() * r.frames() * w * h {
+                return Err(TrainError::Mismatch(format!(
+                    "the LAE holds {} values per plane set, expected {}",
+                    p.s.len(),
+                    r.layers() * r.frames() * w * h
+                )));
+            }
             Ok(p)
         })
         .collect()
 }
 
 /// Writes `scale.npy` and `bias.npy` (f32, `[L, T, C, H, W]`, C = 3 with untrained colours at identity).
-pub fn write_npy(dir: &Path, shape: Shape, colours: &[Colour], params: &[Params]) -> Result<()> {
+pub fn write_npy(dir: &Path, shape: Shape, colours: &[Colour], params: &[Params]) -> Result<(), TrainError> {
     let n = shape.w * shape.h;
     for (name, bias) in [("scale.npy", false), ("bias.npy", true)] {
         let mut data = Vec::with_capacity(shape.layers * shape.frames * 3 * n);
@@ -129,7 +138,7 @@ pub fn write_npy(dir: &Path, shape: Shape, colours: &[Colour], params: &[Params]
             }
         }
         let arr = NpyArray { shape: vec![shape.layers, shape.frames, 3, shape.h, shape.w], data: NpyData::F4(data) };
-        crate::io::npy::write(&dir.join(name), &arr).map_err(|e| anyhow!("{e}"))?;
+        crate::io::npy::write(&dir.join(name), &arr).with_context(|| format!("writing {name}"))?;
     }
     Ok(())
 }

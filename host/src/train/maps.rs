@@ -5,7 +5,8 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use super::TrainError;
+use crate::failed::Context;
 use serde::Serialize;
 
 use crate::grid::{Grid, Plane};
@@ -83,24 +84,36 @@ pub fn aperture_psf(n: usize, pitch_m: f64, wavelength_m: f64, z_m: f64, radius:
 /// random phases make the pixels' fields add in intensity. It shows how much of the error is resolution
 /// that the SLM aperture cannot carry at this frame size, which no LAE of the phases can buy back.
 pub fn incoherent_blur(target: &[f64], w: usize, h: usize, kx: &[f64], ky: &[f64]) -> Vec<f64> {
-    let (rx, ry) = (kx.len() / 2, ky.len() / 2);
-    let mut tmp = vec![0.0; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            tmp[y * w + x] = kx
-                .iter()
-                .enumerate()
-                .filter_map(|(i, k)| (x + i).checked_sub(rx).filter(|&xx| xx < w).map(|xx| k * target[y * w + xx]))
-                .sum();
-        }
-    }
+    let rows = blur_axis(target, w, h, kx, Axis::X);
+    blur_axis(&rows, w, h, ky, Axis::Y)
+}
+
+#[derive(Clone, Copy)]
+enum Axis {
+    X,
+    Y,
+}
+
+/// One pass of [`incoherent_blur`]: `src` convolved with the centred odd kernel `k` along `axis`, zero
+/// outside the frame.
+fn blur_axis(src: &[f64], w: usize, h: usize, k: &[f64], axis: Axis) -> Vec<f64> {
+    let r = k.len() / 2;
+    let (len, step) = match axis {
+        Axis::X => (w, 1),
+        Axis::Y => (h, w),
+    };
     let mut out = vec![0.0; w * h];
     for y in 0..h {
         for x in 0..w {
-            out[y * w + x] = ky
+            let at = match axis {
+                Axis::X => x,
+                Axis::Y => y,
+            };
+            let base = y * w + x - at * step;
+            out[y * w + x] = k
                 .iter()
                 .enumerate()
-                .filter_map(|(i, k)| (y + i).checked_sub(ry).filter(|&yy| yy < h).map(|yy| k * tmp[yy * w + x]))
+                .filter_map(|(i, k)| (at + i).checked_sub(r).filter(|&c| c < len).map(|c| k * src[base + c * step]))
                 .sum();
         }
     }
@@ -131,7 +144,7 @@ pub fn robust_range(v: &[f64]) -> (f64, f64) {
 
 /// Writes tiles of `w x h` in rows of `columns`, 4 px apart, as one grey PNG (values written as display
 /// values, not sRGB-encoded, so the grey level is proportional to the value).
-pub fn write_sheet(path: &Path, tiles: &[Tile], w: usize, h: usize, columns: usize) -> Result<()> {
+pub fn write_sheet(path: &Path, tiles: &[Tile], w: usize, h: usize, columns: usize) -> Result<(), TrainError> {
     let gap = 4;
     let rows = tiles.len().div_ceil(columns.max(1));
     let (sw, sh) = (columns * (w + gap) - gap, rows * (h + gap) - gap);
@@ -145,13 +158,14 @@ pub fn write_sheet(path: &Path, tiles: &[Tile], w: usize, h: usize, columns: usi
             }
         }
     }
-    let g = Grid::from_vec(sw, sh, sheet).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    write_rgb8(path, [&g, &g, &g], Encoding::Encoded).with_context(|| format!("writing {}", path.display()))
+    let g = Grid::from_vec(sw, sh, sheet).context("the picture sheet")?;
+    write_rgb8(path, [&g, &g, &g], Encoding::Encoded).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
 }
 
 /// A plane from a `w * h` vector (for the metrics).
-pub fn plane(w: usize, h: usize, v: Vec<f64>) -> Result<Plane> {
-    Plane::from_vec(w, h, v).map_err(|e| anyhow::anyhow!("{e:?}"))
+pub fn plane(w: usize, h: usize, v: Vec<f64>) -> Result<Plane, TrainError> {
+    Ok(Plane::from_vec(w, h, v).context("a plane of the run's size")?)
 }
 
 #[cfg(test)]

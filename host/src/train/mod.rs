@@ -11,6 +11,7 @@
 pub mod adam;
 pub mod checkpoint;
 pub mod data;
+mod error;
 pub mod export;
 pub mod fft;
 pub mod loss;
@@ -19,6 +20,8 @@ pub mod model;
 pub mod schedule;
 pub mod step;
 pub mod trainer;
+
+pub use error::TrainError;
 
 #[cfg(test)]
 pub(crate) mod testing;

@@ -16,7 +16,8 @@
 //! `i V / |V|^2 Im(conj(p) g_p)` (0 where `V = 0`); and `dL/ds = A Re(conj(phasor) a g_U)`, `dL/db` the same
 //! without `A`. The composited field itself is never needed in reverse, so nothing per layer is stored.
 
-use anyhow::Result;
+use super::TrainError;
+use crate::failed::Context;
 use num_complex::{Complex, Complex64};
 use rph_core::kernel::Kernel;
 use rph_core::longhop::Transfer;
@@ -105,9 +106,9 @@ fn table<T: Real>(t: &Transfer) -> Vec<Complex<T>> {
 }
 
 /// The core engine's default gap kernels for a colour (`engine::gap_kernels` with `EngineOptions::new`).
-pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>> {
+pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>, TrainError> {
     let options = crate::engine::EngineOptions::new(vec![colour], 1, 0, crate::holo::Levels::Continuous);
-    Ok(crate::engine::gap_kernels(optics, colour, &options)?)
+    Ok(crate::engine::gap_kernels(optics, colour, &options).context("the gap kernels")?)
 }
 
 impl<T: Real> ColourModel<T> {
@@ -120,11 +121,14 @@ impl<T: Real> ColourModel<T> {
         seed: u64,
         kernels: &[Kernel],
         planes_m: &[f64],
-    ) -> Result<ColourModel<T>> {
+    ) -> Result<ColourModel<T>, TrainError> {
         let (w, h) = (optics.width() as usize, optics.height() as usize);
         let layers = optics.layer_count() as usize;
-        anyhow::ensure!(kernels.len() + 1 == layers, "{} kernels for {layers} layers", kernels.len());
-        let hop = crate::engine::rustfft_long_hop(optics, colour, crate::engine::DEFAULT_TAPER)?;
+        if kernels.len() + 1 != layers {
+            return Err(TrainError::Mismatch(format!("{} gap kernels for {layers} layers", kernels.len())));
+        }
+        let hop =
+            crate::engine::rustfft_long_hop(optics, colour, crate::engine::DEFAULT_TAPER).context("the long hop")?;
         let (gw, gh) = hop.grid();
         let fft = PaddedFft::new(w, h, gw, gh);
         let views = planes_m
@@ -132,9 +136,9 @@ impl<T: Real> ColourModel<T> {
             .map(|&z| {
                 Transfer::new(gw, gh, optics.pitch(), optics.wavelength(colour), z, 0.0)
                     .map(|t| table(&t))
-                    .map_err(|e| anyhow::anyhow!("viewer at {z} m: {e}"))
+                    .with_context(|| format!("viewer at {z} m"))
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>, _>>()?;
         let generator = RandomPhase::new(seed);
         let ptable = PhasorTable::new();
         let mut phasors = Vec::with_capacity(layers * frames);

@@ -5,21 +5,22 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::budget::{self, Estimate};
-use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use rph_core::lae::{LaeBinding, Storage, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
 use serde::{Deserialize, Serialize};
 
+use super::TrainError;
 use super::adam::{Adam, AdamConfig};
 use super::checkpoint::{self, ColourState, LogPoint, Meta};
 use super::data::{self, Scene};
+use super::error::refuse_unless;
 use super::export::{self, Shape};
 use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
 use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
-use crate::grid::Plane;
+use crate::failed::Context;
 use crate::metrics::psnr::psnr_least_squares;
 use crate::rng::SplitMix64;
 
@@ -122,20 +123,20 @@ impl Settings {
     }
 
     /// Refuses settings that cannot run (the message names the flag).
-    pub fn check(&self) -> Result<()> {
-        anyhow::ensure!(
+    pub fn check(&self) -> Result<(), TrainError> {
+        refuse_unless!(
             (1..=MAX_TRAIN_FRAMES).contains(&self.frames),
             "--frames {}: expected 1..={MAX_TRAIN_FRAMES}",
             self.frames
         );
-        anyhow::ensure!(
+        refuse_unless!(
             (1..=rph_core::optics::MAX_LAYERS).contains(&self.layers),
             "--layers {}: expected 1..={}",
             self.layers,
             rph_core::optics::MAX_LAYERS
         );
         for (flag, side) in [("width", self.width), ("height", self.height)] {
-            anyhow::ensure!(
+            refuse_unless!(
                 (1..=rph_core::optics::MAX_SIDE).contains(&side),
                 "--resolution {}x{}: {flag} {side}, expected 1..={}",
                 self.width,
@@ -143,10 +144,10 @@ impl Settings {
                 rph_core::optics::MAX_SIDE
             );
         }
-        anyhow::ensure!(!self.colours.is_empty() && self.colours.iter().all(|&c| c < 3), "--colours: expected r, g, b");
-        anyhow::ensure!(self.lr > 0.0 && self.lr.is_finite(), "--lr {}: expected a positive number", self.lr);
-        anyhow::ensure!(self.planes_per_step >= 1, "--planes-per-step 0: expected at least 1");
-        anyhow::ensure!(
+        refuse_unless!(!self.colours.is_empty() && self.colours.iter().all(|&c| c < 3), "--colours: expected r, g, b");
+        refuse_unless!(self.lr > 0.0 && self.lr.is_finite(), "--lr {}: expected a positive number", self.lr);
+        refuse_unless!(self.planes_per_step >= 1, "--planes-per-step 0: expected at least 1");
+        refuse_unless!(
             self.lr_final.is_finite() && self.average.is_finite() && self.weight_decay.is_finite(),
             "--lr-final, --average and --weight-decay: expected finite numbers"
         );
@@ -158,32 +159,36 @@ impl Settings {
         budget::check(need, "training these encoders", "--resolution, --layers, --frames or --colours")?;
         let (a, n) = self.train_seeds;
         let (b, m) = self.val_seeds;
-        anyhow::ensure!(n >= 1 && m >= 1, "expected at least one training and one validation scene");
+        refuse_unless!(n >= 1 && m >= 1, "expected at least one training and one validation scene");
         if a < b.saturating_add(m) && b < a.saturating_add(n) {
-            bail!("training seeds {a}..{} and validation seeds {b}..{} overlap", a + n, b + m);
+            return Err(TrainError::Setting(format!(
+                "training seeds {a}..{} and validation seeds {b}..{} overlap",
+                a + n,
+                b + m
+            )));
         }
-        anyhow::ensure!(self.checkpoint_every >= 1 && self.validate_every >= 1, "intervals must be >= 1 step");
-        anyhow::ensure!(
+        refuse_unless!(self.checkpoint_every >= 1 && self.validate_every >= 1, "intervals must be >= 1 step");
+        refuse_unless!(
             (0.0..=1.0).contains(&self.lr_final),
             "--lr-final {}: expected a fraction of --lr in [0, 1]",
             self.lr_final
         );
-        anyhow::ensure!(
+        refuse_unless!(
             self.lr_bias_scale > 0.0 && self.lr_bias_scale.is_finite(),
             "--lr-bias-scale {}: expected a positive number",
             self.lr_bias_scale
         );
-        anyhow::ensure!(
+        refuse_unless!(
             (0.0..1.0).contains(&self.average),
             "--average {}: expected a decay in [0, 1) (0 = off, 0.99 = about the last 100 steps)",
             self.average
         );
-        anyhow::ensure!(
+        refuse_unless!(
             self.train_density.is_finite() && (0.05..=64.0).contains(&self.train_density),
             "--train-density {}: expected a shape-count multiplier in [0.05, 64]",
             self.train_density
         );
-        anyhow::ensure!(
+        refuse_unless!(
             self.weight_decay >= 0.0 && self.weight_decay * self.lr < 1.0,
             "--weight-decay {}: expected >= 0 with weight-decay x lr < 1 (otherwise one step overshoots the identity)",
             self.weight_decay
@@ -205,7 +210,7 @@ impl Settings {
 
 /// The optics a run trains for: `base` at the run's resolution and layer count (2D: one layer at the
 /// base's nearest layer distance).
-pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics> {
+pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics, TrainError> {
     let mut p = *base.params();
     p.width = s.width;
     p.height = s.height;
@@ -225,8 +230,11 @@ pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics> {
             _ => None,
         };
         match flag {
-            Some(flag) => anyhow::anyhow!("{}", e.to_string().replacen(e.field.name(), flag, 1)),
-            None => anyhow::anyhow!("the optics configuration at {}x{}, {} layers: {e}", s.width, s.height, s.layers),
+            Some(flag) => TrainError::Setting(e.to_string().replacen(e.field.name(), flag, 1)),
+            None => TrainError::Setting(format!(
+                "the optics configuration at {}x{}, {} layers: {e}",
+                s.width, s.height, s.layers
+            )),
         }
     })
 }
@@ -262,7 +270,7 @@ pub struct Trainer {
 
 impl Trainer {
     /// Builds the models and samples; starts from the identity.
-    pub fn new(base: &Optics, settings: Settings) -> Result<Trainer> {
+    pub fn new(base: &Optics, settings: Settings) -> Result<Trainer, TrainError> {
         settings.check()?;
         let optics = run_optics(base, &settings)?;
         let colours = settings.colour_list();
@@ -273,7 +281,7 @@ impl Trainer {
                 let k = default_kernels(&optics, c)?;
                 ColourModel::new(&optics, c, settings.frames as usize, settings.seed, &k, &planes_m)
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>, TrainError>>()?;
         let seeds = |(a, n): (u64, u64)| (a..a + n).collect::<Vec<u64>>();
         let pool = settings.sampling == Sampling::Pool;
         let train_seeds = if pool { seeds(settings.train_seeds) } else { Vec::new() };
@@ -325,7 +333,7 @@ impl Trainer {
     }
 
     /// The fresh training scene of the coming step (`None` with a pool).
-    fn fresh_sample(&self) -> Result<Option<Scene>> {
+    fn fresh_sample(&self) -> Result<Option<Scene>, TrainError> {
         if !self.train.is_empty() {
             return Ok(None);
         }
@@ -344,7 +352,7 @@ impl Trainer {
 
     /// One Adam step on one training sample (fresh, or drawn from the pool) and a random plane subset;
     /// returns the loss.
-    pub fn step_once(&mut self) -> Result<f64> {
+    pub fn step_once(&mut self) -> Result<f64, TrainError> {
         let mut rng = SplitMix64::new(self.settings.seed ^ crate::rng::mix64(self.step.wrapping_add(1)));
         let fresh = self.fresh_sample()?;
         let sample = match &fresh {
@@ -379,7 +387,7 @@ impl Trainer {
     }
 
     /// Validation PSNR of `params` (one per colour) at every plane.
-    pub fn validate(&self, params: &[Params]) -> Result<Validation> {
+    pub fn validate(&self, params: &[Params]) -> Result<Validation, TrainError> {
         let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
         let (w, h) = (self.settings.width as usize, self.settings.height as usize);
         let mut sum = vec![0.0; planes.len()];
@@ -388,10 +396,9 @@ impl Trainer {
             for (ci, model) in self.models.iter().enumerate() {
                 let stack = model.focal_stack(&scene[ci], &params[ci], &planes);
                 for (j, i) in stack.into_iter().enumerate() {
-                    let recon = Plane::from_vec(w, h, i).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-                    let target =
-                        Plane::from_vec(w, h, scene[ci].targets[j].clone()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-                    let p = psnr_least_squares(&recon, &target, 1.0).map_err(|e| anyhow::anyhow!("{e}"))?;
+                    let recon = maps::plane(w, h, i)?;
+                    let target = maps::plane(w, h, scene[ci].targets[j].clone())?;
+                    let p = psnr_least_squares(&recon, &target, 1.0).context("validation PSNR")?;
                     sum[j] += p.db.min(100.0);
                 }
                 count += 1.0;
@@ -420,7 +427,7 @@ impl Trainer {
     /// Mean PSNR (dB) over validation scenes, planes and colours of each target blurred by the SLM
     /// aperture's intensity PSF (`maps::incoherent_blur`): the level that averaging random-phase frames
     /// approaches without discard error, a resolution limit of the frame size.
-    pub fn incoherent_limit(&self) -> Result<f64> {
+    pub fn incoherent_limit(&self) -> Result<f64, TrainError> {
         let (w, h) = (self.settings.width as usize, self.settings.height as usize);
         let colours = self.settings.colour_list();
         let (mut sum, mut n) = (0.0, 0.0f64);
@@ -433,7 +440,7 @@ impl Trainer {
                     let t = &scene[ci].targets[j];
                     let blurred = maps::plane(w, h, maps::incoherent_blur(t, w, h, &kx, &ky))?;
                     let p = psnr_least_squares(&blurred, &maps::plane(w, h, t.clone())?, 1.0)
-                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                        .context("the incoherent limit's PSNR")?;
                     (sum, n) = (sum + p.db.min(100.0), n + 1.0);
                 }
             }
@@ -444,7 +451,7 @@ impl Trainer {
     /// `maps.png` in `dir`: for the first validation scene, first trained colour and nearest focal plane,
     /// row 1 target, amplitude discard, LAE (each after its least-squares scale, same grey range) and
     /// row 2 |error| of both (same range), `s` and `b` of the nearest layer, frame 0.
-    pub fn write_maps(&self, params: &[Params], dir: &Path) -> Result<()> {
+    pub fn write_maps(&self, params: &[Params], dir: &Path) -> Result<(), TrainError> {
         let (w, h) = (self.settings.width as usize, self.settings.height as usize);
         let (Some(scene), Some(model)) = (self.val.first(), self.models.first()) else { return Ok(()) };
         let j = model.planes_m.len() - 1;
@@ -480,7 +487,8 @@ impl Trainer {
              row 3 b of layer {l} frame 0 ({blo:.3}..{bhi:.3})\n",
             self.settings.val_seeds.0, self.settings.colours[0]
         );
-        crate::io::atomic::write_file(&dir.join("maps.txt"), note.as_bytes()).context("writing maps.txt")
+        crate::io::atomic::write_file(&dir.join("maps.txt"), note.as_bytes()).context("writing maps.txt")?;
+        Ok(())
     }
 
     /// The parameters per colour that validation and export use: the moving average when kept, otherwise
@@ -494,9 +502,9 @@ impl Trainer {
         self.models.iter().map(|m| Params::identity(m.layers, m.frames, m.pixels())).collect()
     }
 
-    fn meta(&self) -> Result<Meta> {
+    fn meta(&self) -> Result<Meta, TrainError> {
         Ok(Meta {
-            settings: serde_json::to_value(&self.settings)?,
+            settings: serde_json::to_value(&self.settings).context("encoding the settings")?,
             step: self.step,
             history: self.history.clone(),
             len: self.states.first().map_or(0, |s| s.params.s.len()),
@@ -507,12 +515,12 @@ impl Trainer {
     }
 
     /// Saves a checkpoint.
-    pub fn save(&self, path: &Path) -> Result<()> {
+    pub fn save(&self, path: &Path) -> Result<(), TrainError> {
         checkpoint::save(path, &self.meta()?, &self.states)
     }
 
     /// Continues from a checkpoint of the same settings (the step count may differ).
-    pub fn resume(&mut self, path: &Path) -> Result<()> {
+    pub fn resume(&mut self, path: &Path) -> Result<(), TrainError> {
         let (meta, states) = checkpoint::load(path)?;
         let mut theirs: Settings =
             serde_json::from_value(meta.settings.clone()).context("the checkpoint's settings")?;
@@ -521,15 +529,24 @@ impl Trainer {
         // The schedule's length is the original plan's: a resume that extends or cuts the run keeps it.
         self.settings.schedule_steps = theirs.schedule_steps;
         if theirs != self.settings {
-            bail!(
+            let json = |s: &Settings| serde_json::to_string(s).unwrap_or_else(|e| format!("({e})"));
+            return Err(TrainError::Mismatch(format!(
                 "--resume: the checkpoint {} was made with other settings:\n  checkpoint: {}\n  this run:   {}",
                 path.display(),
-                serde_json::to_string(&theirs)?,
-                serde_json::to_string(&self.settings)?
-            );
+                json(&theirs),
+                json(&self.settings)
+            )));
         }
         let n = self.states.first().map_or(0, |s| s.params.s.len());
-        anyhow::ensure!(meta.len == n && states.len() == self.states.len(), "checkpoint size mismatch");
+        if meta.len != n || states.len() != self.states.len() {
+            return Err(TrainError::Mismatch(format!(
+                "--resume: the checkpoint {} holds {} colours of {} values, this run {} of {n}",
+                path.display(),
+                states.len(),
+                meta.len,
+                self.states.len()
+            )));
+        }
         self.states = states;
         self.step = meta.step;
         self.history = meta.history;
@@ -584,7 +601,7 @@ pub struct Report {
 
 /// Runs `steps` total steps (counting those already done), validating, checkpointing into `out` and
 /// exporting at the end.
-pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -> Result<Report> {
+pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -> Result<Report, TrainError> {
     let ckpt = out.join("checkpoint.bin");
     let baseline = match &trainer.baseline {
         Some(b) => b.clone(),
@@ -632,7 +649,7 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         let binding = LaeBinding { seed: trainer.settings.seed, optics: optics_fingerprint(&trainer.optics) };
         let bytes = export::lae_bytes(shape, &colours, &params, storage, Some(binding))?;
         crate::io::atomic::write_file(&out.join(name), &bytes).with_context(|| format!("writing {name}"))?;
-        let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone())?;
+        let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone()).context("reading the LAE back")?;
         let back = export::params_from_lae(&data, &colours)?;
         exported.push((trainer.validate(&back)?, bytes.len()));
     }
@@ -642,8 +659,8 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let split_baseline = trainer.error_split(&trainer.identity());
     let split_trained = trainer.error_split(&params);
     trainer.write_maps(&params, out)?;
-    let (e8, b8) = exported.pop().context("i8 export")?;
-    let (e16, b16) = exported.pop().context("i16 export")?;
+    let [(e16, b16), (e8, b8)]: [(Validation, usize); 2] =
+        exported.try_into().map_err(|_| TrainError::Mismatch("expected the i16 and the i8 export".into()))?;
     let parameters = trainer.parameter_count();
     Ok(Report {
         settings: trainer.settings.clone(),
