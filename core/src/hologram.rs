@@ -124,41 +124,12 @@ pub enum Stage {
 
 /// How [`Plan::frame_with`] hands out its independent pieces of work: the bands of the front field and
 /// the rows of the quantiser. Every piece writes only its own chunk, so any order (or several threads)
-/// gives the same bits.
+/// gives the same bits. The provided [`Runner::bands`] and [`Runner::rows`] run every piece in order on
+/// the calling thread (what [`InOrder`] is); a parallel runner overrides both.
 pub trait Runner {
     /// Runs `job(i, chunk_i, slot)` for every chunk of `data` (`chunk` elements each, the last one shorter)
-    /// and sums the statistics; the first error wins. `slots` are the band working sets: [`InOrder`] reuses
-    /// `slots[0]` for every chunk, a parallel runner gives chunk `i` the slot `i` (so it needs one per band).
-    fn bands<T, W, F>(
-        &mut self,
-        data: &mut [T],
-        chunk: usize,
-        slots: &mut [W],
-        job: F,
-    ) -> Result<PipelineStats, PipelineError>
-    where
-        T: Send,
-        W: Send,
-        F: Fn(usize, &mut [T], &mut W) -> Result<PipelineStats, PipelineError> + Sync;
-
-    /// Runs `job(offset, chunk)` for every chunk of `data` (`chunk` elements each, the last one shorter;
-    /// `offset` is the chunk's first index); the first error wins.
-    fn rows<T, F>(&mut self, data: &mut [T], chunk: usize, job: F) -> Result<(), QuantiseError>
-    where
-        T: Send,
-        F: Fn(usize, &mut [T]) -> Result<(), QuantiseError> + Sync;
-
-    /// Called when the frame begins and when each of its stages ends (for timing; the default does nothing).
-    fn mark(&mut self, stage: Stage) {
-        let _ = stage;
-    }
-}
-
-/// The [`Runner`] of a single thread: every piece in order, one band working set for all bands.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct InOrder;
-
-impl Runner for InOrder {
+    /// and sums the statistics; the first error wins. `slots` are the band working sets: in order, `slots[0]`
+    /// serves every chunk; a parallel runner gives chunk `i` the slot `i` (so it needs one per band).
     fn bands<T, W, F>(
         &mut self,
         data: &mut [T],
@@ -181,6 +152,8 @@ impl Runner for InOrder {
         Ok(stats)
     }
 
+    /// Runs `job(offset, chunk)` for every chunk of `data` (`chunk` elements each, the last one shorter;
+    /// `offset` is the chunk's first index); the first error wins.
     fn rows<T, F>(&mut self, data: &mut [T], chunk: usize, job: F) -> Result<(), QuantiseError>
     where
         T: Send,
@@ -192,36 +165,25 @@ impl Runner for InOrder {
         }
         Ok(())
     }
+
+    /// Called when the frame begins and when each of its stages ends (for timing; the default does nothing).
+    fn mark(&mut self, stage: Stage) {
+        let _ = stage;
+    }
 }
+
+/// The [`Runner`] of a single thread: every piece in order, one band working set for all bands (the
+/// trait's provided methods).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InOrder;
+
+impl Runner for InOrder {}
 
 /// [`InOrder`] that also reports every [`Runner::mark`] to `F` (a firmware's stage timer, for one).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct InOrderMarked<F: FnMut(Stage)>(pub F);
 
 impl<F: FnMut(Stage)> Runner for InOrderMarked<F> {
-    fn bands<T, W, J>(
-        &mut self,
-        data: &mut [T],
-        chunk: usize,
-        slots: &mut [W],
-        job: J,
-    ) -> Result<PipelineStats, PipelineError>
-    where
-        T: Send,
-        W: Send,
-        J: Fn(usize, &mut [T], &mut W) -> Result<PipelineStats, PipelineError> + Sync,
-    {
-        InOrder.bands(data, chunk, slots, job)
-    }
-
-    fn rows<T, J>(&mut self, data: &mut [T], chunk: usize, job: J) -> Result<(), QuantiseError>
-    where
-        T: Send,
-        J: Fn(usize, &mut [T]) -> Result<(), QuantiseError> + Sync,
-    {
-        InOrder.rows(data, chunk, job)
-    }
-
     fn mark(&mut self, stage: Stage) {
         (self.0)(stage)
     }
@@ -357,13 +319,15 @@ pub enum FrameError {
 }
 
 impl core::fmt::Display for FrameError {
+    /// `stage: cause`, the stage named after what refused the frame.
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            FrameError::Pipeline(e) => write!(f, "pipeline: {e}"),
-            FrameError::LongHop(e) => write!(f, "long hop: {e}"),
-            FrameError::Quantise(e) => write!(f, "quantiser: {e}"),
-            FrameError::Buffer(e) => write!(f, "frame buffer: {e}"),
-        }
+        let (stage, cause): (&str, &dyn core::fmt::Display) = match self {
+            FrameError::Pipeline(e) => ("pipeline", e),
+            FrameError::LongHop(e) => ("long hop", e),
+            FrameError::Quantise(e) => ("quantiser", e),
+            FrameError::Buffer(e) => ("frame buffer", e),
+        };
+        write!(f, "{stage}: {cause}")
     }
 }
 
