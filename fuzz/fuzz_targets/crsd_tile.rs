@@ -96,15 +96,11 @@ fn kernel_of(s: &Source) -> Option<Kernel> {
     }
 }
 
+/// Rounds a Q1.15 x Q4.12 sum to nearest and clamps it to i16; `true` if it had to clamp.
 fn finish64(acc: i64) -> (i16, bool) {
     let v = (acc + (1 << 14)) >> 15;
-    if v > i16::MAX as i64 {
-        (i16::MAX, true)
-    } else if v < i16::MIN as i64 {
-        (i16::MIN, true)
-    } else {
-        (v as i16, false)
-    }
+    let c = v.clamp(i16::MIN as i64, i16::MAX as i64);
+    (c as i16, c != v)
 }
 
 /// One output component pair from (tap, sample) pairs, in i64; `sat` counts saturated components.

@@ -126,50 +126,9 @@ pub fn step_separable_q12_dsp(
 #[derive(Clone, Copy, Debug)]
 pub struct Q12Dsp;
 
+// Q12's integer compositing, so that `Q12Dsp` pipelines are bit-identical to `Q12` ones.
 #[cfg(rph_arm_dsp)]
-impl CrsdArith for Q12Dsp {
-    type Sample = Q12Sample;
-    type Taps = TapsQ15;
-
-    fn prepare(kernel: &crate::kernel::Kernel) -> TapsQ15 {
-        Q12::prepare(kernel)
-    }
-    fn from_c64(v: num_complex::Complex64) -> (Q12Sample, bool) {
-        Q12::from_c64(v)
-    }
-    fn to_c64(s: Q12Sample) -> num_complex::Complex64 {
-        Q12::to_c64(s)
-    }
-    /// Q12's integer compositing, so that `Q12Dsp` pipelines are bit-identical to `Q12` ones.
-    fn blend(
-        u: Q12Sample,
-        a: f32,
-        amp: f32,
-        lae: Option<(f32, f32)>,
-        phasor: num_complex::Complex32,
-    ) -> (Q12Sample, bool) {
-        Q12::blend_q12(u, a, amp, lae, phasor)
-    }
-    fn step(
-        t: &TapsQ15,
-        input: &[Q12Sample],
-        output: &mut [Q12Sample],
-        w: usize,
-        h: usize,
-    ) -> Result<StepStats, CrsdError> {
-        Q12::step(t, input, output, w, h)
-    }
-    fn step_separable(
-        t: &TapsQ15,
-        input: &[Q12Sample],
-        scratch: &mut [Q12Sample],
-        output: &mut [Q12Sample],
-        w: usize,
-        h: usize,
-    ) -> Result<StepStats, CrsdError> {
-        step_separable_q12_dsp(t, input, scratch, output, w, h)
-    }
-}
+super::q12_variant!(Q12Dsp, step_separable: step_separable_q12_dsp, blend: Q12::blend_q12);
 
 #[cfg(rph_arm_dsp)]
 #[allow(unsafe_code)]

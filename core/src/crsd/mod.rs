@@ -227,6 +227,51 @@ pub trait CrsdArith {
     }
 }
 
+/// `impl CrsdArith for $name`, a Q4.12 arithmetic that is [`Q12`] (samples, taps, conversions, the 2-D
+/// step) but for its separable step `$step_separable` (a function of [`CrsdArith::step_separable`]'s
+/// signature) and, where given, its blend `$blend` (else the trait's f64 default); the row compositing and
+/// the in-place step keep the trait's defaults. The DSP arithmetic and the tests' reference arithmetics
+/// say only what they change.
+#[cfg(any(test, rph_arm_dsp))]
+macro_rules! q12_variant {
+    ($name:ty, step_separable: $step_separable:path $(, blend: $blend:path)? $(,)?) => {
+        impl $crate::crsd::CrsdArith for $name {
+            type Sample = $crate::crsd::Q12Sample;
+            type Taps = $crate::crsd::TapsQ15;
+
+            fn prepare(kernel: &$crate::kernel::Kernel) -> Self::Taps {
+                <$crate::crsd::Q12 as $crate::crsd::CrsdArith>::prepare(kernel)
+            }
+            fn from_c64(v: num_complex::Complex64) -> (Self::Sample, bool) {
+                <$crate::crsd::Q12 as $crate::crsd::CrsdArith>::from_c64(v)
+            }
+            fn to_c64(s: Self::Sample) -> num_complex::Complex64 {
+                <$crate::crsd::Q12 as $crate::crsd::CrsdArith>::to_c64(s)
+            }
+            $(
+                fn blend(
+                    u: Self::Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, phasor: num_complex::Complex32,
+                ) -> (Self::Sample, bool) {
+                    $blend(u, a, amp, lae, phasor)
+                }
+            )?
+            fn step(
+                t: &Self::Taps, input: &[Self::Sample], output: &mut [Self::Sample], w: usize, h: usize,
+            ) -> Result<$crate::crsd::StepStats, $crate::crsd::CrsdError> {
+                <$crate::crsd::Q12 as $crate::crsd::CrsdArith>::step(t, input, output, w, h)
+            }
+            fn step_separable(
+                t: &Self::Taps, input: &[Self::Sample], scratch: &mut [Self::Sample], output: &mut [Self::Sample],
+                w: usize, h: usize,
+            ) -> Result<$crate::crsd::StepStats, $crate::crsd::CrsdError> {
+                $step_separable(t, input, scratch, output, w, h)
+            }
+        }
+    };
+}
+#[cfg(any(test, rph_arm_dsp))]
+pub(crate) use q12_variant;
+
 /// The fixed-point arithmetic: Q4.12 field, Q1.15 taps, i32 (or i64) accumulators.
 #[derive(Clone, Copy, Debug)]
 pub struct Q12;
@@ -319,15 +364,11 @@ impl Acc for i64 {
     }
 }
 
+/// `v` clamped to i16, and whether it had to be.
 #[inline(always)]
 fn sat16(v: i32) -> (i16, bool) {
-    if v > i16::MAX as i32 {
-        (i16::MAX, true)
-    } else if v < i16::MIN as i32 {
-        (i16::MIN, true)
-    } else {
-        (v as i16, false)
-    }
+    let c = v.clamp(i16::MIN as i32, i16::MAX as i32);
+    (c as i16, c != v)
 }
 
 #[inline(always)]
@@ -360,17 +401,21 @@ fn conv2_q<A: Acc>(t: &TapsQ15, input: &[Q12Sample], output: &mut [Q12Sample], w
     sat
 }
 
-/// 1-D pass: `out[y][x] = sum_i taps[i] in[y * sy + x * sx + i * step]` over a `w x h` output.
-#[allow(clippy::too_many_arguments)]
-fn pass_q<A: Acc>(
-    taps: &[Complex<i16>],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
+/// Where a 1-D pass reads and writes: output `(x, y)` of the `w x h` output is
+/// `sum_i taps[i] in[y * in_row + x + i * step]`, stored at `y * w + x` (the row pass: `step = 1`; the
+/// column pass over the scratch: `in_row = step = w`). One value, so that the four extents cannot be
+/// passed in the wrong order, for every pass (scalar, x86, f32) alike.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pass {
+    pub in_row: usize,
+    pub step: usize,
+    pub w: usize,
+    pub h: usize,
+}
+
+/// The scalar 1-D pass over `g` with accumulator `A`; returns the saturated components.
+fn pass_q<A: Acc>(taps: &[Complex<i16>], input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> u32 {
+    let Pass { in_row, step, w, h } = g;
     let mut sat = 0u32;
     for y in 0..h {
         for x in 0..w {
@@ -423,37 +468,19 @@ impl Q12 {
 }
 
 /// The i32-accumulator pass: the SIMD one on x86-64 (bit-identical, see `x86.rs`), else [`pass_q`].
-#[allow(clippy::too_many_arguments)]
-fn pass_i32(
-    simd: Simd,
-    taps: &[Complex<i16>],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
+fn pass_i32(simd: Simd, taps: &[Complex<i16>], input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> u32 {
     #[cfg(rph_x86_simd)]
     if x86::taps_fit(taps) {
-        return x86::pass(simd, taps, input, in_row, step, output, w, h);
+        return x86::pass(simd, taps, input, g, output);
     }
     let _ = simd;
-    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+    pass_q::<i32>(taps, input, g, output)
 }
 
 /// The scalar pass with the i32 accumulator (the reference the SIMD pass is tested against).
 #[cfg(test)]
-pub(crate) fn pass_scalar_i32(
-    taps: &[Complex<i16>],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
-    pass_q::<i32>(taps, input, in_row, step, output, w, h)
+pub(crate) fn pass_scalar_i32(taps: &[Complex<i16>], input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> u32 {
+    pass_q::<i32>(taps, input, g, output)
 }
 
 impl CrsdArith for Q12 {
@@ -543,17 +570,14 @@ impl CrsdArith for Q12 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        let (iw, _) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
-        let taps = &t.taps1[..t.k];
-        let saturated = if t.wide1 {
-            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
+        let (k, taps) = (t.k, &t.taps1[..t.k]);
+        if t.wide1 {
+            strips(k, t.separable, input, scratch, output, w, h, |i, g, o| pass_q::<i64>(taps, i, g, o))
         } else {
-            strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| {
-                pass_i32(t.simd, taps, i, r, st, o, w, rows)
-            })
-        };
-        Ok(StepStats { saturated })
+            strips(k, t.separable, input, scratch, output, w, h, |i, g, o| pass_i32(t.simd, taps, i, g, o))
+        }
     }
+
     fn step_separable_in_place(
         t: &TapsQ15,
         tile: &mut [Q12Sample],
@@ -561,22 +585,12 @@ impl CrsdArith for Q12 {
         w: usize,
         h: usize,
     ) -> Option<Result<StepStats, CrsdError>> {
-        if t.k.is_multiple_of(2) {
-            return None; // the output position `(y + r, r)` is the window's centre only for odd K
-        }
-        let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {
-            Ok(iw) => iw,
-            Err(e) => return Some(Err(e)),
-        };
-        let taps = &t.taps1[..t.k];
-        let saturated = if t.wide1 {
-            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| pass_q::<i64>(taps, i, r, st, o, w, rows))
+        let (k, taps) = (t.k, &t.taps1[..t.k]);
+        if t.wide1 {
+            strips_in_place(k, t.separable, tile, scratch, w, h, |i, g, o| pass_q::<i64>(taps, i, g, o))
         } else {
-            strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| {
-                pass_i32(t.simd, taps, i, r, st, o, w, rows)
-            })
-        };
-        Some(Ok(StepStats { saturated }))
+            strips_in_place(k, t.separable, tile, scratch, w, h, |i, g, o| pass_i32(t.simd, taps, i, g, o))
+        }
     }
 }
 
@@ -584,70 +598,83 @@ impl CrsdArith for Q12 {
 /// (200 KB at W = 1280, K = 9, Q4.12: it stays in L2) that the column pass reads straight back.
 pub const STRIP: usize = 32;
 
-/// The separable step strip-mined: for each strip of [`STRIP`] output rows, the row pass
-/// (`pass(input, in_row, 1, out, rows)`) computes the scratch rows the strip adds, the column pass
-/// (`pass(scratch, w, w, out, rows)`) writes the strip's output, and the last `K - 1` scratch rows move to
-/// the top for the next strip. Every scratch row is computed once, with the same arithmetic as a
-/// whole-tile row pass, so the output and the saturation count are the same bits; only the first
-/// `w (STRIP + K - 1)` samples of `scratch` are used.
+/// The separable step strip-mined, for either arithmetic: the buffers are checked ([`separable_shape`]), then
+/// for each strip of [`STRIP`] output rows the row pass (`pass(input, g, out)`, `g` a [`Pass`] along input
+/// rows) computes the scratch rows the strip adds, the column pass (along scratch columns) writes the strip's
+/// output, and the last `K - 1` scratch rows move to the top for the next strip. Every scratch row is
+/// computed once, with the same arithmetic as a whole-tile row pass, so the output and the saturation count
+/// (the sum of what `pass` returns) are the same bits; only the first `w (STRIP + K - 1)` samples of
+/// `scratch` are used.
 #[allow(clippy::too_many_arguments)]
 fn strips<S: Copy>(
     k: usize,
+    separable: bool,
     input: &[S],
-    iw: usize,
     scratch: &mut [S],
     output: &mut [S],
     w: usize,
     h: usize,
-    mut pass: impl FnMut(&[S], usize, usize, &mut [S], usize) -> u32,
-) -> u32 {
+    mut pass: impl FnMut(&[S], Pass, &mut [S]) -> u32,
+) -> Result<StepStats, CrsdError> {
+    let (iw, _) = separable_shape(k, separable, w, h, input.len(), scratch.len(), output.len())?;
     let mut sat = 0u32;
     let (mut y, mut have) = (0usize, 0usize);
     while y < h {
         let n = STRIP.min(h - y);
         let need = n + k - 1;
-        sat += pass(&input[(y + have) * iw..], iw, 1, &mut scratch[have * w..need * w], need - have);
-        sat += pass(&scratch[..need * w], w, w, &mut output[y * w..(y + n) * w], n);
+        let rows = Pass { in_row: iw, step: 1, w, h: need - have };
+        sat += pass(&input[(y + have) * iw..], rows, &mut scratch[have * w..need * w]);
+        let columns = Pass { in_row: w, step: w, w, h: n };
+        sat += pass(&scratch[..need * w], columns, &mut output[y * w..(y + n) * w]);
         scratch.copy_within((need - (k - 1)) * w..need * w, 0);
         have = k - 1;
         y += n;
     }
-    sat
+    Ok(StepStats { saturated: sat })
 }
 
-/// The strip-mined separable step written into its input tile (see [`CrsdArith::step_separable_in_place`]):
-/// [`strips`]' row passes and scratch, but the column pass of each output row `y` writes tile row `y + r`
-/// at column `r`. Why nothing is read after it is overwritten: the strip of output rows `[y, y + n)`
-/// writes tile rows up to `y + n - 1 + r`, and every later row pass reads tile rows from `y + n + K - 1`
-/// on (the strip's last `K - 1` scratch rows are carried), which is past them because `r < K`; within a
-/// strip the row pass runs before any write. So every pass sees the input it would see in [`strips`],
-/// and the output and the saturation count are the same bits.
-#[allow(clippy::too_many_arguments)]
+/// The strip-mined separable step written into its input tile (see [`CrsdArith::step_separable_in_place`]),
+/// `None` for an even K (the output position `(y + r, r)` is the window's centre only for odd K): the
+/// buffers are checked ([`in_place_shape`]), then [`strips`]' row passes and scratch, but the column pass of
+/// each output row `y` writes tile row `y + r` at column `r`. Why nothing is read after it is overwritten:
+/// the strip of output rows `[y, y + n)` writes tile rows up to `y + n - 1 + r`, and every later row pass
+/// reads tile rows from `y + n + K - 1` on (the strip's last `K - 1` scratch rows are carried), which is past
+/// them because `r < K`; within a strip the row pass runs before any write. So every pass sees the input it
+/// would see in [`strips`], and the output and the saturation count are the same bits.
 fn strips_in_place<S: Copy>(
     k: usize,
+    separable: bool,
     tile: &mut [S],
-    iw: usize,
     scratch: &mut [S],
     w: usize,
     h: usize,
-    mut pass: impl FnMut(&[S], usize, usize, &mut [S], usize) -> u32,
-) -> u32 {
+    mut pass: impl FnMut(&[S], Pass, &mut [S]) -> u32,
+) -> Option<Result<StepStats, CrsdError>> {
+    if k.is_multiple_of(2) {
+        return None;
+    }
+    let iw = match in_place_shape(k, separable, w, h, tile.len(), scratch.len()) {
+        Ok(iw) => iw,
+        Err(e) => return Some(Err(e)),
+    };
     let r = k / 2;
     let mut sat = 0u32;
     let (mut y, mut have) = (0usize, 0usize);
     while y < h {
         let n = STRIP.min(h - y);
         let need = n + k - 1;
-        sat += pass(&tile[(y + have) * iw..], iw, 1, &mut scratch[have * w..need * w], need - have);
+        let rows = Pass { in_row: iw, step: 1, w, h: need - have };
+        sat += pass(&tile[(y + have) * iw..], rows, &mut scratch[have * w..need * w]);
+        let column = Pass { in_row: w, step: w, w, h: 1 };
         for i in 0..n {
             let o = (y + i + r) * iw + r;
-            sat += pass(&scratch[i * w..need * w], w, w, &mut tile[o..o + w], 1);
+            sat += pass(&scratch[i * w..need * w], column, &mut tile[o..o + w]);
         }
         scratch.copy_within((need - (k - 1)) * w..need * w, 0);
         have = k - 1;
         y += n;
     }
-    sat
+    Some(Ok(StepStats { saturated: sat }))
 }
 
 /// Checks an in-place separable step's buffers (the tile, the scratch) and returns the tile width.
@@ -699,16 +726,10 @@ fn conv2_f(t: &TapsF32, input: &[Complex32], output: &mut [Complex32], w: usize,
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn pass_f(
-    taps: &[Complex32],
-    input: &[Complex32],
-    in_row: usize,
-    step: usize,
-    output: &mut [Complex32],
-    w: usize,
-    h: usize,
-) {
+/// The f32 1-D pass over `g`; returns 0, the saturated count of an arithmetic that does not saturate (the
+/// same pass shape as [`pass_q`], for [`strips`]).
+fn pass_f(taps: &[Complex32], input: &[Complex32], g: Pass, output: &mut [Complex32]) -> u32 {
+    let Pass { in_row, step, w, h } = g;
     for y in 0..h {
         for x in 0..w {
             let mut acc = Complex32::new(0.0, 0.0);
@@ -719,6 +740,7 @@ fn pass_f(
             output[y * w + x] = acc;
         }
     }
+    0
 }
 
 impl CrsdArith for F32 {
@@ -770,14 +792,10 @@ impl CrsdArith for F32 {
         w: usize,
         h: usize,
     ) -> Result<StepStats, CrsdError> {
-        let (iw, _) = separable_shape(t.k, t.separable, w, h, input.len(), scratch.len(), output.len())?;
         let taps = &t.taps1[..t.k];
-        strips(t.k, input, iw, scratch, output, w, h, |i, r, st, o, rows| {
-            pass_f(taps, i, r, st, o, w, rows);
-            0
-        });
-        Ok(StepStats::default())
+        strips(t.k, t.separable, input, scratch, output, w, h, |i, g, o| pass_f(taps, i, g, o))
     }
+
     fn step_separable_in_place(
         t: &TapsF32,
         tile: &mut [Complex32],
@@ -785,18 +803,7 @@ impl CrsdArith for F32 {
         w: usize,
         h: usize,
     ) -> Option<Result<StepStats, CrsdError>> {
-        if t.k.is_multiple_of(2) {
-            return None; // the output position `(y + r, r)` is the window's centre only for odd K
-        }
-        let iw = match in_place_shape(t.k, t.separable, w, h, tile.len(), scratch.len()) {
-            Ok(iw) => iw,
-            Err(e) => return Some(Err(e)),
-        };
         let taps = &t.taps1[..t.k];
-        strips_in_place(t.k, tile, iw, scratch, w, h, |i, r, st, o, rows| {
-            pass_f(taps, i, r, st, o, w, rows);
-            0
-        });
-        Some(Ok(StepStats::default()))
+        strips_in_place(t.k, t.separable, tile, scratch, w, h, |i, g, o| pass_f(taps, i, g, o))
     }
 }

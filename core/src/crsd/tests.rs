@@ -339,8 +339,9 @@ fn simd_pass_is_bit_identical_to_the_scalar_pass() {
                         .collect();
                     let mut a = vec![Q12Sample::default(); w * h];
                     let mut b = vec![Q12Sample::default(); w * h];
-                    let sa = x86::pass(simd, &taps, &input, in_row, step, &mut a, w, h);
-                    let sb = pass_scalar_i32(&taps, &input, in_row, step, &mut b, w, h);
+                    let g = Pass { in_row, step, w, h };
+                    let sa = x86::pass(simd, &taps, &input, g, &mut a);
+                    let sb = pass_scalar_i32(&taps, &input, g, &mut b);
                     assert_eq!(a, b, "k {k} w {w} step {step} avx2 {use_avx2} avx512 {use_avx512}");
                     assert_eq!(sa, sb);
                     saturated += sa;
@@ -358,32 +359,7 @@ fn integer_blend_is_within_one_step_of_the_f64_blend() {
     // samples, alphas, amplitudes, LAE scale/bias and table phasors: at most one Q4.12 step apart per
     // component (the bound derived in `blend_q12`), and rarely different at all.
     struct Exact;
-    impl CrsdArith for Exact {
-        type Sample = Q12Sample;
-        type Taps = TapsQ15;
-        fn prepare(k: &Kernel) -> TapsQ15 {
-            Q12::prepare(k)
-        }
-        fn from_c64(v: Complex64) -> (Q12Sample, bool) {
-            Q12::from_c64(v)
-        }
-        fn to_c64(s: Q12Sample) -> Complex64 {
-            Q12::to_c64(s)
-        }
-        fn step(t: &TapsQ15, i: &[Q12Sample], o: &mut [Q12Sample], w: usize, h: usize) -> Result<StepStats, CrsdError> {
-            Q12::step(t, i, o, w, h)
-        }
-        fn step_separable(
-            t: &TapsQ15,
-            i: &[Q12Sample],
-            s: &mut [Q12Sample],
-            o: &mut [Q12Sample],
-            w: usize,
-            h: usize,
-        ) -> Result<StepStats, CrsdError> {
-            Q12::step_separable(t, i, s, o, w, h)
-        }
-    }
+    q12_variant!(Exact, step_separable: Q12::step_separable);
     let table = crate::phase::PhasorTable::new();
     let mut seed = 11u64;
     let (mut differ, mut n, mut sat_agree) = (0usize, 0usize, 0usize);
@@ -454,6 +430,7 @@ fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
         for h in [1usize, 2, STRIP - 1, STRIP, STRIP + 1, 2 * STRIP + 5, 100] {
             let w = 37;
             let (iw, ih) = (w + k - 1, h + k - 1);
+            let (rows, columns) = (Pass { in_row: iw, step: 1, w, h: ih }, Pass { in_row: w, step: w, w, h });
             let input: Vec<Q12Sample> = (0..iw * ih)
                 .map(|_| {
                     Complex::new(
@@ -469,9 +446,9 @@ fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
                 let st = Q12::step_separable(t, &input, &mut scratch, &mut out, w, h).unwrap();
                 let (mut s2, mut o2) = (vec![Q12Sample::default(); w * ih], vec![Q12Sample::default(); w * h]);
                 let want = if t.wide1 {
-                    pass_q::<i64>(taps, &input, iw, 1, &mut s2, w, ih) + pass_q::<i64>(taps, &s2, w, w, &mut o2, w, h)
+                    pass_q::<i64>(taps, &input, rows, &mut s2) + pass_q::<i64>(taps, &s2, columns, &mut o2)
                 } else {
-                    pass_q::<i32>(taps, &input, iw, 1, &mut s2, w, ih) + pass_q::<i32>(taps, &s2, w, w, &mut o2, w, h)
+                    pass_q::<i32>(taps, &input, rows, &mut s2) + pass_q::<i32>(taps, &s2, columns, &mut o2)
                 };
                 assert_eq!(out, o2, "k {k} h {h} wide {}", t.wide1);
                 assert_eq!(st.saturated, want, "k {k} h {h} wide {}", t.wide1);
@@ -482,8 +459,8 @@ fn strip_mined_step_is_bit_identical_to_whole_tile_passes() {
             let mut out = vec![Complex32::default(); w * h];
             F32::step_separable(&ft, &fin, &mut scratch, &mut out, w, h).unwrap();
             let (mut s2, mut o2) = (vec![Complex32::default(); w * ih], vec![Complex32::default(); w * h]);
-            pass_f(&ft.taps1[..k], &fin, iw, 1, &mut s2, w, ih);
-            pass_f(&ft.taps1[..k], &s2, w, w, &mut o2, w, h);
+            pass_f(&ft.taps1[..k], &fin, rows, &mut s2);
+            pass_f(&ft.taps1[..k], &s2, columns, &mut o2);
             assert_eq!(out, o2, "f32 k {k} h {h}");
         }
         assert!(wide.wide1 && !narrow.wide1, "k {k}: both accumulators must be exercised");

@@ -17,7 +17,7 @@ use core::arch::x86_64::*;
 
 use num_complex::Complex;
 
-use super::{Isa, Q12Sample, Simd};
+use super::{Isa, Pass, Q12Sample, Simd};
 use crate::kernel::MAX_K;
 
 /// Whether these taps can take the vector path (every `-ti` representable).
@@ -25,73 +25,75 @@ pub(super) fn taps_fit(taps: &[Complex<i16>]) -> bool {
     taps.iter().all(|t| t.im != i16::MIN)
 }
 
-/// The tap pairs as i32 words: (tr, -ti) for the real part and (ti, tr) for the imaginary part, low half
+/// The `k` tap pairs as i32 words: (tr, -ti) for the real part and (ti, tr) for the imaginary part, low half
 /// first (the order of re, im in memory).
-fn tap_words(taps: &[Complex<i16>]) -> ([i32; MAX_K], [i32; MAX_K]) {
-    let mut re = [0i32; MAX_K];
-    let mut im = [0i32; MAX_K];
-    for (i, t) in taps.iter().enumerate().take(MAX_K) {
-        let pack = |lo: i16, hi: i16| (lo as u16 as u32 | ((hi as u16 as u32) << 16)) as i32;
-        re[i] = pack(t.re, -t.im);
-        im[i] = pack(t.im, t.re);
-    }
-    (re, im)
+struct TapWords {
+    re: [i32; MAX_K],
+    im: [i32; MAX_K],
+    k: usize,
 }
 
-/// Scalar output of one sample (the columns past the last full vector), the same arithmetic as the
-/// scalar pass with the i32 accumulator.
-#[inline(always)]
-fn scalar_one(taps: &[Complex<i16>], input: &[Q12Sample], base: usize, step: usize) -> (Q12Sample, u32) {
-    let (mut re, mut im) = (0i32, 0i32);
-    for (i, t) in taps.iter().enumerate() {
-        let v = input[base + i * step];
-        let (tr, ti, vr, vi) = (t.re as i32, t.im as i32, v.re as i32, v.im as i32);
-        re = re.wrapping_add(tr * vr).wrapping_add(-(ti * vi));
-        im = im.wrapping_add(tr * vi).wrapping_add(ti * vr);
+impl TapWords {
+    fn new(taps: &[Complex<i16>]) -> TapWords {
+        let mut t = TapWords { re: [0; MAX_K], im: [0; MAX_K], k: taps.len().min(MAX_K) };
+        for (i, c) in taps.iter().enumerate().take(MAX_K) {
+            let pack = |lo: i16, hi: i16| (lo as u16 as u32 | ((hi as u16 as u32) << 16)) as i32;
+            t.re[i] = pack(c.re, -c.im);
+            t.im[i] = pack(c.im, c.re);
+        }
+        t
     }
-    let (r, sr) = super::sat16(re.saturating_add(1 << 14) >> 15);
-    let (i, si) = super::sat16(im.saturating_add(1 << 14) >> 15);
-    (Complex::new(r, i), sr as u32 + si as u32)
+
+    /// Both words of every tap in every lane of `V` (`set1`), for the vector passes of each width.
+    #[inline(always)]
+    fn broadcast<V: Copy>(&self, zero: V, set1: impl Fn(i32) -> V) -> ([V; MAX_K], [V; MAX_K]) {
+        let (mut re, mut im) = ([zero; MAX_K], [zero; MAX_K]);
+        for i in 0..self.k {
+            re[i] = set1(self.re[i]);
+            im[i] = set1(self.im[i]);
+        }
+        (re, im)
+    }
 }
 
-/// `out[y][x] = sum_i taps[i] in[y * in_row + x + i * step]` over a `w x h` output, i32 accumulator, into
-/// Q4.12 with rounding and saturation; returns the saturated components. The caller has checked the
-/// lengths, the L1 bound and [`taps_fit`].
-#[allow(clippy::too_many_arguments)]
-pub(super) fn pass(
-    simd: Simd,
-    taps: &[Complex<i16>],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
+/// `out[y][x] = sum_i taps[i] in[y * in_row + x + i * step]` over the `w x h` output of `g`, i32 accumulator,
+/// into Q4.12 with rounding and saturation; returns the saturated components. The caller has checked the
+/// lengths, the L1 bound and [`taps_fit`]. The vector pass of `simd` covers the columns up to the last full
+/// vector; the rest of each row is the scalar [`super::pass_q`] over that narrow strip (the same arithmetic).
+pub(super) fn pass(simd: Simd, taps: &[Complex<i16>], input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> u32 {
     let k = taps.len();
     assert!((1..=MAX_K).contains(&k) && taps_fit(taps));
-    // Every read below is at most this index: the last output's last tap.
+    let Pass { in_row, step, w, h } = g;
     if h == 0 || w == 0 {
         return 0;
     }
+    // Every read below is at most this index: the last output's last tap.
     let last = (h - 1) * in_row + (w - 1) + (k - 1) * step;
     assert!(last < input.len() && w * h <= output.len());
-    let (tre, tim) = tap_words(taps);
-    match simd.isa() {
+    let tw = TapWords::new(taps);
+    let (mut sat, full) = match simd.isa() {
         // SAFETY: a `Simd` of this level is made only where the CPU has AVX-512F, BW, DQ, VL and VNNI
         // (`Simd::detect`, or the caller's promise to `Simd::assume`); the bounds are asserted above.
-        Isa::Avx512Vnni => unsafe { pass_avx512(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
+        Isa::Avx512Vnni => unsafe { pass_avx512(&tw, input, g, output) },
         // SAFETY: as above, with AVX2.
-        Isa::Avx2 => unsafe { pass_avx2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
+        Isa::Avx2 => unsafe { pass_avx2(&tw, input, g, output) },
         // SAFETY: SSE2 is part of x86-64; the bounds are asserted above.
-        Isa::Base => unsafe { pass_sse2(taps, &tre[..k], &tim[..k], input, in_row, step, output, w, h) },
+        Isa::Base => unsafe { pass_sse2(&tw, input, g, output) },
+    };
+    if full < w {
+        let tail = Pass { w: w - full, h: 1, ..g };
+        for y in 0..h {
+            let o = y * w + full;
+            sat += super::pass_q::<i32>(taps, &input[y * in_row + full..], tail, &mut output[o..o + tail.w]);
+        }
     }
+    sat
 }
 
 /// Saturated lanes of four i32 values: those that differ from their own low 16 bits sign-extended.
 #[inline(always)]
 unsafe fn sat_count_128(v: __m128i) -> u32 {
-    // SAFETY: the callers checked every index against the slices (see `pass`).
+    // SAFETY: register operations only.
     unsafe {
         let ext = _mm_srai_epi32(_mm_slli_epi32(v, 16), 16);
         let same = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(ext, v))) as u32;
@@ -99,159 +101,114 @@ unsafe fn sat_count_128(v: __m128i) -> u32 {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-unsafe fn pass_sse2(
-    taps: &[Complex<i16>],
-    tre: &[i32],
-    tim: &[i32],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
-    // SAFETY: the callers checked every index against the slices (see `pass`).
-    unsafe {
-        let k = tre.len();
-        let mut vre = [_mm_setzero_si128(); MAX_K];
-        let mut vim = [_mm_setzero_si128(); MAX_K];
-        for i in 0..k {
-            vre[i] = _mm_set1_epi32(tre[i]);
-            vim[i] = _mm_set1_epi32(tim[i]);
-        }
-        let round = _mm_set1_epi32(1 << 14);
-        let src = input.as_ptr() as *const i32;
-        let dst = output.as_mut_ptr() as *mut i32;
-        let mut sat = 0u32;
-        let full = w / 4 * 4;
-        for y in 0..h {
-            let row = y * in_row;
-            let mut x = 0;
-            while x < full {
-                let (mut ar, mut ai) = (_mm_setzero_si128(), _mm_setzero_si128());
-                let mut p = src.add(row + x);
-                for i in 0..k {
-                    let v = _mm_loadu_si128(p as *const __m128i);
-                    ar = _mm_add_epi32(ar, _mm_madd_epi16(v, vre[i]));
-                    ai = _mm_add_epi32(ai, _mm_madd_epi16(v, vim[i]));
-                    p = p.add(step);
-                }
-                let ar = _mm_srai_epi32(_mm_add_epi32(ar, round), 15);
-                let ai = _mm_srai_epi32(_mm_add_epi32(ai, round), 15);
-                sat += sat_count_128(ar) + sat_count_128(ai);
-                let lo = _mm_unpacklo_epi32(ar, ai);
-                let hi = _mm_unpackhi_epi32(ar, ai);
-                _mm_storeu_si128(dst.add(y * w + x) as *mut __m128i, _mm_packs_epi32(lo, hi));
-                x += 4;
-            }
-            for x in full..w {
-                let (v, s) = scalar_one(taps, input, row + x, step);
-                output[y * w + x] = v;
-                sat += s;
-            }
-        }
-        sat
-    }
-}
-
+/// [`sat_count_128`] for eight lanes.
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn pass_avx2(
-    taps: &[Complex<i16>],
-    tre: &[i32],
-    tim: &[i32],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
-    // SAFETY: the callers checked every index against the slices (see `pass`).
-    unsafe {
-        let k = tre.len();
-        let mut vre = [_mm256_setzero_si256(); MAX_K];
-        let mut vim = [_mm256_setzero_si256(); MAX_K];
-        for i in 0..k {
-            vre[i] = _mm256_set1_epi32(tre[i]);
-            vim[i] = _mm256_set1_epi32(tim[i]);
-        }
-        let round = _mm256_set1_epi32(1 << 14);
-        let src = input.as_ptr() as *const i32;
-        let dst = output.as_mut_ptr() as *mut i32;
-        let mut sat = 0u32;
-        let full = w / 8 * 8;
-        for y in 0..h {
-            let row = y * in_row;
-            let mut x = 0;
-            while x < full {
-                let (mut ar, mut ai) = (_mm256_setzero_si256(), _mm256_setzero_si256());
-                let mut p = src.add(row + x);
-                for i in 0..k {
-                    let v = _mm256_loadu_si256(p as *const __m256i);
-                    ar = _mm256_add_epi32(ar, _mm256_madd_epi16(v, vre[i]));
-                    ai = _mm256_add_epi32(ai, _mm256_madd_epi16(v, vim[i]));
-                    p = p.add(step);
-                }
-                let ar = _mm256_srai_epi32(_mm256_add_epi32(ar, round), 15);
-                let ai = _mm256_srai_epi32(_mm256_add_epi32(ai, round), 15);
-                let ext_r = _mm256_srai_epi32(_mm256_slli_epi32(ar, 16), 16);
-                let ext_i = _mm256_srai_epi32(_mm256_slli_epi32(ai, 16), 16);
-                let same_r = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ext_r, ar))) as u32;
-                let same_i = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ext_i, ai))) as u32;
-                sat += 16 - same_r.count_ones() - same_i.count_ones();
-                // unpack/packs work per 128-bit lane, so the interleaved order comes out lane by lane, which is
-                // the memory order: lane 0 holds samples 0..4, lane 1 samples 4..8.
-                let lo = _mm256_unpacklo_epi32(ar, ai);
-                let hi = _mm256_unpackhi_epi32(ar, ai);
-                _mm256_storeu_si256(dst.add(y * w + x) as *mut __m256i, _mm256_packs_epi32(lo, hi));
-                x += 8;
-            }
-            for x in full..w {
-                let (v, s) = scalar_one(taps, input, row + x, step);
-                output[y * w + x] = v;
-                sat += s;
-            }
-        }
-        sat
-    }
+#[inline]
+fn sat_count_256(v: __m256i) -> u32 {
+    let ext = _mm256_srai_epi32(_mm256_slli_epi32(v, 16), 16);
+    let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ext, v))) as u32;
+    8 - same.count_ones()
 }
 
-/// The AVX-512 pass: the accumulators start at the rounding constant (the same modular sum as adding it
-/// last), one `vpdpwssd` per tap and component. Four blocks of sixteen outputs run side by side: each
-/// accumulator is a chain of K dependent `vpdpwssd` (latency ~5 cycles), so eight independent chains keep
-/// the multiplier busy where two would leave it waiting.
+/// The `pmaddwd` pass of one vector width over the full vectors of each row; returns the saturated
+/// components and the columns covered (the caller does the rest). SSE2 and AVX2 run the same loop on
+/// `__m128i` (four samples) and `__m256i` (eight): only the intrinsics' names differ, which a generic over
+/// the vector type cannot express. `unpack` and `packs` work per 128-bit lane, so with AVX2 the interleaved
+/// order comes out lane by lane, which is the memory order: lane 0 holds samples 0..4, lane 1 samples 4..8.
+macro_rules! madd_pass {
+    (
+        $(#[$attr:meta])* $name:ident, $lanes:literal, $v:ty, $zero:ident, $set1:ident, $load:ident, $store:ident,
+        $add:ident, $madd:ident, $srai:ident, $unpacklo:ident, $unpackhi:ident, $packs:ident, $sat_count:ident
+    ) => {
+        $(#[$attr])*
+        unsafe fn $name(tw: &TapWords, input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> (u32, usize) {
+            // SAFETY: the callers checked every index against the slices (see `pass`).
+            unsafe {
+                let Pass { in_row, step, w, h } = g;
+                let (vre, vim) = tw.broadcast($zero(), |t| $set1(t));
+                let round = $set1(1 << 14);
+                let src = input.as_ptr() as *const i32;
+                let dst = output.as_mut_ptr() as *mut i32;
+                let mut sat = 0u32;
+                let full = w / $lanes * $lanes;
+                for y in 0..h {
+                    let row = y * in_row;
+                    let mut x = 0;
+                    while x < full {
+                        let (mut ar, mut ai) = ($zero(), $zero());
+                        let mut p = src.add(row + x);
+                        for i in 0..tw.k {
+                            let v = $load(p as *const $v);
+                            ar = $add(ar, $madd(v, vre[i]));
+                            ai = $add(ai, $madd(v, vim[i]));
+                            p = p.add(step);
+                        }
+                        let ar = $srai($add(ar, round), 15);
+                        let ai = $srai($add(ai, round), 15);
+                        sat += $sat_count(ar) + $sat_count(ai);
+                        let lo = $unpacklo(ar, ai);
+                        let hi = $unpackhi(ar, ai);
+                        $store(dst.add(y * w + x) as *mut $v, $packs(lo, hi));
+                        x += $lanes;
+                    }
+                }
+                (sat, full)
+            }
+        }
+    };
+}
+
+madd_pass!(
+    pass_sse2,
+    4,
+    __m128i,
+    _mm_setzero_si128,
+    _mm_set1_epi32,
+    _mm_loadu_si128,
+    _mm_storeu_si128,
+    _mm_add_epi32,
+    _mm_madd_epi16,
+    _mm_srai_epi32,
+    _mm_unpacklo_epi32,
+    _mm_unpackhi_epi32,
+    _mm_packs_epi32,
+    sat_count_128
+);
+madd_pass!(
+    #[target_feature(enable = "avx2")]
+    pass_avx2,
+    8,
+    __m256i,
+    _mm256_setzero_si256,
+    _mm256_set1_epi32,
+    _mm256_loadu_si256,
+    _mm256_storeu_si256,
+    _mm256_add_epi32,
+    _mm256_madd_epi16,
+    _mm256_srai_epi32,
+    _mm256_unpacklo_epi32,
+    _mm256_unpackhi_epi32,
+    _mm256_packs_epi32,
+    sat_count_256
+);
+
+/// The AVX-512 pass over the full vectors of each row (returns as [`madd_pass`]'s): the accumulators start
+/// at the rounding constant (the same modular sum as adding it last), one `vpdpwssd` per tap and component.
+/// Four blocks of sixteen outputs run side by side: each accumulator is a chain of K dependent `vpdpwssd`
+/// (latency ~5 cycles), so eight independent chains keep the multiplier busy where two would leave it waiting.
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn pass_avx512(
-    taps: &[Complex<i16>],
-    tre: &[i32],
-    tim: &[i32],
-    input: &[Q12Sample],
-    in_row: usize,
-    step: usize,
-    output: &mut [Q12Sample],
-    w: usize,
-    h: usize,
-) -> u32 {
+unsafe fn pass_avx512(tw: &TapWords, input: &[Q12Sample], g: Pass, output: &mut [Q12Sample]) -> (u32, usize) {
     // SAFETY: the callers checked every index against the slices (see `pass`).
     unsafe {
-        let k = tre.len();
-        let mut vre = [_mm512_setzero_si512(); MAX_K];
-        let mut vim = [_mm512_setzero_si512(); MAX_K];
-        for i in 0..k {
-            vre[i] = _mm512_set1_epi32(tre[i]);
-            vim[i] = _mm512_set1_epi32(tim[i]);
-        }
-        let (vre, vim) = (&vre[..k], &vim[..k]);
+        let Pass { in_row, step, w, h } = g;
+        let (vre, vim) = tw.broadcast(_mm512_setzero_si512(), |t| _mm512_set1_epi32(t));
+        let (vre, vim) = (&vre[..tw.k], &vim[..tw.k]);
         let src = input.as_ptr() as *const i32;
         let dst = output.as_mut_ptr() as *mut i32;
         let mut sat = 0u32;
         let (wide, full) = (w / 64 * 64, w / 16 * 16);
         for y in 0..h {
-            let row = y * in_row;
-            let mut x = 0;
+            let (row, mut x) = (y * in_row, 0);
             while x < wide {
                 sat += block_avx512::<4>(vre, vim, src.add(row + x), step, dst.add(y * w + x));
                 x += 64;
@@ -260,16 +217,10 @@ unsafe fn pass_avx512(
                 sat += block_avx512::<1>(vre, vim, src.add(row + x), step, dst.add(y * w + x));
                 x += 16;
             }
-            for x in full..w {
-                let (v, s) = scalar_one(taps, input, row + x, step);
-                output[y * w + x] = v;
-                sat += s;
-            }
         }
-        sat
+        (sat, full)
     }
 }
-
 /// `N` blocks of sixteen outputs from `src` (tap `i` at `src + i step`, block `b` at `src + 16 b`) into
 /// `dst`; returns the saturated components.
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]

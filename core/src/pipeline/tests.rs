@@ -296,41 +296,7 @@ fn merged_steps_outside_the_layers_are_refused() {
 /// in-place step (none: the step into a buffer and the copy): the pipeline as it was before both.
 struct Q12Reference;
 
-impl CrsdArith for Q12Reference {
-    type Sample = <Q12 as CrsdArith>::Sample;
-    type Taps = <Q12 as CrsdArith>::Taps;
-    fn prepare(k: &Kernel) -> Self::Taps {
-        Q12::prepare(k)
-    }
-    fn from_c64(v: num_complex::Complex64) -> (Self::Sample, bool) {
-        Q12::from_c64(v)
-    }
-    fn to_c64(s: Self::Sample) -> num_complex::Complex64 {
-        Q12::to_c64(s)
-    }
-    fn blend(u: Self::Sample, a: f32, amp: f32, lae: Option<(f32, f32)>, p: Complex32) -> (Self::Sample, bool) {
-        Q12::blend(u, a, amp, lae, p)
-    }
-    fn step(
-        t: &Self::Taps,
-        i: &[Self::Sample],
-        o: &mut [Self::Sample],
-        w: usize,
-        h: usize,
-    ) -> Result<crate::crsd::StepStats, crate::crsd::CrsdError> {
-        Q12::step(t, i, o, w, h)
-    }
-    fn step_separable(
-        t: &Self::Taps,
-        i: &[Self::Sample],
-        s: &mut [Self::Sample],
-        o: &mut [Self::Sample],
-        w: usize,
-        h: usize,
-    ) -> Result<crate::crsd::StepStats, crate::crsd::CrsdError> {
-        Q12::step_separable(t, i, s, o, w, h)
-    }
-}
+crate::crsd::q12_variant!(Q12Reference, step_separable: Q12::step_separable, blend: Q12::blend_q12);
 
 #[test]
 fn row_compositing_and_in_place_steps_equal_the_scalar_pipeline() {
