@@ -316,10 +316,11 @@ mod tests {
     use crate::slm::Colour;
     use embedded_hal_mock::eh1::MockError;
     use embedded_hal_mock::eh1::delay::{CheckedDelay, Transaction as D};
+    use embedded_hal_mock::eh1::digital::State::{High, Low};
     use embedded_hal_mock::eh1::digital::{Mock as PinMock, State, Transaction as P};
     use embedded_hal_mock::eh1::pwm::{Mock as PwmMock, Transaction as W};
     use std::io::ErrorKind as IoKind;
-    use std::vec;
+    use std::vec::Vec;
 
     const INFO: ChannelInfo = ChannelInfo { colour: Colour::Red, wavelength_nm: 638 };
     const CFG: RampConfig = RampConfig { steps: 2, step_delay_us: 10, enable_delay_us: 100, max_power: Permille(800) };
@@ -328,126 +329,104 @@ mod tests {
         MockError::Io(IoKind::Other)
     }
 
+    /// The enable pin set to each of `levels` in turn.
+    fn pins(levels: &[State]) -> Vec<P> {
+        levels.iter().map(|&s| P::set(s)).collect()
+    }
+
+    /// The PWM's maximum read once, then the duty cycle set to each of `duty` in turn.
+    fn duties(max: u16, duty: &[u16]) -> Vec<W> {
+        std::iter::once(W::max_duty_cycle(max)).chain(duty.iter().map(|&d| W::set_duty_cycle(d))).collect()
+    }
+
+    /// A delay of each of `us` in turn.
+    fn delays(us: &[u32]) -> Vec<D> {
+        us.iter().map(|&u| D::delay_us(u)).collect()
+    }
+
+    /// Runs `test` on mocks that expect these pin, PWM and delay transactions, then checks that each
+    /// saw all of its own.
+    fn with_mocks(pin: &[P], pwm: &[W], delay: &[D], test: impl FnOnce(PinMock, PwmMock, CheckedDelay)) {
+        let (mut p, mut w, mut d) = (PinMock::new(pin), PwmMock::new(pwm), CheckedDelay::new(delay));
+        test(p.clone(), w.clone(), d.clone());
+        p.done();
+        w.done();
+        d.done();
+    }
+
     /// new → arm → emit 50 % → drop: the exact pin, PWM and delay sequence.
     #[test]
     fn typestate_happy_path_exact_sequence() {
-        let mut pin = PinMock::new(&[P::set(State::Low), P::set(State::High), P::set(State::Low)]);
-        let mut pwm = PwmMock::new(&[
-            W::max_duty_cycle(1000),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(250),
-            W::set_duty_cycle(500),
-            W::set_duty_cycle(0),
-        ]);
-        let mut delay = CheckedDelay::new(&[D::delay_us(100), D::delay_us(10), D::delay_us(10)]);
-        {
-            let l = Typed::new(pin.clone(), pwm.clone(), delay.clone(), INFO, CFG).unwrap();
+        let pin = pins(&[Low, High, Low]);
+        let pwm = duties(1000, &[0, 0, 250, 500, 0]);
+        let delay = delays(&[100, 10, 10]);
+        with_mocks(&pin, &pwm, &delay, |pin, pwm, delay| {
+            let l = Typed::new(pin, pwm, delay, INFO, CFG).unwrap();
             let l = l.arm().map_err(|e| e.0).unwrap();
             let l = l.emit(Permille(500)).map_err(|e| e.0).unwrap();
             assert_eq!(l.duty(), 500);
-        }
-        pin.done();
-        pwm.done();
-        delay.done();
+        });
     }
 
     /// A PWM error in the middle of the ramp: power 0, then disable, and the laser comes back Off.
     #[test]
     fn pwm_error_during_ramp_is_fail_safe() {
-        let mut pin = PinMock::new(&[P::set(State::Low), P::set(State::High), P::set(State::Low), P::set(State::Low)]);
-        let mut pwm = PwmMock::new(&[
-            W::max_duty_cycle(1000),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(250),
-            W::set_duty_cycle(500).with_error(err()),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-        ]);
-        let mut delay = CheckedDelay::new(&[D::delay_us(100), D::delay_us(10)]);
-        {
-            let l = Typed::new(pin.clone(), pwm.clone(), delay.clone(), INFO, CFG).unwrap();
+        let pin = pins(&[Low, High, Low, Low]);
+        let mut pwm = duties(1000, &[0, 0, 250, 500, 0, 0]);
+        pwm[4] = W::set_duty_cycle(500).with_error(err());
+        let delay = delays(&[100, 10]);
+        with_mocks(&pin, &pwm, &delay, |pin, pwm, delay| {
+            let l = Typed::new(pin, pwm, delay, INFO, CFG).unwrap();
             let l = l.arm().map_err(|e| e.0).unwrap();
             let (e, off) = l.emit(Permille(500)).err().unwrap();
             assert_eq!(e.kind(), ErrorKind::Hardware);
             assert_eq!(off.duty(), 0);
             // dropped here: power 0, disable once more
-        }
-        pin.done();
-        pwm.done();
-        delay.done();
+        });
     }
 
     /// The enable pin fails while arming: power is still forced to 0 and enable low is tried.
     #[test]
     fn pin_error_while_arming() {
-        let mut pin = PinMock::new(&[
-            P::set(State::Low),
-            P::set(State::High).with_error(err()),
-            P::set(State::Low),
-            P::set(State::Low),
-        ]);
-        let mut pwm = PwmMock::new(&[
-            W::max_duty_cycle(1000),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-        ]);
-        let mut delay = CheckedDelay::new(&[]);
-        {
-            let mut l = PwmLaser::new(pin.clone(), pwm.clone(), delay.clone(), INFO, CFG).unwrap();
+        let mut pin = pins(&[Low, High, Low, Low]);
+        pin[1] = P::set(State::High).with_error(err());
+        let pwm = duties(1000, &[0, 0, 0, 0]);
+        let delay = delays(&[]);
+        with_mocks(&pin, &pwm, &delay, |pin, pwm, delay| {
+            let mut l = PwmLaser::new(pin, pwm, delay, INFO, CFG).unwrap();
             assert_eq!(l.arm(0).unwrap_err().kind(), ErrorKind::Hardware);
             assert_eq!(l.state(0), LaserState::Off);
             assert_eq!(l.emit(0, Permille(10)).unwrap_err(), LaserError::InvalidState);
-        }
-        pin.done();
-        pwm.done();
-        delay.done();
+        });
     }
 
     /// Power above the limit is refused and switches the laser off; lowering is one step.
     #[test]
     fn limit_and_ramp_down() {
-        let mut pin = PinMock::new(&[P::set(State::Low), P::set(State::High), P::set(State::Low), P::set(State::Low)]);
-        let mut pwm = PwmMock::new(&[
-            W::max_duty_cycle(100),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(20),
-            W::set_duty_cycle(40),
-            W::set_duty_cycle(10),
-            W::set_duty_cycle(0),
-            W::set_duty_cycle(0),
-        ]);
-        let mut delay = CheckedDelay::new(&[D::delay_us(100), D::delay_us(10), D::delay_us(10)]);
-        {
-            let mut l = PwmLaser::new(pin.clone(), pwm.clone(), delay.clone(), INFO, CFG).unwrap();
+        let pin = pins(&[Low, High, Low, Low]);
+        let pwm = duties(100, &[0, 0, 20, 40, 10, 0, 0]);
+        let delay = delays(&[100, 10, 10]);
+        with_mocks(&pin, &pwm, &delay, |pin, pwm, delay| {
+            let mut l = PwmLaser::new(pin, pwm, delay, INFO, CFG).unwrap();
             l.arm(0).unwrap();
             l.emit(0, Permille(400)).unwrap();
             l.emit(0, Permille(100)).unwrap();
             assert_eq!(l.emit(0, Permille(900)).unwrap_err(), LaserError::InvalidArgument);
             assert_eq!(l.state(0), LaserState::Off);
             assert_eq!(l.arm(1).unwrap_err(), LaserError::InvalidArgument);
-        }
-        pin.done();
-        pwm.done();
-        delay.done();
+        });
     }
 
     /// Construction forces power 0 then disable, and release does it again.
     #[test]
     fn new_and_release() {
-        let mut pin = PinMock::new(&[P::set(State::Low), P::set(State::Low)]);
-        let mut pwm = PwmMock::new(&[W::max_duty_cycle(10), W::set_duty_cycle(0), W::set_duty_cycle(0)]);
-        let mut delay = CheckedDelay::new(&[]);
-        let l = Typed::new(pin.clone(), pwm.clone(), delay.clone(), INFO, CFG).unwrap();
-        let (p, w, d) = l.release().unwrap();
-        drop((p, w, d));
-        pin.done();
-        pwm.done();
-        delay.done();
-        let _ = vec![0u8; 0];
+        let pin = pins(&[Low, Low]);
+        let pwm = duties(10, &[0, 0]);
+        let delay = delays(&[]);
+        with_mocks(&pin, &pwm, &delay, |pin, pwm, delay| {
+            let l = Typed::new(pin, pwm, delay, INFO, CFG).unwrap();
+            let (p, w, d) = l.release().unwrap();
+            drop((p, w, d));
+        });
     }
 }
