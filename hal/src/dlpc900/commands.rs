@@ -52,30 +52,24 @@ pub const MAX_LUT_ENTRIES: u16 = 400;
 /// Highest image index for on-the-fly loads (the field is bits 4:0; the guide's text says 0-17).
 pub const MAX_IMAGE_INDEX: u16 = 17;
 
-/// Display modes (0x1A1B).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum DisplayMode {
-    /// Video.
-    Video = 0,
-    /// Pre-stored patterns from flash.
-    PreStored = 1,
-    /// Video-pattern.
-    VideoPattern = 2,
-    /// Patterns loaded over USB ("on the fly").
-    OnTheFly = 3,
+byte_enum! {
+    /// Display modes (0x1A1B).
+    pub enum DisplayMode {
+        /// Video.
+        Video = 0,
+        /// Pre-stored patterns from flash.
+        PreStored = 1,
+        /// Video-pattern.
+        VideoPattern = 2,
+        /// Patterns loaded over USB ("on the fly").
+        OnTheFly = 3,
+    }
 }
 
 impl DisplayMode {
     /// Decode the payload byte.
     pub fn from_u8(b: u8) -> Option<Self> {
-        Some(match b {
-            0 => Self::Video,
-            1 => Self::PreStored,
-            2 => Self::VideoPattern,
-            3 => Self::OnTheFly,
-            _ => return None,
-        })
+        Self::from_repr(b)
     }
 }
 
@@ -293,25 +287,24 @@ pub mod code {
 mod tests {
     use super::*;
 
-    /// TI guide OTF example, LUT entry 0: `00 00 C8 00 00 11 00 00 00 00 00 00`
-    /// (200 µs, red, 1 bit, clear after exposure, image 0 bit 0, trigger out 2 flag 0).
+    /// TI guide OTF example, LUT entries 0 and 1 (trigger out 2 flag 0), with their published bytes:
+    /// 200 µs, red, 1 bit, clear after exposure, image 0 bit 0: `00 00 C8 00 00 11 00 00 00 00 00 00`;
+    /// 400 µs, green, 2 bit, clear, image 0 bit position 1: `01 00 90 01 00 23 00 00 00 00 00 08`.
     #[test]
-    fn golden_lut_entry_0() {
-        let mut e = LutEntry::one_bit(0, 0, 0, Leds::RED, 200, 0);
-        e.trigger_out_2 = false;
-        assert_eq!(e.to_bytes(), [0x00, 0x00, 0xC8, 0x00, 0x00, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00]);
-        assert_eq!(LutEntry::from_bytes(&e.to_bytes()), Some(e));
-    }
-
-    /// TI guide OTF example, LUT entry 1: `01 00 90 01 00 23 00 00 00 00 00 08`
-    /// (400 µs, green, 2 bit, clear, image 0 bit position 1).
-    #[test]
-    fn golden_lut_entry_1() {
-        let mut e = LutEntry::one_bit(1, 0, 1, Leds::GREEN, 400, 0);
-        e.bit_depth = 2;
-        e.trigger_out_2 = false;
-        assert_eq!(e.to_bytes(), [0x01, 0x00, 0x90, 0x01, 0x00, 0x23, 0x00, 0x00, 0x00, 0x00, 0x00, 0x08]);
-        assert_eq!(LutEntry::from_bytes(&e.to_bytes()), Some(e));
+    fn golden_lut_entries() {
+        let golden = [
+            (0, 0, Leds::RED, 200, 1, [0x00, 0x00, 0xC8, 0x00, 0x00, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00]),
+            (1, 1, Leds::GREEN, 400, 2, [0x01, 0x00, 0x90, 0x01, 0x00, 0x23, 0x00, 0x00, 0x00, 0x00, 0x00, 0x08]),
+        ];
+        for (index, bit_position, leds, exposure_us, bit_depth, bytes) in golden {
+            let e = LutEntry {
+                bit_depth,
+                trigger_out_2: false,
+                ..LutEntry::one_bit(index, 0, bit_position, leds, exposure_us, 0)
+            };
+            assert_eq!(e.to_bytes(), bytes, "entry {index}");
+            assert_eq!(LutEntry::from_bytes(&bytes), Some(e), "entry {index}");
+        }
     }
 
     /// TI pre-stored example: byte 5 is 0x10 for the red entry when clear-after is 0. (The same

@@ -115,36 +115,28 @@ impl Versions {
     }
 }
 
-/// The DMD the firmware drives (0x0206 type byte).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum DmdType {
-    /// 0: unknown.
-    Unknown = 0,
-    /// 1: DLP6500.
-    Dlp6500 = 1,
-    /// 2: DLP9000.
-    Dlp9000 = 2,
-    /// 3: DLP670S.
-    Dlp670s = 3,
-    /// 4: DLP500YX.
-    Dlp500yx = 4,
-    /// 5: DLP5500.
-    Dlp5500 = 5,
+byte_enum! {
+    /// The DMD the firmware drives (0x0206 type byte).
+    pub enum DmdType {
+        /// 0: unknown.
+        Unknown = 0,
+        /// 1: DLP6500.
+        Dlp6500 = 1,
+        /// 2: DLP9000.
+        Dlp9000 = 2,
+        /// 3: DLP670S.
+        Dlp670s = 3,
+        /// 4: DLP500YX.
+        Dlp500yx = 4,
+        /// 5: DLP5500.
+        Dlp5500 = 5,
+    }
 }
 
 impl DmdType {
     /// Decode the type byte.
     pub fn from_u8(b: u8) -> Result<Self, InfoError> {
-        Ok(match b {
-            0 => Self::Unknown,
-            1 => Self::Dlp6500,
-            2 => Self::Dlp9000,
-            3 => Self::Dlp670s,
-            4 => Self::Dlp500yx,
-            5 => Self::Dlp5500,
-            t => return Err(InfoError::UnknownType(t)),
-        })
+        Self::from_repr(b).ok_or(InfoError::UnknownType(b))
     }
 
     /// The name in the published table.
