@@ -139,7 +139,7 @@ impl<S: PhaseSequence + ?Sized> PhaseSequence for Placed<'_, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slm::Colour;
+    use crate::slm::{self, Colour};
 
     #[test]
     fn profiles_are_data_and_the_paper_board_is_the_default() {
@@ -155,29 +155,21 @@ mod tests {
         assert_eq!(names, ["dlp670s", "p67-1280"]);
     }
 
-    struct Ramp;
-    impl PhaseSequence for Ramp {
-        fn frame_count(&self) -> usize {
-            2
-        }
-        fn timing(&self, _: usize) -> FrameTiming {
-            FrameTiming { colour: Colour::Green, exposure_us: 5, dark_us: 0 }
-        }
-        fn level(&self, f: usize, x: u16, y: u16) -> u8 {
-            1 + ((f + x as usize + 3 * y as usize) % 15) as u8
-        }
-    }
-
     #[test]
     fn centred_placement_and_border() {
         let p = Placement::centred((1358, 800), (1280, 800), 0).unwrap();
         assert_eq!((p.x0, p.y0), (39, 0));
         let p = Placement::centred((9, 6), (4, 3), 7).unwrap();
         assert_eq!((p.x0, p.y0), (2, 1));
-        let s = Placed::new(&Ramp, p);
+        let ramp = slm::from_fn(
+            2,
+            |_| FrameTiming { colour: Colour::Green, exposure_us: 5, dark_us: 0 },
+            |f, x, y| 1 + ((f + x as usize + 3 * y as usize) % 15) as u8,
+        );
+        let s = Placed::new(&ramp, p);
         for y in 0..6 {
             for x in 0..9 {
-                let want = if (2..6).contains(&x) && (1..4).contains(&y) { Ramp.level(1, x - 2, y - 1) } else { 7 };
+                let want = if (2..6).contains(&x) && (1..4).contains(&y) { ramp.level(1, x - 2, y - 1) } else { 7 };
                 assert_eq!(s.level(1, x, y), want, "({x}, {y})");
             }
         }

@@ -83,3 +83,37 @@ pub trait Slm {
     /// Current status.
     fn status(&mut self) -> Result<SlmStatus, Self::Error>;
 }
+
+/// A sequence given by two functions: [`from_fn`].
+#[derive(Clone, Copy, Debug)]
+pub struct FromFn<T, L> {
+    frames: usize,
+    timing: T,
+    level: L,
+}
+
+/// The sequence of `frames` frames whose frame `j` is shown with `timing(j)` and has level
+/// `level(j, x, y)` at phase pixel (`x`, `y`).
+pub fn from_fn<T, L>(frames: usize, timing: T, level: L) -> FromFn<T, L>
+where
+    T: Fn(usize) -> FrameTiming,
+    L: Fn(usize, u16, u16) -> u8,
+{
+    FromFn { frames, timing, level }
+}
+
+impl<T, L> PhaseSequence for FromFn<T, L>
+where
+    T: Fn(usize) -> FrameTiming,
+    L: Fn(usize, u16, u16) -> u8,
+{
+    fn frame_count(&self) -> usize {
+        self.frames
+    }
+    fn timing(&self, frame: usize) -> FrameTiming {
+        (self.timing)(frame)
+    }
+    fn level(&self, frame: usize, x: u16, y: u16) -> u8 {
+        (self.level)(frame, x, y)
+    }
+}

@@ -3,6 +3,8 @@
 //! decoded back to the exact levels. Needs the `std` feature.
 #![cfg(feature = "std")]
 
+mod common;
+
 use rph_hal::board::{self, DLP670S, P67_1280, Placed, Placement};
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::commands as cmd;
@@ -10,42 +12,29 @@ use rph_hal::dlpc900::driver::{Options, UploadForm};
 use rph_hal::dlpc900::header::{COMPRESSION_ERLE, COMPRESSION_NONE, HEADER_LEN};
 use rph_hal::dlpc900::plm::PlmConfig;
 use rph_hal::transport::emulator::Emulator;
-use rph_hal::{Colour, Error, ErrorKind, FrameTiming, PhaseSequence, Slm};
+use rph_hal::{Colour, Error, ErrorKind, FrameTiming, PhaseSequence, Slm, slm};
 
-/// Levels from a cheap hash (random phases: incompressible), or a smooth ramp (compressible).
-struct Holo {
-    w: u16,
-    h: u16,
-    frames: usize,
-    smooth: bool,
-}
-
-impl PhaseSequence for Holo {
-    fn frame_count(&self) -> usize {
-        self.frames
-    }
-    fn timing(&self, j: usize) -> FrameTiming {
-        FrameTiming { colour: Colour::ALL[j * 3 / self.frames], exposure_us: 700 + j as u32, dark_us: 10 }
-    }
-    fn level(&self, j: usize, x: u16, y: u16) -> u8 {
-        if self.smooth {
-            return ((x / 64 + y / 32 + j as u16) % 16) as u8;
-        }
-        let v = ((j as u64) << 40 ^ (x as u64) << 20 ^ y as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        (v >> 60) as u8
-    }
+/// `frames` frames (colours in thirds) of levels from a cheap hash (random phases: incompressible), or of
+/// a smooth ramp (compressible).
+fn holo(frames: usize, smooth: bool) -> impl PhaseSequence {
+    slm::from_fn(
+        frames,
+        move |j| FrameTiming { colour: Colour::ALL[j * 3 / frames], exposure_us: 700 + j as u32, dark_us: 10 },
+        move |j, x, y| {
+            if smooth { ((x / 64 + y / 32 + j as u16) % 16) as u8 } else { common::hashed_level(j, x, y, 0) }
+        },
+    )
 }
 
 fn driver(cfg: PlmConfig, upload: UploadForm) -> Dlpc900<Emulator, Vec<u32>> {
-    let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
-    Dlpc900::new(Emulator::new(cfg), scratch, cfg, Options { upload, ..Options::default() }).unwrap()
+    common::driver_on(Emulator::new(cfg), cfg, Options { upload, ..Options::default() })
 }
 
 /// Every decoded frame: the hologram inside the placement, the border level outside, exact.
-fn assert_placed(d: &mut Dlpc900<Emulator, Vec<u32>>, holo: &Holo, p: Placement) {
+fn assert_placed(d: &mut Dlpc900<Emulator, Vec<u32>>, holo: &impl PhaseSequence, p: Placement) {
     let cfg = *d.config();
     let shown = d.transport().frames().expect("a complete sequence");
-    assert_eq!(shown.len(), holo.frames);
+    assert_eq!(shown.len(), holo.frame_count());
     for (j, f) in shown.iter().enumerate() {
         assert_eq!(f.timing, holo.timing(j));
         assert_eq!(f.levels.len(), cfg.width as usize * cfg.height as usize);
@@ -69,8 +58,8 @@ fn assert_placed(d: &mut Dlpc900<Emulator, Vec<u32>>, holo: &Holo, p: Placement)
 fn dlp670s_full_size_placed_holograms_uncompressed_halves() {
     let b = board::DEFAULT_BOARD;
     assert_eq!(b, DLP670S);
-    let holo = Holo { w: 1280, h: 800, frames: 72, smooth: false };
-    let p = Placement::centred((b.plm.width, b.plm.height), (holo.w, holo.h), board::DEFAULT_BORDER_LEVEL).unwrap();
+    let holo = holo(72, false);
+    let p = Placement::centred((b.plm.width, b.plm.height), (1280, 800), board::DEFAULT_BORDER_LEVEL).unwrap();
     assert_eq!((p.x0, p.y0), (39, 0));
     let mut d = driver(b.plm, UploadForm::Smallest);
     d.load(&Placed::new(&holo, p)).unwrap();
@@ -107,8 +96,8 @@ fn both_upload_forms_decode_back_exact_on_both_boards() {
         let cfg = PlmConfig { width: b.plm.width / 16, height: 20, ..b.plm };
         let holo_w = cfg.width - 5;
         for smooth in [false, true] {
-            let holo = Holo { w: holo_w, h: 17, frames: 30, smooth };
-            let p = Placement::at((cfg.width, cfg.height), (holo.w, holo.h), (3, 2), 9).unwrap();
+            let holo = holo(30, smooth);
+            let p = Placement::at((cfg.width, cfg.height), (holo_w, 17), (3, 2), 9).unwrap();
             for form in [UploadForm::Erle, UploadForm::Uncompressed, UploadForm::Smallest] {
                 let mut d = driver(cfg, form);
                 d.load(&Placed::new(&holo, p)).unwrap();
@@ -141,7 +130,7 @@ fn both_upload_forms_decode_back_exact_on_both_boards() {
 #[test]
 fn upload_sizes_random_phases_p67_1280() {
     for frames in [6usize, 24] {
-        let holo = Holo { w: 1280, h: 800, frames, smooth: false };
+        let holo = holo(frames, false); // 1280 x 800
         let mut d = driver(P67_1280.plm, UploadForm::Smallest);
         d.load(&holo).unwrap();
         let u = d.uploads()[0];
@@ -158,7 +147,7 @@ fn upload_sizes_random_phases_p67_1280() {
 /// the board's); a board mismatch between driver and emulator is a device error at the first upload.
 #[test]
 fn frame_size_is_checked_per_board() {
-    let holo = Holo { w: 1280, h: 800, frames: 1, smooth: true };
+    let holo = holo(1, true); // 1280 x 800
     // The DLP670S emulator refuses the single 2560-wide image of the 1280 board.
     let cfg = P67_1280.plm;
     let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&DLP670S.plm)];

@@ -4,6 +4,8 @@
 //! time against the frame period). Needs the `std` feature.
 #![cfg(feature = "std")]
 
+mod common;
+
 use rph_hal::board::{DLP670S, P67_1280, Placed, Placement};
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::commands::{self as cmd, DisplayMode, Leds, LutEntry};
@@ -11,31 +13,21 @@ use rph_hal::dlpc900::driver::{DriverError, Options, UploadForm};
 use rph_hal::dlpc900::plm::PlmConfig;
 use rph_hal::dlpc900::video;
 use rph_hal::transport::emulator::{Emulator, VideoSource};
-use rph_hal::{Colour, Error, ErrorKind, FrameTiming, PhaseSequence, Slm};
+use rph_hal::{Colour, Error, ErrorKind, FrameTiming, PhaseSequence, Slm, slm};
 
-struct Holo {
-    frames: usize,
-    exposure_us: u32,
-}
-
-impl PhaseSequence for Holo {
-    fn frame_count(&self) -> usize {
-        self.frames
-    }
-    fn timing(&self, j: usize) -> FrameTiming {
-        FrameTiming { colour: Colour::ALL[j / 8 % 3], exposure_us: self.exposure_us, dark_us: 0 }
-    }
-    fn level(&self, j: usize, x: u16, y: u16) -> u8 {
-        let v = ((j as u64) << 40 ^ (x as u64) << 20 ^ y as u64 ^ 0x55).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        (v >> 60) as u8
-    }
+/// 24 frames (8 per colour) of levels from a cheap hash, each shown for `exposure_us`.
+fn holo(exposure_us: u32) -> impl PhaseSequence {
+    slm::from_fn(
+        24,
+        move |j| FrameTiming { colour: Colour::ALL[j / 8 % 3], exposure_us, dark_us: 0 },
+        |j, x, y| common::hashed_level(j, x, y, 0x55),
+    )
 }
 
 fn driver(cfg: PlmConfig, source: Option<VideoSource>) -> Dlpc900<Emulator, Vec<u32>> {
     let mut emu = Emulator::new(cfg);
     emu.set_video_source(source);
-    let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
-    Dlpc900::new(emu, scratch, cfg, Options::default()).unwrap()
+    common::driver_on(emu, cfg, Options::default())
 }
 
 fn source(cfg: &PlmConfig, hz: u32) -> VideoSource {
@@ -55,7 +47,7 @@ fn rgb_frame<S: PhaseSequence>(cfg: PlmConfig, seq: &S, first: usize) -> Vec<u8>
 fn dlp670s_full_size_video_frame_decodes_to_the_placed_holograms() {
     let cfg = DLP670S.plm;
     let mut d = driver(cfg, Some(source(&cfg, 60)));
-    let holo = Holo { frames: 24, exposure_us: 694 };
+    let holo = holo(694);
     let p = Placement::centred((cfg.width, cfg.height), (1280, 800), 0).unwrap();
     let seq = Placed::new(&holo, p);
     let timings: Vec<_> = (0..24).map(|j| seq.timing(j)).collect();
@@ -88,7 +80,7 @@ fn dlp670s_full_size_video_frame_decodes_to_the_placed_holograms() {
 fn upload_and_video_frame_share_one_bit_plane_packing() {
     for b in [DLP670S, P67_1280] {
         let cfg = PlmConfig { width: 40, height: 10, ..b.plm };
-        let holo = Holo { frames: 24, exposure_us: 100 };
+        let holo = holo(100);
         let scratch = vec![0u32; Dlpc900::<Emulator, Vec<u32>>::scratch_len(&cfg)];
         let opts = Options { upload: UploadForm::Uncompressed, ..Options::default() };
         let mut d = Dlpc900::new(Emulator::new(cfg), scratch, cfg, opts).unwrap();
@@ -109,7 +101,7 @@ fn upload_and_video_frame_share_one_bit_plane_packing() {
 #[test]
 fn emulator_checks_mode_lut_planes_frame_size_and_time() {
     let cfg = PlmConfig { width: 8, height: 4, ..DLP670S.plm };
-    let holo = Holo { frames: 24, exposure_us: 694 };
+    let holo = holo(694);
     let timings: Vec<_> = (0..24).map(|j| holo.timing(j)).collect();
     // No video source: video-pattern mode is refused (error 5), lasers' business aside.
     let mut d = driver(cfg, None);

@@ -219,7 +219,7 @@ impl<S: PhaseSequence + ?Sized> Image24 for PlmImage<'_, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slm::{Colour, FrameTiming};
+    use crate::slm::{self, Colour, FrameTiming};
 
     #[test]
     fn lut_is_a_permutation_and_matches_stanford_inverse() {
@@ -241,24 +241,20 @@ mod tests {
         assert_eq!(PlmConfig::cells(8, 1), (true, false));
     }
 
-    struct Seq;
-    impl PhaseSequence for Seq {
-        fn frame_count(&self) -> usize {
-            24
-        }
-        fn timing(&self, _: usize) -> FrameTiming {
-            FrameTiming { colour: Colour::Red, exposure_us: 100, dark_us: 0 }
-        }
-        fn level(&self, f: usize, x: u16, y: u16) -> u8 {
-            ((f * 7 + x as usize * 3 + y as usize * 5) % 16) as u8
-        }
+    /// 24 red frames of 16 levels.
+    fn seq() -> impl PhaseSequence {
+        slm::from_fn(
+            24,
+            |_| FrameTiming { colour: Colour::Red, exposure_us: 100, dark_us: 0 },
+            |f, x, y| ((f * 7 + x as usize * 3 + y as usize * 5) % 16) as u8,
+        )
     }
 
     #[test]
     fn image_round_trips_through_level_at_with_and_without_flip() {
         for flip in [false, true] {
             let cfg = PlmConfig { width: 6, height: 3, flip_horizontal: flip, ..PlmConfig::P67 };
-            let seq = Seq;
+            let seq = seq();
             let img = PlmImage::whole(cfg, &seq, 0, 24);
             let mw = cfg.mirror_width() as usize;
             let mut px = std::vec![0u32; mw * cfg.mirror_height() as usize];
@@ -288,7 +284,7 @@ mod tests {
         for (width, flip) in [(6u16, false), (6, true), (7, true), (1, false)] {
             let cfg =
                 PlmConfig { width, height: 2, flip_horizontal: flip, controllers: Controllers::Dual, ..PlmConfig::P67 };
-            let seq = Seq;
+            let seq = seq();
             let whole = PlmImage::whole(cfg, &seq, 0, 24);
             let (left, right) =
                 (PlmImage::for_controller(cfg, &seq, 0, 24, 0), PlmImage::for_controller(cfg, &seq, 0, 24, 1));
@@ -304,7 +300,8 @@ mod tests {
             }
         }
         // A single-controller board: controller 0 takes everything.
-        let single = PlmImage::for_controller(PlmConfig::P67, &Seq, 0, 24, 0);
+        let seq = seq();
+        let single = PlmImage::for_controller(PlmConfig::P67, &seq, 0, 24, 0);
         assert_eq!((single.column0, single.columns), (0, 2560));
     }
 

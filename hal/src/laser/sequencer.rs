@@ -269,21 +269,11 @@ mod tests {
         assert!(lasers.all_dark());
         assert_eq!(lasers.state(0), LaserState::Off);
         // A missing laser colour is refused before anything emits.
-        struct OnlyBlue;
-        impl PhaseSequence for OnlyBlue {
-            fn frame_count(&self) -> usize {
-                1
-            }
-            fn timing(&self, _: usize) -> FrameTiming {
-                FrameTiming { colour: Colour::Blue, exposure_us: 1, dark_us: 0 }
-            }
-            fn level(&self, _: usize, _: u16, _: u16) -> u8 {
-                0
-            }
-        }
+        let only_blue =
+            crate::slm::from_fn(1, |_| FrameTiming { colour: Colour::Blue, exposure_us: 1, dark_us: 0 }, |_, _, _| 0);
         let mut slm2 = MockSlm::new(Geometry { width: 1, height: 1, pitch_nm: 1 });
         slm2.fail_next = Some(crate::ErrorKind::Device);
-        assert_eq!(show(&mut slm2, &mut lasers, &OnlyBlue, power).unwrap_err().kind(), crate::ErrorKind::Device);
+        assert_eq!(show(&mut slm2, &mut lasers, &only_blue, power).unwrap_err().kind(), crate::ErrorKind::Device);
         assert!(lasers.all_dark());
     }
 }
