@@ -5,8 +5,6 @@
 //! `cargo test -p rph-hal --features std --test faults -- --nocapture`.
 #![cfg(feature = "std")]
 
-use std::collections::BTreeMap;
-
 use rph_hal::board::BOARDS;
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::Options;
@@ -14,7 +12,7 @@ use rph_hal::dlpc900::plm::PlmConfig;
 use rph_hal::laser::Permille;
 use rph_hal::laser::mock::MockLasers;
 use rph_hal::laser::sequencer::show_for;
-use rph_hal::transport::emulator::{Emulator, Fault};
+use rph_hal::transport::emulator::{Emulator, Fault, FaultTable};
 use rph_hal::{Colour, Error, FrameTiming, PhaseSequence, Slm};
 
 struct Frames(usize);
@@ -65,9 +63,7 @@ fn phase_bounds(cfg: PlmConfig, seq: &Frames) -> [u64; 5] {
 #[test]
 fn every_fault_at_every_write_of_every_phase_ends_dark_with_one_error() {
     let seq = Frames(30); // two 24-bit images (each two halves on the DLP670S board)
-    // (fault, phase) -> outcome -> count
-    let mut table: BTreeMap<(usize, usize), BTreeMap<String, usize>> = BTreeMap::new();
-    let mut tried = 0usize;
+    let mut table = FaultTable::new();
     let mut per_phase = Vec::new();
     for ((name, cfg), (fi, &fault)) in boards().flat_map(|b| Fault::ALL.iter().enumerate().map(move |f| (b, f))) {
         let bounds = phase_bounds(cfg, &seq);
@@ -80,7 +76,6 @@ fn every_fault_at_every_write_of_every_phase_ends_dark_with_one_error() {
                 let mut lasers = MockLasers::new();
                 d.transport().inject(n, fault);
                 let r = show_for(&mut d, &mut lasers, &seq, [Permille(400); 3], POLLS, |_| {});
-                tried += 1;
                 assert!(lasers.all_dark(), "{} at write {n} ({}): lasers not dark", fault.name(), PHASES[p]);
                 let emu = d.transport();
                 let unplugged = !emu.is_connected();
@@ -99,24 +94,15 @@ fn every_fault_at_every_write_of_every_phase_ends_dark_with_one_error() {
                         format!("error: {}{}", e.kind(), if unplugged { ", unplugged" } else { "" })
                     }
                 };
-                *table.entry((fi, p)).or_default().entry(outcome).or_default() += 1;
+                table.record(fi, p, outcome);
             }
         }
     }
     // Disconnect and reconnect are never absorbed: the write they hit fails.
-    for (&(fi, _), outcomes) in &table {
-        if matches!(Fault::ALL[fi], Fault::Disconnect) {
-            assert!(!outcomes.keys().any(|k| k.starts_with("ok")), "{outcomes:?}");
-        }
-    }
+    table.assert_disconnect_never_absorbed();
+    let tried = table.tries();
     eprintln!("{tried} combinations; write reports per phase (load, start, running, stop): {per_phase:?}");
-    eprintln!("| fault | phase | tried | how each ended |");
-    eprintln!("|---|---|---|---|");
-    for ((fi, p), outcomes) in &table {
-        let n: usize = outcomes.values().sum();
-        let how: Vec<String> = outcomes.iter().map(|(k, c)| format!("{c} {k}")).collect();
-        eprintln!("| {} | {} | {n} | {} |", Fault::ALL[*fi].name(), PHASES[*p], how.join("; "));
-    }
+    eprint!("{}", table.markdown(&PHASES));
     assert!(tried > 2 * 6 * 4 * 3);
 }
 

@@ -28,7 +28,7 @@ use crate::dlpc900::raw;
 use crate::error::{Error, ErrorKind};
 use crate::slm::{Colour, FrameTiming};
 use core::time::Duration;
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 use std::string::String;
 use std::vec::Vec;
 
@@ -114,6 +114,51 @@ impl Fault {
             Fault::DeviceError(_) => matches!(kind, ErrorKind::Device | ErrorKind::Protocol),
             Fault::Disconnect | Fault::Reconnect => kind == ErrorKind::Disconnected,
         }
+    }
+}
+
+/// How each try of a fault sweep ended, counted per fault and phase: the table of outcomes in docs/HAL.md.
+#[derive(Clone, Debug, Default)]
+pub struct FaultTable {
+    /// (index into [`Fault::ALL`], phase) -> outcome -> tries.
+    outcomes: BTreeMap<(usize, usize), BTreeMap<String, usize>>,
+}
+
+impl FaultTable {
+    /// An empty table.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Counts one try of `Fault::ALL[fault]` injected in `phase` that ended as `outcome` (starting with
+    /// "ok" when the fault was absorbed).
+    pub fn record(&mut self, fault: usize, phase: usize, outcome: String) {
+        *self.outcomes.entry((fault, phase)).or_default().entry(outcome).or_default() += 1;
+    }
+
+    /// Tries counted.
+    pub fn tries(&self) -> usize {
+        self.outcomes.values().flat_map(|o| o.values()).sum()
+    }
+
+    /// Panics if a disconnect was ever absorbed: the write it hits fails.
+    pub fn assert_disconnect_never_absorbed(&self) {
+        for (&(fault, _), outcomes) in &self.outcomes {
+            if matches!(Fault::ALL[fault], Fault::Disconnect) {
+                assert!(!outcomes.keys().any(|k| k.starts_with("ok")), "{outcomes:?}");
+            }
+        }
+    }
+
+    /// The table as Markdown, a row per fault and phase (named by `phases`): tries and how each ended.
+    pub fn markdown(&self, phases: &[&str]) -> String {
+        let mut out = String::from("| fault | phase | tried | how each ended |\n|---|---|---|---|\n");
+        for (&(fault, phase), outcomes) in &self.outcomes {
+            let n: usize = outcomes.values().sum();
+            let how: Vec<String> = outcomes.iter().map(|(k, c)| std::format!("{c} {k}")).collect();
+            out += &std::format!("| {} | {} | {n} | {} |\n", Fault::ALL[fault].name(), phases[phase], how.join("; "));
+        }
+        out
     }
 }
 
