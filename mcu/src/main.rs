@@ -229,15 +229,13 @@ fn stack_used(sp: usize) -> usize {
 
 /// The generic and the DSP step on one `(w + 8) x (h + 8)` input (the first samples of `input`):
 /// `Some(saturation count)` if both give the same outputs and counts, `None` otherwise.
-#[allow(clippy::too_many_arguments)]
-fn same_wh(
+fn same(
     taps: &TapsQ15,
     input: &[Q12Sample],
     scratch: &mut [Q12Sample],
     o1: &mut [Q12Sample],
     o2: &mut [Q12Sample],
-    w: usize,
-    h: usize,
+    (w, h): (usize, usize),
 ) -> Option<u32> {
     let input = &input[..(w + 8) * (h + 8)];
     let (o1, o2) = (&mut o1[..w * h], &mut o2[..w * h]);
@@ -248,18 +246,6 @@ fn same_wh(
         (Ok(a), Ok(b)) if a == b && o1 == o2 => Some(a.saturated),
         _ => None,
     }
-}
-
-/// [`same_wh`] on an n x n output.
-fn same(
-    taps: &TapsQ15,
-    input: &[Q12Sample],
-    scratch: &mut [Q12Sample],
-    o1: &mut [Q12Sample],
-    o2: &mut [Q12Sample],
-    n: usize,
-) -> Option<u32> {
-    same_wh(taps, input, scratch, o1, o2, n, n)
 }
 
 /// Generic vs DSP on the target, bit for bit: the benchmark input, the pipeline's first step, random fields
@@ -275,20 +261,20 @@ fn check_dsp(taps: &TapsQ15, table: &rph_core::phase::PhasorTable, work: &mut Wo
         }
     };
     workload::fill_bench_input(work, table);
-    tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+    tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, (T, T)));
     workload::pipeline_input(table, work);
-    tally(same(taps, &work.a, &mut work.scratch, &mut work.b, &mut work.d, T1));
+    tally(same(taps, &work.a, &mut work.scratch, &mut work.b, &mut work.d, (T1, T1)));
     for seed in 0..4u64 {
         // The fast path's whole input range, then the full Q4.12 range (saturates: generic fallback).
         workload::fill_random(&mut work.b, -8192, 8191, 100 + seed);
-        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, (T, T)));
         workload::fill_random(&mut work.b, -32768, 32767, 200 + seed);
-        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, T));
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, (T, T)));
     }
     // Odd pair counts (the unrolled loop's odd entry), the smallest tile, an odd width (generic fallback).
     for (w, h) in [(30, 31), (2, 1), (6, 5), (31, 8)] {
         workload::fill_random(&mut work.b, -8192, 8191, 300 + w as u64);
-        tally(same_wh(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, w, h));
+        tally(same(taps, &work.b, &mut work.scratch, &mut work.c, &mut work.d, (w, h)));
     }
     let _ = T0;
     workload::fill_bench_input(work, table);
