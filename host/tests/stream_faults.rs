@@ -5,7 +5,6 @@
 //! not left running (unless it was unplugged) and one error whose kind fits the fault. The table for
 //! docs/HAL.md: `cargo test -p rph-host --test stream_faults -- --nocapture`.
 
-use std::collections::BTreeMap;
 use std::time::Duration;
 
 use rph_hal::board::{BOARDS, Placement};
@@ -15,7 +14,7 @@ use rph_hal::dlpc900::plm::PlmConfig;
 use rph_hal::frames::FrameList;
 use rph_hal::laser::Permille;
 use rph_hal::mock::MockLasers;
-use rph_hal::transport::emulator::{Emulator, Fault, VideoSource};
+use rph_hal::transport::emulator::{Emulator, Fault, FaultTable, VideoSource};
 use rph_hal::{Colour, ErrorKind, FrameTiming};
 use rph_host::stream::{
     EmulatedFrame, FrameQueue, PresentCounts, StreamFault, present_emulated, present_paced, video_pattern_session,
@@ -92,8 +91,7 @@ fn phase_bounds(cfg: PlmConfig) -> [u64; 4] {
 
 #[test]
 fn every_fault_at_every_write_of_a_stream_ends_dark_with_one_error() {
-    let mut table: BTreeMap<(usize, usize), BTreeMap<String, usize>> = BTreeMap::new();
-    let mut tried = 0usize;
+    let mut table = FaultTable::new();
     let mut per_phase = Vec::new();
     for (name, cfg) in boards() {
         let bounds = phase_bounds(cfg);
@@ -106,7 +104,6 @@ fn every_fault_at_every_write_of_a_stream_ends_dark_with_one_error() {
                     let mut lasers = MockLasers::new();
                     d.transport().inject(n, fault);
                     let r = stream(&mut d, &mut lasers, cfg);
-                    tried += 1;
                     let at = format!("{name}: {} at write {n} ({phase})", fault.name());
                     assert!(lasers.all_dark(), "{at}: lasers not dark");
                     let emu = d.transport();
@@ -126,25 +123,16 @@ fn every_fault_at_every_write_of_a_stream_ends_dark_with_one_error() {
                             format!("error: {:?}{}", e.kind, if unplugged { ", unplugged" } else { "" })
                         }
                     };
-                    *table.entry((fi, p)).or_default().entry(outcome).or_default() += 1;
+                    table.record(fi, p, outcome);
                 }
             }
         }
     }
     // Disconnect is never absorbed: the write it hits fails, and so does everything after it.
-    for (&(fi, _), outcomes) in &table {
-        if matches!(Fault::ALL[fi], Fault::Disconnect) {
-            assert!(!outcomes.keys().any(|k| k.starts_with("ok")), "{outcomes:?}");
-        }
-    }
+    table.assert_disconnect_never_absorbed();
+    let tried = table.tries();
     eprintln!("{tried} combinations; write reports per phase (configure, running, stop): {per_phase:?}");
-    eprintln!("| fault | phase | tried | how each ended |");
-    eprintln!("|---|---|---|---|");
-    for ((fi, p), outcomes) in &table {
-        let n: usize = outcomes.values().sum();
-        let how: Vec<String> = outcomes.iter().map(|(k, c)| format!("{c} {k}")).collect();
-        eprintln!("| {} | {} | {n} | {} |", Fault::ALL[*fi].name(), PHASES[*p], how.join("; "));
-    }
+    eprint!("{}", table.markdown(&PHASES));
     let writes: u64 = per_phase.iter().flat_map(|(_, v)| v.iter()).sum();
     assert_eq!(tried as u64, 6 * writes);
     assert!(tried > 6 * 2 * (24 + FRAMES));
