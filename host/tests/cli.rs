@@ -2,20 +2,9 @@
 
 mod common;
 
-use common::rph;
+use common::{failed, ok, rph};
 
 use std::path::Path;
-use std::process::Output;
-
-fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn failed(out: &Output) -> String {
-    assert!(!out.status.success(), "rph should have failed; stdout:\n{}", String::from_utf8_lossy(&out.stdout));
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// A small display so the whole chain runs in seconds: 48 x 32 px, 5 layers over 0-6 D.
 const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
@@ -26,12 +15,18 @@ fn write_lae(path: &Path, dims: (u32, u32, u32, u32, u32), s: f32, b: f32) {
     std::fs::write(path, common::lae_bytes(dims, (16, 12), s, b)).unwrap();
 }
 
+/// A directory holding `small.toml` (the small display) and `mpi`, its pillars scene (seed 3).
+fn small_scene() -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], tmp.path()));
+    tmp
+}
+
 #[test]
 fn holo_applies_an_lae_file_and_refuses_one_that_does_not_fit() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = small_scene();
     let d = tmp.path();
-    std::fs::write(d.join("small.toml"), SMALL).unwrap();
-    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
     let holo = |lae: &str, out: &str, extra: &[&str]| {
         let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "2", "--quiet"];
         if !lae.is_empty() {
@@ -100,10 +95,8 @@ fn config_show_prints_the_layer_table_and_rejects_bad_files() {
 
 #[test]
 fn scene_holo_sim_chain_writes_scored_pictures() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = small_scene();
     let d = tmp.path();
-    std::fs::write(d.join("small.toml"), SMALL).unwrap();
-    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
     assert!(d.join("mpi/mpi.toml").is_file() && d.join("mpi/layer_04.png").is_file());
     ok(&rph(&["holo", "mpi", "--out", "holo", "--config", "small.toml", "--frames", "2", "--quiet"], d));
     assert!(d.join("holo/holo.json").is_file() && d.join("holo/phase_blue_001.npy").is_file());
@@ -220,10 +213,8 @@ fn every_subcommand_has_help_that_says_what_it_reads_and_writes() {
 
 #[test]
 fn holo_merge_gaps_runs_and_refuses_an_unbounded_design_or_no_skip() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = small_scene();
     let d = tmp.path();
-    std::fs::write(d.join("small.toml"), SMALL).unwrap();
-    ok(&rph(&["scene", "pillars", "--out", "mpi", "--config", "small.toml", "--seed", "3"], d));
     let holo = |out: &str, extra: &[&str]| {
         let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
         args.extend(extra);

@@ -3,26 +3,15 @@
 
 mod common;
 
-use common::rph;
+use common::{failed, ok_stderr, rph};
 
 use std::path::Path;
-use std::process::Output;
 
 use rph_host::io::image::{Depth, encode_png};
 use rph_host::io::mpi_dir::load_mpi;
 
 /// The default display at a quarter of its size (same field of view: pixels 4 x larger).
 const QUARTER: &str = "[slm]\nwidth = 320\nheight = 200\npitch_um = 43.2\n";
-
-fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn failed(out: &Output) -> String {
-    assert!(!out.status.success(), "rph should have failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 fn occupied(dir: &Path) -> Vec<usize> {
     let mpi = load_mpi(dir).unwrap();
@@ -34,22 +23,25 @@ fn renders_the_sample_scene_from_gltf_and_splats_and_holo_reads_it() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     std::fs::write(d.join("quarter.toml"), QUARTER).unwrap();
-    ok(&rph(&["render", "--write-sample", "sample"], d));
+    ok_stderr(&rph(&["render", "--write-sample", "sample"], d));
     assert!(d.join("sample/sample.glb").is_file() && d.join("sample/sample_splats.ply").is_file());
     let q = ["--config", "quarter.toml", "--quiet"];
-    ok(&rph(&[&["render", "sample/sample.glb", "--out", "mpi"][..], &q].concat(), d));
+    ok_stderr(&rph(&[&["render", "sample/sample.glb", "--out", "mpi"][..], &q].concat(), d));
     let layers = occupied(&d.join("mpi"));
     // Content from 5 D (the closest sphere, layer 17) to 0.29 D (the wall, layer 1).
     assert!(layers.contains(&1) && layers.contains(&4) && layers.contains(&17), "{layers:?}");
     // An existing output is refused without --force, and nothing of it is touched.
     let e = failed(&rph(&[&["render", "sample/sample.glb", "--out", "mpi", "--split", "linear"][..], &q].concat(), d));
     assert!(e.contains("mpi"), "{e}");
-    ok(&rph(&[&["render", "sample/sample.glb", "--out", "mpi", "--split", "linear", "--force"][..], &q].concat(), d));
-    ok(&rph(&[&["render", "sample/sample_splats.ply", "--out", "splats"][..], &q].concat(), d));
+    ok_stderr(&rph(
+        &[&["render", "sample/sample.glb", "--out", "mpi", "--split", "linear", "--force"][..], &q].concat(),
+        d,
+    ));
+    ok_stderr(&rph(&[&["render", "sample/sample_splats.ply", "--out", "splats"][..], &q].concat(), d));
     let splat_layers = occupied(&d.join("splats"));
     assert!(splat_layers.len() >= 8 && splat_layers.contains(&4), "{splat_layers:?}");
     // The MPI is what `rph holo` reads.
-    ok(&rph(&["holo", "mpi", "--out", "holo", "--config", "quarter.toml", "--frames", "1", "--quiet"], d));
+    ok_stderr(&rph(&["holo", "mpi", "--out", "holo", "--config", "quarter.toml", "--frames", "1", "--quiet"], d));
     assert!(d.join("holo/holo.json").is_file());
 }
 
@@ -69,13 +61,13 @@ fn fit_and_camera_flags_frame_an_obj_with_its_material() {
     .unwrap();
     let q = ["--config", "quarter.toml", "--quiet"];
     // Without --fit the square sits at the eye (depth 0): nothing in front.
-    ok(&rph(&[&["render", "q.obj", "--out", "plain"][..], &q].concat(), d));
+    ok_stderr(&rph(&[&["render", "q.obj", "--out", "plain"][..], &q].concat(), d));
     assert!(occupied(&d.join("plain")).is_empty());
     // --fit: eye on +Z looking at the centre, scaled so the square is at 1 / 6 D: the last layer.
-    ok(&rph(&[&["render", "q.obj", "--out", "fit", "--fit", "--scale", "0.001"][..], &q].concat(), d));
+    ok_stderr(&rph(&[&["render", "q.obj", "--out", "fit", "--fit", "--scale", "0.001"][..], &q].concat(), d));
     assert_eq!(occupied(&d.join("fit")), vec![20]);
     // An explicit camera 0.5 m in front: 2 D, layer 7 (2.1 D; slab 1.95..2.25).
-    ok(&rph(
+    ok_stderr(&rph(
         &[&["render", "q.obj", "--out", "cam", "--camera-eye", "0,0,0.5", "--camera-target", "0,0,0"][..], &q].concat(),
         d,
     ));
@@ -104,7 +96,7 @@ fn rgbd_goes_to_layers_and_says_it_has_no_hidden_content() {
     let depth: Vec<f32> = (0..w * h).map(|i| if i % w < w / 2 { 2000.0 } else { 250.0 } / 65535.0).collect();
     std::fs::write(d.join("d.png"), encode_png(w, h, 1, Depth::Sixteen, &depth).unwrap()).unwrap();
     let q = ["--config", "quarter.toml"];
-    let note = ok(&rph(&[&["render", "c.png", "--depth", "d.png", "--out", "mpi"][..], &q].concat(), d));
+    let note = ok_stderr(&rph(&[&["render", "c.png", "--depth", "d.png", "--out", "mpi"][..], &q].concat(), d));
     assert!(note.contains("no hidden content"), "{note}");
     assert_eq!(occupied(&d.join("mpi")), vec![2, 13]);
     // The same depth as .npy in metres (float32), with a no-data pixel (NaN) and a bad shape refused.
@@ -112,7 +104,7 @@ fn rgbd_goes_to_layers_and_says_it_has_no_hidden_content() {
     metres[0] = f64::NAN;
     let plane = rph_host::grid::Grid::from_vec(w, h, metres).unwrap();
     rph_host::io::npy::write_plane_f32(&d.join("d.npy"), &plane).unwrap();
-    ok(&rph(&[&["render", "c.png", "--depth", "d.npy", "--out", "npy", "--dilate", "2"][..], &q].concat(), d));
+    ok_stderr(&rph(&[&["render", "c.png", "--depth", "d.npy", "--out", "npy", "--dilate", "2"][..], &q].concat(), d));
     assert_eq!(occupied(&d.join("npy")), vec![2, 13]);
     let small = rph_host::grid::Grid::from_vec(2, 2, vec![1.0; 4]).unwrap();
     rph_host::io::npy::write_plane_f32(&d.join("small.npy"), &small).unwrap();
@@ -163,8 +155,11 @@ fn bad_inputs_are_refused_naming_the_file_and_nothing_is_written() {
 fn demo_renders_a_scene_file_and_shows_the_ordinary_render() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    ok(&rph(&["render", "--write-sample", "sample"], d));
-    ok(&rph(&["demo", "--quick", "--scene", "sample/sample.glb", "--out", "demo", "--frames", "1", "--quiet"], d));
+    ok_stderr(&rph(&["render", "--write-sample", "sample"], d));
+    ok_stderr(&rph(
+        &["demo", "--quick", "--scene", "sample/sample.glb", "--out", "demo", "--frames", "1", "--quiet"],
+        d,
+    ));
     assert!(d.join("demo/render.png").is_file());
     let html = std::fs::read_to_string(d.join("demo/index.html")).unwrap();
     assert!(html.contains("Ordinary render of the same view") && html.contains("render.png"));

@@ -6,30 +6,23 @@
 
 mod common;
 
-use common::rph;
+use common::{ok, rph};
 
 #[path = "common/x11.rs"]
 mod x11;
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
+use std::time::Duration;
 
-use rph_hal::board::{DLP670S, Placed, Placement};
-use rph_hal::dlpc900::video;
-use rph_hal::frames::FrameList;
-use rph_hal::{FrameTiming, PhaseSequence};
+use rph_hal::board::{DLP670S, Placed};
 use rph_host::io::holo_dir::load_holo;
 
-fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
+/// The stderr of a run that must have failed with exit code 1 (refused input).
 fn failed(out: &Output) -> String {
-    assert!(!out.status.success(), "rph should have failed; stdout:\n{}", String::from_utf8_lossy(&out.stdout));
+    let err = common::failed(out);
     assert_eq!(out.status.code(), Some(1));
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    err
 }
 
 const SMALL: &str = "[slm]\nwidth = 48\nheight = 32\n[volume]\nlayers = 5\n";
@@ -201,49 +194,14 @@ fn stream_to_the_video_window_leaves_the_last_frame_up_bit_for_bit() {
     // What the last frame must be: `rph holo` of the last MPI with the stream's engine settings,
     // quantised to the PLM's levels, centred, packed by the hal.
     ok(&rph(&["holo", "seq/f2", "--out", "holo2", "--config", "small.toml", "--frames", "8", "--quiet"], d));
-    let set = load_holo(&d.join("holo2")).unwrap();
-    let mut holo = FrameList::new(48, 32);
-    for &c in set.colours() {
-        let levels = cfg.phase_levels((set.optics().wavelength(c) * 1e9).round() as u32).unwrap();
-        for plane in set.phases(c).unwrap() {
-            let q = (0..32)
-                .flat_map(|y| (0..48).map(move |x| (x, y)))
-                .map(|(x, y)| levels.nearest(plane[(x, y)] as f32) as u8);
-            holo.push(FrameTiming { colour: c, exposure_us: 694, dark_us: 0 }, q.collect()).unwrap();
-        }
-    }
-    let seq = Placed::new(&holo, Placement::centred((cfg.width, cfg.height), (48, 32), 0).unwrap());
-    let mut want = vec![0u8; 3 * w as usize * h as usize];
-    video::write_rgb(&video::frame(cfg, &seq, 0, seq.frame_count()), &mut vec![0u32; w as usize], &mut want).unwrap();
+    let (holo, p) = x11::quantised(cfg, &load_holo(&d.join("holo2")).unwrap(), 694);
+    let want = x11::screen_of(cfg, &Placed::new(&holo, p));
 
-    let child = Command::new(env!("CARGO_BIN_EXE_rph"))
-        .args(["stream", "seq", "--config", "small.toml", "--device", "video", "--hold-s", "8", "--quiet"])
-        .current_dir(d)
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run rph");
-    let mut child = x11::Killed(child);
-    let start = Instant::now();
-    let mut matched = false;
-    let mut last_diff = usize::MAX;
-    while start.elapsed() < Duration::from_secs(60) {
-        if let Ok(Some(_)) = child.0.try_wait() {
-            break;
-        }
-        if let Some(shot) = x11::screenshot(&display, w, h) {
-            if shot == want {
-                matched = true;
-                break;
-            }
-            last_diff = shot.chunks(3).zip(want.chunks(3)).filter(|(a, b)| a != b).count();
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
-    assert!(matched, "the screen never equalled the last frame ({last_diff} pixels differed)");
-    let out = std::mem::replace(&mut child.0, Command::new("true").spawn().unwrap()).wait_with_output().unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rph"));
+    cmd.args(["stream", "seq", "--config", "small.toml", "--device", "video", "--hold-s", "8", "--quiet"])
+        .current_dir(d);
+    let (_, out) = x11::run_until_screen(&mut cmd, &display, (w, h), &want, Duration::from_secs(60))
+        .unwrap_or_else(|diff| panic!("the screen never equalled the last frame ({diff} pixels differed)"));
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(out.status.success(), "rph failed: {text}{}", String::from_utf8_lossy(&out.stderr));
     let (produced, presented, dropped, _) = counts(&text);

@@ -5,6 +5,29 @@ use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The stdout of a run that must have succeeded.
+pub fn ok(out: &Output) -> String {
+    succeeded(out);
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The stderr of a run that must have succeeded (where `rph` reports with `--quiet` off).
+pub fn ok_stderr(out: &Output) -> String {
+    succeeded(out);
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn succeeded(out: &Output) {
+    assert!(out.status.success(), "rph failed:\n{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// The stderr of a run that must have failed.
+pub fn failed(out: &Output) -> String {
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(!out.status.success(), "rph should have failed; stdout:\n{stdout}\nstderr:\n{stderr}");
+    stderr.into_owned()
+}
+
 /// Runs the built `rph` with `args` in `dir`.
 pub fn rph<S: AsRef<OsStr>>(args: &[S], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_rph")).args(args).current_dir(dir).output().expect("run rph")
