@@ -7,21 +7,19 @@
 #[path = "common/x11.rs"]
 mod x11;
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 use rph_core::optics::{Colour, OpticsParams};
-use rph_hal::board::{DLP670S, Placed, Placement};
+use rph_hal::PhaseSequence;
+use rph_hal::board::{DLP670S, Placed};
 use rph_hal::dlpc900::Dlpc900;
 use rph_hal::dlpc900::driver::Options;
-use rph_hal::dlpc900::video;
-use rph_hal::frames::FrameList;
 use rph_hal::transport::emulator::{Emulator, VideoSource};
-use rph_hal::{FrameTiming, PhaseSequence};
 use rph_host::grid::Plane;
 use rph_host::io::atomic::Existing;
 use rph_host::io::holo_dir::{HoloSet, save_holo};
-use x11::{Killed, screenshot, xvfb};
+use x11::{quantised, run_until_screen, screen_of, xvfb};
 
 #[test]
 fn video_window_shows_the_expected_frame_bit_for_bit() {
@@ -42,53 +40,18 @@ fn video_window_shows_the_expected_frame_bit_for_bit() {
                 .collect()
         })
         .collect();
-    let set = HoloSet::new(optics, Colour::ALL.to_vec(), phases.clone()).unwrap();
+    let set = HoloSet::new(optics, Colour::ALL.to_vec(), phases).unwrap();
     save_holo(&dir, &set, Existing::Replace).unwrap();
 
     // What the window must show: the same quantisation as `rph show`, placed, packed by the hal.
-    let mut holo = FrameList::new(64, 40);
-    for (ci, &c) in Colour::ALL.iter().enumerate() {
-        let levels = cfg.phase_levels((optics.wavelength(c) * 1e9).round() as u32).unwrap();
-        for plane in &phases[ci] {
-            let q = (0..40)
-                .flat_map(|y| (0..64).map(move |x| (x, y)))
-                .map(|(x, y)| levels.nearest(plane[(x, y)] as f32) as u8);
-            holo.push(FrameTiming { colour: c, exposure_us: 694, dark_us: 0 }, q.collect()).unwrap();
-        }
-    }
-    let p = Placement::centred((cfg.width, cfg.height), (64, 40), 0).unwrap();
+    let (holo, p) = quantised(cfg, &set, 694);
     let seq = Placed::new(&holo, p);
-    let mut want = vec![0u8; 3 * w as usize * h as usize];
-    video::write_rgb(&video::frame(cfg, &seq, 0, 24), &mut vec![0u32; w as usize], &mut want).unwrap();
+    let want = screen_of(cfg, &seq);
 
-    let rph = Command::new(env!("CARGO_BIN_EXE_rph"))
-        .args(["show", dir.to_str().unwrap(), "--device", "video", "--exposure-us", "694", "--hold-s", "6"])
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run rph");
-    let mut rph = Killed(rph);
-    let start = Instant::now();
-    let mut got = None;
-    let mut last_diff = usize::MAX;
-    while start.elapsed() < Duration::from_secs(30) {
-        if let Ok(Some(_)) = rph.0.try_wait() {
-            break;
-        }
-        if let Some(shot) = screenshot(&display, w, h) {
-            if shot == want {
-                got = Some(shot);
-                break;
-            }
-            last_diff = shot.chunks(3).zip(want.chunks(3)).filter(|(a, b)| a != b).count();
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
-    let shot =
-        got.unwrap_or_else(|| panic!("the screen never equalled the expected frame ({last_diff} pixels differed)"));
-    let out = std::mem::replace(&mut rph.0, Command::new("true").spawn().unwrap()).wait_with_output().unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rph"));
+    cmd.args(["show", dir.to_str().unwrap(), "--device", "video", "--exposure-us", "694", "--hold-s", "6"]);
+    let (shot, out) = run_until_screen(&mut cmd, &display, (w, h), &want, Duration::from_secs(30))
+        .unwrap_or_else(|diff| panic!("the screen never equalled the expected frame ({diff} pixels differed)"));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "rph failed: {text}{}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("video output") && text.contains("presents in"), "{text}");
