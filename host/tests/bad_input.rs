@@ -233,12 +233,8 @@ fn holo(extra: &[&str]) -> Vec<String> {
 fn cases() -> Vec<(Case, Prepare)> {
     let mut v: Vec<(Case, Prepare)> = Vec::new();
     let mut add = |c: Case, p: Prepare| v.push((c, p));
-    let holo_case = |name: &str, extra: &[&str], names: &str| Case {
-        name: name.to_string(),
-        args: holo(extra),
-        names: names.to_string(),
-        output: Some("h".to_string()),
-    };
+    let holo_case =
+        |name: &str, extra: &[&str], names: &str| Case { args: holo(extra), ..case(name, &[], names, Some("h")) };
 
     // --- MPI manifest (read by holo) ---
     let manifest = |name: &str, from: &'static str, to: &'static str| -> (Case, Prepare) {
@@ -274,24 +270,8 @@ fn cases() -> Vec<(Case, Prepare)> {
             replace_in(&m, "made_for = \"--config small.toml\"", "made_for = \"--config three.toml\"");
         }),
     );
-    add(
-        Case {
-            name: "MPI dir missing".into(),
-            args: vec!["holo".into(), "nompi".into(), "--out".into(), "h".into()],
-            names: "nompi".into(),
-            output: Some("h".into()),
-        },
-        none(),
-    );
-    add(
-        Case {
-            name: "MPI dir is a file".into(),
-            args: vec!["holo".into(), "small.toml".into(), "--out".into(), "h".into()],
-            names: "small.toml".into(),
-            output: Some("h".into()),
-        },
-        none(),
-    );
+    add(case("MPI dir missing", &["holo", "nompi", "--out", "h"], "nompi", Some("h")), none());
+    add(case("MPI dir is a file", &["holo", "small.toml", "--out", "h"], "small.toml", Some("h")), none());
     // --- MPI layer PNGs ---
     let layer = |name: &str, names: &'static str, make: Box<dyn Fn(Vec<u8>) -> Vec<u8>>| -> (Case, Prepare) {
         (
@@ -782,12 +762,12 @@ fn cases() -> Vec<(Case, Prepare)> {
         none(),
     );
     add(
-        Case {
-            name: "holo into missing parents, bad MPI".into(),
-            args: vec!["holo".into(), "nompi".into(), "--out".into(), "new/deeper/h".into()],
-            names: "nompi".into(),
-            output: Some("new/deeper/h".into()),
-        },
+        case(
+            "holo into missing parents, bad MPI",
+            &["holo", "nompi", "--out", "new/deeper/h"],
+            "nompi",
+            Some("new/deeper/h"),
+        ),
         none(),
     );
     add(
