@@ -94,28 +94,8 @@ fn crsd(c: &mut Criterion) {
 /// The token of one SIMD level for the x86 passes and the row compositing (0 SSE2, 1 AVX2, 2 AVX-512);
 /// `None` where the CPU lacks it.
 fn simd_level(level: u8) -> Option<Simd> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let avx2 = std::is_x86_feature_detected!("avx2");
-        let avx512 = avx2
-            && std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512bw")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl")
-            && std::is_x86_feature_detected!("avx512vnni");
-        let isa = match level {
-            0 => Isa::Base,
-            1 if avx2 => Isa::Avx2,
-            2 if avx512 => Isa::Avx512Vnni,
-            _ => return None,
-        };
-        // SAFETY: each level only where the CPU reports its features.
-        Some(unsafe { Simd::assume(isa) })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        (level == 0).then_some(Simd::BASE)
-    }
+    let isa = *[Isa::Base, Isa::Avx2, Isa::Avx512Vnni].get(level as usize)?;
+    Simd::available().find(|s| s.isa() == isa)
 }
 
 /// The separable Q4.12 step of one layer as the pipeline ran it before (into a buffer, then copied into

@@ -143,6 +143,6 @@ pub use hologram::{
 pub use kernel::{Design, Kernel, KernelSpec};
 pub use longhop::{Fft, FftSize, FullFrame};
 pub use optics::{Colour, Optics, OpticsParams};
-pub use phase::{PhasorTable, RandomPhase};
+pub use phase::{Period, PhasorTable, RandomPhase};
 pub use pipeline::{Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, WorkLens};
 pub use quantise::{PhaseLevels, QuantiseError};

@@ -116,6 +116,25 @@ impl FrameStats {
     }
 }
 
+/// The one line `rph show` and `rph stream` print after a video output: presents, rate and intervals.
+impl std::fmt::Display for FrameStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        write!(
+            f,
+            "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max \
+             {:.3} ms",
+            self.output,
+            self.presented,
+            self.elapsed.as_secs_f64(),
+            self.fps(),
+            ms(self.min_interval),
+            ms(self.mean_interval),
+            ms(self.max_interval)
+        )
+    }
+}
+
 /// Where and how long to show.
 #[derive(Clone, Debug, Default)]
 pub struct WindowOptions {

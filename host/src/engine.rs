@@ -17,7 +17,7 @@ use rph_core::kernel::{Design, Kernel, KernelError, KernelSpec};
 use rph_core::lae::{LaeError, LaeFile};
 use rph_core::longhop::{FullFrame, LongHopError};
 use rph_core::optics::{Colour, Optics};
-use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::phase::{Period, PhasorTable, RandomPhase};
 use rph_core::pipeline::{Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, SourceRow, working_set_bytes};
 use rph_core::quantise::{PhaseLevels, QuantiseError};
 use serde::Serialize;
@@ -150,6 +150,9 @@ pub struct EngineOptions {
     pub frames: u32,
     /// Seed of the random phases.
     pub seed: u64,
+    /// Tile-periodic random phases: one random tile of this period per plane, repeated over the frame
+    /// (`None`: every pixel its own phase).
+    pub phase_period: Option<Period>,
     /// SLM phase levels.
     pub levels: Levels,
     /// Kernel side K (3..=13, odd).
@@ -204,6 +207,7 @@ impl EngineOptions {
             colours,
             frames,
             seed,
+            phase_period: None,
             levels,
             kernel_size: r.k,
             design: r.design,
@@ -675,7 +679,7 @@ fn plan<'a, C: CrsdArith>(
     Plan {
         geometry: g,
         colour,
-        phases: RandomPhase::new(options.seed),
+        phases: RandomPhase::with_period(options.seed, options.phase_period),
         table,
         taps: &taps.gaps,
         merged: &taps.merged,

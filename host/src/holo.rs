@@ -7,6 +7,7 @@ use std::str::FromStr;
 
 use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::{Period, RandomPhase};
 
 use crate::io::holo_dir::{HoloSet, PatternError};
 use crate::mpi::{Mpi, OpticsMismatch};
@@ -16,6 +17,7 @@ use crate::reference::composite::{CompositeOptions, composite};
 use crate::reference::lae::Lae;
 use crate::reference::phases::CorePhases;
 use crate::reference::quantise::{PhaseLevels, amplitude_discard};
+use crate::unknown::UnknownName;
 
 /// The SLM's phase levels applied after amplitude discard.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -40,14 +42,9 @@ impl std::fmt::Display for Levels {
     }
 }
 
-/// A `--levels` spelling that is none of [`Levels`]'.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0:?}: expected none, plm or uniform:BITS with BITS in 1..=16")]
-pub struct LevelsError(pub String);
-
 impl FromStr for Levels {
-    type Err = LevelsError;
-    fn from_str(s: &str) -> Result<Self, LevelsError> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s {
             "none" | "continuous" => Ok(Levels::Continuous),
             "plm" | "ti-plm" => Ok(Levels::TiPlm),
@@ -56,7 +53,7 @@ impl FromStr for Levels {
                 .and_then(|b| b.parse::<u32>().ok())
                 .filter(|b| (1..=16).contains(b))
                 .map(Levels::Uniform)
-                .ok_or_else(|| LevelsError(s.to_string())),
+                .ok_or_else(|| UnknownName::new(s, "none, plm or uniform:BITS with BITS in 1..=16")),
         }
     }
 }
@@ -70,6 +67,8 @@ pub struct HoloOptions {
     pub frames: u32,
     /// Seed of the random phases.
     pub seed: u64,
+    /// Tile-periodic random phases (`EngineOptions::phase_period`).
+    pub phase_period: Option<Period>,
     /// SLM phase levels.
     pub levels: Levels,
 }
@@ -126,7 +125,7 @@ pub fn reference_holograms_with_lae(
     }
     progress.set_length(options.colours.len() as u64 * options.frames as u64);
     let prop = AsmPropagator::new();
-    let phases = CorePhases::new(options.seed);
+    let phases = CorePhases::of(RandomPhase::with_period(options.seed, options.phase_period));
     let mut all = Vec::with_capacity(options.colours.len());
     for &c in &options.colours {
         let levels = match options.levels {

@@ -28,3 +28,4 @@ pub mod srgb;
 pub mod stream;
 pub mod test_support;
 pub mod train;
+pub mod unknown;

@@ -170,8 +170,11 @@ fn stream_refuses_bad_input_before_showing_anything() {
     assert!(e.contains("take 24000 us, more than one video frame (--period-us 16666)"), "{e}");
     let e = stream("seq", &["--configure-usb"]);
     assert!(e.contains("--configure-usb needs --device video"), "{e}");
-    let e = stream("seq", &["--hold-s", "nan"]);
-    assert!(e.contains("--hold-s must be"), "{e}");
+    // --hold-s is checked when the flags are parsed (clap's exit code 2), naming the flag and the range.
+    let out = rph(&["stream", "seq", "--hold-s", "nan"], d);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--hold-s") && e.contains("0..=1000000 seconds"), "{e}");
     let e = stream("seq", &["--offset", "1340,0"]);
     assert!(e.contains("do not fit at 1340,0 in board dlp670s's 1358 x 800 PLM frame"), "{e}");
     let out = rph(&["stream", "seq", "--frames", "0"], d);

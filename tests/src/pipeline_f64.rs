@@ -5,6 +5,7 @@
 use num_complex::{Complex32, Complex64};
 use rph_core::kernel::Kernel;
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::RandomPhase;
 use rph_host::mpi::Mpi;
 use rph_host::reference::layered::{Taps, front_crsd};
 use rph_host::reference::phases::CorePhases;
@@ -16,11 +17,11 @@ pub fn front_f64(
     optics: &Optics,
     colour: Colour,
     frame: u32,
-    seed: u64,
+    phases: RandomPhase,
     kernels: &[Kernel],
 ) -> Vec<Complex64> {
     let (w, h) = (mpi.width(), mpi.height());
-    let phases = CorePhases::new(seed);
+    let phases = CorePhases::of(phases);
     let taps: Vec<Taps> = kernels[..optics.layer_count() as usize - 1].iter().map(Taps::of).collect();
     front_crsd(&taps, w, h, |l, u| {
         let layer = mpi.layer(l);

@@ -6,6 +6,7 @@ use num_complex::Complex32;
 use rph_core::crsd::{F32, Q12};
 use rph_core::longhop::FullFrame;
 use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_core::phase::{Period, RandomPhase};
 use rph_core::quantise::{PhaseLevels, phase_of};
 use rph_host::engine::{EngineOptions, LongHopFft, core_holograms, front_field, gap_kernels};
 use rph_host::holo::Levels;
@@ -40,7 +41,7 @@ fn core_matches_f64_pipeline() {
     let o = options();
     for colour in [Colour::Green, Colour::Red] {
         let kernels = gap_kernels(&optics, colour, &o).unwrap();
-        let exact = front_f64(&mpi, &optics, colour, 0, o.seed, &kernels);
+        let exact = front_f64(&mpi, &optics, colour, 0, RandomPhase::new(o.seed), &kernels);
         let (q, sq) = front_field::<Q12>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
         let (f, _) = front_field::<F32>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
         let (eq, ef) = (rel_l2(&q, &exact), rel_l2(&f, &exact));
@@ -64,6 +65,33 @@ fn core_matches_f64_pipeline() {
         );
         assert!(rms <= 0.01, "{rms}");
         assert!(frac >= 0.99, "{frac}");
+    }
+}
+
+/// Tile-periodic phases through the core (each row composited one period at a time, the counters wrapped
+/// per piece) against the f64 pipeline taking every pixel's phase modulo the period: the same bound as
+/// with free phases (the C-RSD steps are the same; only the phases differ). A period as large as the
+/// frame is bit-identical to none, and a small one really changes the field.
+#[test]
+fn periodic_phases_match_the_f64_pipeline() {
+    let (optics, mpi) = small();
+    let colour = Colour::Green;
+    let free = options();
+    let kernels = gap_kernels(&optics, colour, &free).unwrap();
+    let (a, _) = front_field::<Q12>(&mpi, &optics, colour, 0, &kernels, &free).unwrap();
+    for (px, py) in [(16, 12), (7, 5), (64, 48)] {
+        let period = Period::new(px, py);
+        let o = EngineOptions { phase_period: period, ..free.clone() };
+        let (q, _) = front_field::<Q12>(&mpi, &optics, colour, 0, &kernels, &o).unwrap();
+        let exact = front_f64(&mpi, &optics, colour, 0, RandomPhase::with_period(o.seed, period), &kernels);
+        let eq = rel_l2(&q, &exact);
+        println!("period {px}x{py}: front relative L2 against f64 {eq:.2e}");
+        assert!(eq <= 2e-3, "{px}x{py}: {eq}");
+        if (px, py) == (64, 48) {
+            assert!(q == a, "a period of the frame's size must change nothing");
+        } else {
+            assert!(rel_l2(&q, &a) > 0.1, "{px}x{py}: the periodic field should differ from the free one");
+        }
     }
 }
 

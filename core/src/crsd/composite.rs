@@ -40,13 +40,25 @@ pub struct RowSource<'a> {
     pub lae: Option<(&'a [f32], &'a [f32])>,
 }
 
-impl RowSource<'_> {
+impl<'a> RowSource<'a> {
     /// Pixels every slice holds (the row is cut to the shortest, so nothing indexes past a slice).
     fn len(&self) -> usize {
         let n = self.amplitude.len().min(self.alpha.len());
         match self.lae {
             Some((s, b)) => n.min(s.len()).min(b.len()),
             None => n,
+        }
+    }
+
+    /// Pixels `from..to` of the row (clamped to its length): a tile-periodic phase composites a row one
+    /// period at a time, each piece's phase counter starting at 0.
+    pub fn cut(&self, from: usize, to: usize) -> RowSource<'a> {
+        let to = to.min(self.len());
+        let from = from.min(to);
+        RowSource {
+            amplitude: &self.amplitude[from..to],
+            alpha: &self.alpha[from..to],
+            lae: self.lae.map(|(s, b)| (&s[from..to], &b[from..to])),
         }
     }
 }

@@ -42,15 +42,65 @@ impl fmt::Display for PhaseError {
 /// `mix64` is a bijection and distinct pixels give distinct counters, so the pixels of one plane are the
 /// outputs of SplitMix64 (which passes BigCrush); distinct planes start at unrelated, hashed positions of
 /// the 2^64-long stream, so two planes overlap only if their keys fall within 2^64 / 2^48 of each other.
+///
+/// With a [`Period`] the counter is taken modulo the period (`x mod P_x`, `y mod P_y`): each plane is one
+/// random `P_x x P_y` tile repeated over the frame, the tile being the plane's top-left corner without a
+/// period (so a period at least the frame's size changes nothing).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct RandomPhase {
     seed: u64,
+    period: Option<Period>,
+}
+
+/// The repeat of a tile-periodic [`RandomPhase`]: every `x` columns and `y` rows (each at least 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Period {
+    x: u32,
+    y: u32,
+}
+
+impl Period {
+    /// A period of `x` columns and `y` rows; `None` if either is 0.
+    pub const fn new(x: u32, y: u32) -> Option<Period> {
+        if x == 0 || y == 0 { None } else { Some(Period { x, y }) }
+    }
+
+    /// Columns.
+    pub const fn x(&self) -> u32 {
+        self.x
+    }
+
+    /// Rows.
+    pub const fn y(&self) -> u32 {
+        self.y
+    }
 }
 
 impl RandomPhase {
     /// The generator of a seed.
     pub const fn new(seed: u64) -> Self {
-        RandomPhase { seed }
+        RandomPhase { seed, period: None }
+    }
+
+    /// The generator of a seed with an optional period: with `Some(P)`, [`RandomPhase::new`]'s phases of
+    /// `(x mod P_x, y mod P_y)`; with `None`, [`RandomPhase::new`] itself.
+    pub const fn with_period(seed: u64, period: Option<Period>) -> Self {
+        RandomPhase { seed, period }
+    }
+
+    /// The period, if the phases repeat.
+    pub const fn period(&self) -> Option<Period> {
+        self.period
+    }
+
+    /// The counter coordinates of pixel (x, y): `(x mod P_x, y mod P_y)`, or (x, y) without a period. A
+    /// division per call: hot loops wrap incrementally instead ([`RandomPhase::fill_tile`], and the
+    /// pipeline cuts each row at the period's columns).
+    pub const fn wrap(&self, x: u32, y: u32) -> (u32, u32) {
+        match self.period {
+            Some(p) => (x % p.x, y % p.y),
+            None => (x, y),
+        }
     }
 
     /// The seed.
@@ -74,6 +124,7 @@ impl RandomPhase {
 
     /// The phase index of pixel (x, y) of (colour, frame, layer).
     pub const fn index(&self, colour: Colour, frame: u32, layer: u32, x: u32, y: u32) -> u16 {
+        let (x, y) = self.wrap(x, y);
         Self::index_in(self.plane_key(colour, frame, layer), x, y)
     }
 
@@ -99,10 +150,29 @@ impl RandomPhase {
             return Ok(());
         }
         let key = self.plane_key(colour, frame, layer);
-        for (dy, row) in out.chunks_exact_mut(width as usize).enumerate() {
-            let y = y0 + dy as u32;
-            for (dx, v) in row.iter_mut().enumerate() {
-                *v = Self::index_in(key, x0 + dx as u32, y);
+        let Some(p) = self.period else {
+            for (dy, row) in out.chunks_exact_mut(width as usize).enumerate() {
+                let y = y0 + dy as u32;
+                for (dx, v) in row.iter_mut().enumerate() {
+                    *v = Self::index_in(key, x0 + dx as u32, y);
+                }
+            }
+            return Ok(());
+        };
+        // One division per tile; the counters then wrap by comparison.
+        let (wx0, mut wy) = self.wrap(x0, y0);
+        for row in out.chunks_exact_mut(width as usize) {
+            let mut wx = wx0;
+            for v in row.iter_mut() {
+                *v = Self::index_in(key, wx, wy);
+                wx += 1;
+                if wx == p.x {
+                    wx = 0;
+                }
+            }
+            wy += 1;
+            if wy == p.y {
+                wy = 0;
             }
         }
         Ok(())

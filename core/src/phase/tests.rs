@@ -133,3 +133,43 @@ fn phasor_table_resolution() {
     assert_eq!(t.phasor_q15(0), [32767, 0], "+1 saturates in Q1.15");
     assert!((index_to_radians(16384) as f64 - TAU / 4.0).abs() < 1e-6);
 }
+
+#[test]
+fn a_period_repeats_the_top_left_tile_and_one_as_large_as_the_frame_changes_nothing() {
+    let free = RandomPhase::new(0xC0FFEE);
+    let whole = plane(&free, Colour::Blue, 2, 5);
+    // At least the frame's size: the same phases.
+    for (px, py) in [(N, N), (1000, 300), (u32::MAX, u32::MAX)] {
+        let g = RandomPhase::with_period(0xC0FFEE, Period::new(px, py));
+        assert_eq!(plane(&g, Colour::Blue, 2, 5), whole, "{px}x{py}");
+    }
+    // A rectangular period: the phase of (x, y) is the free phase of (x mod 24, y mod 10).
+    let g = RandomPhase::with_period(0xC0FFEE, Period::new(24, 10));
+    let tiled = plane(&g, Colour::Blue, 2, 5);
+    for y in 0..N as usize {
+        for x in 0..N as usize {
+            assert_eq!(tiled[y][x], whole[y % 10][x % 24], "({x}, {y})");
+        }
+    }
+    assert_eq!(g.period().map(|p| (p.x(), p.y())), Some((24, 10)));
+    assert_eq!(free.period(), None);
+    assert_eq!(Period::new(0, 4), None);
+    assert_eq!(Period::new(4, 0), None);
+}
+
+#[test]
+fn a_periodic_tile_wraps_like_the_pixels_at_any_offset() {
+    for (px, py) in [(1, 1), (7, 3), (64, 64), (37, 19)] {
+        let g = RandomPhase::with_period(99, Period::new(px, py));
+        for (x0, y0) in [(0, 0), (5, 2), (101, 200), (u32::MAX - 40, u32::MAX - 20)] {
+            let mut tile = [0u16; 41 * 21];
+            g.fill_tile(Colour::Red, 1, 3, (x0, y0), (41, 21), &mut tile).unwrap();
+            for y in 0..21u32 {
+                for x in 0..41u32 {
+                    let want = g.index(Colour::Red, 1, 3, x0 + x, y0 + y);
+                    assert_eq!(tile[(y * 41 + x) as usize], want, "period {px}x{py} at ({x0}, {y0}) + ({x}, {y})");
+                }
+            }
+        }
+    }
+}

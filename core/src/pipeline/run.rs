@@ -284,7 +284,17 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
                     _ => None,
                 },
             };
-            stats.saturated += C::composite_row(&mut field[o..o + w], row, key, y as u32, f.table, simd) as u64;
+            // A tile-periodic phase restarts its counter every `piece` columns and `P_y` rows: the row goes
+            // in pieces of one period (one piece, the whole row, without a period).
+            let (piece, y_counter) = match f.phases.period() {
+                Some(p) => ((p.x() as usize).clamp(1, w.max(1)), y as u32 % p.y()),
+                None => (w.max(1), y as u32),
+            };
+            for x0 in (0..w).step_by(piece) {
+                let x1 = (x0 + piece).min(w);
+                let out = &mut field[o + x0..o + x1];
+                stats.saturated += C::composite_row(out, row.cut(x0, x1), key, y_counter, f.table, simd) as u64;
+            }
         }
         stats.composite_done += wide(len(c));
         stats.composite_skipped += wide(len(t) - len(c));

@@ -110,7 +110,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let colours = rph_core::optics::Colour::ALL.to_vec();
     let bar = progress.bar(0, &format!("holograms ({} engine)", args.engine));
     let (set, engine_report) = if args.engine == "reference" {
-        let options = HoloOptions { colours, frames, seed, levels: args.levels };
+        let options = HoloOptions { colours, frames, seed, phase_period: None, levels: args.levels };
         (reference_holograms(&mpi, &optics, &options, &bar)?, serde_json::Value::Null)
     } else {
         let options = EngineOptions::new(colours, frames, seed, args.levels);

@@ -52,7 +52,7 @@ pub fn compare(
     let colours = Colour::ALL.to_vec();
     let set = if engine == "reference" {
         let r = lae.to_reference()?;
-        let options = HoloOptions { colours, frames, seed, levels };
+        let options = HoloOptions { colours, frames, seed, phase_period: None, levels };
         reference_holograms_with_lae(mpi, optics, &options, Some((lae.name(), &r)), bar)?
     } else {
         let mut options = EngineOptions::new(colours, frames, seed, levels);

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use rph_core::kernel::Design;
+use rph_core::phase::Period;
 
 use super::progress::Progress;
 use super::values::ColourSet;
@@ -34,6 +35,12 @@ pub struct HoloArgs {
     /// Seed of the random phases [default: 0, or the seed the --lae file was trained for].
     #[arg(long)]
     seed: Option<u64>,
+    /// Tile-periodic random phases: each plane's phase is one random P x P (or PxQ) tile repeated over
+    /// the frame (what lets a tile-shared encoder serve every copy; docs/TRAINING.md "Periodic phases");
+    /// default: every pixel its own phase. A period at least the frame's size changes nothing. Not with
+    /// --lae (LAE files are trained for per-pixel phases and do not record a period).
+    #[arg(long, value_name = "P|PxQ", value_parser = super::values::parse_period, conflicts_with = "lae")]
+    phase_period: Option<Period>,
     /// Colours to compute: any of r, g, b.
     #[arg(long, default_value = "rgb", value_parser = super::values::parse_colours)]
     colours: ColourSet,
@@ -121,7 +128,13 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let layers = Estimate::of(16, &[n, w, h]);
     budget::check(patterns.plus(layers), "this run's MPI and phase patterns", "--frames or --colours")?;
     let mpi = mpi_dir::load_mpi_for(&args.mpi_dir, &optics, config)?;
-    let options = HoloOptions { colours: args.colours.0.clone(), frames, seed, levels: args.levels };
+    let options = HoloOptions {
+        colours: args.colours.0.clone(),
+        frames,
+        seed,
+        phase_period: args.phase_period,
+        levels: args.levels,
+    };
     let lae = match lae {
         Some(lae) => {
             if let Some(note) = lae.check_run(&optics, &options.colours, frames, seed)? {
@@ -156,6 +169,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             skip: !args.no_skip,
             merge_gaps: args.merge_gaps,
             lae: lae.clone(),
+            phase_period: args.phase_period,
             ..EngineOptions::new(options.colours.clone(), frames, seed, options.levels)
         };
         let bar = progress.bar(0, "core holograms");

@@ -166,16 +166,7 @@ pub fn run(args: &ShowArgs) -> Result<()> {
             let hold = (args.hold_s > 0.0).then(|| std::time::Duration::from_secs_f64(args.hold_s));
             let stats = show_frames(frames, WindowOptions { output: args.place.output.clone(), hold })
                 .map_err(|e| anyhow!("video output: {e}"))?;
-            say_out!(
-                "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max {:.3} ms",
-                stats.output,
-                stats.presented,
-                stats.elapsed.as_secs_f64(),
-                stats.fps(),
-                stats.min_interval.as_secs_f64() * 1e3,
-                stats.mean_interval.as_secs_f64() * 1e3,
-                stats.max_interval.as_secs_f64() * 1e3
-            )?;
+            say_out!("{stats}")?;
         }
         DeviceKind::Mock => {
             let mut slm = MockSlm::new(cfg.geometry());
@@ -316,8 +307,8 @@ mod tests {
         args.hold_s = 0.0;
         // A hold that is not a finite number of seconds in range is refused when the flags are parsed.
         for bad in ["nan", "-1", "1e7"] {
-            let e =
-                <crate::cli::Cli as clap::Parser>::try_parse_from(["rph", "show", "h", "--hold-s", bad]).unwrap_err();
+            let flag = format!("--hold-s={bad}");
+            let e = <crate::cli::Cli as clap::Parser>::try_parse_from(["rph", "show", "h", &flag]).unwrap_err();
             assert!(e.to_string().contains("--hold-s"), "{e}");
         }
         let text = std::fs::read_to_string(&capture).unwrap();

@@ -394,17 +394,7 @@ pub fn run(args: &StreamArgs) -> Result<()> {
                 pipeline(&dirs, &progress, compute, pack, |q| window(q))?
             };
             let (c, stats, ended) = r?;
-            say_out!(
-                "video output {}: {} presents in {:.3} s ({:.2} per second); interval min {:.3} ms, mean {:.3} ms, max \
-                 {:.3} ms",
-                stats.output,
-                stats.presented,
-                stats.elapsed.as_secs_f64(),
-                stats.fps(),
-                stats.min_interval.as_secs_f64() * 1e3,
-                stats.mean_interval.as_secs_f64() * 1e3,
-                stats.max_interval.as_secs_f64() * 1e3
-            )?;
+            say_out!("{stats}")?;
             let note = if ended {
                 format!("video: every frame handed to the window ({} new)", c.presented)
             } else {

@@ -45,6 +45,21 @@ pub fn parse_wxh(s: &str, sides: std::ops::RangeInclusive<u32>, example: &str) -
     Ok((side(w)?, side(h)?))
 }
 
+/// The longest phase period, per side (the largest frame side: a longer one changes nothing).
+pub const MAX_PERIOD: u32 = rph_core::optics::MAX_SIDE;
+
+/// `--phase-period`: `P` (square) or `PxQ` (columns x rows), each 1..=[`MAX_PERIOD`].
+pub fn parse_period(s: &str) -> Result<rph_core::phase::Period, String> {
+    let (x, y) = match s.trim().parse::<u32>() {
+        Ok(p) => (p, p),
+        Err(_) => parse_wxh(s, 1..=MAX_PERIOD, "64 or 64x32")?,
+    };
+    if !(1..=MAX_PERIOD).contains(&x) {
+        return Err(format!("{s:?}: expected a period in 1..={MAX_PERIOD} (P or PxQ)"));
+    }
+    rph_core::phase::Period::new(x, y).ok_or_else(|| format!("{s:?}: a period must be at least 1"))
+}
+
 /// The most seconds `--hold-s` takes (about 11.6 days: long enough for any showing, short enough that
 /// `Duration::from_secs_f64` and the poll count cannot overflow).
 pub const MAX_HOLD_S: f64 = 1e6;
@@ -61,6 +76,17 @@ pub fn parse_hold_seconds(s: &str) -> Result<f64, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn periods_square_or_rectangular_never_zero() {
+        let p = parse_period("64").unwrap();
+        assert_eq!((p.x(), p.y()), (64, 64));
+        let p = parse_period("128x32").unwrap();
+        assert_eq!((p.x(), p.y()), (128, 32));
+        for bad in ["0", "0x8", "8x0", "-1", "x", "", "99999999"] {
+            assert!(parse_period(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn hold_seconds_finite_and_in_range() {

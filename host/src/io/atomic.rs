@@ -442,6 +442,13 @@ mod tests {
         assert!(e.to_string().contains("no/such"), "{e}");
     }
 
+    /// A fresh temporary directory and the path `name` inside it.
+    fn temp_target(name: &str) -> (tempfile::TempDir, PathBuf) {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join(name);
+        (d, target)
+    }
+
     /// `target` claimed with `existing`, holding one file `name` (its own name as content).
     fn staged(target: &Path, existing: Existing, name: &str) -> AtomicDir {
         let dir = AtomicDir::create(target, existing).unwrap();
@@ -451,8 +458,7 @@ mod tests {
 
     #[test]
     fn directory_appears_only_at_commit() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("out");
+        let (d, target) = temp_target("out");
         let dir = staged(&target, Existing::Refuse, "x.txt");
         assert!(!target.exists());
         assert_eq!(dir.commit().unwrap(), target);
@@ -469,8 +475,7 @@ mod tests {
 
     #[test]
     fn non_empty_target_refused_unless_replace() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("out");
+        let (d, target) = temp_target("out");
         fs::create_dir(&target).unwrap();
         // An empty directory may be filled.
         staged(&target, Existing::Refuse, "a").commit().unwrap();
@@ -484,8 +489,7 @@ mod tests {
 
     #[test]
     fn target_that_is_a_file_is_refused() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("out");
+        let (_d, target) = temp_target("out");
         fs::write(&target, b"f").unwrap();
         for ex in [Existing::Refuse, Existing::Replace] {
             let e = AtomicDir::create(&target, ex).unwrap_err();
@@ -495,8 +499,7 @@ mod tests {
 
     #[test]
     fn missing_parents_are_created_and_removed_again_without_commit() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("a/b/out");
+        let (d, target) = temp_target("a/b/out");
         {
             let _dir = staged(&target, Existing::Refuse, "x");
             assert!(d.path().join("a/b").is_dir());
@@ -521,8 +524,7 @@ mod tests {
 
     #[test]
     fn leftovers_of_dead_processes_are_removed_and_live_ones_kept() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("out");
+        let (d, target) = temp_target("out");
         // PID 0 is never a user process: its leftovers count as dead. Our own PID is alive.
         let dead = d.path().join(".out.partial-0-7");
         let dead_file = d.path().join(".out.tmp-0-1");
@@ -542,8 +544,7 @@ mod tests {
 
     #[test]
     fn an_old_directory_caught_between_the_renames_is_restored() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("out");
+        let (d, target) = temp_target("out");
         let aside = d.path().join(".out.old-0-3");
         fs::create_dir(&aside).unwrap();
         fs::write(aside.join("kept"), b"k").unwrap();
@@ -554,8 +555,7 @@ mod tests {
 
     #[test]
     fn output_file_refuses_an_existing_file_unless_replace_and_leaves_nothing_when_dropped() {
-        let d = tempfile::tempdir().unwrap();
-        let target = d.path().join("new/rec.txt");
+        let (d, target) = temp_target("new/rec.txt");
         drop(OutputFile::create(&target, Existing::Refuse).unwrap());
         assert!(names(d.path()).is_empty());
         OutputFile::create(&target, Existing::Refuse).unwrap().commit_with(|w| w.write_all(b"one")).unwrap();

@@ -11,6 +11,7 @@
 //! - [`speckle`]: speckle contrast std/mean over flat regions of the target.
 //! - [`field`]: relative L2 of complex fields and planes.
 //! - [`phase`]: RMS wrapped phase difference, with optional offset removal and amplitude weighting.
+//! - [`periodicity`]: the error's power at a period's harmonics (does a tile repeat in the image?).
 //! - [`domain`]: linear intensity to amplitude or sRGB, so metrics can be taken in each domain.
 //!
 //! All functions return [`MetricError`] instead of panicking: shapes must match, images must be non-empty
@@ -20,6 +21,7 @@ pub mod basic;
 pub mod domain;
 mod error;
 pub mod field;
+pub mod periodicity;
 pub mod phase;
 pub mod psnr;
 pub mod speckle;

@@ -39,6 +39,11 @@ impl CorePhases {
         CorePhases { generator: RandomPhase::new(seed) }
     }
 
+    /// The phases of a generator (tile-periodic where it has a period).
+    pub fn of(generator: RandomPhase) -> Self {
+        CorePhases { generator }
+    }
+
     /// The phase of one pixel, radians in [0, 2 pi).
     pub fn pixel(&self, colour: Colour, frame: u32, layer: u32, x: usize, y: usize) -> f64 {
         let index = self.generator.index(colour, frame, layer, x as u32, y as u32);
@@ -50,7 +55,8 @@ impl PhaseSource for CorePhases {
     fn phase(&self, colour: Colour, frame: u32, layer: u32, width: usize, height: usize) -> Plane {
         let key = self.generator.plane_key(colour, frame, layer);
         Plane::from_fn(width, height, |x, y| {
-            table_entry(RandomPhase::index_in(key, x as u32, y as u32)) as f64 * (TAU / PHASOR_ENTRIES as f64)
+            let (x, y) = self.generator.wrap(x as u32, y as u32);
+            table_entry(RandomPhase::index_in(key, x, y)) as f64 * (TAU / PHASOR_ENTRIES as f64)
         })
     }
 }

@@ -22,6 +22,7 @@ use std::str::FromStr;
 use rph_core::optics::Optics;
 
 use crate::mpi::{Mpi, MpiError, MpiLayer};
+use crate::unknown::UnknownName;
 use paint::Canvas;
 
 /// What a generator is asked for.
@@ -101,15 +102,11 @@ impl fmt::Display for SceneKind {
     }
 }
 
-/// An unknown scene name.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown scene '{0}': expected one of pillars, planes, random, chart")]
-pub struct UnknownScene(pub String);
-
 impl FromStr for SceneKind {
-    type Err = UnknownScene;
-    fn from_str(s: &str) -> Result<Self, UnknownScene> {
-        SceneKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownScene(s.to_string()))
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        let expected = "one of pillars, planes, random, chart";
+        SceneKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownName::new(s, expected))
     }
 }
 
