@@ -93,6 +93,45 @@ fn mult1(a: usize, n: usize) -> f64 {
     if a == 0 || 2 * a == n { 1.0 } else { 2.0 }
 }
 
+/// Frequency of bin `a` of an n-point fit grid as a fraction of Nyquist: `2 a / n`.
+#[inline(always)]
+fn grid_u(a: usize, n: usize) -> f64 {
+    2.0 * a as f64 / n as f64
+}
+
+/// Whether a frequency `u` (fraction of Nyquist) lies in the band, with slack for the grid's rounding.
+#[inline(always)]
+fn in_band(u: f64, band: f64) -> bool {
+    u <= band + 1e-12
+}
+
+/// [`cos_row`] at bin `a` of an n-point fit grid (`w = 2 pi a / n`, rounded as `PI * 2 a / n`).
+#[inline(always)]
+fn cos_row_at(a: usize, n: usize, r: usize) -> [f64; MAX_R + 1] {
+    cos_row(PI * 2.0 * a as f64 / n as f64, r)
+}
+
+/// Keeps the higher-scoring of the best fit so far and a new one (the reweighted loops' running choice).
+#[inline(always)]
+fn keep_best<const N: usize>(best: &mut (f64, [Complex64; N]), score: f64, fit: [Complex64; N]) {
+    if score > best.0 {
+        *best = (score, fit);
+    }
+}
+
+/// Multiplicity of an octant point (a, b), b <= a, of an n-point grid: the two axes' [`mult1`], twice off
+/// the diagonal (the point and its mirror (b, a)).
+#[inline(always)]
+fn mult2(a: usize, b: usize, n: usize) -> f64 {
+    mult1(a, n) * mult1(b, n) * if a == b { 1.0 } else { 2.0 }
+}
+
+/// The octant points (a, b), b <= a, of an n-point fit grid in the order of the fits' arrays (a outer).
+#[inline(always)]
+fn octant(n: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..=n / 2).flat_map(|a| (0..=a).map(move |b| (a, b)))
+}
+
 /// Index of the distinct tap (p, q), p >= q.
 pub(crate) fn idx(p: usize, q: usize) -> usize {
     p * (p + 1) / 2 + q
@@ -297,16 +336,16 @@ pub(crate) fn crop2(prop: &Propagation, r: usize) -> [Complex64; MAX_DISTINCT] {
     let n = CROP_GRID;
     let mut c = [Complex64::new(0.0, 0.0); MAX_DISTINCT];
     for a in 0..=n / 2 {
-        let ux = 2.0 * a as f64 / n as f64;
+        let ux = grid_u(a, n);
         let cx = cos_row(PI * ux, r);
         for b in 0..=a {
-            let uy = 2.0 * b as f64 / n as f64;
+            let uy = grid_u(b, n);
             let h = prop.h2(ux, uy);
             if h.re == 0.0 && h.im == 0.0 {
                 continue;
             }
             let cy = cos_row(PI * uy, r);
-            let m = mult1(a, n) * mult1(b, n) * if a == b { 1.0 } else { 2.0 };
+            let m = mult2(a, b, n);
             for p in 0..=r {
                 for q in 0..=p {
                     // C_n = 2 cos(n w) for n > 0: the tap needs cos(p wx) cos(q wy), symmetrised over the swap.
@@ -329,7 +368,7 @@ pub(crate) fn crop1(prop: &Propagation, r: usize) -> [Complex64; MAX_R + 1] {
     let n = CROP_GRID;
     let mut g = [Complex64::new(0.0, 0.0); MAX_R + 1];
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
+        let u = grid_u(a, n);
         let h = prop.h1(u);
         let c = cos_row(PI * u, r);
         for k in 0..=r {
@@ -383,77 +422,54 @@ fn fit2_with(
     let mut weight = [1.0f64; OCTANT_2D];
     let mut target = [Complex64::new(0.0, 0.0); OCTANT_2D];
     // Initial weights and targets.
-    let mut i = 0;
-    for a in 0..=n / 2 {
-        for b in 0..=a {
-            let (ux, uy) = (2.0 * a as f64 / n as f64, 2.0 * b as f64 / n as f64);
-            let inside = ux <= band + 1e-12 && uy <= band + 1e-12;
-            weight[i] = if inside { 1.0 } else { out_of_band_weight };
-            target[i] = if inside { prop.h2(ux, uy) } else { Complex64::new(0.0, 0.0) };
-            i += 1;
-        }
+    for (i, (a, b)) in octant(n).enumerate() {
+        let (ux, uy) = (grid_u(a, n), grid_u(b, n));
+        let inside = in_band(ux, band) && in_band(uy, band);
+        weight[i] = if inside { 1.0 } else { out_of_band_weight };
+        target[i] = if inside { prop.h2(ux, uy) } else { Complex64::new(0.0, 0.0) };
+    }
+    // The fit grid's cosine rows, evaluated once for every pass below.
+    let mut rows = [[0.0f64; MAX_R + 1]; FIT_GRID_2D / 2 + 1];
+    for (a, row) in rows.iter_mut().enumerate() {
+        *row = cos_row_at(a, n, r);
     }
     let mut c = [Complex64::new(0.0, 0.0); MAX_DISTINCT];
     let mut best = (f64::NEG_INFINITY, c);
     let mut b = [0.0; MAX_DISTINCT];
     for it in 0..=BOUND_ITERATIONS {
         let mut normal = Normal::<MAX_DISTINCT>::new(nd);
-        let mut i = 0;
-        for a in 0..=n / 2 {
-            let cx = cos_row(PI * 2.0 * a as f64 / n as f64, r);
-            for bb in 0..=a {
-                let cy = cos_row(PI * 2.0 * bb as f64 / n as f64, r);
-                basis2(&cx, &cy, r, &mut b);
-                let m = mult1(a, n) * mult1(bb, n) * if a == bb { 1.0 } else { 2.0 };
-                normal.add(&b[..nd], target[i], weight[i] * m);
-                i += 1;
-            }
+        for (i, (a, bb)) in octant(n).enumerate() {
+            basis2(&rows[a], &rows[bb], r, &mut b);
+            normal.add(&b[..nd], target[i], weight[i] * mult2(a, bb, n));
         }
         c = normal.solve()?;
-        let score = score2(&c, r, band);
-        if score > best.0 {
-            best = (score, c);
-        }
+        keep_best(&mut best, score2(&c, r, band), c);
         if it == BOUND_ITERATIONS {
             break;
         }
         // Reweight: points whose gain exceeds 1 get more weight and a target of modulus just below 1.
-        let mut i = 0;
-        for a in 0..=n / 2 {
-            let cx = cos_row(PI * 2.0 * a as f64 / n as f64, r);
-            for bb in 0..=a {
-                let cy = cos_row(PI * 2.0 * bb as f64 / n as f64, r);
-                basis2(&cx, &cy, r, &mut b);
-                let g = combine(&c[..nd], &b[..nd]);
-                let mag = g.norm();
-                if mag > 0.999 {
-                    weight[i] = (weight[i] * 3.0).min(1e6);
-                    let (ux, uy) = (2.0 * a as f64 / n as f64, 2.0 * bb as f64 / n as f64);
-                    let inside = ux <= band + 1e-12 && uy <= band + 1e-12;
-                    target[i] = if inside { prop.h2(ux, uy) * 0.999 } else { g * (0.999 / mag) };
-                }
-                i += 1;
+        for (i, (a, bb)) in octant(n).enumerate() {
+            basis2(&rows[a], &rows[bb], r, &mut b);
+            let g = combine(&c[..nd], &b[..nd]);
+            let mag = g.norm();
+            if mag > 0.999 {
+                weight[i] = (weight[i] * 3.0).min(1e6);
+                let (ux, uy) = (grid_u(a, n), grid_u(bb, n));
+                let inside = in_band(ux, band) && in_band(uy, band);
+                target[i] = if inside { prop.h2(ux, uy) * 0.999 } else { g * (0.999 / mag) };
             }
         }
     }
     // The exact constrained solution (ADMM) on the original weights; keep whichever scores higher.
-    let mut rows = [[0.0f64; MAX_R + 1]; FIT_GRID_2D / 2 + 1];
-    for (a, row) in rows.iter_mut().enumerate() {
-        *row = cos_row(PI * 2.0 * a as f64 / n as f64, r);
-    }
     let mut at = [(0u8, 0u8); OCTANT_2D];
     let (mut wm, mut mult, mut t0) = ([0.0f64; OCTANT_2D], [0.0f64; OCTANT_2D], [Complex64::new(0.0, 0.0); OCTANT_2D]);
-    let mut i = 0;
-    for a in 0..=n / 2 {
-        for bb in 0..=a {
-            let (ux, uy) = (2.0 * a as f64 / n as f64, 2.0 * bb as f64 / n as f64);
-            let inside = ux <= band + 1e-12 && uy <= band + 1e-12;
-            at[i] = (a as u8, bb as u8);
-            mult[i] = mult1(a, n) * mult1(bb, n) * if a == bb { 1.0 } else { 2.0 };
-            wm[i] = mult[i] * if inside { 1.0 } else { out_of_band_weight };
-            t0[i] = if inside { prop.h2(ux, uy) } else { Complex64::new(0.0, 0.0) };
-            i += 1;
-        }
+    for (i, (a, bb)) in octant(n).enumerate() {
+        let (ux, uy) = (grid_u(a, n), grid_u(bb, n));
+        let inside = in_band(ux, band) && in_band(uy, band);
+        at[i] = (a as u8, bb as u8);
+        mult[i] = mult2(a, bb, n);
+        wm[i] = mult[i] * if inside { 1.0 } else { out_of_band_weight };
+        t0[i] = if inside { prop.h2(ux, uy) } else { Complex64::new(0.0, 0.0) };
     }
     let basis = |i: usize, out: &mut [f64; MAX_DISTINCT]| {
         let (a, bb) = at[i];
@@ -476,15 +492,15 @@ fn score2(c: &[Complex64; MAX_DISTINCT], r: usize, band: f64) -> f64 {
     let mut b = [0.0; MAX_DISTINCT];
     let (mut max, mut eb, mut wb) = (0.0f64, 0.0, 0.0);
     for a in 0..=n / 2 {
-        let cx = cos_row(PI * 2.0 * a as f64 / n as f64, r);
+        let cx = cos_row_at(a, n, r);
         for bb in 0..=a {
-            let cy = cos_row(PI * 2.0 * bb as f64 / n as f64, r);
+            let cy = cos_row_at(bb, n, r);
             basis2(&cx, &cy, r, &mut b);
             let e = combine(&c[..nd], &b[..nd]).norm_sqr();
             max = max.max(e);
-            let (ux, uy) = (2.0 * a as f64 / n as f64, 2.0 * bb as f64 / n as f64);
-            if ux <= band + 1e-12 && uy <= band + 1e-12 {
-                let m = mult1(a, n) * mult1(bb, n) * if a == bb { 1.0 } else { 2.0 };
+            let (ux, uy) = (grid_u(a, n), grid_u(bb, n));
+            if in_band(ux, band) && in_band(uy, band) {
+                let m = mult2(a, bb, n);
                 eb += m * e;
                 wb += m;
             }
@@ -503,8 +519,8 @@ fn fit1_with(prop: &Propagation, r: usize, band: f64, solver: Solver) -> Option<
     let mut weight = [1.0f64; HALF_1D];
     let mut target = [Complex64::new(0.0, 0.0); HALF_1D];
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
-        let inside = u <= band + 1e-12;
+        let u = grid_u(a, n);
+        let inside = in_band(u, band);
         weight[a] = if inside { 1.0 } else { OUT_OF_BAND_WEIGHT };
         target[a] = if inside { prop.h1(u) } else { Complex64::new(0.0, 0.0) };
     }
@@ -513,24 +529,21 @@ fn fit1_with(prop: &Propagation, r: usize, band: f64, solver: Solver) -> Option<
     for it in 0..=BOUND_ITERATIONS {
         let mut normal = Normal::<{ MAX_R + 1 }>::new(r + 1);
         for a in 0..=n / 2 {
-            let c = cos_row(PI * 2.0 * a as f64 / n as f64, r);
+            let c = cos_row_at(a, n, r);
             normal.add(&c[..=r], target[a], weight[a] * mult1(a, n));
         }
         g = normal.solve()?;
-        let score = score1(&g, r, band);
-        if score > best.0 {
-            best = (score, g);
-        }
+        keep_best(&mut best, score1(&g, r, band), g);
         if it == BOUND_ITERATIONS {
             break;
         }
         for a in 0..=n / 2 {
-            let u = 2.0 * a as f64 / n as f64;
+            let u = grid_u(a, n);
             let v = response1(&g, r, u);
             let mag = v.norm();
             if mag > 0.999 {
                 weight[a] = (weight[a] * 3.0).min(1e6);
-                target[a] = if u > band + 1e-12 { v * (0.999 / mag) } else { prop.h1(u) * 0.999 };
+                target[a] = if in_band(u, band) { prop.h1(u) * 0.999 } else { v * (0.999 / mag) };
             }
         }
     }
@@ -538,9 +551,9 @@ fn fit1_with(prop: &Propagation, r: usize, band: f64, solver: Solver) -> Option<
     let mut rows = [[0.0f64; MAX_R + 1]; HALF_1D];
     let (mut wm, mut mult, mut t0) = ([0.0f64; HALF_1D], [0.0f64; HALF_1D], [Complex64::new(0.0, 0.0); HALF_1D]);
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
+        let u = grid_u(a, n);
         rows[a] = cos_row(PI * u, r);
-        let inside = u <= band + 1e-12;
+        let inside = in_band(u, band);
         mult[a] = mult1(a, n);
         wm[a] = mult[a] * if inside { 1.0 } else { OUT_OF_BAND_WEIGHT };
         t0[a] = if inside { prop.h1(u) } else { Complex64::new(0.0, 0.0) };
@@ -563,13 +576,13 @@ fn band_error1(g: &[Complex64; MAX_R + 1], r: usize, prop: &Propagation, band: f
     let n = FIT_GRID_1D;
     let mut max = 0.0f64;
     for a in 0..=n / 2 {
-        max = max.max(response1(g, r, 2.0 * a as f64 / n as f64).norm());
+        max = max.max(response1(g, r, grid_u(a, n)).norm());
     }
     let s = 1.0 / max.max(1.0);
     let (mut e, mut h2) = (0.0, 0.0);
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
-        if u <= band + 1e-12 {
+        let u = grid_u(a, n);
+        if in_band(u, band) {
             let h = prop.h1(u);
             e += mult1(a, n) * (response1(g, r, u) * s - h).norm_sqr();
             h2 += mult1(a, n) * h.norm_sqr();
@@ -584,16 +597,16 @@ fn band_error2(c: &[Complex64; MAX_DISTINCT], r: usize, prop: &Propagation, band
     let mut max = 0.0f64;
     for a in 0..=n / 2 {
         for bb in 0..=a {
-            max = max.max(response2(c, r, 2.0 * a as f64 / n as f64, 2.0 * bb as f64 / n as f64).norm());
+            max = max.max(response2(c, r, grid_u(a, n), grid_u(bb, n)).norm());
         }
     }
     let s = 1.0 / max.max(1.0);
     let (mut e, mut h2) = (0.0, 0.0);
     for a in 0..=n / 2 {
         for bb in 0..=a {
-            let (ux, uy) = (2.0 * a as f64 / n as f64, 2.0 * bb as f64 / n as f64);
-            if ux <= band + 1e-12 && uy <= band + 1e-12 {
-                let m = mult1(a, n) * mult1(bb, n) * if a == bb { 1.0 } else { 2.0 };
+            let (ux, uy) = (grid_u(a, n), grid_u(bb, n));
+            if in_band(ux, band) && in_band(uy, band) {
+                let m = mult2(a, bb, n);
                 let h = prop.h2(ux, uy);
                 e += m * (response2(c, r, ux, uy) * s - h).norm_sqr();
                 h2 += m * h.norm_sqr();
@@ -608,10 +621,10 @@ fn score1(g: &[Complex64; MAX_R + 1], r: usize, band: f64) -> f64 {
     let n = FIT_GRID_1D;
     let (mut max, mut eb, mut wb) = (0.0f64, 0.0, 0.0);
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
+        let u = grid_u(a, n);
         let e = response1(g, r, u).norm_sqr();
         max = max.max(e);
-        if u <= band + 1e-12 {
+        if in_band(u, band) {
             eb += mult1(a, n) * e;
             wb += mult1(a, n);
         }
@@ -638,16 +651,16 @@ pub(crate) fn stats2(c: &[Complex64; MAX_DISTINCT], r: usize, prop: &Propagation
     let mut s = Stats::default();
     let (mut wb, mut wf) = (0.0, 0.0);
     for a in 0..=n / 2 {
-        let ux = 2.0 * a as f64 / n as f64;
+        let ux = grid_u(a, n);
         for b in 0..=a {
-            let uy = 2.0 * b as f64 / n as f64;
+            let uy = grid_u(b, n);
             let g = response2(c, r, ux, uy);
-            let m = mult1(a, n) * mult1(b, n) * if a == b { 1.0 } else { 2.0 };
+            let m = mult2(a, b, n);
             let e = g.norm_sqr();
             s.max_gain = s.max_gain.max(libm::sqrt(e));
             s.full_energy += m * e;
             wf += m;
-            if ux <= band + 1e-12 && uy <= band + 1e-12 {
+            if in_band(ux, band) && in_band(uy, band) {
                 s.band_energy += m * e;
                 wb += m;
                 let h = prop.h2(ux, uy);
@@ -667,13 +680,13 @@ pub(crate) fn stats1(g: &[Complex64; MAX_R + 1], r: usize, band: f64) -> (f64, f
     let n = CHECK_GRID_1D;
     let (mut max, mut eb, mut ef, mut wb, mut wf) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
     for a in 0..=n / 2 {
-        let u = 2.0 * a as f64 / n as f64;
+        let u = grid_u(a, n);
         let e = response1(g, r, u).norm_sqr();
         let m = mult1(a, n);
         max = max.max(libm::sqrt(e));
         ef += m * e;
         wf += m;
-        if u <= band + 1e-12 {
+        if in_band(u, band) {
             eb += m * e;
             wb += m;
         }
