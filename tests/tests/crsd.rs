@@ -4,23 +4,15 @@
 mod util;
 
 use rph_core::crsd::{CrsdArith, Q12};
-use rph_core::kernel::{DEFAULT_BAND, Design, Kernel, KernelSpec};
+use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_host::grid::Plane;
 use rph_host::reference::{fftfreq, transfer_function};
 use rph_host::rng::SplitMix64;
 use util::*;
 
+/// The gap and pitch of the shared optics; band and renormalisation as [`KernelSpec::recommended`] has them.
 fn spec(k: u32, design: Design, separable: bool, lambda: f64) -> KernelSpec {
-    KernelSpec {
-        k,
-        design,
-        separable,
-        band: DEFAULT_BAND,
-        renormalise: false,
-        gap_m: GAP,
-        wavelength_m: lambda,
-        pitch_m: PITCH,
-    }
+    KernelSpec { k, design, separable, ..KernelSpec::recommended(GAP, lambda, PITCH) }
 }
 
 /// In-band relative L2 error of the kernel's frequency response against the host's transfer function.

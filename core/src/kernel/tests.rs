@@ -3,17 +3,9 @@ use crate::optics::{Colour, Optics};
 
 const LAMBDAS: [f64; 3] = [450e-9, 520e-9, 660e-9];
 
+/// A 0.25 mm, 10.8 um spec; band and renormalisation as [`KernelSpec::recommended`] has them.
 fn spec(k: u32, design: Design, separable: bool, lambda: f64) -> KernelSpec {
-    KernelSpec {
-        k,
-        design,
-        separable,
-        band: DEFAULT_BAND,
-        renormalise: false,
-        gap_m: 0.25e-3,
-        wavelength_m: lambda,
-        pitch_m: 10.8e-6,
-    }
+    KernelSpec { k, design, separable, ..KernelSpec::recommended(0.25e-3, lambda, 10.8e-6) }
 }
 
 #[test]
