@@ -29,6 +29,16 @@ pub enum LongHopError {
     },
 }
 
+/// `Ok` when every `(what, got, expected)` length matches, else the first mismatch: the one buffer check
+/// of the hops' entry points.
+#[inline(always)]
+pub(super) fn check_lengths<const N: usize>(lens: [(&'static str, usize, usize); N]) -> Result<(), LongHopError> {
+    for (what, got, expected) in lens {
+        LengthError::check_exact(what, expected, got).map_err(LongHopError::BufferLength)?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for LongHopError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

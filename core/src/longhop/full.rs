@@ -3,6 +3,8 @@
 use crate::error::LengthError;
 use num_complex::Complex32;
 
+use super::error::check_lengths;
+use super::tiled::spread_px_ceil;
 use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
 use crate::optics::{Colour, Optics};
 
@@ -73,10 +75,7 @@ impl FullFrame {
     }
 
     fn need(optics: &Optics, colour: Colour, z: f64, taper: f64) -> Result<(usize, usize, usize), LongHopError> {
-        if !z.is_finite() {
-            return Err(LongHopError::Distance(z));
-        }
-        let spread = libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize;
+        let spread = spread_px_ceil(optics, colour, z)?;
         let margin = if taper > 0.0 { super::halo_margin_px(taper, 1e-4)? } else { 0 };
         let pad = spread.saturating_add(margin);
         // A taper bounds the impulse response's tail beyond `pad` by the margin's 1e-4, so the window's
@@ -162,19 +161,13 @@ impl FullFrame {
     ) -> Result<(), LongHopError> {
         let (gw, gh) = self.grid();
         let n = self.width * self.height;
-        for (what, got, expected) in [
+        check_lengths([
             ("long-hop input", input.len(), n),
             ("long-hop output", output.len(), n),
             ("row FFT", fft_x.len(), gw),
             ("column FFT", fft_y.len(), gh),
-        ] {
-            if got != expected {
-                return Err(LongHopError::BufferLength(LengthError::exact(what, expected, got)));
-            }
-        }
-        if work.len() != gw * gh {
-            return Err(LongHopError::BufferLength(LengthError::exact("work grid", gw * gh, work.len())));
-        }
+            ("work grid", work.len(), gw * gh),
+        ])?;
         work.fill(Complex32::new(0.0, 0.0));
         for (src, dst) in input.chunks_exact(self.width).zip(work.chunks_exact_mut(gw).skip(self.top)) {
             dst[self.left..self.left + self.width].copy_from_slice(src);

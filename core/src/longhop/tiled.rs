@@ -1,8 +1,8 @@
 //! The tiled (overlap-save) long hop, for working sets smaller than a full frame.
 
-use crate::error::LengthError;
 use num_complex::Complex32;
 
+use super::error::check_lengths;
 use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
 use crate::optics::{Colour, Optics};
 
@@ -28,6 +28,15 @@ pub fn halo_margin_px(taper: f64, tolerance: f64) -> Result<usize, LongHopError>
     let k = if decades <= 3.0 { 0.8 + 1.6 * (decades - 2.0) } else { 2.4 + 4.0 * (decades - 3.0) };
     // The slack keeps 2.4 / 0.1 = 24.000000000000004 at 24.
     Ok(libm::ceil(k / taper - 1e-9) as usize)
+}
+
+/// The diffraction spread over `z` at a colour, whole pixels rounded up (saturating): the part of the
+/// full frame's padding and of the tile's halo that the geometry alone needs.
+pub(super) fn spread_px_ceil(optics: &Optics, colour: Colour, z: f64) -> Result<usize, LongHopError> {
+    if !z.is_finite() {
+        return Err(LongHopError::Distance(z));
+    }
+    Ok(libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize)
 }
 
 /// A tiled long hop: `tile` x `tile` FFTs, each producing a `block` x `block` output square from its
@@ -65,11 +74,7 @@ impl Tiled {
         tolerance: f64,
         tile: FftSize,
     ) -> Result<Tiled, LongHopError> {
-        if !z.is_finite() {
-            return Err(LongHopError::Distance(z));
-        }
-        let spread = libm::ceil(optics.spread_px(colour, z)).min(u32::MAX as f64) as usize;
-        let halo = spread.saturating_add(halo_margin_px(taper, tolerance)?);
+        let halo = spread_px_ceil(optics, colour, z)?.saturating_add(halo_margin_px(taper, tolerance)?);
         Tiled::with_halo(optics, colour, z, taper, tile, halo)
     }
 
@@ -150,16 +155,12 @@ impl Tiled {
         table: Option<&[Complex32]>,
     ) -> Result<(), LongHopError> {
         let (f, n) = (self.tile(), self.width * self.height);
-        for (what, got, expected) in [
+        check_lengths([
             ("long-hop input", input.len(), n),
             ("long-hop output", output.len(), n),
             ("tile FFT", fft.len(), f),
             ("tile buffer", tile_buf.len(), f * f),
-        ] {
-            if got != expected {
-                return Err(LongHopError::BufferLength(LengthError::exact(what, expected, got)));
-            }
-        }
+        ])?;
         let (tx, ty) = self.tiles();
         for j in 0..ty {
             for i in 0..tx {
