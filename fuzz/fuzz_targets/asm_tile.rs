@@ -7,7 +7,7 @@
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use num_complex::Complex32;
-use rph_core::longhop::{FftSize, FullFrame, LongHopError, Tiled};
+use rph_core::longhop::{FftSize, FullFrame, LongHopError, Tiled, Transfer};
 use rph_core::optics::{Colour, OpticsParams};
 
 #[derive(Arbitrary, Debug)]
@@ -49,6 +49,28 @@ fn energy(v: &[Complex32]) -> f64 {
     v.iter().map(|c| c.norm_sqr() as f64).sum()
 }
 
+fn zeros(n: usize) -> Vec<Complex32> {
+    vec![Complex32::new(0.0, 0.0); n]
+}
+
+/// The plan, or `None` for a refused one (whose error must still format).
+fn planned<P>(plan: Result<P, LongHopError>) -> Option<P> {
+    plan.map_err(|e| format!("{e}")).ok()
+}
+
+/// The plan's transfer table (`len` samples), checked finite and passive (|H| <= 1 up to f32 rounding).
+fn checked_table(transfer: &Transfer, len: usize) -> Vec<Complex32> {
+    let mut table = zeros(len);
+    transfer.fill(&mut table).unwrap();
+    assert!(finite(&table) && table.iter().all(|h| h.norm() <= 1.0 + 1e-5));
+    table
+}
+
+/// A run given a buffer of the wrong length must say so, not panic or write.
+fn assert_length_error(run: Result<(), LongHopError>) {
+    assert!(matches!(run, Err(LongHopError::BufferLength { .. })), "{run:?}");
+}
+
 fuzz_target!(|inp: Input| {
     let params = OpticsParams {
         width: inp.width as u32 % 48 + 1,
@@ -85,73 +107,40 @@ fuzz_target!(|inp: Input| {
         } else {
             Tiled::with_distance(&optics, colour, z, taper, tol, size)
         };
-        let plan = match plan {
-            Ok(p) => p,
-            Err(e) => {
-                let _ = format!("{e}");
-                return;
-            }
-        };
+        let Some(plan) = planned(plan) else { return };
         assert!(plan.block() >= 1 && plan.block() + 2 * plan.halo() == plan.tile());
         let (tx, ty) = plan.tiles();
         if tx * ty * plan.tile_len() > 1 << 20 {
             return;
         }
-        let mut buf = vec![Complex32::new(0.0, 0.0); plan.tile_len()];
-        let mut col = vec![Complex32::new(0.0, 0.0); plan.tile()];
-        let mut table = vec![Complex32::new(0.0, 0.0); plan.tile_len()];
-        plan.transfer().fill(&mut table).unwrap();
-        assert!(finite(&table) && table.iter().all(|h| h.norm() <= 1.0 + 1e-5));
+        let (mut buf, mut col) = (zeros(plan.tile_len()), zeros(plan.tile()));
+        let table = checked_table(plan.transfer(), plan.tile_len());
         plan.run(&input, &mut output, &mut buf, &mut col, None).unwrap();
         assert!(finite(&output), "tiled output not finite");
         if inp.use_table {
-            let mut out2 = vec![Complex32::new(0.0, 0.0); n];
+            let mut out2 = zeros(n);
             plan.run(&input, &mut out2, &mut buf, &mut col, Some(&table)).unwrap();
             for (a, b) in output.iter().zip(&out2) {
                 assert!((a - b).norm() <= 1e-4 * (1.0 + a.norm()), "table vs on-the-fly: {a} {b}");
             }
-            assert!(matches!(
-                plan.run(&input, &mut out2, &mut buf, &mut col, Some(&table[1..])),
-                Err(LongHopError::BufferLength { .. })
-            ));
+            assert_length_error(plan.run(&input, &mut out2, &mut buf, &mut col, Some(&table[1..])));
         }
-        assert!(matches!(
-            plan.run(&input[1..], &mut output, &mut buf, &mut col, None),
-            Err(LongHopError::BufferLength { .. })
-        ));
-        assert!(matches!(
-            plan.run(&input, &mut output, &mut buf[1..], &mut col, None),
-            Err(LongHopError::BufferLength { .. })
-        ));
+        assert_length_error(plan.run(&input[1..], &mut output, &mut buf, &mut col, None));
+        assert_length_error(plan.run(&input, &mut output, &mut buf[1..], &mut col, None));
     } else {
-        let plan = match FullFrame::with_distance(&optics, colour, z, taper) {
-            Ok(p) => p,
-            Err(e) => {
-                let _ = format!("{e}");
-                return;
-            }
-        };
+        let Some(plan) = planned(FullFrame::with_distance(&optics, colour, z, taper)) else { return };
         let (gw, gh) = plan.grid();
         assert!(gw >= optics.width() as usize && gh >= optics.height() as usize);
         if plan.work_len() > 1 << 18 {
             return;
         }
-        let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
-        let mut col = vec![Complex32::new(0.0, 0.0); plan.column_len()];
-        let mut table = vec![Complex32::new(0.0, 0.0); plan.work_len()];
-        plan.transfer().fill(&mut table).unwrap();
-        assert!(finite(&table) && table.iter().all(|h| h.norm() <= 1.0 + 1e-5));
+        let (mut work, mut col) = (zeros(plan.work_len()), zeros(plan.column_len()));
+        let table = checked_table(plan.transfer(), plan.work_len());
         plan.run(&input, &mut output, &mut work, &mut col, if inp.use_table { Some(&table) } else { None }).unwrap();
         assert!(finite(&output), "full-frame output not finite");
         let (ei, eo) = (energy(&input), energy(&output));
         assert!(eo <= ei * (1.0 + 1e-4) + 1e-9, "the hop added energy: {ei} -> {eo}");
-        assert!(matches!(
-            plan.run(&input, &mut output[1..], &mut work, &mut col, None),
-            Err(LongHopError::BufferLength { .. })
-        ));
-        assert!(matches!(
-            plan.run(&input, &mut output, &mut work[1..], &mut col, None),
-            Err(LongHopError::BufferLength { .. })
-        ));
+        assert_length_error(plan.run(&input, &mut output[1..], &mut work, &mut col, None));
+        assert_length_error(plan.run(&input, &mut output, &mut work[1..], &mut col, None));
     }
 });
