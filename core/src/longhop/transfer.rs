@@ -7,23 +7,50 @@ use num_complex::Complex32;
 
 use super::LongHopError;
 
+// The pure f64 pieces of the definition below are public so that the host's f64 reference evaluates the
+// very same formulas (it differs in its FFT, its f64 output and its own cosine, not in the definition).
+
 /// Raised-cosine weight of a frequency magnitude `f` for a band edge `edge` and taper fraction `taper`:
-/// 1 up to `(1 - taper) edge`, falling to 0 at `edge`, 0 beyond (the host reference's definition).
-fn edge_weight(f: f64, edge: f64, taper: f64) -> f64 {
+/// 1 up to `(1 - taper) edge`, falling to 0 at `edge`, 0 beyond. `cos` is the caller's cosine (libm's in
+/// the engine, std's in the host's reference), so each keeps its own rounding of the one formula.
+#[inline(always)]
+pub fn edge_weight(f: f64, edge: f64, taper: f64, cos: impl Fn(f64) -> f64) -> f64 {
     if f > edge {
         0.0
     } else if taper <= 0.0 || f <= (1.0 - taper) * edge {
         1.0
     } else {
         let u = (f - (1.0 - taper) * edge) / (taper * edge);
-        0.5 * (1.0 + libm::cos(PI * u))
+        0.5 * (1.0 + cos(PI * u))
     }
 }
 
-/// Matsushima & Shimobaba's band limit for a grid of physical side `length`, cycles per metre.
-fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
+/// Matsushima & Shimobaba's band limit for a grid of physical side `length`:
+/// `1 / (lambda sqrt((2 z / L)^2 + 1))`, cycles per metre.
+pub fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
     let r = 2.0 * z / length;
     1.0 / (wavelength * libm::sqrt(r * r + 1.0))
+}
+
+/// The band edges (x, y) of a `width` x `height` grid of pitch `pitch`, cycles per metre: per axis the
+/// nearer of Nyquist and the [`band_limit`] of that side.
+pub fn band_edges(width: usize, height: usize, pitch: f64, wavelength: f64, z: f64) -> (f64, f64) {
+    let nyquist = 1.0 / (2.0 * pitch);
+    let edge = |n: usize| nyquist.min(band_limit(wavelength, z, n as f64 * pitch));
+    (edge(width), edge(height))
+}
+
+/// `kz = 2 pi z / lambda` and `kz mod 2 pi`, the two constants of [`asm_phase`].
+pub fn wavenumber_z(wavelength: f64, z: f64) -> (f64, f64) {
+    let kz = TAU * z / wavelength;
+    (kz, kz % TAU)
+}
+
+/// The phase of H at `s2 = (lambda fx)^2 + (lambda fy)^2 < 1`: `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`,
+/// equal to `kz sqrt(1 - s^2)` modulo 2 pi but free of the cancellation of `sqrt(1 - s^2) - 1`.
+#[inline(always)]
+pub fn asm_phase((kz, kz_mod): (f64, f64), s2: f64) -> f64 {
+    kz_mod - kz * s2 / (1.0 + libm::sqrt(1.0 - s2))
 }
 
 /// `H(fx, fy) = exp(i 2 pi z / lambda * sqrt(1 - (lambda fx)^2 - (lambda fy)^2))` on a `width` x `height`
@@ -66,11 +93,9 @@ impl Transfer {
         if !(0.0..=1.0).contains(&taper) {
             return Err(LongHopError::Taper(taper));
         }
-        let nyquist = 1.0 / (2.0 * pitch);
-        let edge_x = nyquist.min(band_limit(wavelength, z, width as f64 * pitch));
-        let edge_y = nyquist.min(band_limit(wavelength, z, height as f64 * pitch));
-        let kz = TAU * z / wavelength;
-        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y, kz, kz_mod: kz % TAU })
+        let (edge_x, edge_y) = band_edges(width, height, pitch, wavelength, z);
+        let (kz, kz_mod) = wavenumber_z(wavelength, z);
+        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y, kz, kz_mod })
     }
 
     /// Grid (width, height).
@@ -109,8 +134,8 @@ impl Transfer {
         }
         let fx = Self::freq(x, self.width, self.pitch);
         let fy = Self::freq(y, self.height, self.pitch);
-        let weight =
-            edge_weight(libm::fabs(fx), self.edge_x, self.taper) * edge_weight(libm::fabs(fy), self.edge_y, self.taper);
+        let weight = edge_weight(libm::fabs(fx), self.edge_x, self.taper, libm::cos)
+            * edge_weight(libm::fabs(fy), self.edge_y, self.taper, libm::cos);
         if weight == 0.0 {
             return None;
         }
@@ -119,8 +144,8 @@ impl Transfer {
         if s2 >= 1.0 {
             return None; // evanescent
         }
-        let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper);
-        Some((weight, self.kz_mod - self.kz * s2 / (1.0 + libm::sqrt(1.0 - s2))))
+        let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper, libm::cos);
+        Some((weight, asm_phase((self.kz, self.kz_mod), s2)))
     }
 
     /// Writes H for the whole grid, row-major, into `out` (`width * height` samples): a table to reuse

@@ -12,8 +12,6 @@
 //! The phase is evaluated as `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`, free of the cancellation in
 //! `sqrt(1 - s^2) - 1`, and odd in `z`, so `H(z) H(-z) = 1` to rounding inside the band.
 
-use std::f64::consts::{PI, TAU};
-
 use num_complex::Complex64;
 use rayon::prelude::*;
 
@@ -22,24 +20,10 @@ use super::fft::fftfreq;
 use super::padding::MAX_PADDED_SIDE;
 use crate::grid::Field;
 
-/// Matsushima & Shimobaba's band limit for a grid of physical side `length`: `1 / (lambda sqrt((2 z / L)^2 + 1))`,
-/// cycles per metre.
-pub fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
-    1.0 / (wavelength * ((2.0 * z / length).powi(2) + 1.0).sqrt())
-}
-
-/// Raised-cosine weight of a frequency magnitude `f` for a band edge `edge` and taper fraction `taper`:
-/// 1 up to `(1 - taper) edge`, falling to 0 at `edge`, 0 beyond.
-fn edge_weight(f: f64, edge: f64, taper: f64) -> f64 {
-    if f > edge {
-        0.0
-    } else if taper <= 0.0 || f <= (1.0 - taper) * edge {
-        1.0
-    } else {
-        let u = (f - (1.0 - taper) * edge) / (taper * edge);
-        0.5 * (1.0 + (PI * u).cos())
-    }
-}
+// The formulas of the definition are the core's pure f64 ones (one definition for the engine's f32 hop and
+// this f64 reference); the taper's cosine is std's, the grid, the FFT and the f64 output are this module's.
+pub use rph_core::longhop::band_limit;
+use rph_core::longhop::{asm_phase, band_edges, edge_weight, wavenumber_z};
 
 /// Checks the scalar inputs every transfer function needs.
 pub(crate) fn check_optics(pitch: f64, wavelength: f64, z: f64, taper: f64) -> Result<(), ReferenceError> {
@@ -80,20 +64,17 @@ pub fn transfer_function(
 /// `len * pitch`. Tests use it to build the half-bin-shifted grids of published code.
 pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], pitch: f64, wavelength: f64, z: f64, taper: f64) -> Field {
     let (w, h) = (fx.len(), fy.len());
-    let nyquist = 1.0 / (2.0 * pitch);
-    let edge_x = nyquist.min(band_limit(wavelength, z, w as f64 * pitch));
-    let edge_y = nyquist.min(band_limit(wavelength, z, h as f64 * pitch));
-    let kz = TAU * z / wavelength;
-    let kz_mod = kz % TAU;
+    let (edge_x, edge_y) = band_edges(w, h, pitch, wavelength, z);
+    let kz = wavenumber_z(wavelength, z);
     let mut data = vec![Complex64::new(0.0, 0.0); w * h];
     if w == 0 {
         return Field::new(0, h, Complex64::new(0.0, 0.0));
     }
     data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let wy = edge_weight(fy[y].abs(), edge_y, taper);
+        let wy = edge_weight(fy[y].abs(), edge_y, taper, f64::cos);
         let sy = wavelength * fy[y];
         for (x, out) in row.iter_mut().enumerate() {
-            let weight = wy * edge_weight(fx[x].abs(), edge_x, taper);
+            let weight = wy * edge_weight(fx[x].abs(), edge_x, taper, f64::cos);
             if weight == 0.0 {
                 continue;
             }
@@ -102,10 +83,8 @@ pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], pitch: f64, wavelengt
             if s2 >= 1.0 {
                 continue; // evanescent
             }
-            let weight = weight * edge_weight(s2.sqrt(), 1.0, taper);
-            let root = (1.0 - s2).sqrt();
-            let phase = kz_mod - kz * s2 / (1.0 + root);
-            *out = Complex64::from_polar(weight, phase);
+            let weight = weight * edge_weight(s2.sqrt(), 1.0, taper, f64::cos);
+            *out = Complex64::from_polar(weight, asm_phase(kz, s2));
         }
     });
     // Shape is w * h by construction.
@@ -115,6 +94,7 @@ pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], pitch: f64, wavelengt
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::TAU;
 
     #[test]
     fn unit_modulus_inside_band_zero_outside() {
