@@ -29,6 +29,12 @@ fn optics(layers: u32) -> Optics {
     .unwrap()
 }
 
+/// What every compositing test starts from: the optics of `layers` layers, a propagator and the core's
+/// phases of `seed`.
+fn rig(layers: u32, seed: u64) -> (Optics, AsmPropagator, CorePhases) {
+    (optics(layers), AsmPropagator::new(), CorePhases::new(seed))
+}
+
 fn to_f32(p: &Plane) -> Grid<f32> {
     p.map(|&v| v as f32)
 }
@@ -58,9 +64,7 @@ fn layer_field(src: &MpiLayer, colour: Colour, phases: &CorePhases, layer: u32) 
 #[test]
 fn an_opaque_layer_hides_everything_behind_it_exactly() {
     // U (1 - 1) + E 1 = E exactly for finite U: whatever lies behind an opaque layer cannot change a bit.
-    let o = optics(3);
-    let prop = AsmPropagator::new();
-    let phases = CorePhases::new(1);
+    let (o, prop, phases) = rig(3, 1);
     let opaque = Grid::new(W, H, 1.0f32);
     let front = layer(3, random_alpha(3));
     let a = mpi(&o, vec![layer(1, random_alpha(1)), layer(2, opaque.clone()), front.clone()]);
@@ -87,9 +91,7 @@ fn transparent_layers_only_propagate() {
     // limit binds at <= 1.5 mm on this 0.26 mm window: 130 c/mm > Nyquist 46 c/mm), equal up to the
     // rounding of the summed phases (k z ~ 1.4e4 rad: ~1e-12 rad) and four extra FFTs (~1e-15).
     // Tolerance 1e-10.
-    let o = optics(3);
-    let prop = AsmPropagator::new();
-    let phases = CorePhases::new(2);
+    let (o, prop, phases) = rig(3, 2);
     let zero = Grid::new(W, H, 0.0f32);
     let back = layer(1, random_alpha(1));
     let m = mpi(&o, vec![back.clone(), layer(2, zero.clone()), layer(3, zero)]);
@@ -114,9 +116,7 @@ fn transparent_layers_only_propagate() {
 
 #[test]
 fn a_one_layer_mpi_is_one_asm_hop_of_its_own_field() {
-    let o = optics(1);
-    let prop = AsmPropagator::new();
-    let phases = CorePhases::new(3);
+    let (o, prop, phases) = rig(1, 3);
     let src = layer(4, Grid::new(W, H, 1.0f32));
     let m = mpi(&o, vec![src.clone()]);
     let v = composite(&prop, &m, &o, Colour::Blue, 0, &phases, None, &CompositeOptions::default()).unwrap();
@@ -128,9 +128,7 @@ fn a_one_layer_mpi_is_one_asm_hop_of_its_own_field() {
 fn lae_scale_and_bias_enter_linearly() {
     // s = 2, b = 0 doubles every E, and every later operation is linear with power-of-two scaling exact in
     // binary floating point: the result is exactly twice the identity's.
-    let o = optics(3);
-    let prop = AsmPropagator::new();
-    let phases = CorePhases::new(4);
+    let (o, prop, phases) = rig(3, 4);
     let m = mpi(&o, (0..3).map(|l| layer(l, random_alpha(l))).collect());
     let opts = CompositeOptions::default();
     let plain = composite(&prop, &m, &o, Colour::Green, 0, &phases, None, &opts).unwrap();
@@ -164,9 +162,7 @@ fn an_empty_mpi_gives_a_dark_slm() {
 
 #[test]
 fn mismatched_inputs_are_errors() {
-    let o = optics(3);
-    let prop = AsmPropagator::new();
-    let phases = CorePhases::new(0);
+    let (o, prop, phases) = rig(3, 0);
     let opts = CompositeOptions::default();
     let m = mpi(&o, (0..3).map(|l| layer(l, random_alpha(l))).collect());
     // Layer count.
