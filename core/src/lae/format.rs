@@ -149,6 +149,24 @@ impl LaeHeader {
     pub fn tiles_down(&self) -> u32 {
         self.height.div_ceil(self.tile_height.max(1))
     }
+    /// The in-frame part of tile (tx, ty) as (x0, y0, width, height): edge tiles are cut at the frame.
+    pub fn tile_rect(&self, tx: u32, ty: u32) -> (u32, u32, u32, u32) {
+        let (x0, y0) = (tx * self.tile_width, ty * self.tile_height);
+        (x0, y0, self.tile_width.min(self.width - x0), self.tile_height.min(self.height - y0))
+    }
+    /// Every tile record in file order as ((layer, frame, colour), (tx, ty)), the order of
+    /// [`LaeHeader::tile_index`]: what a writer that fills the whole file walks.
+    pub fn records(&self) -> impl Iterator<Item = ((u32, u32, u32), (u32, u32))> + use<> {
+        let (across, down, colours, frames) = (self.tiles_across(), self.tiles_down(), self.colours, self.frames);
+        let total = [across, down, colours, frames, self.layers].iter().map(|&n| u64::from(n)).product::<u64>();
+        (0..total).map(move |i| {
+            let (tx, i) = ((i % u64::from(across)) as u32, i / u64::from(across));
+            let (ty, i) = ((i % u64::from(down)) as u32, i / u64::from(down));
+            let (c, i) = ((i % u64::from(colours)) as u32, i / u64::from(colours));
+            let (t, l) = ((i % u64::from(frames)) as u32, (i / u64::from(frames)) as u32);
+            ((l, t, c), (tx, ty))
+        })
+    }
     /// Samples per tile (tile width x tile height).
     pub fn tile_samples(&self) -> usize {
         self.tile_width as usize * self.tile_height as usize

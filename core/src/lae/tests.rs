@@ -26,28 +26,11 @@ fn value(l: u32, t: u32, c: u32, x: u32, y: u32) -> (f32, f32) {
 fn build(h: &LaeHeader) -> Vec<u8> {
     let mut buf = vec![0u8; write::file_len(h).unwrap()];
     write::start(h, &mut buf).unwrap();
-    for l in 0..h.layers {
-        for t in 0..h.frames {
-            for c in 0..h.colours {
-                for ty in 0..h.tiles_down() {
-                    for tx in 0..h.tiles_across() {
-                        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
-                        let w = h.tile_width.min(h.width - x0);
-                        let hh = h.tile_height.min(h.height - y0);
-                        let mut s = Vec::new();
-                        let mut b = Vec::new();
-                        for y in 0..hh {
-                            for x in 0..w {
-                                let (sv, bv) = value(l, t, c, x0 + x, y0 + y);
-                                s.push(sv);
-                                b.push(bv);
-                            }
-                        }
-                        write::put_tile(h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
-                    }
-                }
-            }
-        }
+    for ((l, t, c), (tx, ty)) in h.records() {
+        let (x0, y0, w, hh) = h.tile_rect(tx, ty);
+        let (s, b): (Vec<f32>, Vec<f32>) =
+            (y0..y0 + hh).flat_map(|y| (x0..x0 + w).map(move |x| value(l, t, c, x, y))).unzip();
+        write::put_tile(h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
     }
     write::finish(h, &mut buf).unwrap();
     buf

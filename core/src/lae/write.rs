@@ -59,8 +59,8 @@ pub fn put_tile(
 ) -> Result<(f32, f32), LaeError> {
     check_len(header, buf)?;
     let index = header.tile_index(layer, frame, colour, tx, ty)?;
-    let w = header.tile_width.min(header.width - tx * header.tile_width) as usize;
-    let h = header.tile_height.min(header.height - ty * header.tile_height) as usize;
+    let (_, _, w, h) = header.tile_rect(tx, ty);
+    let (w, h) = (w as usize, h as usize);
     for (what, got) in [("LAE tile scale", scale.len()), ("LAE tile bias", bias.len())] {
         if got != w * h {
             return Err(LaeError::BufferLength(LengthError::exact(what, w * h, got)));

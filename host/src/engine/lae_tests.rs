@@ -41,25 +41,11 @@ pub(crate) fn lae_with(
     };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();
-    for l in 0..h.layers {
-        for t in 0..h.frames {
-            for c in 0..h.colours {
-                for ty in 0..h.tiles_down() {
-                    for tx in 0..h.tiles_across() {
-                        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
-                        let (mut s, mut b) = (Vec::new(), Vec::new());
-                        for y in y0..(y0 + h.tile_height).min(h.height) {
-                            for x in x0..(x0 + h.tile_width).min(h.width) {
-                                let (sv, bv) = f(l, t, c, x, y);
-                                s.push(sv);
-                                b.push(bv);
-                            }
-                        }
-                        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
-                    }
-                }
-            }
-        }
+    for ((l, t, c), (tx, ty)) in h.records() {
+        let (x0, y0, w, hh) = h.tile_rect(tx, ty);
+        let (s, b): (Vec<f32>, Vec<f32>) =
+            (y0..y0 + hh).flat_map(|y| (x0..x0 + w).map(move |x| (x, y))).map(|(x, y)| f(l, t, c, x, y)).unzip();
+        write::put_tile(&h, &mut buf, (l, t, c), (tx, ty), &s, &b).unwrap();
     }
     write::finish(&h, &mut buf).unwrap();
     LaeData::from_bytes("test.lae", buf).unwrap()
