@@ -15,7 +15,7 @@
 //!
 //! The stages can run on several threads: [`Runner`] is how the frame's bands and the quantiser's rows are
 //! handed out. [`InOrder`] (what [`Plan::frame`] uses) runs them one after the other; the host plugs its
-//! thread pool in through [`Plan::frame_with`]. The output is the same bits either way: bands are
+//! thread pool in through [`Plan::frame`]. The output is the same bits either way: bands are
 //! independent (each recomputes its halo) and the quantiser works per sample.
 //!
 //! **Skipping.** With [`Plan::skip`] a front field that is zero everywhere is not propagated: the SLM field
@@ -122,7 +122,7 @@ pub enum Stage {
     Quantise,
 }
 
-/// How [`Plan::frame_with`] hands out its independent pieces of work: the bands of the front field and
+/// How [`Plan::frame`] hands out its independent pieces of work: the bands of the front field and
 /// the rows of the quantiser. Every piece writes only its own chunk, so any order (or several threads)
 /// gives the same bits. The provided [`Runner::bands`] and [`Runner::rows`] run every piece in order on
 /// the calling thread (what [`InOrder`] is); a parallel runner overrides both.
@@ -393,25 +393,10 @@ impl<C: CrsdArith> Plan<'_, C> {
         }
     }
 
-    /// Frame `frame` into `out`, every stage in order on this thread ([`InOrder`]; `work.bands` needs one
-    /// working set). Returns the pipeline's counters.
+    /// Frame `frame` into `out`, with the bands and quantiser rows handed out by `runner` ([`InOrder`]: every
+    /// stage in order on this thread, where `work.bands` needs one working set). Returns the pipeline's
+    /// counters.
     pub fn frame<M: MpiSource + Sync + ?Sized>(
-        &self,
-        frame: u32,
-        source: &M,
-        hop: &mut impl LongHop,
-        work: FrameWork<'_, C::Sample>,
-        out: Output<'_>,
-    ) -> Result<PipelineStats, FrameError>
-    where
-        C::Sample: Send,
-        C::Taps: Sync,
-    {
-        self.frame_with(&mut InOrder, frame, source, hop, work, out)
-    }
-
-    /// [`Plan::frame`] with the bands and quantiser rows handed out by `runner`.
-    pub fn frame_with<M: MpiSource + Sync + ?Sized>(
         &self,
         runner: &mut impl Runner,
         frame: u32,
@@ -455,7 +440,7 @@ impl<C: CrsdArith> Plan<'_, C> {
     }
 
     /// The front field of frame `frame` (just after the last layer; W x H) alone, every band through
-    /// `runner` (the first stage of [`Plan::frame_with`]).
+    /// `runner` (the first stage of [`Plan::frame`]).
     pub fn front_with<M: MpiSource + Sync + ?Sized>(
         &self,
         runner: &mut impl Runner,

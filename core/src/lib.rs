@@ -17,7 +17,7 @@
 //!
 //! ```
 //! use rph_core::{
-//!     BandWork, Colour, CrsdArith, FrameWork, FullFrame, FullFrameHop, Geometry, Kernel, KernelSpec,
+//!     BandWork, Colour, CrsdArith, FrameWork, FullFrame, FullFrameHop, Geometry, InOrder, Kernel, KernelSpec,
 //!     MpiSource, OpticsParams, Output, PhaseLevels, PhasorTable, Plan, Q12, Q12Sample, Quantiser, RandomPhase,
 //!     SourceRow, TapsQ15,
 //! };
@@ -98,7 +98,7 @@
 //! };
 //! let bands = &mut [BandWork { samples, reals }];
 //! let work = FrameWork { bands, front, slm, grid, column };
-//! let stats = plan.frame(0, &Disc, &mut hop, work, Output::Levels(out)).unwrap();
+//! let stats = plan.frame(&mut InOrder, 0, &Disc, &mut hop, work, Output::Levels(out)).unwrap();
 //! assert_eq!(stats.saturated, 0);
 //! assert!(out.iter().all(|&l| (l as usize) < levels.len()));
 //! ```

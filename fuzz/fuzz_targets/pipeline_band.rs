@@ -16,7 +16,7 @@ use num_complex::Complex32;
 use rph_core::crsd::{CrsdArith, F32, Q12};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::Colour;
-use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::phase::{Period, PhasorTable, RandomPhase};
 use rph_core::hologram::{BandWork, InOrder, Plan, Quantiser};
 use rph_core::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, SourceRow, run_band};
 use rph_fuzz::{k_of, kernel_file};
@@ -37,6 +37,9 @@ struct Input {
     colour: u8,
     frame: u8,
     seed: u64,
+    /// A tile period of the random phase (columns, rows; 0 in either: none), so that rows composited one
+    /// period at a time meet every check below too.
+    period: Option<(u8, u8)>,
     taps: Vec<(i16, i16)>,
     values: Vec<u32>,
     /// Report these rows as one layer's occupied rows, whatever the truth.
@@ -223,7 +226,8 @@ fuzz_target!(|inp: Input| {
     };
     let q_taps: Vec<_> = kernels.iter().map(Q12::prepare).collect();
     let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();
-    let phases = RandomPhase::new(inp.seed);
+    let period = inp.period.and_then(|(x, y)| Period::new(x as u32, y as u32));
+    let phases = RandomPhase::with_period(inp.seed, period);
     let fq = |skip| Frame::<Q12> {
         colour,
         frame: inp.frame as u32,

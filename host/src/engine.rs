@@ -902,7 +902,7 @@ where
             column: &mut [],
         };
         let stats = plan
-            .frame_with(&mut pool, frame, source, &mut hop, work, Output::Phases(&mut phases))
+            .frame(&mut pool, frame, source, &mut hop, work, Output::Phases(&mut phases))
             .map_err(EngineError::Frame)?;
         out.stats += stats;
         out.phases.push(Grid::from_vec(w, h, phases).map_err(EngineError::Shape)?);

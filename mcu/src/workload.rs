@@ -353,7 +353,7 @@ pub struct FrameBufs<'a> {
     pub levels: &'a mut [u16],
 }
 
-/// Frame 0 of green through `rph_core::Plan::frame_with` with arithmetic `C` (`Q12`, or the firmware's
+/// Frame 0 of green through `rph_core::Plan::frame` with arithmetic `C` (`Q12`, or the firmware's
 /// `Q12Dsp`), the taps `taps` for every gap, the TI PLM's levels, no skipping; level indices into
 /// `bufs.levels`.
 pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
@@ -380,7 +380,7 @@ pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
     let mut hop = FullFrameHop::microfft(&hop_plan, None)?;
     let FrameBufs { samples, reals, front, slm, grid, column, levels: out } = bufs;
     let work = FrameWork { bands: &mut [BandWork { samples, reals }], front, slm, grid, column };
-    plan.frame_with(runner, 0, &Synthetic, &mut hop, work, Output::Levels(out))
+    plan.frame(runner, 0, &Synthetic, &mut hop, work, Output::Levels(out))
 }
 
 /// [`frame`]'s checksum and counters into `res`.

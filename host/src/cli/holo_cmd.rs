@@ -54,11 +54,9 @@ pub struct HoloArgs {
     /// C-RSD kernel side K (odd, 3..=13).
     #[arg(long, default_value_t = 9, value_parser = parse_kernel_size)]
     kernel_size: u32,
-    /// C-RSD kernel design: band-fit (least squares inside 0.8 Nyquist, max |G| <= 1; the default, chosen by
-    /// `rph bench`), crop-bounded (full-band least squares with max |G| <= 1: closer per frame, twice as slow)
-    /// or crop (plain crop of the impulse response; gain > 1).
-    #[arg(long, default_value = "band-fit", value_parser = parse_design)]
-    kernel_design: Design,
+    /// C-RSD kernel design.
+    #[arg(long, value_enum, default_value_t = DesignArg::BandFit)]
+    kernel_design: DesignArg,
     /// Separable kernels (two 1-D passes); `--separable false` for full 2-D kernels.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     separable: bool,
@@ -97,22 +95,38 @@ fn parse_kernel_size(s: &str) -> Result<u32, String> {
     }
 }
 
-fn parse_design(s: &str) -> Result<Design, String> {
-    match s {
-        "crop" => Ok(Design::Crop),
-        "bounded" | "crop-bounded" => Ok(Design::CropBounded),
-        "band-fit" | "bandfit" => Ok(Design::BandFit),
-        _ => Err(format!("{s:?}: expected crop, bounded or band-fit")),
+/// `--kernel-design`: the core's [`Design`] as clap spells it (the core is no_std and has no clap, so the
+/// derive sits on this mirror).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum DesignArg {
+    /// Least squares inside 0.8 Nyquist with max |G| <= 1 (the default, chosen by `rph bench`).
+    #[value(name = "band-fit", alias = "bandfit")]
+    BandFit,
+    /// Full-band least squares with max |G| <= 1: closer per frame, twice as slow.
+    #[value(name = "crop-bounded", alias = "bounded")]
+    CropBounded,
+    /// Plain crop of the impulse response (gain above 1).
+    Crop,
+}
+
+impl From<DesignArg> for Design {
+    fn from(d: DesignArg) -> Design {
+        match d {
+            DesignArg::BandFit => Design::BandFit,
+            DesignArg::CropBounded => Design::CropBounded,
+            DesignArg::Crop => Design::Crop,
+        }
     }
 }
 
 /// Runs `rph holo`.
 pub fn run(args: &HoloArgs) -> Result<()> {
-    if args.merge_gaps > 1 && !args.kernel_design.is_bounded() {
+    let design = Design::from(args.kernel_design);
+    if args.merge_gaps > 1 && !design.is_bounded() {
         anyhow::bail!(
             "--merge-gaps {} needs a gain-constrained kernel design (--kernel-design crop-bounded or band-fit), not {}",
             args.merge_gaps,
-            args.kernel_design.name()
+            design.name()
         );
     }
     // The output is claimed first: a refusal (full directory, unwritable parent) comes before any work,
@@ -162,7 +176,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     } else {
         let engine = EngineOptions {
             kernel_size: args.kernel_size,
-            design: args.kernel_design,
+            design,
             separable: args.separable,
             arithmetic: args.arithmetic,
             band: args.band.unwrap_or(u32::MAX),
