@@ -14,8 +14,8 @@
 //! [`Plan::frame`] is called once per frame.
 //!
 //! The stages can run on several threads: [`Runner`] is how the frame's bands and the quantiser's rows are
-//! handed out. [`InOrder`] (what [`Plan::frame`] uses) runs them one after the other; the host plugs its
-//! thread pool in through [`Plan::frame`]. The output is the same bits either way: bands are
+//! handed out. [`InOrder`] runs them one after the other on the caller's thread; the host passes its
+//! thread pool to [`Plan::frame`] instead. The output is the same bits either way: bands are
 //! independent (each recomputes its halo) and the quantiser works per sample.
 //!
 //! **Skipping.** With [`Plan::skip`] a front field that is zero everywhere is not propagated: the SLM field

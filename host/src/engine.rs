@@ -199,6 +199,12 @@ pub struct EngineOptions {
 /// another padding: its result depends on the grid).
 pub const DEFAULT_TAPER: f64 = 0.1;
 
+/// ", tile-periodic P x Q" for a hologram's description (nothing for per-pixel phases, so that the
+/// default description is unchanged).
+pub fn period_note(period: Option<Period>) -> String {
+    period.map_or(String::new(), |p| format!(", tile-periodic {} x {}", p.x(), p.y()))
+}
+
 impl EngineOptions {
     /// The defaults: `KernelSpec::recommended` (separable band fit, K = 9), Q4.12, one band, skipping on.
     pub fn new(colours: Vec<Colour>, frames: u32, seed: u64, levels: Levels) -> Self {
@@ -1021,12 +1027,13 @@ pub fn core_holograms(
         all.push(run.phases);
     }
     let mut description = format!(
-        "core engine: C-RSD K = {} {}{}, {:?} arithmetic, band {} rows, core counter-based phases, seed {}, {} frames",
+        "core engine: C-RSD K = {} {}{}, {:?} arithmetic, band {} rows, core counter-based phases{}, seed {}, {} frames",
         options.kernel_size,
         options.design.name(),
         if options.separable { " separable" } else { " 2-D" },
         options.arithmetic,
         g.band(),
+        period_note(options.phase_period),
         options.seed,
         options.frames
     );

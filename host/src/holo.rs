@@ -147,8 +147,10 @@ pub fn reference_holograms_with_lae(
         all.push(frames);
     }
     let mut description = format!(
-        "float64 reference pipeline (exact ASM per gap), core counter-based phases, seed {}, {} frames",
-        options.seed, options.frames
+        "float64 reference pipeline (exact ASM per gap), core counter-based phases{}, seed {}, {} frames",
+        crate::engine::period_note(options.phase_period),
+        options.seed,
+        options.frames
     );
     if let Some((name, _)) = lae {
         description += &format!(", LAE {name}");

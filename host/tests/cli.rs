@@ -294,3 +294,44 @@ fn a_fresh_clone_s_missing_out_folder_is_created_and_errors_on_a_closed_pipe_exi
     // stdout a closed pipe while printing the layer table: exit 1 again.
     assert_eq!(status(&["config", "--show"], true), Some(1));
 }
+
+/// `--phase-period`: a period as large as the frame gives the default holograms byte for byte, a small one
+/// other holograms (named in holo.json's description); 0, a malformed value and `--lae` beside it are
+/// refused when the flags are parsed (exit 2), before anything is written.
+#[test]
+fn holo_phase_period_runs_and_refuses_what_it_cannot_use() {
+    let tmp = small_scene();
+    let d = tmp.path();
+    let holo = |out: &str, extra: &[&str]| {
+        let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
+        args.extend(extra);
+        rph(&args, d)
+    };
+    let phases = |dir: &str| -> Vec<Vec<u8>> {
+        let mut names: Vec<_> = std::fs::read_dir(d.join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "npy"))
+            .collect();
+        names.sort();
+        names.iter().map(|p| std::fs::read(p).unwrap()).collect()
+    };
+    ok(&holo("free", &[]));
+    ok(&holo("whole", &["--phase-period", "4096"]));
+    ok(&holo("tiled", &["--phase-period", "8x4"]));
+    assert!(!phases("free").is_empty());
+    assert_eq!(phases("whole"), phases("free"), "a period of at least the frame changes nothing");
+    assert_ne!(phases("tiled"), phases("free"));
+    let holo_json = std::fs::read_to_string(d.join("tiled/holo.json")).unwrap();
+    assert!(holo_json.contains("tile-periodic 8 x 4"), "{holo_json}");
+    for (bad, why) in [("0", "1..=32768"), ("8x0", "WIDTHxHEIGHT"), ("eight", "WIDTHxHEIGHT")] {
+        let out = holo("bad", &["--phase-period", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains("--phase-period") && e.contains(why), "{bad}: {e}");
+    }
+    let out = holo("bad", &["--phase-period", "8", "--lae", "x.rlae"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+    assert!(!d.join("bad").exists(), "nothing is written for a refused run");
+}

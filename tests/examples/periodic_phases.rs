@@ -8,7 +8,7 @@
 //! r, g, b (default g), PERIODS comma-separated (default 256,128,64,32), OUT a folder for the pictures
 //! (default: none). T = 1 and T = 8 from the same frames (the first one, and all eight); planes: every
 //! layer's distance (21), each in focus for its own layer and defocused for the others. The free-phase
-//! rows give the excess of error that does not repeat (the metric's own noise).
+//! rows, measured at every period, give the metric's null on this scene (error that does not repeat).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -32,7 +32,8 @@ struct Row {
     label: String,
     frames: u32,
     psnr_db: Vec<f64>,
-    excess_db: Vec<f64>,
+    /// Per period measured at (one, except in the working row of the free phases), per plane.
+    excess_db: Vec<Vec<f64>>,
 }
 
 fn main() {
@@ -93,15 +94,18 @@ fn main() {
                 &AsmOptions::default(),
             )
             .expect("focal stack");
-            let mut row = Row { label: label.clone(), frames, psnr_db: Vec::new(), excess_db: Vec::new() };
+            // The free rows are measured at every period asked for: the metric's null on this scene.
+            let at: Vec<usize> = case.map_or(periods.clone(), |p| vec![p]);
+            let mut row =
+                Row { label: label.clone(), frames, psnr_db: Vec::new(), excess_db: vec![Vec::new(); at.len()] };
             for (j, (r, target)) in recon.iter().zip(&targets).enumerate() {
                 let peak = target.data().iter().fold(0.0f64, |m, &v| m.max(v));
                 row.psnr_db.push(psnr_least_squares(r, target, peak).expect("PSNR").db);
                 let s = least_squares_scale(r, target).expect("scale");
                 let error = Plane::from_fn(w, h, |x, y| s * r.data()[y * w + x] - target.data()[y * w + x]);
-                // The free rows are measured at the smallest period asked for (their control value).
-                let p = case.unwrap_or_else(|| *periods.iter().min().unwrap_or(&64));
-                row.excess_db.push(harmonic_excess_db(&error, (p, p)).expect("excess"));
+                for (k, &p) in at.iter().enumerate() {
+                    row.excess_db[k].push(harmonic_excess_db(&error, (p, p)).expect("excess"));
+                }
                 if let Some(o) = &out
                     && (j == 0 || j == distances.len() / 2)
                 {
@@ -109,7 +113,15 @@ fn main() {
                     save_crop(&o.join(name), r, s, (w / 2 - 128, h / 2 - 128), 256);
                 }
             }
-            rows.push(row);
+            for (k, &p) in at.iter().enumerate() {
+                let label = if case.is_some() { row.label.clone() } else { format!("independent, at period {p}") };
+                rows.push(Row {
+                    label,
+                    frames,
+                    psnr_db: row.psnr_db.clone(),
+                    excess_db: vec![row.excess_db[k].clone()],
+                });
+            }
         }
         eprintln!("{label}: {:.1} s", t.elapsed().as_secs_f64());
     }
@@ -117,16 +129,18 @@ fn main() {
     println!("|---|---|---|---|---|");
     for r in &rows {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let base =
-            rows.iter().find(|b| b.label == "independent" && b.frames == r.frames).map_or(0.0, |b| mean(&b.psnr_db));
-        let max = r.excess_db.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        let base = rows
+            .iter()
+            .find(|b| b.label.starts_with("independent") && b.frames == r.frames)
+            .map_or(0.0, |b| mean(&b.psnr_db));
+        let max = r.excess_db[0].iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
         println!(
             "| {} | {} | {:.2} | {:+.2} | {:.2} / {:.2} |",
             r.label,
             r.frames,
             mean(&r.psnr_db),
             mean(&r.psnr_db) - base,
-            mean(&r.excess_db),
+            mean(&r.excess_db[0]),
             max
         );
     }

@@ -149,10 +149,12 @@ impl LaeHeader {
     pub fn tiles_down(&self) -> u32 {
         self.height.div_ceil(self.tile_height.max(1))
     }
-    /// The in-frame part of tile (tx, ty) as (x0, y0, width, height): edge tiles are cut at the frame.
+    /// The in-frame part of tile (tx, ty) as (x0, y0, width, height): edge tiles are cut at the frame; a
+    /// tile outside the frame is empty (width or height 0), never a panic.
     pub fn tile_rect(&self, tx: u32, ty: u32) -> (u32, u32, u32, u32) {
-        let (x0, y0) = (tx * self.tile_width, ty * self.tile_height);
-        (x0, y0, self.tile_width.min(self.width - x0), self.tile_height.min(self.height - y0))
+        let (x0, y0) = (tx.saturating_mul(self.tile_width), ty.saturating_mul(self.tile_height));
+        let w = self.tile_width.min(self.width.saturating_sub(x0));
+        (x0, y0, w, self.tile_height.min(self.height.saturating_sub(y0)))
     }
     /// Every tile record in file order as ((layer, frame, colour), (tx, ty)), the order of
     /// [`LaeHeader::tile_index`]: what a writer that fills the whole file walks.

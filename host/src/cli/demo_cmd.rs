@@ -96,7 +96,11 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             (super::render_cmd::render_scene_file(file, args.depth.clone(), &optics, &progress)?, args.scene.clone())
         }
         Err(e) => {
-            anyhow::bail!("--scene {}: {e}, an existing MPI directory, or a .gltf/.glb/.obj/.ply/.png file", args.scene)
+            anyhow::bail!(
+                "--scene {}: expected a scene ({}), an existing MPI directory, or a .gltf/.glb/.obj/.ply/.png file",
+                args.scene,
+                e.expected
+            )
         }
     };
     seconds.push(("scene", t.elapsed().as_secs_f64()));

@@ -1,13 +1,20 @@
 //! How much of an image's error repeats with a period: the error's power at the period's spatial
-//! harmonics against the power at every other frequency.
+//! harmonics against the power at the neighbouring frequencies.
 //!
 //! A tile-periodic random phase can print its tile into the speckle: a pattern that PSNR does not see and
 //! an eye does. Over a region that is a whole number of periods (`R_x = W / P_x` by `R_y = H / P_y`
 //! copies), a pattern that repeats with the period has its power only at the harmonic bins
-//! `(k R_x, l R_y)`; error without that structure spreads over all bins alike. The ratio of the mean power
-//! at the harmonics (DC left out) to the mean power elsewhere is then 1 (0 dB) for error that does not
-//! repeat, and grows with the share of the error that does. Its statistical spread is that of a mean of
-//! `P_x P_y - 1` exponential variables: about `4.3 / sqrt(P_x P_y)` dB (0.07 dB at 64 x 64).
+//! `(k R_x, l R_y)`; error without that structure has about the same power there as at the bins next to
+//! them (its spectrum varies slowly from bin to bin, white or not). The ratio of the harmonics' mean power
+//! to the mean power of bins half-way to the next harmonics (a ring of eight around each; on the axes,
+//! where the straight edges of a scene put lines of power, the four non-harmonic bins nearest the
+//! half-way point either side along the axis; DC left out) is then 1 (0 dB) for error that does not
+//! repeat, and grows with the share that does. Half-way, because a scene's content modulates a periodic
+//! share and spreads each harmonic over the bins next to it. A scene's own spectrum can still bias the
+//! null by a dB or two (measure free phases at the same period beside periodic ones). Statistical spread:
+//! the error is real, so its bins come in conjugate pairs, about `P_x P_y / 2` independent harmonic
+//! powers (exponential variables) against eight times as many neighbours, about `6.5 / sqrt(P_x P_y)` dB
+//! (0.1 dB at 64 x 64, 0.2 dB at 32 x 32).
 
 use num_complex::Complex64;
 
@@ -15,7 +22,7 @@ use super::MetricError;
 use crate::grid::{Field, Plane};
 use crate::reference::fft::Fft2;
 
-/// The error's power at the harmonics of `(px, py)` over its power elsewhere, in dB, measured on the
+/// The error's power at the harmonics of `(px, py)` over its power at their neighbours, in dB, on the
 /// top-left `floor(W / px) px x floor(H / py) py` pixels (a whole number of periods, at least two in
 /// each direction).
 pub fn harmonic_excess_db(error: &Plane, (px, py): (usize, usize)) -> Result<f64, MetricError> {
@@ -34,26 +41,52 @@ pub fn harmonic_excess_db(error: &Plane, (px, py): (usize, usize)) -> Result<f64
     let (cw, ch) = (rx * px, ry * py);
     let mut grid = Field::from_fn(cw, ch, |x, y| Complex64::new(error.data()[y * w + x], 0.0));
     Fft2::new().forward(&mut grid);
-    let (mut harmonic, mut nh, mut other, mut no) = (0.0, 0usize, 0.0, 0usize);
-    for ky in 0..ch {
-        for kx in 0..cw {
-            if kx == 0 && ky == 0 {
+    let power = |kx: usize, ky: usize| grid.data()[(ky % ch) * cw + kx % cw].norm_sqr();
+    let (mut harmonic, mut neighbours, mut count) = (0.0, 0.0, 0usize);
+    for i in 0..px {
+        for j in 0..py {
+            if i == 0 && j == 0 {
                 continue;
             }
-            let p = grid.data()[ky * cw + kx].norm_sqr();
-            if kx % rx == 0 && ky % ry == 0 {
-                harmonic += p;
-                nh += 1;
+            let (kx, ky) = (i * rx, j * ry);
+            harmonic += power(kx, ky);
+            // The neighbours are the bins half-way to the next harmonics, where a periodic share spread
+            // by the scene's envelope has faded: the ring of eight around the bin, or on an axis (where
+            // the straight edges of a scene put lines of power) the four non-harmonic bins nearest the
+            // half-way point either side along the axis.
+            let (hx, hy) = ((rx / 2).max(1), (ry / 2).max(1));
+            let along = |r: usize| {
+                let mut d: Vec<usize> = (1..r).collect();
+                d.sort_by_key(|&d| d.abs_diff(r / 2));
+                d.truncate(4);
+                d
+            };
+            let ring: Vec<(usize, usize)> = if ky == 0 {
+                along(rx).into_iter().flat_map(|d| [(d, 0), (8 * cw - d, 0)]).collect()
+            } else if kx == 0 {
+                along(ry).into_iter().flat_map(|d| [(0, d), (0, 8 * ch - d)]).collect()
             } else {
-                other += p;
-                no += 1;
+                let (mx, my) = (8 * cw - hx, 8 * ch - hy);
+                vec![(hx, 0), (mx, 0), (0, hy), (0, my), (hx, hy), (mx, hy), (hx, my), (mx, my)]
+            };
+            for (dx, dy) in ring {
+                neighbours += power(kx + dx, ky + dy);
+                count += 1;
             }
         }
     }
-    if nh == 0 || no == 0 || other <= 0.0 {
-        return Err(MetricError::ZeroDenominator { what: WHAT, quantity: "the power off the harmonics", value: other });
+    // Harmonics and neighbours counted alike: each harmonic stands for one bin, each ring for its mean.
+    let (nh, nr) = ((px * py - 1) as f64, count as f64);
+    let other = neighbours / nr * nh;
+    if count == 0 || other.is_nan() || other <= 0.0 {
+        return Err(MetricError::ZeroDenominator {
+            what: WHAT,
+            quantity: "the power beside the harmonics",
+            value: other,
+        });
     }
-    Ok(10.0 * ((harmonic / nh as f64) / (other / no as f64)).log10())
+    // No power at all at the harmonics reads as -200 dB rather than minus infinity.
+    Ok(10.0 * (harmonic / other).max(1e-20).log10())
 }
 
 #[cfg(test)]
@@ -66,17 +99,26 @@ mod tests {
         Plane::from_fn(w, h, |_, _| rng.range(-1.0, 1.0))
     }
 
-    /// White noise does not repeat: 0 dB within the spread the module docs derive (4.3 / 32 = 0.13 dB
-    /// at 32 x 32; 0.5 dB is four of those).
+    /// Error that does not repeat: 0 dB within the spread the module docs derive (6.5 / 32 = 0.2 dB at
+    /// 32 x 32; 0.8 dB is four of those), for white noise and for low-pass noise, whose power falls
+    /// from the centre of the spectrum outwards (a comparison with all other frequencies would not be 0 dB
+    /// there).
     #[test]
-    fn white_noise_shows_no_excess() {
-        let e = harmonic_excess_db(&noise(256, 192, 3), (32, 32)).unwrap();
-        assert!(e.abs() < 0.5, "{e}");
+    fn error_that_does_not_repeat_shows_no_excess() {
+        let white = noise(256, 192, 3);
+        let e = harmonic_excess_db(&white, (32, 32)).unwrap();
+        assert!(e.abs() < 0.8, "white: {e}");
+        let d = white.data();
+        let smooth = Plane::from_fn(256, 192, |x, y| {
+            (d[y * 256 + x] + d[y * 256 + (x + 1) % 256] + d[((y + 1) % 192) * 256 + x]) / 3.0
+        });
+        let e = harmonic_excess_db(&smooth, (32, 32)).unwrap();
+        assert!(e.abs() < 0.8, "steep spectrum: {e}");
     }
 
     /// A pattern that repeats exactly has its power only at the harmonics; mixed with as much noise as
-    /// pattern, the excess is about 10 log10(1 + copies) (harmonic bins hold the pattern's power once per
-    /// copy): 8 x 6 = 48 copies, 16.9 dB; the test asks for it within 1 dB.
+    /// pattern (share 1/2), the excess is 10 log10(1 + copies) (harmonic bins hold the pattern's power
+    /// once per copy, the neighbours only the noise): 8 x 6 = 48 copies, 16.9 dB; asked within 1 dB.
     #[test]
     fn a_repeated_tile_shows_its_copies() {
         let tile = noise(32, 32, 5);
@@ -98,5 +140,9 @@ mod tests {
         p.data_mut()[5] = f64::NAN;
         assert!(harmonic_excess_db(&p, (8, 8)).is_err());
         assert!(harmonic_excess_db(&Plane::new(64, 64, 0.0), (8, 8)).is_err());
+        // The smallest regions are measured (or refused), never a panic: a period of one pixel has no
+        // harmonic but DC; two periods of two pixels wrap the rings round the spectrum.
+        assert!(harmonic_excess_db(&noise(2, 2, 4), (1, 1)).is_err());
+        assert!(harmonic_excess_db(&noise(4, 4, 4), (2, 2)).unwrap().is_finite());
     }
 }
