@@ -121,11 +121,12 @@ fn finish_record<T>(rec: Recorder<T, Box<dyn Write>>, capture: Option<OutputFile
 
 /// Status reads while holding (`--hold-s`, one every 0.5 s, at least one when holding at all).
 fn hold_polls(args: &ShowArgs) -> usize {
-    if args.hold_s > 0.0 { ((args.hold_s / 0.5).round() as usize).max(1) } else { 0 }
+    if args.hold_s > 0.0 { ((args.hold_s.min(values::MAX_HOLD_S) / 0.5).round() as usize).max(1) } else { 0 }
 }
 
 fn hold_sleep(args: &ShowArgs, polls: usize) -> impl FnMut(usize) {
-    let each = std::time::Duration::from_secs_f64(if polls > 0 { args.hold_s / polls as f64 } else { 0.0 });
+    let each = std::time::Duration::try_from_secs_f64(if polls > 0 { args.hold_s / polls as f64 } else { 0.0 })
+        .unwrap_or_default();
     move |_| std::thread::sleep(each)
 }
 
@@ -163,7 +164,8 @@ pub fn run(args: &ShowArgs) -> Result<()> {
                 cfg.mirror_height(),
                 seq.frame_count()
             )?;
-            let hold = (args.hold_s > 0.0).then(|| std::time::Duration::from_secs_f64(args.hold_s));
+            let hold =
+                (args.hold_s > 0.0).then(|| std::time::Duration::try_from_secs_f64(args.hold_s).unwrap_or_default());
             let stats = show_frames(frames, WindowOptions { output: args.place.output.clone(), hold })
                 .map_err(|e| anyhow!("video output: {e}"))?;
             say_out!("{stats}")?;

@@ -375,7 +375,8 @@ pub fn run(args: &StreamArgs) -> Result<()> {
                 let seq = Placed::new(&holo, place);
                 WindowFrame::pack(&video::frame(cfg, &seq, 0, seq.frame_count()))
             };
-            let hold = Duration::from_secs_f64(args.hold_s);
+            // Checked at parse time; a value built in code that is no duration holds nothing.
+            let hold = Duration::try_from_secs_f64(args.hold_s).unwrap_or_default();
             let opts = WindowOptions { output: args.place.output.clone(), hold: None };
             let size = (cfg.mirror_width() as u32, cfg.mirror_height() as u32);
             let window = |q: &FrameQueue<WindowFrame>| window_stream(q, size, opts.clone(), hold);
