@@ -211,15 +211,18 @@ fn every_subcommand_has_help_that_says_what_it_reads_and_writes() {
     }
 }
 
+/// `rph holo mpi --out OUT` on the small scene (one frame, quiet) with `extra` flags.
+fn small_holo(d: &Path, out: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
+    args.extend(extra);
+    rph(&args, d)
+}
+
 #[test]
 fn holo_merge_gaps_runs_and_refuses_an_unbounded_design_or_no_skip() {
     let tmp = small_scene();
     let d = tmp.path();
-    let holo = |out: &str, extra: &[&str]| {
-        let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
-        args.extend(extra);
-        rph(&args, d)
-    };
+    let holo = |out: &str, extra: &[&str]| small_holo(d, out, extra);
     ok(&holo("merged", &["--merge-gaps", "2"]));
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("merged/report.json")).unwrap()).unwrap();
@@ -302,11 +305,7 @@ fn a_fresh_clone_s_missing_out_folder_is_created_and_errors_on_a_closed_pipe_exi
 fn holo_phase_period_runs_and_refuses_what_it_cannot_use() {
     let tmp = small_scene();
     let d = tmp.path();
-    let holo = |out: &str, extra: &[&str]| {
-        let mut args = vec!["holo", "mpi", "--out", out, "--config", "small.toml", "--frames", "1", "--quiet"];
-        args.extend(extra);
-        rph(&args, d)
-    };
+    let holo = |out: &str, extra: &[&str]| small_holo(d, out, extra);
     let phases = |dir: &str| -> Vec<Vec<u8>> {
         let mut names: Vec<_> = std::fs::read_dir(d.join(dir))
             .unwrap()

@@ -42,6 +42,21 @@ pub fn harmonic_excess_db(error: &Plane, (px, py): (usize, usize)) -> Result<f64
     let mut grid = Field::from_fn(cw, ch, |x, y| Complex64::new(error.data()[y * w + x], 0.0));
     Fft2::new().forward(&mut grid);
     let power = |kx: usize, ky: usize| grid.data()[(ky % ch) * cw + kx % cw].norm_sqr();
+    // The neighbours are the bins half-way to the next harmonics, where a periodic share spread by the
+    // scene's envelope has faded: the ring of eight around the bin, or on an axis (where the straight
+    // edges of a scene put lines of power) the four non-harmonic bins nearest the half-way point either
+    // side along the axis. The offsets are the same for every harmonic (taken modulo the grid).
+    let along = |r: usize, n: usize| -> Vec<usize> {
+        let mut d: Vec<usize> = (1..r).collect();
+        d.sort_by_key(|&d| d.abs_diff(r / 2));
+        d.truncate(4);
+        d.into_iter().flat_map(|d| [d, 8 * n - d]).collect()
+    };
+    let on_x: Vec<(usize, usize)> = along(rx, cw).into_iter().map(|d| (d, 0)).collect();
+    let on_y: Vec<(usize, usize)> = along(ry, ch).into_iter().map(|d| (0, d)).collect();
+    let (hx, hy) = ((rx / 2).max(1), (ry / 2).max(1));
+    let (mx, my) = (8 * cw - hx, 8 * ch - hy);
+    let around = [(hx, 0), (mx, 0), (0, hy), (0, my), (hx, hy), (mx, hy), (hx, my), (mx, my)];
     let (mut harmonic, mut neighbours, mut count) = (0.0, 0.0, 0usize);
     for i in 0..px {
         for j in 0..py {
@@ -50,26 +65,14 @@ pub fn harmonic_excess_db(error: &Plane, (px, py): (usize, usize)) -> Result<f64
             }
             let (kx, ky) = (i * rx, j * ry);
             harmonic += power(kx, ky);
-            // The neighbours are the bins half-way to the next harmonics, where a periodic share spread
-            // by the scene's envelope has faded: the ring of eight around the bin, or on an axis (where
-            // the straight edges of a scene put lines of power) the four non-harmonic bins nearest the
-            // half-way point either side along the axis.
-            let (hx, hy) = ((rx / 2).max(1), (ry / 2).max(1));
-            let along = |r: usize| {
-                let mut d: Vec<usize> = (1..r).collect();
-                d.sort_by_key(|&d| d.abs_diff(r / 2));
-                d.truncate(4);
-                d
-            };
-            let ring: Vec<(usize, usize)> = if ky == 0 {
-                along(rx).into_iter().flat_map(|d| [(d, 0), (8 * cw - d, 0)]).collect()
+            let ring: &[(usize, usize)] = if ky == 0 {
+                &on_x
             } else if kx == 0 {
-                along(ry).into_iter().flat_map(|d| [(0, d), (0, 8 * ch - d)]).collect()
+                &on_y
             } else {
-                let (mx, my) = (8 * cw - hx, 8 * ch - hy);
-                vec![(hx, 0), (mx, 0), (0, hy), (0, my), (hx, hy), (mx, hy), (hx, my), (mx, my)]
+                &around
             };
-            for (dx, dy) in ring {
+            for &(dx, dy) in ring {
                 neighbours += power(kx + dx, ky + dy);
                 count += 1;
             }
