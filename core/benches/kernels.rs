@@ -11,7 +11,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use num_complex::{Complex32, Complex64};
 use rph_core::crsd::{CrsdArith, F32, Isa, Q12, Simd, tile_lengths};
 use rph_core::kernel::{Kernel, KernelSpec};
-use rph_core::longhop::{FftSize, FullFrame, Tiled};
+use rph_core::longhop::{FftSize, FullFrame, HopWork, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Frame, Geometry, MpiSource, SourceRow, run};
@@ -183,14 +183,15 @@ fn long_hop(c: &mut Criterion) {
     let mut tout = vec![Complex32::new(0.0, 0.0); b * b];
     let (mut buf, mut col) = (vec![Complex32::new(0.0, 0.0); tiled.tile_len()], vec![Complex32::new(0.0, 0.0); 1024]);
     g.bench_function(format!("one 1024 tile ({b} x {b} block, halo {})", tiled.halo()), |bch| {
-        bch.iter(|| tiled.run(black_box(&tin), &mut tout, &mut buf, &mut col, None).expect("hop"))
+        bch.iter(|| tiled.run(black_box(&tin), &mut tout, HopWork::new(&mut buf, &mut col)).expect("hop"))
     });
     let hop = FullFrame::new(&full, Colour::Green, 0.0).expect("full hop");
     let (gw, gh) = hop.grid();
     let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
     let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+    let fft = hop.microfft().expect("power-of-two grid");
     g.bench_function(format!("full frame 1280 x 800 ({gw} x {gh})"), |bch| {
-        bch.iter(|| hop.run(black_box(&input), &mut output, &mut work, &mut column, None).expect("hop"))
+        bch.iter(|| hop.run(&fft, black_box(&input), &mut output, HopWork::new(&mut work, &mut column)).expect("hop"))
     });
     g.finish();
 }
@@ -273,6 +274,7 @@ fn pipeline(c: &mut Criterion) {
         let (mut front, mut slm) = (vec![Complex32::new(0.0, 0.0); n], vec![Complex32::new(0.0, 0.0); n]);
         let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
         let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
+        let fft = hop.microfft().expect("power-of-two grid");
         let mut out = vec![0u16; n];
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -286,7 +288,7 @@ fn pipeline(c: &mut Criterion) {
                     merged: &[],
                 };
                 run::<C, _>(&geo, &f, src, &mut samples, &mut reals, &mut front).expect("pipeline");
-                hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
+                hop.run(&fft, &front, &mut slm, HopWork::new(&mut work, &mut column)).expect("hop");
                 quantise_field(levels, &slm, &mut out).expect("quantise");
             })
         });

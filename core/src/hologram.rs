@@ -27,7 +27,7 @@ use num_complex::Complex32;
 
 use crate::crsd::CrsdArith;
 use crate::error::LengthError;
-use crate::longhop::{Fft, FftSize, FullFrame, LongHopError};
+use crate::longhop::{Fft, Fft2, FftSize, FullFrame, HopWork, LongHopError};
 use crate::optics::Colour;
 use crate::phase::{PhasorTable, RandomPhase};
 use crate::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, WorkLens, run_band};
@@ -44,44 +44,34 @@ const LEVEL_BLOCK: usize = 256;
 /// [`FullFrameHop`] is the core's (a [`FullFrame`] plan on any [`Fft`], microfft's [`FftSize`] by
 /// default); a host with more memory and threads can plug its own in (rph-host's fused rustfft hop).
 pub trait LongHop {
-    /// Samples of the FFT grid and of the column scratch this hop takes from [`FrameWork`] (`(0, 0)` for a
-    /// hop that keeps its own buffers).
+    /// Samples of the FFT grid and of the column scratch this hop takes from [`FrameWork::hop`] (`(0, 0)`
+    /// for a hop that keeps its own buffers).
     fn work_lens(&self) -> (usize, usize);
 
-    /// Propagates `front` (W x H, row-major) into `slm` (W x H); `grid` and `column` hold at least
+    /// Propagates `front` (W x H, row-major) into `slm` (W x H); `work.grid` and `work.column` hold at least
     /// [`LongHop::work_lens`] samples.
-    fn run(
-        &mut self,
-        front: &[Complex32],
-        slm: &mut [Complex32],
-        grid: &mut [Complex32],
-        column: &mut [Complex32],
-    ) -> Result<(), LongHopError>;
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32], work: HopWork<'_>) -> Result<(), LongHopError>;
 }
 
-/// The core's long hop: a [`FullFrame`] plan with an FFT along rows and one along columns (microfft's
-/// [`FftSize`] unless the caller plugs another [`Fft`] in) and, optionally, the transfer function
-/// evaluated once into a table ([`crate::longhop::Transfer::fill`]; `None`: evaluated on the fly).
+/// The core's long hop: a [`FullFrame`] plan with a 2-D FFT (microfft's [`FftSize`] unless the caller plugs
+/// another [`Fft`] in). The transfer function's table, if any, comes with the frame's [`HopWork`].
 #[derive(Clone, Copy, Debug)]
 pub struct FullFrameHop<'a, F: Fft = FftSize> {
     plan: &'a FullFrame,
-    fft_x: F,
-    fft_y: F,
-    table: Option<&'a [Complex32]>,
+    fft: Fft2<F>,
 }
 
 impl<'a> FullFrameHop<'a, FftSize> {
     /// The plan on microfft (its grid must have power-of-two sides, as [`FullFrame::new`] plans it).
-    pub fn microfft(plan: &'a FullFrame, table: Option<&'a [Complex32]>) -> Result<Self, LongHopError> {
-        let (fft_x, fft_y) = plan.fft_sizes()?;
-        Ok(FullFrameHop { plan, fft_x, fft_y, table })
+    pub fn microfft(plan: &'a FullFrame) -> Result<Self, LongHopError> {
+        Ok(FullFrameHop { plan, fft: plan.microfft()? })
     }
 }
 
 impl<'a, F: Fft> FullFrameHop<'a, F> {
-    /// The plan with the caller's FFTs along rows (`fft_x`, the grid width long) and columns (`fft_y`).
-    pub fn with_fft(plan: &'a FullFrame, fft_x: F, fft_y: F, table: Option<&'a [Complex32]>) -> Self {
-        FullFrameHop { plan, fft_x, fft_y, table }
+    /// The plan with the caller's 2-D FFT (`fft.x` the grid width long, `fft.y` its height).
+    pub fn with_fft(plan: &'a FullFrame, fft: Fft2<F>) -> Self {
+        FullFrameHop { plan, fft }
     }
 }
 
@@ -90,21 +80,16 @@ impl<F: Fft> LongHop for FullFrameHop<'_, F> {
         (self.plan.work_len(), self.plan.column_len())
     }
 
-    fn run(
-        &mut self,
-        front: &[Complex32],
-        slm: &mut [Complex32],
-        grid: &mut [Complex32],
-        column: &mut [Complex32],
-    ) -> Result<(), LongHopError> {
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32], work: HopWork<'_>) -> Result<(), LongHopError> {
         let (g, c) = self.work_lens();
+        let HopWork { grid, column, table } = work;
         if grid.len() < g {
             return Err(LongHopError::BufferLength(LengthError::at_least("long-hop grid", g, grid.len())));
         }
         if column.len() < c {
             return Err(LongHopError::BufferLength(LengthError::at_least("long-hop column", c, column.len())));
         }
-        self.plan.run_with(&self.fft_x, &self.fft_y, front, slm, &mut grid[..g], &mut column[..c], self.table)
+        self.plan.run(&self.fft, front, slm, HopWork { grid: &mut grid[..g], column: &mut column[..c], table })
     }
 }
 
@@ -207,11 +192,9 @@ pub struct FrameWork<'a, S> {
     pub front: &'a mut [Complex32],
     /// The SLM field, W x H.
     pub slm: &'a mut [Complex32],
-    /// The long hop's FFT grid (at least [`LongHop::work_lens`]'s first count; may be empty for a hop
-    /// with its own buffers).
-    pub grid: &'a mut [Complex32],
-    /// The long hop's column scratch (at least [`LongHop::work_lens`]'s second count).
-    pub column: &'a mut [Complex32],
+    /// The long hop's FFT grid and column scratch (at least [`LongHop::work_lens`]; may be empty for a hop
+    /// with its own buffers) and, optionally, its transfer function's table.
+    pub hop: HopWork<'a>,
 }
 
 /// Element counts of a frame's buffers ([`Plan::lens`]).
@@ -409,7 +392,7 @@ impl<C: CrsdArith> Plan<'_, C> {
         C::Sample: Send,
         C::Taps: Sync,
     {
-        let FrameWork { bands, front, slm, grid, column } = work;
+        let FrameWork { bands, front, slm, hop: hop_work } = work;
         let n = self.lens(hop)?.frame;
         for (what, got) in [("SLM field", slm.len()), ("output", out.len())] {
             if got != n {
@@ -421,7 +404,7 @@ impl<C: CrsdArith> Plan<'_, C> {
         runner.mark(Stage::Pipeline);
         let zero = Complex32::new(0.0, 0.0);
         if !self.skip || front.iter().any(|v| *v != zero) {
-            hop.run(front, slm, grid, column)?;
+            hop.run(front, slm, hop_work)?;
         } else {
             slm.fill(zero);
         }

@@ -17,8 +17,8 @@
 //!
 //! ```
 //! use rph_core::{
-//!     BandWork, Colour, CrsdArith, FrameWork, FullFrame, FullFrameHop, Geometry, InOrder, Kernel, KernelSpec,
-//!     MpiSource, OpticsParams, Output, PhaseLevels, PhasorTable, Plan, Q12, Q12Sample, Quantiser, RandomPhase,
+//!     BandWork, Colour, CrsdArith, FrameWork, FullFrame, FullFrameHop, Geometry, HopWork, InOrder, Kernel,
+//!     KernelSpec, MpiSource, OpticsParams, Output, PhaseLevels, PhasorTable, Plan, Q12, Q12Sample, Quantiser, RandomPhase,
 //!     SourceRow, TapsQ15,
 //! };
 //! use rph_core::longhop::Complex32;
@@ -87,7 +87,7 @@
 //!     quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
 //! };
 //! let hop_plan = FullFrame::new(&optics, colour, 0.1).unwrap();
-//! let mut hop = FullFrameHop::microfft(&hop_plan, None).unwrap();
+//! let mut hop = FullFrameHop::microfft(&hop_plan).unwrap();
 //! let lens = plan.lens(&hop).unwrap();
 //! assert!(lens.band.samples() <= SAMPLES && lens.band.reals <= 2 * W && lens.grid <= GRID);
 //!
@@ -97,7 +97,7 @@
 //!     (&mut SAMPLES_BUF, &mut REALS, &mut FRONT, &mut SLM, &mut GRID_BUF, &mut COLUMN, &mut LEVELS)
 //! };
 //! let bands = &mut [BandWork { samples, reals }];
-//! let work = FrameWork { bands, front, slm, grid, column };
+//! let work = FrameWork { bands, front, slm, hop: HopWork::new(grid, column) };
 //! let stats = plan.frame(&mut InOrder, 0, &Disc, &mut hop, work, Output::Levels(out)).unwrap();
 //! assert_eq!(stats.saturated, 0);
 //! assert!(out.iter().all(|&l| (l as usize) < levels.len()));
@@ -141,7 +141,7 @@ pub use hologram::{
     Runner, Stage,
 };
 pub use kernel::{Design, Kernel, KernelSpec};
-pub use longhop::{Fft, FftSize, FullFrame};
+pub use longhop::{Fft, Fft2, FftSize, FullFrame, HopWork};
 pub use optics::{Colour, Optics, OpticsParams};
 pub use phase::{Period, PhasorTable, RandomPhase};
 pub use pipeline::{Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, WorkLens};

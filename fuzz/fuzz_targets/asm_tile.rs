@@ -7,7 +7,7 @@
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use num_complex::Complex32;
-use rph_core::longhop::{FftSize, FullFrame, LongHopError, Tiled, Transfer};
+use rph_core::longhop::{FftSize, FullFrame, HopWork, LongHopError, Tiled, Transfer};
 use rph_core::optics::{Colour, OpticsParams};
 
 #[derive(Arbitrary, Debug)]
@@ -115,18 +115,18 @@ fuzz_target!(|inp: Input| {
         }
         let (mut buf, mut col) = (zeros(plan.tile_len()), zeros(plan.tile()));
         let table = checked_table(plan.transfer(), plan.tile_len());
-        plan.run(&input, &mut output, &mut buf, &mut col, None).unwrap();
+        plan.run(&input, &mut output, HopWork::new(&mut buf, &mut col)).unwrap();
         assert!(finite(&output), "tiled output not finite");
         if inp.use_table {
             let mut out2 = zeros(n);
-            plan.run(&input, &mut out2, &mut buf, &mut col, Some(&table)).unwrap();
+            plan.run(&input, &mut out2, HopWork::new(&mut buf, &mut col).with_table(Some(&table))).unwrap();
             for (a, b) in output.iter().zip(&out2) {
                 assert!((a - b).norm() <= 1e-4 * (1.0 + a.norm()), "table vs on-the-fly: {a} {b}");
             }
-            assert_length_error(plan.run(&input, &mut out2, &mut buf, &mut col, Some(&table[1..])));
+            assert_length_error(plan.run(&input, &mut out2, HopWork::new(&mut buf, &mut col).with_table(Some(&table[1..]))));
         }
-        assert_length_error(plan.run(&input[1..], &mut output, &mut buf, &mut col, None));
-        assert_length_error(plan.run(&input, &mut output, &mut buf[1..], &mut col, None));
+        assert_length_error(plan.run(&input[1..], &mut output, HopWork::new(&mut buf, &mut col)));
+        assert_length_error(plan.run(&input, &mut output, HopWork::new(&mut buf[1..], &mut col)));
     } else {
         let Some(plan) = planned(FullFrame::with_distance(&optics, colour, z, taper)) else { return };
         let (gw, gh) = plan.grid();
@@ -136,11 +136,12 @@ fuzz_target!(|inp: Input| {
         }
         let (mut work, mut col) = (zeros(plan.work_len()), zeros(plan.column_len()));
         let table = checked_table(plan.transfer(), plan.work_len());
-        plan.run(&input, &mut output, &mut work, &mut col, if inp.use_table { Some(&table) } else { None }).unwrap();
+        let fft = plan.microfft().unwrap();
+        plan.run(&fft, &input, &mut output, HopWork::new(&mut work, &mut col).with_table(inp.use_table.then_some(&table[..]))).unwrap();
         assert!(finite(&output), "full-frame output not finite");
         let (ei, eo) = (energy(&input), energy(&output));
         assert!(eo <= ei * (1.0 + 1e-4) + 1e-9, "the hop added energy: {ei} -> {eo}");
-        assert_length_error(plan.run(&input, &mut output[1..], &mut work, &mut col, None));
-        assert_length_error(plan.run(&input, &mut output, &mut work[1..], &mut col, None));
+        assert_length_error(plan.run(&fft, &input, &mut output[1..], HopWork::new(&mut work, &mut col)));
+        assert_length_error(plan.run(&fft, &input, &mut output, HopWork::new(&mut work[1..], &mut col)));
     }
 });

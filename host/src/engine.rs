@@ -15,7 +15,7 @@ use rph_core::hologram::FrameError;
 use rph_core::hologram::{BandWork, FrameWork, LongHop, Output, Plan, Quantiser, Runner, Stage};
 use rph_core::kernel::{Design, Kernel, KernelError, KernelSpec};
 use rph_core::lae::{LaeError, LaeFile};
-use rph_core::longhop::{FullFrame, LongHopError};
+use rph_core::longhop::{Fft2, FullFrame, HopWork, LongHopError};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{Period, PhasorTable, RandomPhase};
 use rph_core::pipeline::{Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, SourceRow, working_set_bytes};
@@ -39,7 +39,7 @@ pub enum LongHopFft {
     /// spread over the thread pool, the passes fused ([`hop::FusedHop`]: three passes over memory).
     #[default]
     Rustfft,
-    /// The same FFTs through the core's unfused [`FullFrame::run_with`] (zeroed grid, transposed column
+    /// The same FFTs through the core's unfused [`FullFrame::run`] (zeroed grid, transposed column
     /// passes, a full transfer table): the path before the fusion, kept for comparison.
     RustfftUnfused,
     /// The core's microfft on the power-of-two grid (the firmware's FFT), single-threaded per colour.
@@ -737,7 +737,7 @@ struct Hop {
     table: Vec<Complex32>,
     work: Vec<Complex32>,
     column: Vec<Complex32>,
-    unfused: Option<(fft::RustFft, fft::RustFft)>,
+    unfused: Option<Fft2<fft::RustFft>>,
 }
 
 /// The long hop `rph holo` runs by default (`LongHopFft::Rustfft`): the core's full-frame hop on the smallest
@@ -771,7 +771,7 @@ impl Hop {
                 plan.transfer().fill(&mut table).map_err(e)?;
                 let mut planner = rustfft::FftPlanner::new();
                 let (gw, gh) = plan.grid();
-                let ffts = (fft::RustFft::new(&mut planner, gw), fft::RustFft::new(&mut planner, gh));
+                let ffts = Fft2 { x: fft::RustFft::new(&mut planner, gw), y: fft::RustFft::new(&mut planner, gh) };
                 let (work, column) = (vec![zero; plan.work_len()], vec![zero; plan.column_len()]);
                 Ok(Hop { table, work, column, plan, fused: None, unfused: Some(ffts) })
             }
@@ -799,18 +799,12 @@ impl LongHop for Hop {
         (0, 0)
     }
 
-    fn run(
-        &mut self,
-        front: &[Complex32],
-        slm: &mut [Complex32],
-        _: &mut [Complex32],
-        _: &mut [Complex32],
-    ) -> Result<(), LongHopError> {
-        let (work, column, table) = (&mut self.work, &mut self.column, Some(&self.table[..]));
+    fn run(&mut self, front: &[Complex32], slm: &mut [Complex32], _: HopWork<'_>) -> Result<(), LongHopError> {
+        let work = HopWork::new(&mut self.work, &mut self.column).with_table(Some(&self.table));
         match (&mut self.fused, &self.unfused) {
             (Some(f), _) => f.run(front, slm),
-            (None, Some((fx, fy))) => self.plan.run_with(fx, fy, front, slm, work, column, table),
-            (None, None) => self.plan.run(front, slm, work, column, table),
+            (None, Some(fft)) => self.plan.run(fft, front, slm, work),
+            (None, None) => self.plan.run(&self.plan.microfft()?, front, slm, work),
         }
     }
 }
@@ -904,8 +898,7 @@ where
             bands: &mut bufs.for_geometry(&g)?,
             front: &mut front,
             slm: &mut slm,
-            grid: &mut [],
-            column: &mut [],
+            hop: HopWork::new(&mut [], &mut []),
         };
         let stats = plan
             .frame(&mut pool, frame, source, &mut hop, work, Output::Phases(&mut phases))

@@ -113,7 +113,7 @@ static mut FFT_COL: [num_complex::Complex32; FFT_N] = [num_complex::Complex32::n
 
 /// Instructions of one forward and one inverse 256 x 256 2-D FFT (all rows) and the largest round-trip error.
 fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Complex32]) -> (u64, u64, f32) {
-    use rph_core::longhop::{FftSize, fft2_forward, fft2_inverse};
+    use rph_core::longhop::{Fft2, FftSize};
     let mut src = [Complex::new(0i16, 0i16); 64];
     for (i, v) in data.iter_mut().enumerate() {
         if i % 64 == 0 {
@@ -122,9 +122,9 @@ fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Comp
         let s = src[i % 64];
         *v = num_complex::Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
     }
-    let n = FftSize::N256;
-    let (_, fwd) = insns(|| fft2_forward(&n, &n, data, 0..FFT_N, column));
-    let (_, inv) = insns(|| fft2_inverse(&n, &n, data, 0..FFT_N, column));
+    let fft = Fft2 { x: FftSize::N256, y: FftSize::N256 };
+    let (_, fwd) = insns(|| fft.forward(data, 0..FFT_N, column));
+    let (_, inv) = insns(|| fft.inverse(data, 0..FFT_N, column));
     let mut err = 0.0f32;
     for (i, v) in data.iter().enumerate() {
         if i % 64 == 0 {

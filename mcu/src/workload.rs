@@ -19,7 +19,7 @@ use rph_core::crc::{Crc32, crc32};
 use rph_core::crsd::{CrsdArith, CrsdError, Q12, Q12Sample, StepStats, TapsQ15};
 use rph_core::hologram::{BandWork, FrameError, FrameWork, FullFrameHop, Output, Plan, Quantiser, Runner};
 use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
-use rph_core::longhop::FullFrame;
+use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
 use rph_core::pipeline::{Geometry, MpiSource, PipelineStats, SourceRow};
@@ -377,9 +377,9 @@ pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
         quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
     };
     let hop_plan = FullFrame::new(&optics, colour, 0.1)?;
-    let mut hop = FullFrameHop::microfft(&hop_plan, None)?;
+    let mut hop = FullFrameHop::microfft(&hop_plan)?;
     let FrameBufs { samples, reals, front, slm, grid, column, levels: out } = bufs;
-    let work = FrameWork { bands: &mut [BandWork { samples, reals }], front, slm, grid, column };
+    let work = FrameWork { bands: &mut [BandWork { samples, reals }], front, slm, hop: HopWork::new(grid, column) };
     plan.frame(runner, 0, &Synthetic, &mut hop, work, Output::Levels(out))
 }
 

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
+use rph_core::longhop::{Complex32, Fft2, FftSize, FullFrame, HopWork, Tiled};
 use rph_core::optics::{Colour, Optics};
 use rph_host::engine::fft::RustFft;
 use rph_host::reference::{AsmOptions, AsmPropagator, Padding};
@@ -34,13 +34,20 @@ fn main() {
         let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
         let mut column = vec![Complex32::new(0.0, 0.0); full.column_len()];
         let t = Instant::now();
-        full.run(&x, &mut out, &mut work, &mut column, None).expect("full frame");
+        full.run(&full.microfft().expect("power-of-two grid"), &x, &mut out, HopWork::new(&mut work, &mut column))
+            .expect("full frame");
         let t_full = t.elapsed().as_secs_f64();
         let e_full = err(&out);
         let mut table = vec![Complex32::new(0.0, 0.0); full.work_len()];
         full.transfer().fill(&mut table).expect("table");
         let t = Instant::now();
-        full.run(&x, &mut out, &mut work, &mut column, Some(&table)).expect("full frame");
+        full.run(
+            &full.microfft().expect("power-of-two grid"),
+            &x,
+            &mut out,
+            HopWork::new(&mut work, &mut column).with_table(Some(&table)),
+        )
+        .expect("full frame");
         let t_full_table = t.elapsed().as_secs_f64();
 
         let tiled = Tiled::new(&optics, colour, TAPER, 1e-3, FftSize::N1024).expect("tile plan");
@@ -49,7 +56,7 @@ fn main() {
         let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
         tiled.transfer().fill(&mut table).expect("table");
         let t = Instant::now();
-        tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).expect("tiled");
+        tiled.run(&x, &mut out, HopWork::new(&mut tile, &mut column).with_table(Some(&table))).expect("tiled");
         let t_tiled = t.elapsed().as_secs_f64();
         let e_tiled = err(&out);
         // The engine's default: the smallest 5-smooth grid of at least (W + pad) x (H + pad), rustfft.
@@ -57,10 +64,10 @@ fn main() {
             let plan = rph_host::engine::rustfft_long_hop(&optics, colour, taper).expect("5-smooth plan");
             let (gw, gh) = plan.grid();
             let mut planner = rustfft::FftPlanner::new();
-            let (fx, fy) = (RustFft::new(&mut planner, gw), RustFft::new(&mut planner, gh));
+            let fft = Fft2 { x: RustFft::new(&mut planner, gw), y: RustFft::new(&mut planner, gh) };
             let mut work = vec![Complex32::new(0.0, 0.0); plan.work_len()];
             let mut column = vec![Complex32::new(0.0, 0.0); plan.column_len()];
-            plan.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, None).expect("5-smooth hop");
+            plan.run(&fft, &x, &mut out, HopWork::new(&mut work, &mut column)).expect("5-smooth hop");
             (plan.grid(), out.clone())
         };
         let (grid_s, out_s) = smooth(TAPER);

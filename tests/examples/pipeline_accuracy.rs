@@ -6,7 +6,7 @@
 
 use num_complex::{Complex32, Complex64};
 use rph_core::crsd::Q12;
-use rph_core::longhop::FullFrame;
+use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, OpticsParams};
 use rph_core::quantise::phase_of;
 use rph_host::engine::{EngineOptions, front_field, gap_kernels};
@@ -42,7 +42,13 @@ fn main() {
             let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
             let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
             let mut slm = vec![Complex32::new(0.0, 0.0); w * h];
-            hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
+            hop.run(
+                &hop.microfft().expect("power-of-two grid"),
+                &front,
+                &mut slm,
+                HopWork::new(&mut work, &mut column),
+            )
+            .expect("hop");
             let exact =
                 composite(&prop, &mpi, &optics, colour, 0, &CorePhases::new(5), None, &CompositeOptions::default())
                     .expect("reference");

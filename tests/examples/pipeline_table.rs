@@ -17,7 +17,7 @@ use std::time::Instant;
 use num_complex::{Complex32, Complex64};
 use rph_core::crsd::Q12;
 use rph_core::kernel::Design;
-use rph_core::longhop::FullFrame;
+use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::pipeline::PipelineStats;
 use rph_core::quantise::phase_of;
@@ -117,7 +117,8 @@ fn core_slm_stats(mpi: &Mpi, optics: &Optics, o: &EngineOptions) -> (Vec<Complex
     let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
     let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
     let mut slm = vec![Complex32::new(0.0, 0.0); mpi.width() * mpi.height()];
-    hop.run(&front, &mut slm, &mut work, &mut column, None).expect("hop");
+    hop.run(&hop.microfft().expect("power-of-two grid"), &front, &mut slm, HopWork::new(&mut work, &mut column))
+        .expect("hop");
     (slm, stats)
 }
 

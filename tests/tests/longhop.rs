@@ -9,7 +9,7 @@
 //! band limit binding (256 p^2 / (lambda z) = 2.3 at 660 nm). The full-size numbers are in
 //! docs/ACCURACY.md ("Long hop"), from `cargo run --release -p rph-tests --example longhop_full`.
 
-use rph_core::longhop::{Complex32, FftSize, FullFrame, Tiled};
+use rph_core::longhop::{Complex32, Fft2, FftSize, FullFrame, HopWork, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_host::engine::fft::{RustFft, smooth_5};
 use rph_host::grid::Field;
@@ -47,7 +47,7 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let mut out = vec![Complex32::new(0.0, 0.0); W * H];
         let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
         let mut column = vec![Complex32::new(0.0, 0.0); full.column_len()];
-        full.run(&x, &mut out, &mut work, &mut column, None).unwrap();
+        full.run(&full.microfft().unwrap(), &x, &mut out, HopWork::new(&mut work, &mut column)).unwrap();
         let e_full = rel_l2(&out, want.data());
 
         let tiled = Tiled::with_distance(&optics, colour, Z, TAPER, 1e-3, FftSize::N256).unwrap();
@@ -55,7 +55,7 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let mut column = vec![Complex32::new(0.0, 0.0); tiled.tile()];
         let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
         tiled.transfer().fill(&mut table).unwrap();
-        tiled.run(&x, &mut out, &mut tile, &mut column, Some(&table)).unwrap();
+        tiled.run(&x, &mut out, HopWork::new(&mut tile, &mut column).with_table(Some(&table))).unwrap();
         let e_tiled = rel_l2(&out, want.data());
 
         // The host's rustfft on the smallest 5-smooth grid (what `rph holo` runs), same bound.
@@ -63,12 +63,12 @@ fn tiled_and_full_frame_match_the_f64_reference() {
         let grid = (smooth_5(mw).unwrap(), smooth_5(mh).unwrap());
         let mixed = FullFrame::with_grid(&optics, colour, Z, TAPER, grid).unwrap();
         let mut planner = rustfft::FftPlanner::new();
-        let (fx, fy) = (RustFft::new(&mut planner, grid.0), RustFft::new(&mut planner, grid.1));
+        let fft = Fft2 { x: RustFft::new(&mut planner, grid.0), y: RustFft::new(&mut planner, grid.1) };
         let mut work = vec![Complex32::new(0.0, 0.0); mixed.work_len()];
         let mut column = vec![Complex32::new(0.0, 0.0); mixed.column_len()];
         let mut table = vec![Complex32::new(0.0, 0.0); mixed.work_len()];
         mixed.transfer().fill(&mut table).unwrap();
-        mixed.run_with(&fx, &fy, &x, &mut out, &mut work, &mut column, Some(&table)).unwrap();
+        mixed.run(&fft, &x, &mut out, HopWork::new(&mut work, &mut column).with_table(Some(&table))).unwrap();
         let e_mixed = rel_l2(&out, want.data());
         println!("{colour:?}: rustfft {grid:?} grid, err {e_mixed:.2e}");
         assert!(e_mixed <= 1e-3, "{colour:?} rustfft full frame: {e_mixed}");

@@ -4,7 +4,7 @@
 
 use num_complex::Complex32;
 use rph_core::crsd::{F32, Q12};
-use rph_core::longhop::FullFrame;
+use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{Period, RandomPhase};
 use rph_core::quantise::{PhaseLevels, phase_of};
@@ -31,7 +31,7 @@ fn slm_phase(optics: &Optics, colour: Colour, front: &[Complex32]) -> Vec<f32> {
     let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
     let mut column = vec![Complex32::new(0.0, 0.0); hop.column_len()];
     let mut out = vec![Complex32::new(0.0, 0.0); front.len()];
-    hop.run(front, &mut out, &mut work, &mut column, None).unwrap();
+    hop.run(&hop.microfft().unwrap(), front, &mut out, HopWork::new(&mut work, &mut column)).unwrap();
     out.iter().map(|&v| phase_of(v)).collect()
 }
 

@@ -1,5 +1,7 @@
 //! 1-D FFTs and the 2-D row/column passes over a row-major buffer.
 
+use core::ops::Range;
+
 use crate::error::LengthError;
 use num_complex::Complex32;
 
@@ -21,7 +23,7 @@ pub trait Fft {
 
     /// Transforms the rows `rows` of a row-major grid [`Fft::len`] wide, forward or inverse. The default
     /// is one row after another; an implementation may spread them over threads (same transforms).
-    fn rows(&self, data: &mut [Complex32], rows: core::ops::Range<usize>, inverse: bool) -> Result<(), LongHopError> {
+    fn rows(&self, data: &mut [Complex32], rows: Range<usize>, inverse: bool) -> Result<(), LongHopError> {
         let n = self.len().max(1);
         for row in data.chunks_exact_mut(n).take(rows.end).skip(rows.start) {
             if inverse { self.inverse(row)? } else { self.forward(row)? }
@@ -140,53 +142,77 @@ impl Fft for FftSize {
     }
 }
 
-fn check(data: &[Complex32], fx: usize, fy: usize, column: &[Complex32]) -> Result<(), LongHopError> {
-    if data.len() != fx * fy {
-        return Err(LongHopError::BufferLength(LengthError::exact("2-D FFT grid", fx * fy, data.len())));
+/// A 2-D FFT of a row-major grid: `x` along the rows (the grid's width long) and `y` along the columns (its
+/// height long). Both passes go through [`Fft::rows`] and [`Fft::columns`], so a faster FFT plugged in
+/// there serves the whole grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fft2<F> {
+    /// The FFT along rows.
+    pub x: F,
+    /// The FFT along columns.
+    pub y: F,
+}
+
+impl<F: Fft> Fft2<F> {
+    /// Forward 2-D FFT of the `x.len()` x `y.len()` grid `data`: row FFTs on `rows` only (the caller
+    /// promises the other rows are zero, whose transform is zero), then every column through `column`
+    /// (`y.len()` samples of scratch).
+    pub fn forward(
+        &self,
+        data: &mut [Complex32],
+        rows: Range<usize>,
+        column: &mut [Complex32],
+    ) -> Result<(), LongHopError> {
+        self.check(data, column)?;
+        self.x.rows(data, rows.start..rows.end.min(self.y.len()), false)?;
+        self.y.columns(data, self.x.len(), column, false)
     }
-    if column.len() != fy {
-        return Err(LongHopError::BufferLength(LengthError::exact("column scratch", fy, column.len())));
+
+    /// Inverse 2-D FFT (divided by the grid size): every column, then row FFTs on `rows` only (the rows the
+    /// caller will read; the others are left half-transformed).
+    pub fn inverse(
+        &self,
+        data: &mut [Complex32],
+        rows: Range<usize>,
+        column: &mut [Complex32],
+    ) -> Result<(), LongHopError> {
+        self.check(data, column)?;
+        self.y.columns(data, self.x.len(), column, true)?;
+        self.x.rows(data, rows.start..rows.end.min(self.y.len()), true)
     }
-    Ok(())
+
+    fn check(&self, data: &[Complex32], column: &[Complex32]) -> Result<(), LongHopError> {
+        let (fx, fy) = (self.x.len(), self.y.len());
+        if data.len() != fx * fy {
+            return Err(LongHopError::BufferLength(LengthError::exact("2-D FFT grid", fx * fy, data.len())));
+        }
+        if column.len() != fy {
+            return Err(LongHopError::BufferLength(LengthError::exact("column scratch", fy, column.len())));
+        }
+        Ok(())
+    }
 }
 
-fn columns(
-    fft_y: &impl Fft,
-    data: &mut [Complex32],
-    width: usize,
-    column: &mut [Complex32],
-    inverse: bool,
-) -> Result<(), LongHopError> {
-    fft_y.columns(data, width, column, inverse)
+/// The caller's buffers of one long hop: the FFT grid (or tile), one column of scratch and, optionally, the
+/// transfer function evaluated once on that grid ([`super::Transfer::fill`]; `None`: evaluated on the fly).
+#[derive(Debug)]
+pub struct HopWork<'a> {
+    /// The FFT grid (the full frame's grid, or one tile).
+    pub grid: &'a mut [Complex32],
+    /// One column of the grid.
+    pub column: &'a mut [Complex32],
+    /// The transfer function on the grid, or `None`.
+    pub table: Option<&'a [Complex32]>,
 }
 
-/// Forward 2-D FFT of a row-major `fft_x.len()` x `fft_y.len()` grid: row FFTs on `rows` only (the caller
-/// promises the other rows are zero, whose transform is zero), then every column through `column`
-/// (`fft_y.len()` samples of scratch).
-pub fn fft2_forward(
-    fft_x: &impl Fft,
-    fft_y: &impl Fft,
-    data: &mut [Complex32],
-    rows: core::ops::Range<usize>,
-    column: &mut [Complex32],
-) -> Result<(), LongHopError> {
-    let (fx, fy) = (fft_x.len(), fft_y.len());
-    check(data, fx, fy, column)?;
-    fft_x.rows(data, rows.start..rows.end.min(fy), false)?;
-    columns(fft_y, data, fx, column, false)
-}
+impl<'a> HopWork<'a> {
+    /// The grid and column scratch, without a table.
+    pub fn new(grid: &'a mut [Complex32], column: &'a mut [Complex32]) -> Self {
+        HopWork { grid, column, table: None }
+    }
 
-/// Inverse 2-D FFT (divided by the grid size): every column, then row FFTs on `rows` only (the rows the
-/// caller will read; the others are left half-transformed).
-pub fn fft2_inverse(
-    fft_x: &impl Fft,
-    fft_y: &impl Fft,
-    data: &mut [Complex32],
-    rows: core::ops::Range<usize>,
-    column: &mut [Complex32],
-) -> Result<(), LongHopError> {
-    let (fx, fy) = (fft_x.len(), fft_y.len());
-    check(data, fx, fy, column)?;
-    columns(fft_y, data, fx, column, true)?;
-    fft_x.rows(data, rows.start..rows.end.min(fy), true)
+    /// The same buffers with the transfer function's table (or none).
+    pub fn with_table(self, table: Option<&'a [Complex32]>) -> Self {
+        HopWork { table, ..self }
+    }
 }

@@ -5,7 +5,7 @@ use num_complex::Complex32;
 
 use super::error::check_lengths;
 use super::tiled::spread_px_ceil;
-use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
+use super::{Fft, Fft2, FftSize, HopWork, LongHopError, Transfer};
 use crate::optics::{Colour, Optics};
 
 /// A full-frame long hop: the `W` x `H` field sits centred in a power-of-two grid of at least
@@ -49,8 +49,8 @@ impl FullFrame {
 
     /// [`FullFrame::with_distance`] on a grid of the caller's choice (any FFT sizes, e.g. 5-smooth ones
     /// for a mixed-radix FFT), at least [`FullFrame::min_grid`] on each side; the field sits centred as on
-    /// the power-of-two grid, so only the grid's zero padding differs. [`FullFrame::run`] (microfft) needs
-    /// power-of-two sides; [`FullFrame::run_with`] takes any [`Fft`].
+    /// the power-of-two grid, so only the grid's zero padding differs. [`FullFrame::microfft`] needs
+    /// power-of-two sides; [`FullFrame::run`] takes any [`Fft`].
     pub fn with_grid(
         optics: &Optics,
         colour: Colour,
@@ -107,10 +107,10 @@ impl FullFrame {
     pub fn pad(&self) -> usize {
         self.pad
     }
-    /// microfft's sizes (x, y) of the grid; an error for a grid [`FullFrame::with_grid`] made with a side
+    /// microfft's 2-D FFT of the grid; an error for a grid [`FullFrame::with_grid`] made with a side
     /// microfft does not have.
-    pub fn fft_sizes(&self) -> Result<(FftSize, FftSize), LongHopError> {
-        Ok((FftSize::new(self.grid_w)?, FftSize::new(self.grid_h)?))
+    pub fn microfft(&self) -> Result<Fft2<FftSize>, LongHopError> {
+        Ok(Fft2 { x: FftSize::new(self.grid_w)?, y: FftSize::new(self.grid_h)? })
     }
     /// The FFT grid (width, height).
     pub fn grid(&self) -> (usize, usize) {
@@ -134,38 +134,23 @@ impl FullFrame {
         &self.transfer
     }
 
-    /// Propagates `input` (`W * H`, row-major) into `output` with microfft.
+    /// Propagates `input` (`W * H`, row-major) into `output` with `fft` (of the grid's sizes:
+    /// [`FullFrame::microfft`], or any [`Fft`]); `work.grid` holds [`FullFrame::work_len`] samples.
     pub fn run(
         &self,
+        fft: &Fft2<impl Fft>,
         input: &[Complex32],
         output: &mut [Complex32],
-        work: &mut [Complex32],
-        column: &mut [Complex32],
-        table: Option<&[Complex32]>,
+        work: HopWork<'_>,
     ) -> Result<(), LongHopError> {
-        let (fx, fy) = self.fft_sizes()?;
-        self.run_with(&fx, &fy, input, output, work, column, table)
-    }
-
-    /// [`FullFrame::run`] with any FFT of the grid's sizes (`fft_x` along rows, `fft_y` along columns).
-    #[allow(clippy::too_many_arguments)]
-    pub fn run_with(
-        &self,
-        fft_x: &impl Fft,
-        fft_y: &impl Fft,
-        input: &[Complex32],
-        output: &mut [Complex32],
-        work: &mut [Complex32],
-        column: &mut [Complex32],
-        table: Option<&[Complex32]>,
-    ) -> Result<(), LongHopError> {
+        let HopWork { grid: work, column, table } = work;
         let (gw, gh) = self.grid();
         let n = self.width * self.height;
         check_lengths([
             ("long-hop input", input.len(), n),
             ("long-hop output", output.len(), n),
-            ("row FFT", fft_x.len(), gw),
-            ("column FFT", fft_y.len(), gh),
+            ("row FFT", fft.x.len(), gw),
+            ("column FFT", fft.y.len(), gh),
             ("work grid", work.len(), gw * gh),
         ])?;
         work.fill(Complex32::new(0.0, 0.0));
@@ -173,9 +158,9 @@ impl FullFrame {
             dst[self.left..self.left + self.width].copy_from_slice(src);
         }
         let rows = self.top..self.top + self.height;
-        fft2_forward(fft_x, fft_y, work, rows.clone(), column)?;
+        fft.forward(work, rows.clone(), column)?;
         self.transfer.apply(work, table)?;
-        fft2_inverse(fft_x, fft_y, work, rows, column)?;
+        fft.inverse(work, rows, column)?;
         for (dst, src) in output.chunks_exact_mut(self.width).zip(work.chunks_exact(gw).skip(self.top)) {
             dst.copy_from_slice(&src[self.left..self.left + self.width]);
         }

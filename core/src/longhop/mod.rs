@@ -15,7 +15,7 @@ mod tiled;
 mod transfer;
 
 pub use error::LongHopError;
-pub use fft::{Fft, FftSize, fft2_forward, fft2_inverse};
+pub use fft::{Fft, Fft2, FftSize, HopWork};
 pub use full::FullFrame;
 /// The f32 complex sample type of every buffer (re-exported from `num-complex`).
 pub use num_complex::Complex32;

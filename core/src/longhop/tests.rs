@@ -98,11 +98,11 @@ fn zero_distance_without_taper_is_the_identity() {
     let mut out = vec![Complex32::new(0.0, 0.0); x.len()];
     let mut work = vec![Complex32::new(0.0, 0.0); hop.work_len()];
     let mut col = vec![Complex32::new(0.0, 0.0); hop.column_len()];
-    hop.run(&x, &mut out, &mut work, &mut col, None).unwrap();
+    hop.run(&hop.microfft().unwrap(), &x, &mut out, HopWork::new(&mut work, &mut col)).unwrap();
     assert!(rel_l2(&out, &x) < 1e-6);
-    assert!(hop.run(&x[1..], &mut out, &mut work, &mut col, None).is_err());
-    assert!(hop.run(&x, &mut out, &mut work[1..], &mut col, None).is_err());
-    assert!(hop.run(&x, &mut out, &mut work, &mut col[1..], None).is_err());
+    assert!(hop.run(&hop.microfft().unwrap(), &x[1..], &mut out, HopWork::new(&mut work, &mut col)).is_err());
+    assert!(hop.run(&hop.microfft().unwrap(), &x, &mut out, HopWork::new(&mut work[1..], &mut col)).is_err());
+    assert!(hop.run(&hop.microfft().unwrap(), &x, &mut out, HopWork::new(&mut work, &mut col[1..])).is_err());
 }
 
 #[test]
@@ -116,7 +116,7 @@ fn tiled_matches_full_frame_within_the_tolerance() {
         let mut want = vec![Complex32::new(0.0, 0.0); x.len()];
         let mut work = vec![Complex32::new(0.0, 0.0); full.work_len()];
         let mut col = vec![Complex32::new(0.0, 0.0); full.column_len()];
-        full.run(&x, &mut want, &mut work, &mut col, None).unwrap();
+        full.run(&full.microfft().unwrap(), &x, &mut want, HopWork::new(&mut work, &mut col)).unwrap();
 
         let tiled = Tiled::with_distance(&o, colour, z, 0.1, 1e-3, FftSize::N128).unwrap();
         assert_eq!(tiled.halo(), libm::ceil(o.spread_px(colour, z)) as usize + 24);
@@ -125,12 +125,12 @@ fn tiled_matches_full_frame_within_the_tolerance() {
         let mut col = vec![Complex32::new(0.0, 0.0); tiled.tile()];
         let mut table = vec![Complex32::new(0.0, 0.0); tiled.tile_len()];
         tiled.transfer().fill(&mut table).unwrap();
-        tiled.run(&x, &mut got, &mut buf, &mut col, Some(&table)).unwrap();
+        tiled.run(&x, &mut got, HopWork::new(&mut buf, &mut col).with_table(Some(&table))).unwrap();
         let e = rel_l2(&got, &want);
         assert!(e < 1e-3, "{colour:?}: {e}");
         // On-the-fly H gives the same bits as the table.
         let mut again = vec![Complex32::new(0.0, 0.0); x.len()];
-        tiled.run(&x, &mut again, &mut buf, &mut col, None).unwrap();
+        tiled.run(&x, &mut again, HopWork::new(&mut buf, &mut col)).unwrap();
         assert_eq!(again, got);
     }
 }
@@ -238,7 +238,7 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
     assert!(gw * gh < pow2.work_len(), "{gw}x{gh} vs {:?}", pow2.grid());
     let mixed = FullFrame::with_grid(&o, Colour::Blue, z, 0.1, (gw, gh)).unwrap();
     assert!(FullFrame::with_grid(&o, Colour::Blue, z, 0.1, (mw - 1, gh)).is_err());
-    assert!(mixed.fft_sizes().is_err() || gw.is_power_of_two());
+    assert!(mixed.microfft().is_err() || gw.is_power_of_two());
     let x = random_phase_field(40 * 24, 3);
     type Hop<'a> = &'a dyn Fn(&mut [Complex32], &mut [Complex32], &mut [Complex32]);
     let run = |plan: &FullFrame, fx: Hop<'_>| {
@@ -247,8 +247,11 @@ fn full_frame_on_a_five_smooth_grid_matches_the_power_of_two_grid() {
         fx(&mut out, &mut work, &mut vec![Complex32::new(0.0, 0.0); plan.column_len()]);
         out
     };
-    let a = run(&pow2, &|out, work, col| pow2.run(&x, out, work, col, None).unwrap());
-    let b = run(&mixed, &|out, work, col| mixed.run_with(&Dft(gw), &Dft(gh), &x, out, work, col, None).unwrap());
+    let a =
+        run(&pow2, &|out, work, col| pow2.run(&pow2.microfft().unwrap(), &x, out, HopWork::new(work, col)).unwrap());
+    let b = run(&mixed, &|out, work, col| {
+        mixed.run(&Fft2 { x: Dft(gw), y: Dft(gh) }, &x, out, HopWork::new(work, col)).unwrap()
+    });
     let e = rel_l2(&b, &a);
     assert!(e < 2.5e-4, "{e}");
 }

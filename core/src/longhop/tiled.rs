@@ -3,7 +3,7 @@
 use num_complex::Complex32;
 
 use super::error::check_lengths;
-use super::{Fft, FftSize, LongHopError, Transfer, fft2_forward, fft2_inverse};
+use super::{Fft2, FftSize, HopWork, LongHopError, Transfer};
 use crate::optics::{Colour, Optics};
 
 /// Pixels of halo beyond the geometric spread that a raised-cosine band-edge taper of fraction `taper`
@@ -131,57 +131,41 @@ impl Tiled {
         &self.transfer
     }
 
-    /// Propagates `input` (`W * H`, row-major) into `output` with microfft; `tile_buf` holds
-    /// [`Tiled::tile_len`] samples and `column` [`Tiled::tile`].
+    /// Propagates `input` (`W * H`, row-major) into `output` with microfft; `work.grid` holds
+    /// [`Tiled::tile_len`] samples, `work.column` [`Tiled::tile`] and a table the tile's transfer function.
     pub fn run(
         &self,
         input: &[Complex32],
         output: &mut [Complex32],
-        tile_buf: &mut [Complex32],
-        column: &mut [Complex32],
-        table: Option<&[Complex32]>,
+        mut work: HopWork<'_>,
     ) -> Result<(), LongHopError> {
-        self.run_with(&self.fft, input, output, tile_buf, column, table)
-    }
-
-    /// [`Tiled::run`] with any FFT of the tile size.
-    pub fn run_with(
-        &self,
-        fft: &impl Fft,
-        input: &[Complex32],
-        output: &mut [Complex32],
-        tile_buf: &mut [Complex32],
-        column: &mut [Complex32],
-        table: Option<&[Complex32]>,
-    ) -> Result<(), LongHopError> {
+        let fft = Fft2 { x: self.fft, y: self.fft };
         let (f, n) = (self.tile(), self.width * self.height);
         check_lengths([
             ("long-hop input", input.len(), n),
             ("long-hop output", output.len(), n),
-            ("tile FFT", fft.len(), f),
-            ("tile buffer", tile_buf.len(), f * f),
+            ("tile buffer", work.grid.len(), f * f),
         ])?;
         let (tx, ty) = self.tiles();
         for j in 0..ty {
             for i in 0..tx {
-                self.one_tile(fft, i * self.block, j * self.block, input, output, tile_buf, column, table)?;
+                self.one_tile(&fft, (i * self.block, j * self.block), input, output, &mut work)?;
             }
         }
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The output block at (`bx`, `by`) from its tile.
     fn one_tile(
         &self,
-        fft: &impl Fft,
-        bx: usize,
-        by: usize,
+        fft: &Fft2<FftSize>,
+        (bx, by): (usize, usize),
         input: &[Complex32],
         output: &mut [Complex32],
-        buf: &mut [Complex32],
-        column: &mut [Complex32],
-        table: Option<&[Complex32]>,
+        work: &mut HopWork<'_>,
     ) -> Result<(), LongHopError> {
+        let HopWork { grid: buf, column, table } = work;
+        let table = *table;
         let (f, h, w) = (self.tile(), self.halo, self.width);
         // The tile's input square starts at (bx - halo, by - halo) in field coordinates (may be negative).
         let x0 = bx as isize - h as isize;
@@ -203,11 +187,11 @@ impl Tiled {
                 row[d..d + (xe - xs)].copy_from_slice(&src[xs..xe]);
             }
         }
-        fft2_forward(fft, fft, buf, first_row..end_row.max(first_row), column)?;
+        fft.forward(buf, first_row..end_row.max(first_row), column)?;
         self.transfer.apply(buf, table)?;
         let out_w = self.block.min(w - bx);
         let out_h = self.block.min(self.height - by);
-        fft2_inverse(fft, fft, buf, h..h + out_h, column)?;
+        fft.inverse(buf, h..h + out_h, column)?;
         for r in 0..out_h {
             let src = &buf[(h + r) * f + h..(h + r) * f + h + out_w];
             let dst = (by + r) * w + bx;

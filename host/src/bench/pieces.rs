@@ -6,7 +6,7 @@
 use num_complex::Complex32;
 use rayon::prelude::*;
 use rph_core::crsd::{CrsdArith, F32, Q12};
-use rph_core::longhop::{FftSize, FullFrame, Tiled};
+use rph_core::longhop::{Fft2, FftSize, FullFrame, HopWork, Tiled};
 use rph_core::optics::{Colour, Optics};
 use rph_core::quantise::phase_of;
 
@@ -29,7 +29,7 @@ pub struct ColourOut {
 
 enum HopRun {
     /// The engine's default full-frame hop: its 5-smooth grid on rustfft (`engine::rustfft_long_hop`).
-    Full(FullFrame, (RustFft, RustFft), Vec<Complex32>, Vec<Complex32>),
+    Full(FullFrame, Fft2<RustFft>, Vec<Complex32>, Vec<Complex32>),
     Tiled(Tiled, Vec<Complex32>, Vec<Complex32>),
 }
 
@@ -40,7 +40,8 @@ impl HopRun {
             Hop::Full => {
                 let h = rustfft_long_hop(optics, colour, taper).context("the long hop")?;
                 let mut planner = rustfft::FftPlanner::new();
-                let ffts = (RustFft::new(&mut planner, h.grid().0), RustFft::new(&mut planner, h.grid().1));
+                let ffts =
+                    Fft2 { x: RustFft::new(&mut planner, h.grid().0), y: RustFft::new(&mut planner, h.grid().1) };
                 HopRun::Full(h, ffts, vec![zero; h.work_len()], vec![zero; h.column_len()])
             }
             Hop::Tiled(t) => {
@@ -54,8 +55,8 @@ impl HopRun {
 
     fn run(&mut self, front: &[Complex32], slm: &mut [Complex32]) -> Result<(), BenchError> {
         match self {
-            HopRun::Full(h, (fx, fy), work, column) => h.run_with(fx, fy, front, slm, work, column, None),
-            HopRun::Tiled(h, buf, column) => h.run(front, slm, buf, column, None),
+            HopRun::Full(h, fft, work, column) => h.run(fft, front, slm, HopWork::new(work, column)),
+            HopRun::Tiled(h, buf, column) => h.run(front, slm, HopWork::new(buf, column)),
         }
         .context("long hop")?;
         Ok(())

@@ -1,5 +1,5 @@
 //! The long hop as three passes over memory instead of about twelve: the same transform as
-//! [`FullFrame::run_with`] on the same 5-smooth grid (rustfft, f32), with the passes fused.
+//! [`FullFrame::run`] on the same 5-smooth grid (rustfft, f32), with the passes fused.
 //!
 //! 1. **Rows**: each of the `H` input rows is placed in a grid row (zeros beside it) and transformed; the
 //!    other `gh - H` grid rows are zero and so is their transform, so they are never stored.
@@ -98,7 +98,7 @@ impl FusedHop {
     }
 
     /// Propagates `input` (`W x H`, row-major) into `output`, the same transform as
-    /// [`FullFrame::run_with`] with a transfer table, up to f32 rounding.
+    /// [`FullFrame::run`] with a transfer table, up to f32 rounding.
     pub fn run(&mut self, input: &[Complex32], output: &mut [Complex32]) -> Result<(), LongHopError> {
         let (w, h, gw, gh, left, top) = (self.w, self.h, self.gw, self.gh, self.left, self.top);
         for (what, got) in [("long-hop input", input.len()), ("long-hop output", output.len())] {
@@ -239,6 +239,7 @@ mod tests {
     use crate::engine::fft::{RustFft, smooth_5};
     use crate::reference::{AsmOptions, AsmPropagator, Padding};
     use crate::test_support::{field_of, rel_l2, speckle};
+    use rph_core::longhop::{Fft2, HopWork};
     use rph_core::optics::{Colour, Optics, OpticsParams};
 
     /// The fused hop against the unfused one (same plan, same FFTs: they differ by f32 rounding in
@@ -264,13 +265,13 @@ mod tests {
             assert_eq!(a, a2);
 
             let mut planner = FftPlanner::new();
-            let (fx, fy) = (RustFft::new(&mut planner, grid.0), RustFft::new(&mut planner, grid.1));
+            let fft = Fft2 { x: RustFft::new(&mut planner, grid.0), y: RustFft::new(&mut planner, grid.1) };
             let mut work = vec![ZERO; plan.work_len()];
             let mut column = vec![ZERO; plan.column_len()];
             let mut table = vec![ZERO; plan.work_len()];
             plan.transfer().fill(&mut table).unwrap();
             let mut b = vec![ZERO; w * h];
-            plan.run_with(&fx, &fy, &x, &mut b, &mut work, &mut column, Some(&table)).unwrap();
+            plan.run(&fft, &x, &mut b, HopWork::new(&mut work, &mut column).with_table(Some(&table))).unwrap();
             let e_unfused = rel_l2(&a, &b);
 
             let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper };
