@@ -24,7 +24,7 @@ fn main() {
     println!("{w} x {h}, z = {:.1} mm, taper {TAPER}, reference: host f64 ASM padded 2x the spread per side", z * 1e3);
     for colour in Colour::ALL {
         let t = Instant::now();
-        let options = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: TAPER };
+        let options = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: TAPER, aperture: None };
         let reference = asm.propagate(&field, &optics, colour, z, &options).expect("reference");
         let t_ref = t.elapsed().as_secs_f64();
         let err = |got: &[Complex32]| rel_l2(got, reference.data());
@@ -74,7 +74,7 @@ fn main() {
         let e_smooth = err(&out_s);
         println!("{:>5}: engine 5-smooth grid {grid_s:?} taper {TAPER}: err {e_smooth:.2e}", colour.name());
         if colour == Colour::Green {
-            let untapered = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: 0.0 };
+            let untapered = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: 0.0, aperture: None };
             let reference0 = asm.propagate(&field, &optics, colour, z, &untapered).expect("reference");
             let (grid0, out0) = smooth(0.0);
             let (mut num, mut den) = (0.0, 0.0);

@@ -6,7 +6,7 @@ mod util;
 use rph_core::crsd::{CrsdArith, Q12};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_host::grid::Plane;
-use rph_host::reference::{fftfreq, transfer_function};
+use rph_host::reference::{Propagation, fftfreq, transfer_function};
 use rph_host::rng::SplitMix64;
 use util::*;
 
@@ -18,7 +18,9 @@ fn spec(k: u32, design: Design, separable: bool, lambda: f64) -> KernelSpec {
 /// In-band relative L2 error of the kernel's frequency response against the host's transfer function.
 fn response_error(kernel: &Kernel, n: usize) -> f64 {
     let s = kernel.spec();
-    let h = transfer_function(n, n, s.pitch_m, s.wavelength_m, s.gap_m, 0.0).unwrap();
+    let h =
+        transfer_function(n, n, &Propagation { pitch: s.pitch_m, wavelength: s.wavelength_m, z: s.gap_m, taper: 0.0 })
+            .unwrap();
     let f = fftfreq(n, s.pitch_m);
     let (mut num, mut den) = (0.0, 0.0);
     for y in 0..n {

@@ -32,7 +32,7 @@ fn input() -> Vec<Complex32> {
 
 /// The host's f64 reference: padded by 3x the spread (the taper makes the result converge long before).
 fn reference(optics: &Optics, colour: Colour, x: &[Complex32]) -> Field {
-    let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper: TAPER };
+    let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper: TAPER, aperture: None };
     AsmPropagator::with_cache_limit(0).propagate(&field_of(W, H, x), optics, colour, Z, &options).unwrap()
 }
 

@@ -98,7 +98,7 @@ impl FullFrame {
         (gw, gh): (usize, usize),
     ) -> Result<FullFrame, LongHopError> {
         let (width, height) = (optics.width() as usize, optics.height() as usize);
-        let transfer = Transfer::new(gw, gh, optics.pitch(), optics.wavelength(colour), z, taper)?;
+        let transfer = Transfer::new(gw, gh, optics.propagation(colour, z, taper))?;
         let (left, top) = ((gw - width) / 2, (gh - height) / 2);
         Ok(FullFrame { width, height, pad, grid_w: gw, grid_h: gh, left, top, transfer })
     }

@@ -20,7 +20,7 @@ pub use full::FullFrame;
 /// The f32 complex sample type of every buffer (re-exported from `num-complex`).
 pub use num_complex::Complex32;
 pub use tiled::{Tiled, halo_margin_px};
-pub use transfer::{Transfer, asm_phase, band_edges, band_limit, edge_weight, wavenumber_z};
+pub use transfer::{Propagation, Transfer, asm_phase, band_limit, edge_weight};
 
 #[cfg(test)]
 mod tests;

@@ -64,8 +64,8 @@ fn fft_sizes_and_round_trip_against_a_naive_dft() {
 #[test]
 fn transfer_function_matches_the_naive_formula_and_is_odd_in_z() {
     let (p, l, z) = (10.8e-6, 520e-9, 1e-3);
-    let h = Transfer::new(8, 6, p, l, z, 0.0).unwrap();
-    let hm = Transfer::new(8, 6, p, l, -z, 0.0).unwrap();
+    let h = Transfer::new(8, 6, Propagation { pitch: p, wavelength: l, z, taper: 0.0 }).unwrap();
+    let hm = Transfer::new(8, 6, Propagation { pitch: p, wavelength: l, z: -z, taper: 0.0 }).unwrap();
     for y in 0..6 {
         for x in 0..8 {
             let fx = if x < 4 { x as f64 } else { x as f64 - 8.0 } / (8.0 * p);
@@ -77,10 +77,10 @@ fn transfer_function_matches_the_naive_formula_and_is_odd_in_z() {
         }
     }
     assert_eq!(h.value(8, 0), Complex32::new(0.0, 0.0));
-    assert!(Transfer::new(8, 8, p, l, f64::NAN, 0.0).is_err());
-    assert!(Transfer::new(8, 8, p, l, z, 1.5).is_err());
+    assert!(Transfer::new(8, 8, Propagation { pitch: p, wavelength: l, z: f64::NAN, taper: 0.0 }).is_err());
+    assert!(Transfer::new(8, 8, Propagation { pitch: p, wavelength: l, z, taper: 1.5 }).is_err());
     // The taper zeroes the Nyquist bin and keeps DC.
-    let t = Transfer::new(16, 16, p, l, z, 0.1).unwrap();
+    let t = Transfer::new(16, 16, Propagation { pitch: p, wavelength: l, z, taper: 0.1 }).unwrap();
     assert_eq!(t.value(8, 0), Complex32::new(0.0, 0.0));
     assert!((t.value(0, 0).norm() - 1.0).abs() < 1e-6);
     let mut table = vec![Complex32::new(0.0, 0.0); 256];
@@ -168,7 +168,7 @@ fn halo_rule_and_refusals() {
 fn transfer_table_is_value_everywhere_on_even_and_odd_grids() {
     // The table mirrors one quadrant; it must equal the per-bin evaluation bit for bit.
     for (w, h, taper) in [(8, 6, 0.0), (9, 7, 0.2), (16, 5, 0.1), (1, 1, 0.0), (2, 3, 0.0)] {
-        let t = Transfer::new(w, h, 10.8e-6, 450e-9, -2e-3, taper).unwrap();
+        let t = Transfer::new(w, h, Propagation { pitch: 10.8e-6, wavelength: 450e-9, z: -2e-3, taper }).unwrap();
         let mut table = vec![Complex32::new(9.0, 9.0); w * h];
         t.fill(&mut table).unwrap();
         for y in 0..h {

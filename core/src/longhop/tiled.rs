@@ -88,7 +88,7 @@ impl Tiled {
         halo: usize,
     ) -> Result<Tiled, LongHopError> {
         let f = tile.points();
-        let transfer = Transfer::new(f, f, optics.pitch(), optics.wavelength(colour), z, taper)?;
+        let transfer = Transfer::new(f, f, optics.propagation(colour, z, taper))?;
         if halo >= f / 2 || transfer.band_limit_binds() {
             return Err(LongHopError::TileTooSmall { tile: f, halo });
         }

@@ -32,18 +32,36 @@ pub fn band_limit(wavelength: f64, z: f64, length: f64) -> f64 {
     1.0 / (wavelength * libm::sqrt(r * r + 1.0))
 }
 
-/// The band edges (x, y) of a `width` x `height` grid of pitch `pitch`, cycles per metre: per axis the
-/// nearer of Nyquist and the [`band_limit`] of that side.
-pub fn band_edges(width: usize, height: usize, pitch: f64, wavelength: f64, z: f64) -> (f64, f64) {
-    let nyquist = 1.0 / (2.0 * pitch);
-    let edge = |n: usize| nyquist.min(band_limit(wavelength, z, n as f64 * pitch));
-    (edge(width), edge(height))
+/// One angular-spectrum propagation: the sample pitch and the wavelength (metres; from a validated
+/// [`crate::optics::Optics`]), the distance `z` (metres, negative: backwards) and the raised-cosine
+/// band-edge taper, a fraction of the band in [0, 1] (0: hard edge). What [`Transfer`] and the host's f64
+/// reference take to define H.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Propagation {
+    /// Sample pitch, metres.
+    pub pitch: f64,
+    /// Wavelength, metres.
+    pub wavelength: f64,
+    /// Distance, metres (negative: backwards).
+    pub z: f64,
+    /// Band-edge taper fraction in [0, 1].
+    pub taper: f64,
 }
 
-/// `kz = 2 pi z / lambda` and `kz mod 2 pi`, the two constants of [`asm_phase`].
-pub fn wavenumber_z(wavelength: f64, z: f64) -> (f64, f64) {
-    let kz = TAU * z / wavelength;
-    (kz, kz % TAU)
+impl Propagation {
+    /// The band edges (x, y) of a `width` x `height` grid, cycles per metre: per axis the nearer of Nyquist
+    /// and the [`band_limit`] of that side.
+    pub fn band_edges(&self, width: usize, height: usize) -> (f64, f64) {
+        let nyquist = 1.0 / (2.0 * self.pitch);
+        let edge = |n: usize| nyquist.min(band_limit(self.wavelength, self.z, n as f64 * self.pitch));
+        (edge(width), edge(height))
+    }
+
+    /// `kz = 2 pi z / lambda` and `kz mod 2 pi`, the two constants of [`asm_phase`].
+    pub fn wavenumber_z(&self) -> (f64, f64) {
+        let kz = TAU * self.z / self.wavelength;
+        (kz, kz % TAU)
+    }
 }
 
 /// The phase of H at `s2 = (lambda fx)^2 + (lambda fy)^2 < 1`: `(kz mod 2 pi) - kz s^2 / (1 + sqrt(1 - s^2))`,
@@ -65,10 +83,7 @@ pub fn asm_phase((kz, kz_mod): (f64, f64), s2: f64) -> f64 {
 pub struct Transfer {
     width: usize,
     height: usize,
-    pitch: f64,
-    wavelength: f64,
-    z: f64,
-    taper: f64,
+    p: Propagation,
     edge_x: f64,
     edge_y: f64,
     /// `kz = 2 pi z / lambda` and `kz mod 2 pi`, evaluated once instead of per bin.
@@ -77,25 +92,18 @@ pub struct Transfer {
 }
 
 impl Transfer {
-    /// The transfer function of a grid; `pitch` and `wavelength` come from a validated
-    /// [`crate::optics::Optics`], `z` in metres (negative: backwards), `taper` in [0, 1].
-    pub fn new(
-        width: usize,
-        height: usize,
-        pitch: f64,
-        wavelength: f64,
-        z: f64,
-        taper: f64,
-    ) -> Result<Transfer, LongHopError> {
-        if !z.is_finite() {
-            return Err(LongHopError::Distance(z));
+    /// The transfer function of a `width` x `height` grid for the propagation `p`; an error for a distance
+    /// that is not finite or a taper outside [0, 1].
+    pub fn new(width: usize, height: usize, p: Propagation) -> Result<Transfer, LongHopError> {
+        if !p.z.is_finite() {
+            return Err(LongHopError::Distance(p.z));
         }
-        if !(0.0..=1.0).contains(&taper) {
-            return Err(LongHopError::Taper(taper));
+        if !(0.0..=1.0).contains(&p.taper) {
+            return Err(LongHopError::Taper(p.taper));
         }
-        let (edge_x, edge_y) = band_edges(width, height, pitch, wavelength, z);
-        let (kz, kz_mod) = wavenumber_z(wavelength, z);
-        Ok(Transfer { width, height, pitch, wavelength, z, taper, edge_x, edge_y, kz, kz_mod })
+        let (edge_x, edge_y) = p.band_edges(width, height);
+        let (kz, kz_mod) = p.wavenumber_z();
+        Ok(Transfer { width, height, p, edge_x, edge_y, kz, kz_mod })
     }
 
     /// Grid (width, height).
@@ -105,7 +113,7 @@ impl Transfer {
 
     /// True when the Matsushima band limit cuts below Nyquist on this grid (the chirp of H would alias).
     pub fn band_limit_binds(&self) -> bool {
-        let nyquist = 1.0 / (2.0 * self.pitch);
+        let nyquist = 1.0 / (2.0 * self.p.pitch);
         self.edge_x < nyquist || self.edge_y < nyquist
     }
 
@@ -132,19 +140,19 @@ impl Transfer {
         if x >= self.width || y >= self.height {
             return None;
         }
-        let fx = Self::freq(x, self.width, self.pitch);
-        let fy = Self::freq(y, self.height, self.pitch);
-        let weight = edge_weight(libm::fabs(fx), self.edge_x, self.taper, libm::cos)
-            * edge_weight(libm::fabs(fy), self.edge_y, self.taper, libm::cos);
+        let fx = Self::freq(x, self.width, self.p.pitch);
+        let fy = Self::freq(y, self.height, self.p.pitch);
+        let weight = edge_weight(libm::fabs(fx), self.edge_x, self.p.taper, libm::cos)
+            * edge_weight(libm::fabs(fy), self.edge_y, self.p.taper, libm::cos);
         if weight == 0.0 {
             return None;
         }
-        let (sx, sy) = (self.wavelength * fx, self.wavelength * fy);
+        let (sx, sy) = (self.p.wavelength * fx, self.p.wavelength * fy);
         let s2 = sx * sx + sy * sy;
         if s2 >= 1.0 {
             return None; // evanescent
         }
-        let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.taper, libm::cos);
+        let weight = weight * edge_weight(libm::sqrt(s2), 1.0, self.p.taper, libm::cos);
         Some((weight, asm_phase((self.kz, self.kz_mod), s2)))
     }
 

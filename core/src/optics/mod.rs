@@ -12,6 +12,8 @@ pub use error::{ConfigError, Expected, Field};
 pub use eyepiece::EyepieceModel;
 use eyepiece::Mapping;
 
+use crate::longhop::Propagation;
+
 /// A laser colour. The index order (red, green, blue) is the channel order everywhere.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Colour {
@@ -352,6 +354,11 @@ impl Optics {
     /// Wavelength of a colour, metres.
     pub fn wavelength(&self, colour: Colour) -> f64 {
         self.params.wavelengths_m[colour.index()]
+    }
+    /// A propagation over `z` metres (negative: backwards) at a colour's wavelength on this pitch, with a
+    /// band-edge `taper` (what [`crate::longhop::Transfer`] and the f64 reference define H from).
+    pub fn propagation(&self, colour: Colour, z: f64, taper: f64) -> Propagation {
+        Propagation { pitch: self.pitch(), wavelength: self.wavelength(colour), z, taper }
     }
     /// The eyepiece model.
     pub fn eyepiece(&self) -> EyepieceModel {

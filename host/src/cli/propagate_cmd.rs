@@ -123,7 +123,7 @@ pub fn run(args: &PropagateArgs) -> Result<()> {
         );
     }
     let params = checked_params(args, field.width(), field.height())?;
-    let options = AsmOptions { padding: args.padding, taper: args.taper };
+    let options = AsmOptions { padding: args.padding, taper: args.taper, aperture: None };
     let out = AsmPropagator::new()
         .propagate_raw(&field, params.pitch_m, params.wavelengths_m[0], args.distance_mm / 1e3, &options)
         .with_context(|| format!("propagating {}", args.input.display()))?;

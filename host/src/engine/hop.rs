@@ -274,7 +274,7 @@ mod tests {
             plan.run(&fft, &x, &mut b, HopWork::new(&mut work, &mut column).with_table(Some(&table))).unwrap();
             let e_unfused = rel_l2(&a, &b);
 
-            let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper };
+            let options = AsmOptions { padding: Padding::SpreadMultiple(3.0), taper, aperture: None };
             let want = AsmPropagator::with_cache_limit(0)
                 .propagate(&field_of(w, h, &x), &optics, colour, z, &options)
                 .unwrap();

@@ -18,7 +18,7 @@ use rustfft::FftDirection;
 use super::error::ReferenceError;
 use super::fft::{Fft2, fftfreq};
 use super::padding::{PaddedGrid, Padding, spread_px};
-use super::transfer::{check_optics, check_size, transfer_function_on};
+use super::transfer::{Propagation, check_optics, check_size, transfer_function_on};
 use crate::grid::Field;
 
 /// Default byte budget of the transfer-function cache: 1 GiB (about 24 full-frame 660 nm kernels).
@@ -31,18 +31,20 @@ pub struct AsmOptions {
     pub padding: Padding,
     /// Raised-cosine band-edge taper, as a fraction of the band in [0, 1] (default 0: hard edge).
     pub taper: f64,
+    /// An aperture in the angular spectrum (a pupil; default none).
+    pub aperture: Option<SpectralAperture>,
 }
 
 impl Default for AsmOptions {
     fn default() -> Self {
-        AsmOptions { padding: Padding::Spread, taper: 0.0 }
+        AsmOptions { padding: Padding::Spread, taper: 0.0, aperture: None }
     }
 }
 
 impl AsmOptions {
     /// Periodic propagation on the field's own grid (no padding), hard band edge.
     pub fn periodic() -> Self {
-        AsmOptions { padding: Padding::Periodic, taper: 0.0 }
+        AsmOptions { padding: Padding::Periodic, ..AsmOptions::default() }
     }
 }
 
@@ -66,14 +68,12 @@ impl SpectralAperture {
     }
 }
 
+/// A cached transfer function: its grid and the bits of its pitch, wavelength, distance and taper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct Key {
     width: usize,
     height: usize,
-    pitch: u64,
-    wavelength: u64,
-    z: u64,
-    taper: u64,
+    propagation: [u64; 4],
 }
 
 #[derive(Default)]
@@ -139,37 +139,16 @@ impl AsmPropagator {
 
     /// The transfer function of a `width` x `height` FFT grid (FFT order, see
     /// [`super::transfer::transfer_function`]), from the cache when it is there.
-    pub fn transfer(
-        &self,
-        width: usize,
-        height: usize,
-        pitch: f64,
-        wavelength: f64,
-        z: f64,
-        taper: f64,
-    ) -> Result<Arc<Field>, ReferenceError> {
-        check_optics(pitch, wavelength, z, taper)?;
+    pub fn transfer(&self, width: usize, height: usize, p: &Propagation) -> Result<Arc<Field>, ReferenceError> {
+        check_optics(p)?;
         check_size(width, height)?;
-        let key = Key {
-            width,
-            height,
-            pitch: pitch.to_bits(),
-            wavelength: wavelength.to_bits(),
-            z: z.to_bits(),
-            taper: taper.to_bits(),
-        };
+        let propagation = [p.pitch, p.wavelength, p.z, p.taper].map(f64::to_bits);
+        let key = Key { width, height, propagation };
         if let Some(h) = self.lock().map.get(&key) {
             return Ok(Arc::clone(h));
         }
         // Built outside the lock: two threads may build the same kernel once each, which is harmless.
-        let h = Arc::new(transfer_function_on(
-            &fftfreq(width, pitch),
-            &fftfreq(height, pitch),
-            pitch,
-            wavelength,
-            z,
-            taper,
-        ));
+        let h = Arc::new(transfer_function_on(&fftfreq(width, p.pitch), &fftfreq(height, p.pitch), p));
         let bytes = width * height * std::mem::size_of::<Complex64>();
         if bytes <= self.cache_limit {
             let mut cache = self.lock();
@@ -198,21 +177,8 @@ impl AsmPropagator {
         z: f64,
         options: &AsmOptions,
     ) -> Result<Field, ReferenceError> {
-        self.propagate_filtered(field, optics, colour, z, options, None)
-    }
-
-    /// [`AsmPropagator::propagate`] with an optional aperture in the angular spectrum (a pupil).
-    pub fn propagate_filtered(
-        &self,
-        field: &Field,
-        optics: &Optics,
-        colour: Colour,
-        z: f64,
-        options: &AsmOptions,
-        aperture: Option<&SpectralAperture>,
-    ) -> Result<Field, ReferenceError> {
         let spread = if z.is_finite() { optics.spread_px(colour, z) } else { 0.0 };
-        self.run(field, optics.pitch(), optics.wavelength(colour), z, spread, options, aperture)
+        self.run(field, &optics.propagation(colour, z, options.taper), spread, options)
     }
 
     /// Propagation from a raw pitch and wavelength (metres), for tests and the `rph propagate` command.
@@ -225,43 +191,21 @@ impl AsmPropagator {
         z: f64,
         options: &AsmOptions,
     ) -> Result<Field, ReferenceError> {
-        self.propagate_raw_filtered(field, pitch, wavelength, z, options, None)
+        let p = Propagation { pitch, wavelength, z, taper: options.taper };
+        check_optics(&p)?;
+        self.run(field, &p, spread_px(pitch, wavelength, z), options)
     }
 
-    /// [`AsmPropagator::propagate_raw`] with an optional aperture in the angular spectrum.
-    pub fn propagate_raw_filtered(
-        &self,
-        field: &Field,
-        pitch: f64,
-        wavelength: f64,
-        z: f64,
-        options: &AsmOptions,
-        aperture: Option<&SpectralAperture>,
-    ) -> Result<Field, ReferenceError> {
-        check_optics(pitch, wavelength, z, options.taper)?;
-        let spread = spread_px(pitch, wavelength, z);
-        self.run(field, pitch, wavelength, z, spread, options, aperture)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn run(
-        &self,
-        field: &Field,
-        pitch: f64,
-        wavelength: f64,
-        z: f64,
-        spread: f64,
-        options: &AsmOptions,
-        aperture: Option<&SpectralAperture>,
-    ) -> Result<Field, ReferenceError> {
-        check_optics(pitch, wavelength, z, options.taper)?;
+    fn run(&self, field: &Field, p: &Propagation, spread: f64, options: &AsmOptions) -> Result<Field, ReferenceError> {
+        check_optics(p)?;
+        let aperture = options.aperture.as_ref();
         if let Some(a) = aperture {
             for (name, v) in [("aperture centre fx", a.centre_fx), ("aperture centre fy", a.centre_fy)] {
                 super::error::check(name, v, |_| true, "finite")?;
             }
             super::error::check("aperture radius", a.radius, |r| r >= 0.0, "finite and >= 0")?;
         }
-        if field.is_empty() || (z == 0.0 && aperture.is_none()) {
+        if field.is_empty() || (p.z == 0.0 && aperture.is_none()) {
             // Nothing to propagate, or zero distance: the identity (no evanescent decay over 0 m).
             return Ok(field.clone());
         }
@@ -269,8 +213,8 @@ impl AsmPropagator {
         let periodic = options.padding == Padding::Periodic;
         let (w, h) = field.shape();
         let grid = PaddedGrid::new(w, h, pad, periodic)?;
-        let kernel = self.transfer(grid.width, grid.height, pitch, wavelength, z, options.taper)?;
-        self.apply(field, &grid, &kernel, pitch, aperture)
+        let kernel = self.transfer(grid.width, grid.height, p)?;
+        self.apply(field, &grid, &kernel, p.pitch, aperture)
     }
 
     /// crop(IFFT(kernel * aperture * FFT(pad(field)))) on `grid`; `kernel` is `grid.width` x `grid.height`.

@@ -39,5 +39,5 @@ pub use lae::Lae;
 pub use padding::{Padding, spread_px};
 pub use phases::{CorePhases, PhaseSource};
 pub use quantise::{PhaseLevels, Quantised, amplitude_discard};
-pub use transfer::transfer_function;
+pub use transfer::{Propagation, transfer_function};
 pub use viewer::{Pupil, PupilViews, focal_stack, pupil_views};

@@ -22,11 +22,13 @@ use crate::grid::Field;
 
 // The formulas of the definition are the core's pure f64 ones (one definition for the engine's f32 hop and
 // this f64 reference); the taper's cosine is std's, the grid, the FFT and the f64 output are this module's.
+pub use rph_core::longhop::Propagation;
 pub use rph_core::longhop::band_limit;
-use rph_core::longhop::{asm_phase, band_edges, edge_weight, wavenumber_z};
+use rph_core::longhop::{asm_phase, edge_weight};
 
 /// Checks the scalar inputs every transfer function needs.
-pub(crate) fn check_optics(pitch: f64, wavelength: f64, z: f64, taper: f64) -> Result<(), ReferenceError> {
+pub(crate) fn check_optics(p: &Propagation) -> Result<(), ReferenceError> {
+    let Propagation { pitch, wavelength, z, taper } = *p;
     check("pitch (m)", pitch, |p| p > 0.0, "finite and > 0")?;
     check("wavelength (m)", wavelength, |l| l > 0.0 && l < 2.0 * pitch, "finite, > 0 and below 2 x pitch")?;
     check("distance z (m)", z, |_| true, "finite")?;
@@ -42,30 +44,24 @@ pub(crate) fn check_size(width: usize, height: usize) -> Result<(), ReferenceErr
     Ok(())
 }
 
-/// The band-limited ASM transfer function of a `width` x `height` FFT grid of pitch `pitch`, in FFT order
-/// (sample (x, y) belongs to `fftfreq(width)[x]`, `fftfreq(height)[y]`); `taper` in [0, 1], 0 = hard edge.
+/// The band-limited ASM transfer function of propagation `p` on a `width` x `height` FFT grid of pitch
+/// `p.pitch`, in FFT order (sample (x, y) belongs to `fftfreq(width)[x]`, `fftfreq(height)[y]`).
 ///
 /// Multiplying the FFT of a field on this grid by it and transforming back propagates the field by `z`
 /// (negative `z` propagates backwards). This is the kernel the core's compact kernels are compared with.
-pub fn transfer_function(
-    width: usize,
-    height: usize,
-    pitch: f64,
-    wavelength: f64,
-    z: f64,
-    taper: f64,
-) -> Result<Field, ReferenceError> {
-    check_optics(pitch, wavelength, z, taper)?;
+pub fn transfer_function(width: usize, height: usize, p: &Propagation) -> Result<Field, ReferenceError> {
+    check_optics(p)?;
     check_size(width, height)?;
-    Ok(transfer_function_on(&fftfreq(width, pitch), &fftfreq(height, pitch), pitch, wavelength, z, taper))
+    Ok(transfer_function_on(&fftfreq(width, p.pitch), &fftfreq(height, p.pitch), p))
 }
 
 /// [`transfer_function`] on arbitrary frequency lists (FFT order); the grid's physical sides are
 /// `len * pitch`. Tests use it to build the half-bin-shifted grids of published code.
-pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], pitch: f64, wavelength: f64, z: f64, taper: f64) -> Field {
+pub(crate) fn transfer_function_on(fx: &[f64], fy: &[f64], p: &Propagation) -> Field {
     let (w, h) = (fx.len(), fy.len());
-    let (edge_x, edge_y) = band_edges(w, h, pitch, wavelength, z);
-    let kz = wavenumber_z(wavelength, z);
+    let (edge_x, edge_y) = p.band_edges(w, h);
+    let kz = p.wavenumber_z();
+    let Propagation { wavelength, taper, .. } = *p;
     let mut data = vec![Complex64::new(0.0, 0.0); w * h];
     if w == 0 {
         return Field::new(0, h, Complex64::new(0.0, 0.0));
@@ -99,7 +95,8 @@ mod tests {
     #[test]
     fn unit_modulus_inside_band_zero_outside() {
         // 1 um pitch, 1.5 um light: lambda / 2p = 0.75, so the corners (s up to 1.06) are evanescent.
-        let h = transfer_function(16, 16, 1e-6, 1.5e-6, 3e-6, 0.0).unwrap();
+        let h =
+            transfer_function(16, 16, &Propagation { pitch: 1e-6, wavelength: 1.5e-6, z: 3e-6, taper: 0.0 }).unwrap();
         let (fx, fy) = (fftfreq(16, 1e-6), fftfreq(16, 1e-6));
         for y in 0..16 {
             for x in 0..16 {
@@ -117,8 +114,8 @@ mod tests {
     #[test]
     fn phase_matches_the_naive_formula_and_is_odd_in_z() {
         let (p, l, z) = (10.8e-6, 520e-9, 1e-3);
-        let h = transfer_function(8, 6, p, l, z, 0.0).unwrap();
-        let hm = transfer_function(8, 6, p, l, -z, 0.0).unwrap();
+        let h = transfer_function(8, 6, &Propagation { pitch: p, wavelength: l, z, taper: 0.0 }).unwrap();
+        let hm = transfer_function(8, 6, &Propagation { pitch: p, wavelength: l, z: -z, taper: 0.0 }).unwrap();
         let (fx, fy) = (fftfreq(8, p), fftfreq(6, p));
         for y in 0..6 {
             for x in 0..8 {
@@ -139,7 +136,8 @@ mod tests {
         assert!(band_limit(520e-9, 0.1, l) > nyquist);
         assert!(band_limit(520e-9, 0.7, l) < nyquist);
         // A binding limit zeroes the outer bins: 64 px, 10 mm.
-        let h = transfer_function(64, 1, 10.8e-6, 520e-9, 0.01, 0.0).unwrap();
+        let h =
+            transfer_function(64, 1, &Propagation { pitch: 10.8e-6, wavelength: 520e-9, z: 0.01, taper: 0.0 }).unwrap();
         let limit = band_limit(520e-9, 0.01, 64.0 * 10.8e-6);
         for (x, f) in fftfreq(64, 10.8e-6).into_iter().enumerate() {
             assert_eq!(h[(x, 0)].norm() == 0.0, f.abs() > limit, "bin {x}");
@@ -151,18 +149,29 @@ mod tests {
         // Per axis the taper keeps 0.9 + 0.1 * mean(w^2) = 0.9 + 0.1 * 3/8 = 0.9375 of a white spectrum;
         // both axes: 0.9375^2 = 0.8789, i.e. 12.1 % removed (docs/DESIGN.md section 3). The grid sampling of the
         // taper region (100 of 1000 bins per axis) makes the discrete mean exact to ~1e-5.
-        let h = transfer_function(1000, 1000, 10.8e-6, 520e-9, 0.05, 0.1).unwrap();
+        let h = transfer_function(1000, 1000, &Propagation { pitch: 10.8e-6, wavelength: 520e-9, z: 0.05, taper: 0.1 })
+            .unwrap();
         let kept = h.data().iter().map(|v| v.norm_sqr()).sum::<f64>() / 1e6;
         assert!((kept - 0.9375f64.powi(2)).abs() < 1e-3, "{kept}");
     }
 
     #[test]
     fn rejects_bad_parameters() {
-        assert!(transfer_function(4, 4, 0.0, 520e-9, 0.1, 0.0).is_err());
-        assert!(transfer_function(4, 4, 1e-6, 2e-6, 0.1, 0.0).is_err());
-        assert!(transfer_function(4, 4, 1e-6, 0.5e-6, f64::NAN, 0.0).is_err());
-        assert!(transfer_function(4, 4, 1e-6, 0.5e-6, 0.1, 1.5).is_err());
-        assert_eq!(transfer_function(0, 3, 1e-6, 0.5e-6, 0.1, 0.0).unwrap().shape(), (0, 3));
-        assert!(transfer_function(1 << 20, 1, 1e-6, 0.5e-6, 0.1, 0.0).is_err());
+        assert!(transfer_function(4, 4, &Propagation { pitch: 0.0, wavelength: 520e-9, z: 0.1, taper: 0.0 }).is_err());
+        assert!(transfer_function(4, 4, &Propagation { pitch: 1e-6, wavelength: 2e-6, z: 0.1, taper: 0.0 }).is_err());
+        assert!(
+            transfer_function(4, 4, &Propagation { pitch: 1e-6, wavelength: 0.5e-6, z: f64::NAN, taper: 0.0 }).is_err()
+        );
+        assert!(transfer_function(4, 4, &Propagation { pitch: 1e-6, wavelength: 0.5e-6, z: 0.1, taper: 1.5 }).is_err());
+        assert_eq!(
+            transfer_function(0, 3, &Propagation { pitch: 1e-6, wavelength: 0.5e-6, z: 0.1, taper: 0.0 })
+                .unwrap()
+                .shape(),
+            (0, 3)
+        );
+        assert!(
+            transfer_function(1 << 20, 1, &Propagation { pitch: 1e-6, wavelength: 0.5e-6, z: 0.1, taper: 0.0 })
+                .is_err()
+        );
     }
 }

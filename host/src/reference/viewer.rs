@@ -68,7 +68,7 @@ fn check_frames(slm: &[Plane]) -> Result<(usize, usize), ReferenceError> {
     Ok(first.shape())
 }
 
-/// Mean over frames of |ASM(exp(i slm_t), z)|^2 through an optional aperture.
+/// Mean over frames of |ASM(exp(i slm_t), z)|^2 (through `options.aperture`, if any).
 fn mean_intensity(
     prop: &AsmPropagator,
     slm: &[Plane],
@@ -76,13 +76,12 @@ fn mean_intensity(
     colour: Colour,
     z: f64,
     options: &AsmOptions,
-    aperture: Option<&SpectralAperture>,
 ) -> Result<Plane, ReferenceError> {
     let (w, h) = check_frames(slm)?;
     let mut sum = Plane::new(w, h, 0.0);
     for frame in slm {
         let u = frame.map(|&p| if p.is_finite() { Complex64::from_polar(1.0, p) } else { Complex64::new(1.0, 0.0) });
-        let v: Field = prop.propagate_filtered(&u, optics, colour, z, options, aperture)?;
+        let v: Field = prop.propagate(&u, optics, colour, z, options)?;
         for (s, v) in sum.data_mut().iter_mut().zip(v.data()) {
             *s += v.norm_sqr();
         }
@@ -104,7 +103,7 @@ pub fn focal_stack(
 ) -> Result<Vec<Plane>, ReferenceError> {
     let layer_distances: Vec<f64> = optics.layers().map(|l| l.distance_m).collect();
     let distances = distances.unwrap_or(&layer_distances);
-    distances.iter().map(|&z| mean_intensity(prop, slm, optics, colour, z, options, None)).collect()
+    distances.iter().map(|&z| mean_intensity(prop, slm, optics, colour, z, options)).collect()
 }
 
 /// The intensity seen at distance `z` through one pupil (needs the eyepiece focal length of `optics`).
@@ -119,8 +118,8 @@ pub fn pupil_view(
 ) -> Result<Plane, ReferenceError> {
     let focal = optics.focal_length().ok_or(ReferenceError::NoFocalLength)?;
     check("pupil radius (m)", pupil.radius_m, |r| r >= 0.0, "finite and >= 0")?;
-    let aperture = pupil.aperture(optics.wavelength(colour), focal);
-    mean_intensity(prop, slm, optics, colour, z, options, Some(&aperture))
+    let aperture = Some(pupil.aperture(optics.wavelength(colour), focal));
+    mean_intensity(prop, slm, optics, colour, z, &AsmOptions { aperture, ..*options })
 }
 
 /// Left, centre and right views at distance `z` through pupils of radius `radius_m` centred at

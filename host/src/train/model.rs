@@ -134,7 +134,7 @@ impl<T: Real> ColourModel<T> {
         let views = planes_m
             .iter()
             .map(|&z| {
-                Transfer::new(gw, gh, optics.pitch(), optics.wavelength(colour), z, 0.0)
+                Transfer::new(gw, gh, optics.propagation(colour, z, 0.0))
                     .map(|t| table(&t))
                     .with_context(|| format!("viewer at {z} m"))
             })

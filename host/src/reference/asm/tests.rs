@@ -109,7 +109,8 @@ fn tilted_beam_shifts_by_z_tan_theta_and_the_half_bin_grid_fails() {
     let tol = 1e-4;
     let expected = analytic_shift();
     let (p, l, z) = (1e-6, 0.5e-6, 200e-6);
-    let exact = |g: &PaddedGrid| transfer_function_on(&fftfreq(g.width, p), &fftfreq(g.height, p), p, l, z, 0.0);
+    let prop = Propagation { pitch: p, wavelength: l, z, taper: 0.0 };
+    let exact = |g: &PaddedGrid| transfer_function_on(&fftfreq(g.width, p), &fftfreq(g.height, p), &prop);
     let (dx, dy) = tilted_shift(exact);
     assert!((dx - expected).abs() < tol, "shift {dx} px, analytic {expected} px");
     assert!(dy.abs() < tol, "no vertical shift: {dy}");
@@ -119,7 +120,7 @@ fn tilted_beam_shifts_by_z_tan_theta_and_the_half_bin_grid_fails() {
     let half_bin = |g: &PaddedGrid| {
         let shift = |n: usize| fftfreq(n, p).into_iter().map(|f| f + 1.0 / (2.0 * n as f64 * p)).collect::<Vec<_>>();
         assert!(g.width.is_multiple_of(2) && g.height.is_multiple_of(2), "the half-bin offset exists for even sizes");
-        transfer_function_on(&shift(g.width), &shift(g.height), p, l, z, 0.0)
+        transfer_function_on(&shift(g.width), &shift(g.height), &prop)
     };
     let (dx_bad, _) = tilted_shift(half_bin);
     let err = (dx_bad - expected).abs();
@@ -188,7 +189,7 @@ fn agrees_with_a_brute_force_rayleigh_sommerfeld_sum() {
     let u0 = gaussian(32, 32, (16.0, 16.0), (3.0, 3.0), 0.0);
     let rs = rayleigh_sommerfeld(&u0, P, l, z);
     let prop = AsmPropagator::new();
-    let opts = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: 0.0 };
+    let opts = AsmOptions { padding: Padding::SpreadMultiple(2.0), taper: 0.0, aperture: None };
     let asm = prop.propagate_raw(&u0, P, l, z, &opts).unwrap();
     let e = rel_l2(&asm, &rs);
     assert!(e < 1e-6, "ASM vs RS: {e}");
@@ -253,5 +254,8 @@ fn rejects_bad_input_without_panicking() {
     assert!(prop.propagate_raw(&u, -1.0, 0.5e-6, 1e-3, &AsmOptions::default()).is_err());
     assert!(prop.propagate_raw(&u, 1e-6, 0.5e-6, 1e3, &AsmOptions::default()).is_err(), "padded grid too large");
     let bad = SpectralAperture { centre_fx: f64::NAN, centre_fy: 0.0, radius: 1.0 };
-    assert!(prop.propagate_raw_filtered(&u, 1e-6, 0.5e-6, 1e-3, &AsmOptions::default(), Some(&bad)).is_err());
+    assert!(
+        prop.propagate_raw(&u, 1e-6, 0.5e-6, 1e-3, &AsmOptions { aperture: Some(bad), ..AsmOptions::default() })
+            .is_err()
+    );
 }
