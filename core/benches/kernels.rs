@@ -14,7 +14,7 @@ use rph_core::kernel::{Kernel, KernelSpec};
 use rph_core::longhop::{FftSize, FullFrame, HopWork, Tiled};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, MpiSource, SourceRow, run};
+use rph_core::pipeline::{Frame, Geometry, Layers, MpiSource, SourceRow, run};
 use rph_core::quantise::{PhaseLevels, quantise_field, quantise_field_fast};
 
 const W: usize = 1280;
@@ -215,12 +215,12 @@ fn quantiser(c: &mut Criterion) {
 
 /// A synthetic 21-layer MPI: each layer a band of rows (a fifth of the frame, moving down with depth)
 /// fully covered, amplitude a hash of the pixel; layer 0 fully covered (a wall).
-struct Layers {
+struct Bands {
     w: usize,
     h: usize,
 }
 
-impl MpiSource for Layers {
+impl MpiSource for Bands {
     fn occupied_rows(&self, _: Colour, _: u32, layer: u32) -> Option<(u32, u32)> {
         if layer == 0 {
             return Some((0, self.h as u32));
@@ -250,7 +250,7 @@ fn pipeline(c: &mut Criterion) {
                 .expect("kernel")
         })
         .collect();
-    let src = Layers { w: 320, h: 200 };
+    let src = Bands { w: 320, h: 200 };
     let table = PhasorTable::new();
     let hop = FullFrame::new(&o, Colour::Green, 0.0).expect("hop");
     let levels = PhaseLevels::ti_plm_for(&o, Colour::Green).expect("levels");
@@ -260,7 +260,7 @@ fn pipeline(c: &mut Criterion) {
         name: &str,
         o: &Optics,
         kernels: &[Kernel],
-        src: &Layers,
+        src: &Bands,
         table: &PhasorTable,
         hop: &FullFrame,
         levels: &PhaseLevels,
@@ -279,13 +279,15 @@ fn pipeline(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let f = Frame::<C> {
-                    colour: Colour::Green,
+                    layers: Layers {
+                        colour: Colour::Green,
+                        phases: RandomPhase::new(1),
+                        table,
+                        taps: &taps,
+                        skip: true,
+                        merged: &[],
+                    },
                     frame: 0,
-                    phases: RandomPhase::new(1),
-                    table,
-                    taps: &taps,
-                    skip: true,
-                    merged: &[],
                 };
                 run::<C, _>(&geo, &f, src, &mut samples, &mut reals, &mut front).expect("pipeline");
                 hop.run(&fft, &front, &mut slm, HopWork::new(&mut work, &mut column)).expect("hop");

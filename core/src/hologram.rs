@@ -18,7 +18,7 @@
 //! thread pool to [`Plan::frame`] instead. The output is the same bits either way: bands are
 //! independent (each recomputes its halo) and the quantiser works per sample.
 //!
-//! **Skipping.** With [`Plan::skip`] a front field that is zero everywhere is not propagated: the SLM field
+//! **Skipping.** With [`Layers::skip`](crate::pipeline::Layers::skip) a front field that is zero everywhere is not propagated: the SLM field
 //! is set to zero (its phase is then 0 everywhere, as the quantiser gives a zero sample).
 
 use core::ops::Range;
@@ -28,9 +28,7 @@ use num_complex::Complex32;
 use crate::crsd::CrsdArith;
 use crate::error::LengthError;
 use crate::longhop::{Fft, Fft2, FftSize, FullFrame, HopWork, LongHopError};
-use crate::optics::Colour;
-use crate::phase::{PhasorTable, RandomPhase};
-use crate::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, WorkLens, run_band};
+use crate::pipeline::{Frame, Geometry, Layers, MpiSource, PipelineError, PipelineStats, WorkLens, run_band};
 use crate::quantise::{PhaseLevels, QuantiseError, phases_fast, quantise_field, quantise_field_fast};
 
 /// Samples per quantiser task handed to [`Runner::rows`] (a few rows of a 1280-wide frame).
@@ -337,19 +335,9 @@ impl From<QuantiseError> for FrameError {
 pub struct Plan<'a, C: CrsdArith> {
     /// Frame size, layers, kernel side, band height, step shape, LAE.
     pub geometry: Geometry,
-    /// The colour.
-    pub colour: Colour,
-    /// The random phase generator (its seed).
-    pub phases: RandomPhase,
-    /// The unit phasor table.
-    pub table: &'a PhasorTable,
-    /// Prepared taps of the gap before layer `l` at index `l - 1`.
-    pub taps: &'a [C::Taps],
-    /// Merged steps across transparent layers (empty: none; see [`Frame::merged`]).
-    pub merged: &'a [MergedStep<C::Taps>],
-    /// Skip work on zero fields and transparent rows, and the long hop of a zero front field (the output
-    /// is bit-identical either way).
-    pub skip: bool,
+    /// The colour, its random phases, gap taps and merged steps, and the skipping switch (with `skip`
+    /// the long hop of a zero front field is skipped too; the output is bit-identical either way).
+    pub layers: Layers<'a, C>,
     /// Amplitude discard and levels.
     pub quantiser: Quantiser<'a>,
 }
@@ -362,18 +350,6 @@ impl<C: CrsdArith> Plan<'_, C> {
             .checked_mul(self.geometry.height() as usize)
             .ok_or(PipelineError::TooLarge)?;
         Ok(FrameLens { band: self.geometry.lens()?, bands: self.geometry.bands(), frame, grid, column })
-    }
-
-    fn pipeline_frame(&self, frame: u32) -> Frame<'_, C> {
-        Frame {
-            colour: self.colour,
-            frame,
-            phases: self.phases,
-            table: self.table,
-            taps: self.taps,
-            skip: self.skip,
-            merged: self.merged,
-        }
     }
 
     /// Frame `frame` into `out`, with the bands and quantiser rows handed out by `runner` ([`InOrder`]: every
@@ -403,7 +379,7 @@ impl<C: CrsdArith> Plan<'_, C> {
         let stats = self.front_with(runner, frame, source, bands, front)?;
         runner.mark(Stage::Pipeline);
         let zero = Complex32::new(0.0, 0.0);
-        if !self.skip || front.iter().any(|v| *v != zero) {
+        if !self.layers.skip || front.iter().any(|v| *v != zero) {
             hop.run(front, slm, hop_work)?;
         } else {
             slm.fill(zero);
@@ -442,7 +418,7 @@ impl<C: CrsdArith> Plan<'_, C> {
         if front.len() != n {
             return Err(PipelineError::Buffer(LengthError::exact("front field", n, front.len())));
         }
-        let f = self.pipeline_frame(frame);
+        let f = Frame { layers: self.layers, frame };
         // run_band clears what it uses of its samples and overwrites every front row.
         runner.bands(front, w * g.band() as usize, bands, |b, rows, work| {
             run_band(g, &f, source, b as u32, work.samples, work.reals, rows)

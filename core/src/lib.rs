@@ -18,7 +18,7 @@
 //! ```
 //! use rph_core::{
 //!     BandWork, Colour, CrsdArith, FrameWork, FullFrame, FullFrameHop, Geometry, HopWork, InOrder, Kernel,
-//!     KernelSpec, MpiSource, OpticsParams, Output, PhaseLevels, PhasorTable, Plan, Q12, Q12Sample, Quantiser, RandomPhase,
+//!     KernelSpec, Layers, MpiSource, OpticsParams, Output, PhaseLevels, PhasorTable, Plan, Q12, Q12Sample, Quantiser, RandomPhase,
 //!     SourceRow, TapsQ15,
 //! };
 //! use rph_core::longhop::Complex32;
@@ -78,12 +78,7 @@
 //! let levels = PhaseLevels::ti_plm_for(&optics, colour).unwrap();
 //! let plan = Plan::<Q12> {
 //!     geometry: Geometry::for_optics(&optics, K as u32, H as u32, true, false).unwrap(),
-//!     colour,
-//!     phases: RandomPhase::new(7),
-//!     table: &table,
-//!     taps: &taps,
-//!     merged: &[],
-//!     skip: true,
+//!     layers: Layers { colour, phases: RandomPhase::new(7), table: &table, taps: &taps, merged: &[], skip: true },
 //!     quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
 //! };
 //! let hop_plan = FullFrame::new(&optics, colour, 0.1).unwrap();
@@ -144,5 +139,5 @@ pub use kernel::{Design, Kernel, KernelSpec};
 pub use longhop::{Fft, Fft2, FftSize, FullFrame, HopWork};
 pub use optics::{Colour, Optics, OpticsParams};
 pub use phase::{Period, PhasorTable, RandomPhase};
-pub use pipeline::{Geometry, MergedStep, MpiSource, PipelineStats, SourceRow, WorkLens};
+pub use pipeline::{Geometry, Layers, MergedStep, MpiSource, PipelineStats, SourceRow, WorkLens};
 pub use quantise::{PhaseLevels, QuantiseError};

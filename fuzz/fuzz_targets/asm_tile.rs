@@ -123,7 +123,11 @@ fuzz_target!(|inp: Input| {
             for (a, b) in output.iter().zip(&out2) {
                 assert!((a - b).norm() <= 1e-4 * (1.0 + a.norm()), "table vs on-the-fly: {a} {b}");
             }
-            assert_length_error(plan.run(&input, &mut out2, HopWork::new(&mut buf, &mut col).with_table(Some(&table[1..]))));
+            assert_length_error(plan.run(
+                &input,
+                &mut out2,
+                HopWork::new(&mut buf, &mut col).with_table(Some(&table[1..])),
+            ));
         }
         assert_length_error(plan.run(&input[1..], &mut output, HopWork::new(&mut buf, &mut col)));
         assert_length_error(plan.run(&input, &mut output, HopWork::new(&mut buf[1..], &mut col)));
@@ -137,7 +141,13 @@ fuzz_target!(|inp: Input| {
         let (mut work, mut col) = (zeros(plan.work_len()), zeros(plan.column_len()));
         let table = checked_table(plan.transfer(), plan.work_len());
         let fft = plan.microfft().unwrap();
-        plan.run(&fft, &input, &mut output, HopWork::new(&mut work, &mut col).with_table(inp.use_table.then_some(&table[..]))).unwrap();
+        plan.run(
+            &fft,
+            &input,
+            &mut output,
+            HopWork::new(&mut work, &mut col).with_table(inp.use_table.then_some(&table[..])),
+        )
+        .unwrap();
         assert!(finite(&output), "full-frame output not finite");
         let (ei, eo) = (energy(&input), energy(&output));
         assert!(eo <= ei * (1.0 + 1e-4) + 1e-9, "the hop added energy: {ei} -> {eo}");

@@ -14,11 +14,11 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use num_complex::Complex32;
 use rph_core::crsd::{CrsdArith, F32, Q12};
+use rph_core::hologram::{BandWork, InOrder, Plan, Quantiser};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::Colour;
 use rph_core::phase::{Period, PhasorTable, RandomPhase};
-use rph_core::hologram::{BandWork, InOrder, Plan, Quantiser};
-use rph_core::pipeline::{Frame, Geometry, MergedStep, MpiSource, PipelineError, SourceRow, run_band};
+use rph_core::pipeline::{Frame, Geometry, Layers, MergedStep, MpiSource, PipelineError, SourceRow, run_band};
 use rph_fuzz::{k_of, kernel_file};
 
 #[derive(Arbitrary, Debug)]
@@ -181,17 +181,22 @@ where
     src.calls.store(0, Ordering::Relaxed);
     let plan = Plan::<C> {
         geometry: *g,
-        colour: f.colour,
-        phases: f.phases,
-        table: f.table,
-        taps: f.taps,
-        merged: f.merged,
-        skip: f.skip,
+        layers: f.layers,
         quantiser: Quantiser { levels: None, fast: true, level_phases: &[] },
     };
     let bands = &mut [BandWork { samples: &mut samples, reals: &mut reals }];
     let stats = plan.front_with(&mut InOrder, f.frame, src, bands, &mut front)?;
     Ok((front, stats))
+}
+
+/// `base` with these merged steps and skipping switch, at frame `frame`.
+fn frame_of<'a, C: CrsdArith>(
+    base: &Layers<'a, C>,
+    merged: &'a [MergedStep<C::Taps>],
+    skip: bool,
+    frame: u32,
+) -> Frame<'a, C> {
+    Frame { layers: Layers { merged, skip, ..*base }, frame }
 }
 
 fuzz_target!(|inp: Input| {
@@ -228,31 +233,18 @@ fuzz_target!(|inp: Input| {
     let f_taps: Vec<_> = kernels.iter().map(F32::prepare).collect();
     let period = inp.period.and_then(|(x, y)| Period::new(x as u32, y as u32));
     let phases = RandomPhase::with_period(inp.seed, period);
-    let fq = |skip| Frame::<Q12> {
-        colour,
-        frame: inp.frame as u32,
-        phases,
-        table: &table,
-        taps: &q_taps,
-        skip,
-        merged: &[],
-    };
-    let ff = |skip| Frame::<F32> {
-        colour,
-        frame: inp.frame as u32,
-        phases,
-        table: &table,
-        taps: &f_taps,
-        skip,
-        merged: &[],
-    };
+    let q_layers = Layers::<Q12> { colour, phases, table: &table, taps: &q_taps, skip: true, merged: &[] };
+    let f_layers = Layers::<F32> { colour, phases, table: &table, taps: &f_taps, skip: true, merged: &[] };
+    let frame_no = inp.frame as u32;
+    let fq = |skip| frame_of(&q_layers, &[], skip, frame_no);
+    let ff = |skip| frame_of(&f_layers, &[], skip, frame_no);
 
     // Merged steps: a typed refusal when one is out of range; otherwise a result (or a source error), bands
     // bit-identical to one band, and no merged step without skipping.
     if !q_taps.is_empty() && !inp.merged.is_empty() {
         let (qm, fm) = (merged_steps(&inp.merged, n, &q_taps), merged_steps(&inp.merged, n, &f_taps));
         let valid = qm.iter().all(|m| m.from + 2 <= m.to && m.to < n);
-        let fqm = Frame::<Q12> { merged: &qm, ..fq(true) };
+        let fqm = frame_of(&q_layers, &qm, true, frame_no);
         let q = frame(&g, &fqm, &src);
         if !valid {
             assert!(matches!(q, Err(PipelineError::Merged { .. })), "{q:?}");
@@ -261,12 +253,12 @@ fuzz_target!(|inp: Input| {
                 let (q1, q1s) = frame(&whole, &fqm, &src).expect("the one-band merged run");
                 assert!(q1 == qf, "band {band} differs from the whole frame with merged steps (Q12)");
                 assert_eq!(qs.merged_steps > 0, q1s.merged_steps > 0);
-                let (f1, _) = frame(&whole, &Frame::<F32> { merged: &fm, ..ff(true) }, &src).expect("F32 merged");
+                let (f1, _) = frame(&whole, &frame_of(&f_layers, &fm, true, frame_no), &src).expect("F32 merged");
                 if !inp.raw_values {
                     assert!(f1.iter().all(|v| v.re.is_finite() && v.im.is_finite()), "F32 merged output not finite");
                 }
             }
-            let off = frame(&g, &Frame::<Q12> { merged: &qm, ..fq(false) }, &src);
+            let off = frame(&g, &frame_of(&q_layers, &qm, false, frame_no), &src);
             if let (Ok((a, s)), Ok((b, _))) = (off, frame(&g, &fq(false), &src)) {
                 assert!(a == b && s.merged_steps == 0, "merged steps taken without skipping");
             }

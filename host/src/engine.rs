@@ -18,7 +18,9 @@ use rph_core::lae::{LaeError, LaeFile};
 use rph_core::longhop::{Fft2, FullFrame, HopWork, LongHopError};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::{Period, PhasorTable, RandomPhase};
-use rph_core::pipeline::{Geometry, MergedStep, MpiSource, PipelineError, PipelineStats, SourceRow, working_set_bytes};
+use rph_core::pipeline::{
+    Geometry, Layers, MergedStep, MpiSource, PipelineError, PipelineStats, SourceRow, working_set_bytes,
+};
 use rph_core::quantise::{PhaseLevels, QuantiseError};
 use serde::Serialize;
 
@@ -684,12 +686,14 @@ fn plan<'a, C: CrsdArith>(
 ) -> Plan<'a, C> {
     Plan {
         geometry: g,
-        colour,
-        phases: RandomPhase::with_period(options.seed, options.phase_period),
-        table,
-        taps: &taps.gaps,
-        merged: &taps.merged,
-        skip: options.skip,
+        layers: Layers {
+            colour,
+            phases: RandomPhase::with_period(options.seed, options.phase_period),
+            table,
+            taps: &taps.gaps,
+            merged: &taps.merged,
+            skip: options.skip,
+        },
         quantiser,
     }
 }

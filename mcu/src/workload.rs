@@ -22,7 +22,7 @@ use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
 use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{PhasorTable, RandomPhase};
-use rph_core::pipeline::{Geometry, MpiSource, PipelineStats, SourceRow};
+use rph_core::pipeline::{Geometry, Layers, MpiSource, PipelineStats, SourceRow};
 use rph_core::quantise::{PhaseLevels, TI_PLM_DESIGN_WAVELENGTH_M, quantise_field};
 
 /// Gap of one C-RSD step, metres.
@@ -368,12 +368,7 @@ pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
     let gaps = [*taps; FLAYERS - 1];
     let plan = Plan::<C> {
         geometry: Geometry::for_optics(&optics, K as u32, FH as u32, true, false)?,
-        colour,
-        phases: RandomPhase::new(SEED),
-        table,
-        taps: &gaps,
-        merged: &[],
-        skip: false,
+        layers: Layers { colour, phases: RandomPhase::new(SEED), table, taps: &gaps, merged: &[], skip: false },
         quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
     };
     let hop_plan = FullFrame::new(&optics, colour, 0.1)?;

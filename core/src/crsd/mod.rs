@@ -293,7 +293,7 @@ pub struct TapsQ15 {
 }
 
 impl TapsQ15 {
-    /// The same taps run with the instruction set `simd` (the same bits; [`Simd::detect`] on a host).
+    /// The same taps run with the instruction set `simd` (the same bits; `Simd::detect` on a std host).
     pub const fn with_simd(mut self, simd: Simd) -> TapsQ15 {
         self.simd = simd;
         self

@@ -3,7 +3,7 @@
 //! The layer source amplitude is `s * A + b` with `A` the target amplitude (square root of linear
 //! intensity) and `s`, `b` per (layer, frame, colour, pixel) (docs/DESIGN.md section 3); identity (s = 1, b = 0) is
 //! plain amplitude discard. [`apply`] does the arithmetic; [`LaeFile`] reads the tiled binary format of
-//! `docs/LAE_FORMAT.md` zero-copy from `&[u8]`, validating everything and never panicking; [`write`]
+//! `docs/LAE_FORMAT.md` zero-copy from `&[u8]`, validating everything and never panicking; [`write`](mod@write)
 //! produces it into a caller's buffer.
 
 mod apply;

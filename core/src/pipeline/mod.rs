@@ -34,13 +34,13 @@
 //! (R = 192) 3,047,680 bytes but recomputes `(N B + (K - 1) N (N - 1) / 2) / (N B)` = 3.5x the pixel-layers;
 //! `docs/ENGINE.md` has the table. (Row pipelining, which would not recompute, is not implemented.)
 //!
-//! **Skipping** ([`Frame::skip`]): a band tracks the rows where its field can be non-zero; a step only
+//! **Skipping** ([`Layers::skip`]): a band tracks the rows where its field can be non-zero; a step only
 //! propagates those rows widened by `r` (nothing before the first non-empty layer), and compositing only
 //! touches the rows [`MpiSource::occupied_rows`] reports (transparent layers and rows only propagate).
 //! Skipped work is exact (zero in, zero out), so the output is bit-identical with skipping on and off;
 //! [`PipelineStats`] counts pixel-layers done and skipped.
 //!
-//! **Merged steps** ([`Frame::merged`], opt-in): across a run of transparent layers a single step with a
+//! **Merged steps** ([`Layers::merged`], opt-in): across a run of transparent layers a single step with a
 //! kernel designed for the sum of the gaps ([`MergedStep`], [`crate::kernel::Kernel::merged`]) replaces
 //! one step per gap. A band's halo rows still suffice: the step into layer `to` reads `r` rows around
 //! `target(to)`, inside `target(from)`. This is not exact (the merged kernel is not the product of the gap
@@ -56,7 +56,7 @@ mod source;
 
 pub use error::PipelineError;
 pub use geometry::{Geometry, WorkLens};
-pub use run::{Frame, MergedStep, PipelineStats, run, run_band, working_set_bytes};
+pub use run::{Frame, Layers, MergedStep, PipelineStats, run, run_band, working_set_bytes};
 pub use source::{MpiSource, SourceRow};
 
 #[cfg(test)]

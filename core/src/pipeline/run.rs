@@ -8,13 +8,11 @@ use crate::crsd::{CrsdArith, RowSource};
 use crate::optics::Colour;
 use crate::phase::{PhasorTable, RandomPhase};
 
-/// What one (colour, frame) run composites with: the phases, the gap kernels and the skipping switch.
+/// What the frames of one colour composite with: the phases, the gap kernels and the skipping switch.
 #[derive(Debug)]
-pub struct Frame<'a, C: CrsdArith> {
+pub struct Layers<'a, C: CrsdArith> {
     /// The colour.
     pub colour: Colour,
-    /// The time-multiplexed frame index.
-    pub frame: u32,
     /// The random phase generator.
     pub phases: RandomPhase,
     /// The unit phasor table.
@@ -28,6 +26,31 @@ pub struct Frame<'a, C: CrsdArith> {
     /// between are all transparent for this colour and frame is taken.
     pub merged: &'a [MergedStep<C::Taps>],
 }
+
+// By hand: a derive would ask `C: Copy` of the arithmetic marker, which the fields do not hold.
+impl<C: CrsdArith> Clone for Layers<'_, C> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<C: CrsdArith> Copy for Layers<'_, C> {}
+
+/// One (colour, frame) run: the colour's [`Layers`] and the time-multiplexed frame index (which picks
+/// the random phases).
+#[derive(Debug)]
+pub struct Frame<'a, C: CrsdArith> {
+    /// What the colour's frames share.
+    pub layers: Layers<'a, C>,
+    /// The time-multiplexed frame index.
+    pub frame: u32,
+}
+
+impl<C: CrsdArith> Clone for Frame<'_, C> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<C: CrsdArith> Copy for Frame<'_, C> {}
 
 /// One C-RSD step across a run of transparent layers: from the field just after layer `from` straight to
 /// layer `to` (`from + 2 <= to <= layers - 1`), with taps designed for the sum of the gaps in between
@@ -133,6 +156,7 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
     reals: &mut [f32],
     front_rows: &mut [Complex32],
 ) -> Result<PipelineStats, PipelineError> {
+    let (f, frame) = (&f.layers, f.frame);
     let bands = g.bands();
     if band >= bands {
         return Err(PipelineError::Band { band, bands });
@@ -255,14 +279,14 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
         };
         // 2. Composite the rows the layer covers.
         let c = if f.skip {
-            match source.occupied_rows(f.colour, f.frame, l as u32) {
+            match source.occupied_rows(f.colour, frame, l as u32) {
                 Some((lo, hi)) => intersect((lo as usize, hi as usize), t),
                 None => (0, 0),
             }
         } else {
             t
         };
-        let key = f.phases.plane_key(f.colour, f.frame, l as u32);
+        let key = f.phases.plane_key(f.colour, frame, l as u32);
         for y in c.0..c.1.max(c.0) {
             let row = SourceRow {
                 amplitude: &mut *amp,
@@ -273,7 +297,7 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
                 },
             };
             source
-                .read_row(f.colour, f.frame, l as u32, y as u32, row)
+                .read_row(f.colour, frame, l as u32, y as u32, row)
                 .map_err(|()| PipelineError::Source { layer: l as u32, row: y as u32 })?;
             let o = frow(y) * pw + r;
             let row = RowSource {
@@ -302,7 +326,7 @@ pub fn run_band<C: CrsdArith, M: MpiSource + ?Sized>(
         // 3. Take a merged step from here if the layers it passes over are transparent.
         if f.skip {
             let clear = |from: usize, to: usize| {
-                (from + 1..to).all(|j| source.occupied_rows(f.colour, f.frame, j as u32).is_none())
+                (from + 1..to).all(|j| source.occupied_rows(f.colour, frame, j as u32).is_none())
             };
             jump = f
                 .merged

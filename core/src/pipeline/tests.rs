@@ -73,17 +73,28 @@ fn taps<C: CrsdArith>(n: usize) -> Vec<C::Taps> {
     (1..n).map(|_| C::prepare(&kernel)).collect()
 }
 
+/// Red layers of seed 1, skipping, with these taps and merged steps (the refusal tests' frame).
+fn red_layers<'a, C: CrsdArith>(
+    table: &'a PhasorTable,
+    taps: &'a [C::Taps],
+    merged: &'a [MergedStep<C::Taps>],
+) -> Layers<'a, C> {
+    Layers { colour: Colour::Red, phases: RandomPhase::new(1), table, taps, skip: true, merged }
+}
+
 fn front<C: CrsdArith>(g: &Geometry, src: &Planes, skip: bool, slack: usize) -> (Vec<Complex32>, PipelineStats) {
     let table = PhasorTable::new();
     let t = taps::<C>(g.layers() as usize);
     let f = Frame::<C> {
-        colour: Colour::Green,
+        layers: Layers {
+            colour: Colour::Green,
+            phases: RandomPhase::new(3),
+            table: &table,
+            taps: &t,
+            skip,
+            merged: &[],
+        },
         frame: 0,
-        phases: RandomPhase::new(3),
-        table: &table,
-        taps: &t,
-        skip,
-        merged: &[],
     };
     let lens = g.lens().unwrap();
     let mut samples = vec![C::Sample::default(); lens.samples() + slack];
@@ -142,15 +153,7 @@ fn exact_working_set_and_short_buffers() {
     let src = Planes::new(16, 12, 4, &[1]);
     let table = PhasorTable::new();
     let t = taps::<Q12>(4);
-    let f = Frame::<Q12> {
-        colour: Colour::Red,
-        frame: 1,
-        phases: RandomPhase::new(1),
-        table: &table,
-        taps: &t,
-        skip: true,
-        merged: &[],
-    };
+    let f = Frame { layers: red_layers::<Q12>(&table, &t, &[]), frame: 1 };
     let mut out = vec![Complex32::new(0.0, 0.0); 16 * 12];
     let mut s = vec![Default::default(); lens.samples() - 1];
     let mut r = vec![0.0; lens.reals];
@@ -168,13 +171,13 @@ fn exact_working_set_and_short_buffers() {
         run_band::<Q12, _>(&g, &f, &src, 3, &mut s, &mut r, &mut out),
         Err(PipelineError::Band { band: 3, bands: 3 })
     ));
-    let f2 = Frame::<Q12> { taps: &t[1..], ..f };
+    let f2 = Frame { layers: Layers { taps: &t[1..], ..f.layers }, ..f };
     assert!(matches!(run::<Q12, _>(&g, &f2, &src, &mut s, &mut r, &mut out), Err(PipelineError::Kernels { .. })));
     // A geometry whose K differs from the taps is a typed step error, not a panic.
     let g7 = Geometry::new(16, 12, 4, 7, 5, true, false).unwrap();
     let l7 = g7.lens().unwrap();
     let mut s7 = vec![Default::default(); l7.samples()];
-    let f = Frame::<Q12> { taps: &t, ..f };
+    let f = Frame { layers: Layers { taps: &t, ..f.layers }, ..f };
     assert!(matches!(run::<Q12, _>(&g7, &f, &src, &mut s7, &mut r, &mut out), Err(PipelineError::Step(_))));
 }
 
@@ -222,13 +225,15 @@ fn merged_steps_equal_chained_steps_when_their_kernel_is_the_product() {
     let run_with = |band: u32, merged: &[MergedStep<_>], skip: bool| {
         let g = Geometry::new(w as u32, h as u32, n, 9, band, true, false).unwrap();
         let f = Frame::<F32> {
-            colour: Colour::Blue,
+            layers: Layers {
+                colour: Colour::Blue,
+                phases: RandomPhase::new(5),
+                table: &table,
+                taps: &taps,
+                skip,
+                merged,
+            },
             frame: 2,
-            phases: RandomPhase::new(5),
-            table: &table,
-            taps: &taps,
-            skip,
-            merged,
         };
         let lens = g.lens().unwrap();
         let (mut s, mut r) = (vec![Default::default(); lens.samples()], vec![0.0f32; lens.reals]);
@@ -275,15 +280,7 @@ fn merged_steps_outside_the_layers_are_refused() {
     let mut out = vec![Complex32::new(0.0, 0.0); 16 * 12];
     for (from, to) in [(0, 1), (1, 4), (2, 2), (3, 1), (u32::MAX, 3)] {
         let merged = [MergedStep { from, to, taps: t[0] }];
-        let f = Frame::<Q12> {
-            colour: Colour::Red,
-            frame: 0,
-            phases: RandomPhase::new(1),
-            table: &table,
-            taps: &t,
-            skip: true,
-            merged: &merged,
-        };
+        let f = Frame { layers: red_layers::<Q12>(&table, &t, &merged), frame: 0 };
         assert_eq!(
             run::<Q12, _>(&g, &f, &src, &mut s, &mut r, &mut out),
             Err(PipelineError::Merged { from, to, layers: 4 }),
