@@ -18,7 +18,9 @@ use rph_core::hologram::{BandWork, InOrder, Plan, Quantiser};
 use rph_core::kernel::{Design, Kernel, KernelSpec};
 use rph_core::optics::Colour;
 use rph_core::phase::{Period, PhasorTable, RandomPhase};
-use rph_core::pipeline::{Frame, Geometry, Layers, MergedStep, MpiSource, PipelineError, SourceRow, run_band};
+use rph_core::pipeline::{
+    Frame, Geometry, GeometryParams, Layers, MergedStep, MpiSource, PipelineError, SourceRow, run_band,
+};
 use rph_fuzz::{k_of, kernel_file};
 
 #[derive(Arbitrary, Debug)]
@@ -204,8 +206,9 @@ fuzz_target!(|inp: Input| {
     let n = inp.layers as u32 % 8 + 1;
     let k = k_of(inp.k);
     let band = inp.band as u32 % (h + 2) + 1;
-    let Ok(g) = Geometry::new(w, h, n, k, band, inp.separable, inp.lae) else { return };
-    let whole = Geometry::new(w, h, n, k, h, inp.separable, inp.lae).expect("same geometry, one band");
+    let params = GeometryParams { width: w, height: h, layers: n, k, band, separable: inp.separable, lae: inp.lae };
+    let Ok(g) = Geometry::new(params) else { return };
+    let whole = Geometry::new(GeometryParams { band: h, ..params }).expect("same geometry, one band");
     let kernels: Vec<Kernel> = (0..n.saturating_sub(1) as usize)
         .map(|gap| {
             if inp.designed {

@@ -123,8 +123,8 @@ fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Comp
         *v = num_complex::Complex32::new(s.re as f32 / 4096.0, s.im as f32 / 4096.0);
     }
     let fft = Fft2 { x: FftSize::N256, y: FftSize::N256 };
-    let (_, fwd) = insns(|| fft.forward(data, 0..FFT_N, column));
-    let (_, inv) = insns(|| fft.inverse(data, 0..FFT_N, column));
+    let (_, fwd) = insns(|| fft.transform(data, 0..FFT_N, column, false));
+    let (_, inv) = insns(|| fft.transform(data, 0..FFT_N, column, true));
     let mut err = 0.0f32;
     for (i, v) in data.iter().enumerate() {
         if i % 64 == 0 {
@@ -197,7 +197,7 @@ fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
 /// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
 /// 21 layers, K = 9 separable, band height `r`, with or without an LAE.
 fn band_working_set(r: u32, lae: bool) -> usize {
-    rph_core::pipeline::Geometry::new(1280, 800, 21, 9, r, true, lae)
+    rph_core::pipeline::Geometry::new(rph_core::pipeline::GeometryParams { width: 1280, height: 800, layers: 21, k: 9, band: r, separable: true, lae })
         .and_then(|g| rph_core::pipeline::working_set_bytes::<Q12>(&g))
         .unwrap_or(0)
 }

@@ -104,16 +104,28 @@ impl FftSize {
     }
 }
 
-macro_rules! dispatch {
-    ($self:expr, $data:expr, $module:ident, $($variant:ident => $n:literal, $func:ident;)*) => {
-        match $self {
-            $(FftSize::$variant => {
-                let got = $data.len();
-                let arr: &mut [Complex32; $n] = $data
-                    .try_into()
-                    .map_err(|_| LongHopError::BufferLength(LengthError::exact("FFT line", $n, got)))?;
-                let _ = microfft::$module::$func(arr);
-            })*
+/// `data` as the fixed-size array microfft takes, or a length error.
+fn line<const N: usize>(data: &mut [Complex32]) -> Result<&mut [Complex32; N], LongHopError> {
+    let got = data.len();
+    data.try_into().map_err(|_| LongHopError::BufferLength(LengthError::exact("FFT line", N, got)))
+}
+
+/// [`Fft`]'s two transforms for microfft's sizes, each size named once: `variant => points, forward
+/// function, inverse function`.
+macro_rules! microfft_sizes {
+    ($($variant:ident => $n:literal, $forward:ident, $inverse:ident;)*) => {
+        fn forward(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
+            match self {
+                $(FftSize::$variant => { let _ = microfft::complex::$forward(line::<$n>(data)?); })*
+            }
+            Ok(())
+        }
+
+        fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
+            match self {
+                $(FftSize::$variant => { let _ = microfft::inverse::$inverse(line::<$n>(data)?); })*
+            }
+            Ok(())
         }
     };
 }
@@ -123,22 +135,11 @@ impl Fft for FftSize {
         self.points()
     }
 
-    fn forward(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
-        dispatch!(self, data, complex,
-            N16 => 16, cfft_16; N32 => 32, cfft_32; N64 => 64, cfft_64; N128 => 128, cfft_128;
-            N256 => 256, cfft_256; N512 => 512, cfft_512; N1024 => 1024, cfft_1024;
-            N2048 => 2048, cfft_2048; N4096 => 4096, cfft_4096;
-        );
-        Ok(())
-    }
-
-    fn inverse(&self, data: &mut [Complex32]) -> Result<(), LongHopError> {
-        dispatch!(self, data, inverse,
-            N16 => 16, ifft_16; N32 => 32, ifft_32; N64 => 64, ifft_64; N128 => 128, ifft_128;
-            N256 => 256, ifft_256; N512 => 512, ifft_512; N1024 => 1024, ifft_1024;
-            N2048 => 2048, ifft_2048; N4096 => 4096, ifft_4096;
-        );
-        Ok(())
+    microfft_sizes! {
+        N16 => 16, cfft_16, ifft_16; N32 => 32, cfft_32, ifft_32; N64 => 64, cfft_64, ifft_64;
+        N128 => 128, cfft_128, ifft_128; N256 => 256, cfft_256, ifft_256; N512 => 512, cfft_512, ifft_512;
+        N1024 => 1024, cfft_1024, ifft_1024; N2048 => 2048, cfft_2048, ifft_2048;
+        N4096 => 4096, cfft_4096, ifft_4096;
     }
 }
 
@@ -154,31 +155,27 @@ pub struct Fft2<F> {
 }
 
 impl<F: Fft> Fft2<F> {
-    /// Forward 2-D FFT of the `x.len()` x `y.len()` grid `data`: row FFTs on `rows` only (the caller
-    /// promises the other rows are zero, whose transform is zero), then every column through `column`
-    /// (`y.len()` samples of scratch).
-    pub fn forward(
+    /// The 2-D FFT of the `x.len()` x `y.len()` grid `data`, through `column` (`y.len()` samples of
+    /// scratch), forward or `inverse` (divided by the grid size, as [`Fft::inverse`]). Row FFTs run on
+    /// `rows` only: forward, the caller promises the other rows are zero (whose transform is zero), and
+    /// the rows go first; inverse, they are the rows the caller will read (the others are left
+    /// half-transformed), and the columns go first.
+    pub fn transform(
         &self,
         data: &mut [Complex32],
         rows: Range<usize>,
         column: &mut [Complex32],
+        inverse: bool,
     ) -> Result<(), LongHopError> {
         self.check(data, column)?;
-        self.x.rows(data, rows.start..rows.end.min(self.y.len()), false)?;
-        self.y.columns(data, self.x.len(), column, false)
-    }
-
-    /// Inverse 2-D FFT (divided by the grid size): every column, then row FFTs on `rows` only (the rows the
-    /// caller will read; the others are left half-transformed).
-    pub fn inverse(
-        &self,
-        data: &mut [Complex32],
-        rows: Range<usize>,
-        column: &mut [Complex32],
-    ) -> Result<(), LongHopError> {
-        self.check(data, column)?;
-        self.y.columns(data, self.x.len(), column, true)?;
-        self.x.rows(data, rows.start..rows.end.min(self.y.len()), true)
+        let rows = rows.start..rows.end.min(self.y.len());
+        if inverse {
+            self.y.columns(data, self.x.len(), column, true)?;
+            self.x.rows(data, rows, true)
+        } else {
+            self.x.rows(data, rows, false)?;
+            self.y.columns(data, self.x.len(), column, false)
+        }
     }
 
     fn check(&self, data: &[Complex32], column: &[Complex32]) -> Result<(), LongHopError> {

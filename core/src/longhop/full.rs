@@ -158,9 +158,9 @@ impl FullFrame {
             dst[self.left..self.left + self.width].copy_from_slice(src);
         }
         let rows = self.top..self.top + self.height;
-        fft.forward(work, rows.clone(), column)?;
+        fft.transform(work, rows.clone(), column, false)?;
         self.transfer.apply(work, table)?;
-        fft.inverse(work, rows, column)?;
+        fft.transform(work, rows, column, true)?;
         for (dst, src) in output.chunks_exact_mut(self.width).zip(work.chunks_exact(gw).skip(self.top)) {
             dst.copy_from_slice(&src[self.left..self.left + self.width]);
         }

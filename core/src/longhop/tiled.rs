@@ -187,11 +187,11 @@ impl Tiled {
                 row[d..d + (xe - xs)].copy_from_slice(&src[xs..xe]);
             }
         }
-        fft.forward(buf, first_row..end_row.max(first_row), column)?;
+        fft.transform(buf, first_row..end_row.max(first_row), column, false)?;
         self.transfer.apply(buf, table)?;
         let out_w = self.block.min(w - bx);
         let out_h = self.block.min(self.height - by);
-        fft.inverse(buf, h..h + out_h, column)?;
+        fft.transform(buf, h..h + out_h, column, true)?;
         for r in 0..out_h {
             let src = &buf[(h + r) * f + h..(h + r) * f + h + out_w];
             let dst = (by + r) * w + bx;

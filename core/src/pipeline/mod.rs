@@ -55,7 +55,7 @@ mod run;
 mod source;
 
 pub use error::PipelineError;
-pub use geometry::{Geometry, WorkLens};
+pub use geometry::{Geometry, GeometryParams, WorkLens};
 pub use run::{Frame, Layers, MergedStep, PipelineStats, run, run_band, working_set_bytes};
 pub use source::{MpiSource, SourceRow};
 

@@ -73,6 +73,11 @@ fn taps<C: CrsdArith>(n: usize) -> Vec<C::Taps> {
     (1..n).map(|_| C::prepare(&kernel)).collect()
 }
 
+/// A separable geometry without LAE rows (what most of these tests run).
+fn separable_geometry(width: u32, height: u32, layers: u32, k: u32, band: u32) -> Geometry {
+    Geometry::new(GeometryParams { width, height, layers, k, band, separable: true, lae: false }).unwrap()
+}
+
 /// Red layers of seed 1, skipping, with these taps and merged steps (the refusal tests' frame).
 fn red_layers<'a, C: CrsdArith>(
     table: &'a PhasorTable,
@@ -108,11 +113,11 @@ fn front<C: CrsdArith>(g: &Geometry, src: &Planes, skip: bool, slack: usize) -> 
 fn bands_skipping_and_arithmetic_agree() {
     let (w, h, n) = (24usize, 20usize, 6u32);
     let src = Planes::new(w, h, n as usize, &[2, 3, 5]);
-    let full = Geometry::new(w as u32, h as u32, n, 5, 64, true, false).unwrap();
+    let full = separable_geometry(w as u32, h as u32, n, 5, 64);
     let (a, sa) = front::<Q12>(&full, &src, false, 0);
     assert!(a.iter().any(|v| v.norm() > 0.1));
     for band in [1, 3, 7, 20] {
-        let g = Geometry::new(w as u32, h as u32, n, 5, band, true, false).unwrap();
+        let g = separable_geometry(w as u32, h as u32, n, 5, band);
         for skip in [false, true] {
             let (b, s) = front::<Q12>(&g, &src, skip, 0);
             assert_eq!(a, b, "band {band} skip {skip}");
@@ -128,7 +133,16 @@ fn bands_skipping_and_arithmetic_agree() {
     let den: f32 = f.iter().map(|y| y.norm_sqr()).sum();
     assert!((num / den).sqrt() < 3e-3, "{}", (num / den).sqrt());
     // The 2-D step of the same kernel gives the separable step's field to f32 rounding.
-    let g2 = Geometry::new(w as u32, h as u32, n, 5, 4, false, false).unwrap();
+    let g2 = Geometry::new(GeometryParams {
+        width: w as u32,
+        height: h as u32,
+        layers: n,
+        k: 5,
+        band: 4,
+        separable: false,
+        lae: false,
+    })
+    .unwrap();
     let (f2, _) = front::<F32>(&g2, &src, true, 0);
     let num: f32 = f2.iter().zip(&f).map(|(x, y)| (x - y).norm_sqr()).sum();
     assert!((num / den).sqrt() < 1e-5);
@@ -137,7 +151,7 @@ fn bands_skipping_and_arithmetic_agree() {
 #[test]
 fn empty_scene_costs_nothing() {
     let src = Planes::new(16, 12, 4, &[]);
-    let g = Geometry::new(16, 12, 4, 5, 5, true, false).unwrap();
+    let g = separable_geometry(16, 12, 4, 5, 5);
     let (out, s) = front::<Q12>(&g, &src, true, 0);
     assert!(out.iter().all(|v| *v == Complex32::new(0.0, 0.0)));
     assert_eq!(s.step_done + s.composite_done, 0);
@@ -145,7 +159,7 @@ fn empty_scene_costs_nothing() {
 
 #[test]
 fn exact_working_set_and_short_buffers() {
-    let g = Geometry::new(16, 12, 4, 5, 5, true, false).unwrap();
+    let g = separable_geometry(16, 12, 4, 5, 5);
     let lens = g.lens().unwrap();
     // R = min(5 + 3 * 4, 12) = 12
     assert_eq!(lens, WorkLens { field: 20 * 16, step: 16 * 12, scratch: 16 * 16, reals: 32 });
@@ -174,7 +188,7 @@ fn exact_working_set_and_short_buffers() {
     let f2 = Frame { layers: Layers { taps: &t[1..], ..f.layers }, ..f };
     assert!(matches!(run::<Q12, _>(&g, &f2, &src, &mut s, &mut r, &mut out), Err(PipelineError::Kernels { .. })));
     // A geometry whose K differs from the taps is a typed step error, not a panic.
-    let g7 = Geometry::new(16, 12, 4, 7, 5, true, false).unwrap();
+    let g7 = separable_geometry(16, 12, 4, 7, 5);
     let l7 = g7.lens().unwrap();
     let mut s7 = vec![Default::default(); l7.samples()];
     let f = Frame { layers: Layers { taps: &t, ..f.layers }, ..f };
@@ -183,11 +197,17 @@ fn exact_working_set_and_short_buffers() {
 
 #[test]
 fn bad_geometry_is_an_error() {
-    assert!(Geometry::new(0, 4, 2, 5, 1, true, false).is_err());
-    assert!(Geometry::new(4, 4, 2, 4, 1, true, false).is_err());
-    assert!(Geometry::new(4, 4, 0, 5, 1, true, false).is_err());
-    assert!(Geometry::new(4, 4, 2, 5, 0, true, false).is_err());
-    assert_eq!(Geometry::new(4, 4, 2, 5, 9, true, false).unwrap().band(), 4);
+    let ok = GeometryParams { width: 4, height: 4, layers: 2, k: 5, band: 1, separable: true, lae: false };
+    assert!(Geometry::new(ok).is_ok());
+    for (what, value, bad) in [
+        ("width", 0, GeometryParams { width: 0, ..ok }),
+        ("kernel size", 4, GeometryParams { k: 4, ..ok }),
+        ("layers", 0, GeometryParams { layers: 0, ..ok }),
+        ("band height", 0, GeometryParams { band: 0, ..ok }),
+    ] {
+        assert_eq!(Geometry::new(bad), Err(PipelineError::Geometry { what, value }));
+    }
+    assert_eq!(separable_geometry(4, 4, 2, 5, 9).band(), 4);
 }
 
 /// A K = 9 separable kernel whose 1-D taps are `g[0..=r]` (zero beyond).
@@ -223,7 +243,7 @@ fn merged_steps_equal_chained_steps_when_their_kernel_is_the_product() {
         .collect();
     let table = PhasorTable::new();
     let run_with = |band: u32, merged: &[MergedStep<_>], skip: bool| {
-        let g = Geometry::new(w as u32, h as u32, n, 9, band, true, false).unwrap();
+        let g = separable_geometry(w as u32, h as u32, n, 9, band);
         let f = Frame::<F32> {
             layers: Layers {
                 colour: Colour::Blue,
@@ -272,7 +292,7 @@ fn merged_steps_equal_chained_steps_when_their_kernel_is_the_product() {
 #[test]
 fn merged_steps_outside_the_layers_are_refused() {
     let src = Planes::new(16, 12, 4, &[0]);
-    let g = Geometry::new(16, 12, 4, 5, 12, true, false).unwrap();
+    let g = separable_geometry(16, 12, 4, 5, 12);
     let t = taps::<Q12>(4);
     let table = PhasorTable::new();
     let lens = g.lens().unwrap();
@@ -320,7 +340,7 @@ fn row_compositing_and_in_place_steps_equal_the_scalar_pipeline() {
     }
     let mut saturated = 0;
     for band in [7u32, 40, 70] {
-        let g = Geometry::new(w as u32, h as u32, n, 5, band, true, false).unwrap();
+        let g = separable_geometry(w as u32, h as u32, n, 5, band);
         for skip in [false, true] {
             let (a, sa) = front::<Q12>(&g, &src, skip, 0);
             let (b, sb) = front::<Q12Reference>(&g, &src, skip, 0);
