@@ -197,9 +197,17 @@ fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
 /// Working-set bytes of the Q12 pipeline (`rph_core::pipeline::working_set_bytes`) for a 1280 x 800 frame,
 /// 21 layers, K = 9 separable, band height `r`, with or without an LAE.
 fn band_working_set(r: u32, lae: bool) -> usize {
-    rph_core::pipeline::Geometry::new(rph_core::pipeline::GeometryParams { width: 1280, height: 800, layers: 21, k: 9, band: r, separable: true, lae })
-        .and_then(|g| rph_core::pipeline::working_set_bytes::<Q12>(&g))
-        .unwrap_or(0)
+    rph_core::pipeline::Geometry::new(rph_core::pipeline::GeometryParams {
+        width: 1280,
+        height: 800,
+        layers: 21,
+        k: 9,
+        band: r,
+        separable: true,
+        lae,
+    })
+    .and_then(|g| rph_core::pipeline::working_set_bytes::<Q12>(&g))
+    .unwrap_or(0)
 }
 
 const PAINT: u32 = 0xA5C3_5A3C;
