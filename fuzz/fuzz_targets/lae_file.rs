@@ -1,7 +1,9 @@
 //! `LaeFile::parse` on arbitrary bytes (optionally with the CRC fixed up), then arbitrary tile queries,
 //! `scale`/`bias` at any coordinate and `apply` with right and wrong buffer lengths. Never panics; every
-//! decoded scale and bias is finite (steps are checked finite and codes are bounded). Version 1 and 2
-//! headers (2: with the seed / optics binding) both re-encode to the bytes they were parsed from.
+//! decoded scale and bias is finite (steps are checked finite and codes are bounded). Version 1, 2 and 3
+//! headers (2: with the seed / optics binding, 3: and the phase period) re-encode to the bytes they were
+//! parsed from. Every queried row (`LaeFile::row`, the cell repeated along the row for version 3) equals
+//! the per-pixel lookup of the tile that holds the pixel's cell coordinates.
 #![no_main]
 use arbitrary::{Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
@@ -47,6 +49,7 @@ fuzz_target!(|data: &[u8]| {
             q.tx %= hd.tiles_across() + 1;
             q.ty %= hd.tiles_down() + 1;
         }
+        check_row(&lae, &q);
         let tile = match lae.tile(q.layer, q.frame, q.colour, q.tx, q.ty) {
             Ok(t) => t,
             Err(e) => {
@@ -79,3 +82,39 @@ fuzz_target!(|data: &[u8]| {
         }
     }
 });
+
+/// Row `q.y` of plane (layer, frame, colour) against a per-pixel lookup: pixel x reads cell pixel
+/// (x mod P_x, y mod P_y) (the frame itself without a period) from the tile that holds it.
+fn check_row(lae: &LaeFile<'_>, q: &Query) {
+    let hd = *lae.header();
+    let w = hd.width as usize;
+    if w > 1 << 14 {
+        return;
+    }
+    let (mut s, mut b) = (vec![f32::NAN; w], vec![f32::NAN; w]);
+    let y = if q.small { q.y % hd.height } else { q.y };
+    let plane = (q.layer, q.frame, q.colour);
+    match lae.row(plane, y, &mut s, &mut b) {
+        Ok(()) => {
+            let (cw, ch) = hd.cell();
+            let cy = y % ch;
+            for x in 0..hd.width {
+                let cx = x % cw;
+                let tile = lae.tile(q.layer, q.frame, q.colour, cx / hd.tile_width, cy / hd.tile_height).unwrap();
+                let (tx, ty) = (cx % hd.tile_width, cy % hd.tile_height);
+                let want = (tile.scale(tx, ty), tile.bias(tx, ty));
+                let got = (s[x as usize], b[x as usize]);
+                assert!(
+                    got.0.to_bits() == want.0.to_bits() && got.1.to_bits() == want.1.to_bits(),
+                    "row {y} x {x}: {got:?} vs {want:?}"
+                );
+            }
+        }
+        Err(e) => assert!(
+            e == LaeError::OutOfRange
+                && (y >= hd.height || q.layer >= hd.layers || q.frame >= hd.frames || q.colour >= hd.colours),
+            "row {y} of {plane:?} refused: {e:?}"
+        ),
+    }
+    assert!(matches!(lae.row(plane, 0, &mut s[..w - 1], &mut b), Err(LaeError::BufferLength(_))));
+}

@@ -410,7 +410,7 @@ impl MpiSource for MpiRows<'_> {
         row.alpha.copy_from_slice(l.alpha.row(y));
         match (row.lae, &self.lae) {
             (Some((scale, bias)), Some(file)) => {
-                LaeData::row(file, (layer, frame, colour.index() as u32), y as u32, scale, bias).map_err(|_| ())
+                file.row((layer, frame, colour.index() as u32), y as u32, scale, bias).map_err(|_| ())
             }
             (None, None) => Ok(()),
             _ => Err(()),

@@ -137,3 +137,57 @@ fn train_resume_export_and_holo_lae() {
     ));
     assert!(e.contains("width"), "{e}");
 }
+
+/// `rph train --period`: the encoder is one shared cell (parameters, file), its exported maps repeat the
+/// cell exactly, the file is format version 3 with the period, and `rph holo --lae` takes the period from
+/// the file and refuses any other.
+#[test]
+fn train_period_shares_one_cell_and_binds_the_period() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
+    let mut a = vec!["train", "--config", "tiny.toml", "--out", "run", "--resolution", "32x24", "--layers", "3"];
+    a.extend(["--frames", "2", "--steps", "10", "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
+    a.extend(["--lr", "0.05", "--validate-every", "5", "--period", "8x6"]);
+    ok(&rph(&a, d));
+    let r = report(d);
+    // 3 layers x 2 frames x one 8 x 6 cell x (s, b), green only.
+    assert_eq!(r["parameters"], 3 * 2 * 8 * 6 * 2);
+    assert_eq!(r["settings"]["period"], serde_json::json!([8, 6]));
+    let (t, e) = (r["trained"]["mean_db"].as_f64().unwrap(), r["exported_i16"]["mean_db"].as_f64().unwrap());
+    assert!((t - e).abs() < 0.05, "{t} vs {e}");
+    // The maps repeat their top-left cell exactly, and training moved them off the identity.
+    let scale = rph_host::io::npy::read(&d.join("run/scale.npy")).unwrap();
+    let rph_host::io::npy::NpyData::F4(v) = scale.data else { panic!("scale.npy is not f32") };
+    let (w, h) = (32, 24);
+    let mut moved = false;
+    for plane in v.chunks_exact(w * h) {
+        for y in 0..h {
+            for x in 0..w {
+                assert_eq!(plane[y * w + x].to_bits(), plane[(y % 6) * w + x % 8].to_bits(), "({x}, {y})");
+                moved |= plane[y * w + x] != 1.0;
+            }
+        }
+    }
+    assert!(moved, "training left every scale at 1");
+    let lae = std::fs::read(d.join("run/lae.rlae")).unwrap();
+    assert_eq!(u16::from_le_bytes([lae[4], lae[5]]), 3);
+    assert_eq!((&lae[56..60], &lae[60..64]), (&8u32.to_le_bytes()[..], &6u32.to_le_bytes()[..]));
+
+    ok(&rph(&["scene", "random", "--out", "mpi", "--config", "tiny.toml", "--seed", "4"], d));
+    let holo = |out: &str, extra: &[&str]| {
+        let mut a = vec!["holo", "mpi", "--out", out, "--config", "run/optics.toml", "--lae", "run/lae.rlae"];
+        a.extend(extra);
+        rph(&a, d)
+    };
+    let took = holo("h_ok", &["--quiet"]);
+    let note = String::from_utf8_lossy(&took.stderr).into_owned();
+    ok(&took);
+    assert!(note.contains("--phase-period 8x6"), "{note}");
+    let manifest = std::fs::read_to_string(d.join("h_ok/holo.json")).unwrap();
+    assert!(manifest.contains("tile-periodic 8 x 6"), "{manifest}");
+    ok(&holo("h_same", &["--quiet", "--phase-period", "8x6"]));
+    let e = failed(&holo("h_other", &["--quiet", "--phase-period", "16"]));
+    assert!(e.contains("tile-periodic 8 x 6") && e.contains("tile-periodic 16 x 16"), "{e}");
+    assert!(!d.join("h_other").exists(), "a refused run left its output");
+}

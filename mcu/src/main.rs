@@ -141,7 +141,7 @@ fn fft_cost(data: &mut [num_complex::Complex32], column: &mut [num_complex::Comp
 /// field samples, source-row reals, the front and SLM fields, the level indices (about 500 KiB).
 struct Pipe {
     samples: [Q12Sample; workload::FSAMPLES],
-    reals: [f32; 2 * workload::FW],
+    reals: [f32; 4 * workload::FW],
     front: [num_complex::Complex32; workload::FW * workload::FH],
     slm: [num_complex::Complex32; workload::FW * workload::FH],
     levels: [u16; workload::FW * workload::FH],
@@ -149,20 +149,23 @@ struct Pipe {
 
 static mut PIPE: Pipe = Pipe {
     samples: [Complex::new(0, 0); workload::FSAMPLES],
-    reals: [0.0; 2 * workload::FW],
+    reals: [0.0; 4 * workload::FW],
     front: [num_complex::Complex32::new(0.0, 0.0); workload::FW * workload::FH],
     slm: [num_complex::Complex32::new(0.0, 0.0); workload::FW * workload::FH],
     levels: [0; workload::FW * workload::FH],
 };
 
-/// The whole frame (`workload::frame`, the engine's entry point) with arithmetic `C`: instructions per
-/// stage, and the results' frame lines.
+/// The whole frame's tile LAE file (`workload::write_lae`).
+static mut LAE_FILE: [u8; workload::FLAE_LEN] = [0; workload::FLAE_LEN];
+
+/// The whole frame (`workload::frame`, the engine's entry point) with arithmetic `C`, with or without the
+/// tile LAE: instructions per stage, and the results' frame lines.
 fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
     taps: &TapsQ15,
     table: &rph_core::phase::PhasorTable,
     p: &mut Pipe,
-    grid: &mut [num_complex::Complex32],
-    column: &mut [num_complex::Complex32],
+    (grid, column): (&mut [num_complex::Complex32], &mut [num_complex::Complex32]),
+    lae: Option<rph_core::lae::LaeFile<'_>>,
 ) -> ([u64; 3], Option<rph_core::PipelineStats>, workload::Results) {
     let bufs = workload::FrameBufs {
         samples: &mut p.samples,
@@ -188,9 +191,12 @@ fn frame_run<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
         }
         last = now;
     });
-    let st = workload::frame::<C>(&mut timed, taps, table, bufs);
+    let st = workload::frame::<C>(&mut timed, taps, table, bufs, lae);
     let mut res = workload::Results::default();
-    workload::frame_results(&st, &p.levels, &mut res);
+    match lae {
+        None => workload::frame_results(&st, &p.levels, &mut res),
+        Some(_) => workload::lae_frame_results(&st, &p.levels, &mut res),
+    }
     (stages, st.ok(), res)
 }
 
@@ -415,11 +421,35 @@ fn main() -> ! {
     #[allow(static_mut_refs)]
     let (pipe, fft_buf, fft_col): (&'static mut Pipe, _, _) = unsafe { (&mut PIPE, &mut FFT_BUF, &mut FFT_COL) };
     let table = rph_core::phase::PhasorTable::new();
-    let (gen_n, gen_st, gen_res) = frame_run::<Q12>(&taps, &table, pipe, fft_buf, fft_col);
-    let (dsp_n, dsp_st, dsp_res) = frame_run::<rph_core::crsd::Q12Dsp>(&taps, &table, pipe, fft_buf, fft_col);
+    let (gen_n, gen_st, gen_res) = frame_run::<Q12>(&taps, &table, pipe, (fft_buf, fft_col), None);
+    let (dsp_n, dsp_st, dsp_res) = frame_run::<rph_core::crsd::Q12Dsp>(&taps, &table, pipe, (fft_buf, fft_col), None);
     let pipe_ok = gen_st.is_some() && gen_st == dsp_st && gen_res == dsp_res;
     let mut res = res;
     (res.frame_crc, res.frame_sat, res.frame_steps) = (dsp_res.frame_crc, dsp_res.frame_sat, dsp_res.frame_steps);
+    // The same frame with the tile LAE (format version 3, periodic phases): what applying it costs.
+    #[allow(static_mut_refs)]
+    let lae_buf = unsafe { &mut LAE_FILE };
+    let written = workload::frame_optics().map(|o| workload::write_lae(&o, lae_buf));
+    let lae = rph_core::lae::LaeFile::parse(lae_buf).ok();
+    let (lae_n, lae_st, lae_res) = frame_run::<rph_core::crsd::Q12Dsp>(&taps, &table, pipe, (fft_buf, fft_col), lae);
+    (res.lae_frame_crc, res.lae_frame_sat) = (lae_res.lae_frame_crc, lae_res.lae_frame_sat);
+    if let Some(st) = lae_st {
+        let sd = st.step_done.max(1);
+        hprintln!(
+            "whole frame with the tile LAE (version 3, {} bytes, {}x{} cell, written {:?}): pipeline DSP {} \
+             instructions ({} per step pixel-layer; {:+} against no LAE, {:+.1} %); long hop {}; quantise {}",
+            workload::FLAE_LEN,
+            workload::FPERIOD.0,
+            workload::FPERIOD.1,
+            written.map(|w| w.is_ok()),
+            lae_n[0],
+            lae_n[0] / sd,
+            lae_n[0] as i64 - dsp_n[0] as i64,
+            100.0 * (lae_n[0] as f64 / dsp_n[0].max(1) as f64 - 1.0),
+            lae_n[1],
+            lae_n[2]
+        );
+    }
     if let Some(st) = dsp_st {
         let sd = st.step_done.max(1);
         hprintln!(

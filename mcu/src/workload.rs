@@ -19,9 +19,11 @@ use rph_core::crc::{Crc32, crc32};
 use rph_core::crsd::{CrsdArith, CrsdError, Q12, Q12Sample, StepStats, TapsQ15};
 use rph_core::hologram::{BandWork, FrameError, FrameWork, FullFrameHop, Output, Plan, Quantiser, Runner};
 use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
+use rph_core::lae::write as lae_write;
+use rph_core::lae::{HEADER_LEN_V3, LaeBinding, LaeError, LaeFile, LaeHeader, Storage, optics_fingerprint};
 use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
-use rph_core::phase::{PhasorTable, RandomPhase};
+use rph_core::phase::{Period, PhasorTable, RandomPhase};
 use rph_core::pipeline::{Geometry, Layers, MpiSource, PipelineStats, SourceRow};
 use rph_core::quantise::{PhaseLevels, TI_PLM_DESIGN_WAVELENGTH_M, quantise_field};
 
@@ -122,6 +124,10 @@ pub struct Results {
     pub frame_sat: u64,
     /// Pixel-layers the whole frame stepped.
     pub frame_steps: u64,
+    /// CRC-32 of the whole frame's level indices with the tile LAE ([`write_lae`]).
+    pub lae_frame_crc: u32,
+    /// Saturated samples of that frame.
+    pub lae_frame_sat: u64,
 }
 
 impl Results {
@@ -141,6 +147,8 @@ impl Results {
         writeln!(w, "frame_crc {}", self.frame_crc)?;
         writeln!(w, "frame_sat {}", self.frame_sat)?;
         writeln!(w, "frame_steps {}", self.frame_steps)?;
+        writeln!(w, "lae_frame_crc {}", self.lae_frame_crc)?;
+        writeln!(w, "lae_frame_sat {}", self.lae_frame_sat)?;
         Ok(())
     }
 }
@@ -317,21 +325,68 @@ pub fn frame_optics() -> Option<Optics> {
     .ok()
 }
 
-/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns.
-pub struct Synthetic;
+/// A dense synthetic MPI: every layer covers every row, amplitude 1/2..1 and alpha 0..1 in patterns; with
+/// an LAE file, its scale and bias rows too (`LaeFile::row`: the firmware's LAE path).
+pub struct Synthetic<'a>(pub Option<LaeFile<'a>>);
 
-impl MpiSource for Synthetic {
+impl MpiSource for Synthetic<'_> {
     fn occupied_rows(&self, _: Colour, _: u32, _: u32) -> Option<(u32, u32)> {
         Some((0, FH as u32))
     }
-    fn read_row(&self, _: Colour, _: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
+    fn read_row(&self, colour: Colour, frame: u32, layer: u32, y: u32, row: SourceRow<'_>) -> Result<(), ()> {
         for (x, (a, al)) in row.amplitude.iter_mut().zip(row.alpha.iter_mut()).enumerate() {
             let x = x as u32;
             *a = 0.5 + ((3 * x + y + layer) % 8) as f32 / 16.0;
             *al = ((x + 2 * y + layer) % 4) as f32 / 3.0;
         }
-        Ok(())
+        match (row.lae, &self.0) {
+            (Some((scale, bias)), Some(file)) => {
+                file.row((layer, frame, colour.index() as u32), y, scale, bias).map_err(|_| ())
+            }
+            (None, None) => Ok(()),
+            _ => Err(()),
+        }
     }
+}
+
+/// The period of the whole frame's tile LAE and of its phases: 32 x 20, a fifth of the frame each way.
+pub const FPERIOD: (u32, u32) = (32, 20);
+/// Bytes of that LAE file: version 3, 21 layers x 1 frame x 2 colours (red, green), one 32 x 20 i8 tile each.
+pub const FLAE_LEN: usize = HEADER_LEN_V3 + FLAYERS * 2 * (8 + 2 * 32 * 20) + 4;
+
+/// The whole frame's tile LAE header: one period cell per layer, bound to [`SEED`], the frame optics and
+/// [`FPERIOD`].
+pub fn lae_header(optics: &Optics) -> LaeHeader {
+    let period = Period::new(FPERIOD.0, FPERIOD.1);
+    LaeHeader {
+        storage: Storage::I8,
+        layers: FLAYERS as u32,
+        frames: 1,
+        colours: 2,
+        width: FW as u32,
+        height: FH as u32,
+        tile_width: FPERIOD.0,
+        tile_height: FPERIOD.1,
+        binding: Some(LaeBinding { seed: SEED, optics: optics_fingerprint(optics), period }),
+    }
+}
+
+/// Writes the whole frame's tile LAE into `buf` ([`FLAE_LEN`] bytes): per layer and colour, scale 0.75..1
+/// and bias 0..0.05 in patterns over the cell. Returns the file length.
+pub fn write_lae(optics: &Optics, buf: &mut [u8]) -> Result<usize, LaeError> {
+    let h = lae_header(optics);
+    lae_write::start(&h, buf)?;
+    const N: usize = (FPERIOD.0 * FPERIOD.1) as usize;
+    let (mut scale, mut bias) = ([0.0f32; N], [0.0f32; N]);
+    for ((l, t, c), tile) in h.records() {
+        for (i, (s, b)) in scale.iter_mut().zip(bias.iter_mut()).enumerate() {
+            let (x, y) = (i as u32 % FPERIOD.0, i as u32 / FPERIOD.0);
+            *s = 0.75 + ((5 * x + 3 * y + l + c) % 9) as f32 / 32.0;
+            *b = ((x + 7 * y + 2 * l) % 6) as f32 / 100.0;
+        }
+        lae_write::put_tile(&h, buf, (l, t, c), tile, &scale, &bias)?;
+    }
+    lae_write::finish(&h, buf)
 }
 
 /// The whole frame's buffers (about 1 MiB): one band working set, the front and SLM fields, the long hop's
@@ -339,7 +394,7 @@ impl MpiSource for Synthetic {
 pub struct FrameBufs<'a> {
     /// Field samples, [`FSAMPLES`].
     pub samples: &'a mut [Q12Sample],
-    /// Source-row reals, 2 FW.
+    /// Source-row reals, 4 FW (2 FW without an LAE).
     pub reals: &'a mut [f32],
     /// Front field, FW x FH.
     pub front: &'a mut [Complex32],
@@ -355,41 +410,50 @@ pub struct FrameBufs<'a> {
 
 /// Frame 0 of green through `rph_core::Plan::frame` with arithmetic `C` (`Q12`, or the firmware's
 /// `Q12Dsp`), the taps `taps` for every gap, the TI PLM's levels, no skipping; level indices into
-/// `bufs.levels`.
+/// `bufs.levels`. With `lae` (a file of [`write_lae`]) the source gives its rows and the phases take its
+/// period.
 pub fn frame<C: CrsdArith<Sample = Q12Sample, Taps = TapsQ15>>(
     runner: &mut impl Runner,
     taps: &TapsQ15,
     table: &PhasorTable,
     bufs: FrameBufs<'_>,
+    lae: Option<LaeFile<'_>>,
 ) -> Result<PipelineStats, FrameError> {
     let optics = frame_optics().ok_or(FrameError::Buffer(rph_core::LengthError::exact("optics", 0, 0)))?;
     let colour = Colour::Green;
     let levels = PhaseLevels::ti_plm_for(&optics, colour)?;
     let gaps = [*taps; FLAYERS - 1];
+    let phases = RandomPhase::with_period(SEED, lae.and_then(|l| l.header().period()));
     let plan = Plan::<C> {
-        geometry: Geometry::for_optics(&optics, K as u32, FH as u32, true, false)?,
-        layers: Layers { colour, phases: RandomPhase::new(SEED), table, taps: &gaps, merged: &[], skip: false },
+        geometry: Geometry::for_optics(&optics, K as u32, FH as u32, true, lae.is_some())?,
+        layers: Layers { colour, phases, table, taps: &gaps, merged: &[], skip: false },
         quantiser: Quantiser { levels: Some(&levels), fast: true, level_phases: &[] },
     };
     let hop_plan = FullFrame::new(&optics, colour, 0.1)?;
     let mut hop = FullFrameHop::microfft(&hop_plan)?;
     let FrameBufs { samples, reals, front, slm, grid, column, levels: out } = bufs;
     let work = FrameWork { bands: &mut [BandWork { samples, reals }], front, slm, hop: HopWork::new(grid, column) };
-    plan.frame(runner, 0, &Synthetic, &mut hop, work, Output::Levels(out))
+    plan.frame(runner, 0, &Synthetic(lae), &mut hop, work, Output::Levels(out))
 }
 
-/// [`frame`]'s checksum and counters into `res`.
+/// [`frame`]'s checksum and counters into `res` (without an LAE).
 pub fn frame_results(stats: &Result<PipelineStats, FrameError>, levels: &[u16], res: &mut Results) {
+    (res.frame_crc, res.frame_sat, res.frame_steps) = frame_lines(stats, levels);
+}
+
+/// [`frame`]'s checksum and saturations with the tile LAE into `res`.
+pub fn lae_frame_results(stats: &Result<PipelineStats, FrameError>, levels: &[u16], res: &mut Results) {
+    (res.lae_frame_crc, res.lae_frame_sat, _) = frame_lines(stats, levels);
+}
+
+/// The CRC-32 of the level indices (one byte each), the saturated samples and the stepped pixel-layers.
+fn frame_lines(stats: &Result<PipelineStats, FrameError>, levels: &[u16]) -> (u32, u64, u64) {
     let mut crc = Crc32::new();
     for &l in levels {
         crc = crc.update(&[l as u8]);
     }
-    res.frame_crc = crc.finish();
     match stats {
-        Ok(s) => {
-            res.frame_sat = s.saturated;
-            res.frame_steps = s.step_done;
-        }
-        Err(_) => res.frame_sat = u64::MAX,
+        Ok(s) => (crc.finish(), s.saturated, s.step_done),
+        Err(_) => (crc.finish(), u64::MAX, 0),
     }
 }

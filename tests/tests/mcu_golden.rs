@@ -22,25 +22,43 @@ fn host_lines() -> String {
     // The whole frame through the engine's entry point, with the firmware's geometry and buffer sizes.
     let zero = num_complex::Complex32::new(0.0, 0.0);
     let (fw, fh, fg) = (workload::FW, workload::FH, workload::FGRID);
-    let (mut samples, mut reals) = (vec![Default::default(); workload::FSAMPLES], vec![0.0f32; 2 * fw]);
+    let (mut samples, mut reals) = (vec![Default::default(); workload::FSAMPLES], vec![0.0f32; 4 * fw]);
     let (mut front, mut slm, mut grid, mut column) =
         (vec![zero; fw * fh], vec![zero; fw * fh], vec![zero; fg * fg], vec![zero; fg]);
     let mut levels = vec![0u16; fw * fh];
-    let bufs = workload::FrameBufs {
-        samples: &mut samples,
-        reals: &mut reals,
-        front: &mut front,
-        slm: &mut slm,
-        grid: &mut grid,
-        column: &mut column,
-        levels: &mut levels,
-    };
     let taps = <rph_core::Q12 as rph_core::CrsdArith>::prepare(&kernel);
     let table = rph_core::PhasorTable::new();
-    let stats = workload::frame::<rph_core::Q12>(&mut rph_core::InOrder, &taps, &table, bufs);
-    assert!(stats.is_ok(), "{stats:?}");
-    workload::frame_results(&stats, &levels, &mut res);
-    assert!(levels.iter().all(|&l| l < 16) && levels.iter().any(|&l| l != levels[0]));
+    let optics = workload::frame_optics().unwrap();
+    let mut lae_bytes = vec![0u8; workload::FLAE_LEN];
+    assert_eq!(workload::write_lae(&optics, &mut lae_bytes), Ok(workload::FLAE_LEN));
+    let lae = rph_core::lae::LaeFile::parse(&lae_bytes).unwrap();
+    assert_eq!((lae.header().version(), lae.header().cell()), (3, workload::FPERIOD));
+    let mut plain_levels = Vec::new();
+    for lae in [None, Some(lae)] {
+        let bufs = workload::FrameBufs {
+            samples: &mut samples,
+            reals: &mut reals,
+            front: &mut front,
+            slm: &mut slm,
+            grid: &mut grid,
+            column: &mut column,
+            levels: &mut levels,
+        };
+        let stats = workload::frame::<rph_core::Q12>(&mut rph_core::InOrder, &taps, &table, bufs, lae);
+        assert!(stats.is_ok(), "{stats:?}");
+        assert!(levels.iter().all(|&l| l < 16) && levels.iter().any(|&l| l != levels[0]));
+        match lae {
+            None => {
+                workload::frame_results(&stats, &levels, &mut res);
+                plain_levels = levels.clone();
+            }
+            Some(_) => {
+                workload::lae_frame_results(&stats, &levels, &mut res);
+                // The LAE and its periodic phases change the frame.
+                assert!(levels.iter().zip(&plain_levels).filter(|(a, b)| a != b).count() > levels.len() / 2);
+            }
+        }
+    }
     assert_eq!(res.frame_steps, (20 * fw * fh) as u64);
     // Guard the workload itself: no saturation, levels in range, a non-trivial output.
     assert_eq!((res.crsd_sat, res.pipe_sat), (0, 0));

@@ -1,26 +1,34 @@
-//! The LAE file layout (versions 1 and 2): constants, the header and its geometry. See
+//! The LAE file layout (versions 1 to 3): constants, the header and its geometry. See
 //! `docs/LAE_FORMAT.md`. Version 2 adds a 16-byte binding (phase seed and optics fingerprint) after the
 //! 40 bytes of version 1, so that a run can refuse an LAE trained for other phases or other optics.
+//! Version 3 adds the phase period to the binding: its records then hold one period cell, repeated over
+//! the frame (a tile-periodic encoder for tile-periodic phases).
 
 use super::LaeError;
+use crate::phase::Period;
 
 /// The first four bytes.
 pub const MAGIC: [u8; 4] = *b"RLAE";
-/// The format version this crate writes when a binding is given (it reads 1 and 2).
-pub const VERSION: u16 = 2;
+/// The newest format version, written for a binding with a phase period (it reads 1, 2 and 3).
+pub const VERSION: u16 = 3;
 /// Header bytes of version 1 (no binding).
 pub const HEADER_LEN: usize = 40;
 /// Header bytes of version 2 (version 1's plus the binding).
 pub const HEADER_LEN_V2: usize = 56;
+/// Header bytes of version 3 (version 2's plus the phase period).
+pub const HEADER_LEN_V3: usize = 64;
 
-/// What an LAE was trained for besides its dimensions (version 2): the random-phase seed and a
-/// fingerprint of the optics ([`optics_fingerprint`]).
+/// What an LAE was trained for besides its dimensions: the random-phase seed and a fingerprint of the
+/// optics ([`optics_fingerprint`]) (version 2), and the period of tile-periodic phases (version 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct LaeBinding {
     /// Seed of the counter-based random phases.
     pub seed: u64,
     /// [`optics_fingerprint`] of the optics it was trained with.
     pub optics: u64,
+    /// The phases' period ([`crate::RandomPhase::with_period`]); `None`: per-pixel phases. With a period
+    /// the records hold one `P_x x P_y` cell, and pixel (x, y) takes the cell's (x mod P_x, y mod P_y).
+    pub period: Option<Period>,
 }
 
 /// FNV-1a (64-bit) of every optics parameter (frame, pitch, wavelengths, diopter range and step, layer
@@ -120,7 +128,7 @@ pub struct LaeHeader {
     pub tile_width: u32,
     /// Tile height, pixels.
     pub tile_height: u32,
-    /// Version 2's binding; `None`: a version 1 file.
+    /// The binding (versions 2 and 3); `None`: a version 1 file.
     pub binding: Option<LaeBinding>,
 }
 
@@ -133,28 +141,46 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
 }
 
 impl LaeHeader {
-    /// Header bytes: [`HEADER_LEN`] (version 1) or [`HEADER_LEN_V2`] (with a binding).
+    /// Header bytes: [`HEADER_LEN`] (version 1), [`HEADER_LEN_V2`] (with a binding) or
+    /// [`HEADER_LEN_V3`] (with a period).
     pub fn header_len(&self) -> usize {
-        if self.binding.is_some() { HEADER_LEN_V2 } else { HEADER_LEN }
+        match self.version() {
+            1 => HEADER_LEN,
+            2 => HEADER_LEN_V2,
+            _ => HEADER_LEN_V3,
+        }
     }
-    /// The file version: 1 without a binding, 2 with one.
+    /// The file version: 1 without a binding, 2 with one, 3 with a phase period.
     pub fn version(&self) -> u16 {
-        if self.binding.is_some() { 2 } else { 1 }
+        match self.binding {
+            None => 1,
+            Some(LaeBinding { period: None, .. }) => 2,
+            Some(_) => 3,
+        }
     }
-    /// Tiles across.
+    /// The phase period, if any.
+    pub fn period(&self) -> Option<Period> {
+        self.binding.and_then(|b| b.period)
+    }
+    /// The area the records cover, (width, height): the frame, or with a period one period cell.
+    pub fn cell(&self) -> (u32, u32) {
+        self.period().map_or((self.width, self.height), |p| (p.x(), p.y()))
+    }
+    /// Tiles across the cell.
     pub fn tiles_across(&self) -> u32 {
-        self.width.div_ceil(self.tile_width.max(1))
+        self.cell().0.div_ceil(self.tile_width.max(1))
     }
-    /// Tiles down.
+    /// Tiles down the cell.
     pub fn tiles_down(&self) -> u32 {
-        self.height.div_ceil(self.tile_height.max(1))
+        self.cell().1.div_ceil(self.tile_height.max(1))
     }
-    /// The in-frame part of tile (tx, ty) as (x0, y0, width, height): edge tiles are cut at the frame; a
-    /// tile outside the frame is empty (width or height 0), never a panic.
+    /// The in-cell part of tile (tx, ty) as (x0, y0, width, height): edge tiles are cut at the cell (the
+    /// frame without a period); a tile outside it is empty (width or height 0), never a panic.
     pub fn tile_rect(&self, tx: u32, ty: u32) -> (u32, u32, u32, u32) {
+        let (cw, ch) = self.cell();
         let (x0, y0) = (tx.saturating_mul(self.tile_width), ty.saturating_mul(self.tile_height));
-        let w = self.tile_width.min(self.width.saturating_sub(x0));
-        (x0, y0, w, self.tile_height.min(self.height.saturating_sub(y0)))
+        let w = self.tile_width.min(cw.saturating_sub(x0));
+        (x0, y0, w, self.tile_height.min(ch.saturating_sub(y0)))
     }
     /// Every tile record in file order as ((layer, frame, colour), (tx, ty)), the order of
     /// [`LaeHeader::tile_index`]: what a writer that fills the whole file walks.
@@ -196,8 +222,14 @@ impl LaeHeader {
         if !(1..=3).contains(&self.colours) {
             return Err(LaeError::Header("colours must be 1..=3"));
         }
-        if self.tile_width > self.width || self.tile_height > self.height {
-            return Err(LaeError::Header("a tile must fit in the frame"));
+        if let Some(p) = self.period()
+            && (p.x() > self.width || p.y() > self.height)
+        {
+            return Err(LaeError::Header("the phase period must fit in the frame"));
+        }
+        let (cw, ch) = self.cell();
+        if self.tile_width > cw || self.tile_height > ch {
+            return Err(LaeError::Header("a tile must fit in the frame (the period cell of version 3)"));
         }
         let too_big = LaeError::Header("the file size passes usize");
         let record = (self.tile_width as u64)
@@ -234,13 +266,17 @@ impl LaeHeader {
     }
 
     /// Writes the header bytes (the first [`LaeHeader::header_len`] of the array are used).
-    pub fn encode(&self) -> [u8; HEADER_LEN_V2] {
-        let mut h = [0u8; HEADER_LEN_V2];
+    pub fn encode(&self) -> [u8; HEADER_LEN_V3] {
+        let mut h = [0u8; HEADER_LEN_V3];
         h[0..4].copy_from_slice(&MAGIC);
         h[4..6].copy_from_slice(&self.version().to_le_bytes());
         if let Some(b) = self.binding {
             h[40..48].copy_from_slice(&b.seed.to_le_bytes());
             h[48..56].copy_from_slice(&b.optics.to_le_bytes());
+            if let Some(p) = b.period {
+                h[56..60].copy_from_slice(&p.x().to_le_bytes());
+                h[60..64].copy_from_slice(&p.y().to_le_bytes());
+            }
         }
         h[6] = self.storage.code();
         for (i, v) in
@@ -264,16 +300,24 @@ impl LaeHeader {
         let version = u16::from_le_bytes([bytes[4], bytes[5]]);
         let binding = match version {
             1 => None,
-            2 => {
-                if bytes.len() < HEADER_LEN_V2 {
-                    return Err(LaeError::Truncated { got: bytes.len(), expected: HEADER_LEN_V2 });
+            2 | 3 => {
+                let need = if version == 2 { HEADER_LEN_V2 } else { HEADER_LEN_V3 };
+                if bytes.len() < need {
+                    return Err(LaeError::Truncated { got: bytes.len(), expected: need });
                 }
                 let u64_at = |at: usize| {
                     let mut v = [0u8; 8];
                     v.copy_from_slice(&bytes[at..at + 8]);
                     u64::from_le_bytes(v)
                 };
-                Some(LaeBinding { seed: u64_at(40), optics: u64_at(48) })
+                let period = match version {
+                    2 => None,
+                    _ => Some(
+                        Period::new(u32_at(bytes, 56), u32_at(bytes, 60))
+                            .ok_or(LaeError::Header("the phase period must be >= 1 on both axes"))?,
+                    ),
+                };
+                Some(LaeBinding { seed: u64_at(40), optics: u64_at(48), period })
             }
             _ => return Err(LaeError::Version(version)),
         };

@@ -16,7 +16,8 @@ pub use crate::crc::crc32;
 pub use apply::{apply, apply_identity};
 pub use error::LaeError;
 pub use format::{
-    HEADER_LEN, HEADER_LEN_V2, LaeBinding, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION, optics_fingerprint,
+    HEADER_LEN, HEADER_LEN_V2, HEADER_LEN_V3, LaeBinding, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION,
+    optics_fingerprint,
 };
 pub use reader::{LaeFile, LaeTile, MAX_STEP};
 

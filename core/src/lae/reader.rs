@@ -81,17 +81,58 @@ impl<'a> LaeFile<'a> {
         let at = self.header.header_len() + index * record;
         let plane = h.tile_samples() * h.storage.bytes();
         let codes = self.data.get(at + TILE_PREFIX_LEN..at + record).ok_or(LaeError::OutOfRange)?;
-        let (x0, y0) = (tx * h.tile_width, ty * h.tile_height);
+        let (x0, y0, w, th) = h.tile_rect(tx, ty);
         Ok(LaeTile {
             storage: h.storage,
             tile_width: h.tile_width as usize,
             origin: (x0, y0),
-            size: (h.tile_width.min(h.width - x0), h.tile_height.min(h.height - y0)),
+            size: (w, th),
             scale_step: f32_at(self.data, at),
             bias_step: f32_at(self.data, at + 4),
             scale: &codes[..plane],
             bias: &codes[plane..],
         })
+    }
+
+    /// Row `y` of the scale and bias of plane (layer, frame, colour index) over the whole frame, into
+    /// `scale` and `bias` (each the frame's width long): what a row source hands the pipeline. With a
+    /// phase period (version 3) the period cell's row `y mod P_y` is decoded once into the first `P_x`
+    /// samples and copied along the row, so the row costs one division and no per-pixel index arithmetic.
+    pub fn row(
+        &self,
+        (layer, frame, colour): (u32, u32, u32),
+        y: u32,
+        scale: &mut [f32],
+        bias: &mut [f32],
+    ) -> Result<(), LaeError> {
+        let h = &self.header;
+        let w = h.width as usize;
+        for (what, got) in [("LAE scale row", scale.len()), ("LAE bias row", bias.len())] {
+            if got != w {
+                return Err(LaeError::BufferLength(LengthError::exact(what, w, got)));
+            }
+        }
+        if y >= h.height {
+            return Err(LaeError::OutOfRange);
+        }
+        let (cw, ch) = h.cell();
+        let cy = if ch < h.height { y % ch } else { y };
+        let (ty, ly) = (cy / h.tile_height, cy % h.tile_height);
+        for tx in 0..h.tiles_across() {
+            let tile = self.tile(layer, frame, colour, tx, ty)?;
+            let x0 = tile.origin().0 as usize;
+            let n = tile.size().0 as usize;
+            for (x, (s, b)) in scale[x0..x0 + n].iter_mut().zip(&mut bias[x0..x0 + n]).enumerate() {
+                (*s, *b) = (tile.scale(x as u32, ly), tile.bias(x as u32, ly));
+            }
+        }
+        let cw = cw as usize;
+        for start in (cw..w).step_by(cw.max(1)) {
+            let n = cw.min(w - start);
+            scale.copy_within(..n, start);
+            bias.copy_within(..n, start);
+        }
+        Ok(())
     }
 }
 

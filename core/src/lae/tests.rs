@@ -120,12 +120,14 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
     bad[0] = b'X';
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Magic));
     let mut bad = good.clone();
-    bad[4] = 3;
-    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(3)));
-    // A v1 file relabelled v2 is refused: its length no longer fits the 56-byte header (or its CRC).
-    let mut bad = good.clone();
-    bad[4] = 2;
-    assert!(LaeFile::parse(&bad).is_err());
+    bad[4] = 4;
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(4)));
+    // A v1 file relabelled v2 or v3 is refused: its length no longer fits the longer header (or its CRC).
+    for version in [2, 3] {
+        let mut bad = good.clone();
+        bad[4] = version;
+        assert!(LaeFile::parse(&bad).is_err());
+    }
     let mut bad = good.clone();
     bad[6] = 3;
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Storage(3)));
@@ -177,7 +179,7 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
 #[test]
 fn version_2_carries_the_binding_and_round_trips() {
     use super::{HEADER_LEN_V2, LaeBinding};
-    let binding = LaeBinding { seed: 0x0123_4567_89ab_cdef, optics: 42 };
+    let binding = LaeBinding { seed: 0x0123_4567_89ab_cdef, optics: 42, period: None };
     let h = LaeHeader { binding: Some(binding), ..header(Storage::I16) };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     assert_eq!(buf.len(), write::file_len(&header(Storage::I16)).unwrap() + (HEADER_LEN_V2 - HEADER_LEN));
@@ -210,4 +212,83 @@ fn optics_fingerprint_tells_configurations_apart() {
     ] {
         assert_ne!(optics_fingerprint(&a), optics_fingerprint(&p.validate().unwrap()));
     }
+}
+
+/// A version 3 header: a 5 x 3 phase period on the 10 x 7 frame, 4 x 2 storage tiles over the cell.
+fn periodic(storage: Storage) -> LaeHeader {
+    let binding = LaeBinding { seed: 9, optics: 7, period: crate::phase::Period::new(5, 3) };
+    LaeHeader { tile_width: 4, tile_height: 2, binding: Some(binding), ..header(storage) }
+}
+
+#[test]
+fn version_3_stores_one_period_cell_and_rows_repeat_it() {
+    use super::HEADER_LEN_V3;
+    let h = periodic(Storage::I16);
+    assert_eq!((h.version(), h.header_len(), h.cell()), (3, HEADER_LEN_V3, (5, 3)));
+    assert_eq!((h.tiles_across(), h.tiles_down()), (2, 2));
+    // Records cover the 5 x 3 cell only: 2 x 2 tiles of 8 + 2 * 8 * 2 bytes per plane.
+    let planes = 2 * 3 * 3;
+    assert_eq!(write::file_len(&h).unwrap(), HEADER_LEN_V3 + planes * 4 * (8 + 32) + TRAILER_LEN);
+    let buf = build(&h);
+    assert_eq!(u16::from_le_bytes([buf[4], buf[5]]), 3);
+    let f = LaeFile::parse(&buf).unwrap();
+    assert_eq!(*f.header(), h);
+    assert_eq!(LaeHeader::decode(&buf[..HEADER_LEN_V3]), Ok(h));
+    // Every pixel of every row is the cell's (x mod 5, y mod 3), read through the tile it lies in.
+    let (mut s, mut b) = (vec![0.0f32; 10], vec![0.0f32; 10]);
+    for (l, t, c) in [(0, 0, 0), (1, 2, 2), (0, 1, 1)] {
+        for y in 0..7 {
+            f.row((l, t, c), y, &mut s, &mut b).unwrap();
+            for x in 0..10u32 {
+                let (cx, cy) = (x % 5, y % 3);
+                let tile = f.tile(l, t, c, cx / 4, cy / 2).unwrap();
+                let (tx, ty) = (cx % 4, cy % 2);
+                assert_eq!((s[x as usize], b[x as usize]), (tile.scale(tx, ty), tile.bias(tx, ty)), "{x} {y}");
+                // and within the i16 quantisation of the value written at the cell's pixel
+                let (vs, vb) = value(l, t, c, cx, cy);
+                assert!((s[x as usize] - vs).abs() < 2e-5 && (b[x as usize] - vb).abs() < 2e-5);
+            }
+        }
+    }
+    assert_eq!(f.row((0, 0, 0), 7, &mut s, &mut b), Err(LaeError::OutOfRange));
+    assert!(matches!(f.row((0, 0, 0), 0, &mut s[1..], &mut b), Err(LaeError::BufferLength(_))));
+    assert_eq!(f.row((2, 0, 0), 0, &mut s, &mut b), Err(LaeError::OutOfRange));
+    // Truncated inside the period.
+    assert_eq!(LaeFile::parse(&buf[..60]).err(), Some(LaeError::Truncated { got: 60, expected: HEADER_LEN_V3 }));
+}
+
+#[test]
+fn rows_of_a_tiled_file_are_its_tiles() {
+    let h = header(Storage::I8);
+    let f_buf = build(&h);
+    let f = LaeFile::parse(&f_buf).unwrap();
+    let (mut s, mut b) = (vec![0.0f32; 10], vec![0.0f32; 10]);
+    for y in 0..7 {
+        f.row((1, 1, 2), y, &mut s, &mut b).unwrap();
+        for x in 0..10u32 {
+            let tile = f.tile(1, 1, 2, x / 4, y / 4).unwrap();
+            assert_eq!((s[x as usize], b[x as usize]), (tile.scale(x % 4, y % 4), tile.bias(x % 4, y % 4)));
+        }
+    }
+}
+
+#[test]
+fn version_3_refuses_periods_and_tiles_that_do_not_fit() {
+    let mut bytes = build(&periodic(Storage::I8));
+    // A zero period on either axis.
+    for at in [56, 60] {
+        let mut b = bytes.clone();
+        b[at..at + 4].copy_from_slice(&0u32.to_le_bytes());
+        assert!(matches!(LaeHeader::decode(&b), Err(LaeError::Header(_))), "{at}");
+    }
+    // A period wider than the frame, and a tile wider than the cell.
+    bytes[56..60].copy_from_slice(&11u32.to_le_bytes());
+    assert!(matches!(LaeHeader::decode(&bytes), Err(LaeError::Header(_))));
+    let wide = LaeHeader { tile_width: 6, ..periodic(Storage::I8) };
+    assert!(matches!(wide.geometry(), Err(LaeError::Header(_))));
+    // A period as large as the frame is the frame: the same records as version 2.
+    let whole = LaeBinding { period: crate::phase::Period::new(10, 7), ..periodic(Storage::I8).binding.unwrap() };
+    let h = LaeHeader { binding: Some(whole), ..header(Storage::I8) };
+    let v2 = LaeHeader { binding: Some(LaeBinding { period: None, ..whole }), ..h };
+    assert_eq!(h.geometry().unwrap().0, v2.geometry().unwrap().0);
 }

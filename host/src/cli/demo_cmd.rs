@@ -81,8 +81,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         optics = OpticsParams { width: 320, height: 200, ..*optics.params() }.validate()?;
     }
     let lae_data = args.lae.as_deref().map(crate::io::lae_file::LaeData::load).transpose()?;
-    let (frames, seed) = super::frames_and_seed(args.frames, args.seed, (2, 0), lae_data.as_ref(), &progress);
-    let lae = lae_data.map(|l| super::demo_lae::check(l, &optics, frames, seed, &progress)).transpose()?;
+    let (frames, seed, period) =
+        super::run_phases((args.frames, args.seed, None), (2, 0), lae_data.as_ref(), &progress);
+    let lae = lae_data.map(|l| super::demo_lae::check(l, &optics, (frames, seed, period), &progress)).transpose()?;
     let mut seconds = Vec::new();
 
     let t = Instant::now();
@@ -114,10 +115,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let colours = rph_core::optics::Colour::ALL.to_vec();
     let bar = progress.bar(0, &format!("holograms ({} engine)", args.engine));
     let (set, engine_report) = if args.engine == "reference" {
-        let options = HoloOptions { colours, frames, seed, phase_period: None, levels: args.levels };
+        let options = HoloOptions { colours, frames, seed, phase_period: period, levels: args.levels };
         (reference_holograms(&mpi, &optics, &options, &bar)?, serde_json::Value::Null)
     } else {
-        let options = EngineOptions::new(colours, frames, seed, args.levels);
+        let options = EngineOptions { phase_period: period, ..EngineOptions::new(colours, frames, seed, args.levels) };
         let (set, report) = core_holograms(&mpi, &optics, &options, &bar)?;
         super::warn_saturation(&progress, report.saturated, "rph holo --arithmetic f32");
         (set, serde_json::to_value(&report)?)
@@ -146,7 +147,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let mut lae_section = (String::new(), serde_json::Value::Null);
     if let Some(lae) = &lae {
         let bar = progress.bar(0, "LAE holograms + simulation");
-        let run = (frames, seed, args.levels);
+        let run = (frames, seed, period, args.levels);
         lae_section = super::demo_lae::compare(&dir, &mpi, &optics, lae, &args.engine, run, &result, &bar)?;
         bar.finish_and_clear();
     }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use indicatif::ProgressBar;
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::Period;
 use serde_json::json;
 
 use super::progress::Progress;
@@ -17,9 +18,14 @@ use crate::io::lae_file::LaeData;
 use crate::mpi::Mpi;
 use crate::sim::{self, SimOptions, SimResult};
 
-/// Refuses an LAE unless it fits the demo's run (size, layers, frames, seed, optics).
-pub fn check(lae: LaeData, optics: &Optics, frames: u32, seed: u64, progress: &Progress) -> Result<Arc<LaeData>> {
-    if let Some(note) = lae.check_run(optics, &Colour::ALL, frames, seed)? {
+/// Refuses an LAE unless it fits the demo's run (size, layers, frames, seed, phase period, optics).
+pub fn check(
+    lae: LaeData,
+    optics: &Optics,
+    phases: (u32, u64, Option<Period>),
+    progress: &Progress,
+) -> Result<Arc<LaeData>> {
+    if let Some(note) = lae.check_run(optics, &Colour::ALL, phases)? {
         progress.warn(&note);
     }
     Ok(Arc::new(lae))
@@ -45,17 +51,17 @@ pub fn compare(
     optics: &Optics,
     lae: &Arc<LaeData>,
     engine: &str,
-    (frames, seed, levels): (u32, u64, Levels),
+    (frames, seed, phase_period, levels): (u32, u64, Option<Period>, Levels),
     discard: &SimResult,
     bar: &ProgressBar,
 ) -> Result<(String, serde_json::Value)> {
     let colours = Colour::ALL.to_vec();
     let set = if engine == "reference" {
         let r = lae.to_reference()?;
-        let options = HoloOptions { colours, frames, seed, phase_period: None, levels };
+        let options = HoloOptions { colours, frames, seed, phase_period, levels };
         reference_holograms_with_lae(mpi, optics, &options, Some((lae.name(), &r)), bar)?
     } else {
-        let mut options = EngineOptions::new(colours, frames, seed, levels);
+        let mut options = EngineOptions { phase_period, ..EngineOptions::new(colours, frames, seed, levels) };
         options.lae = Some(lae.clone());
         core_holograms(mpi, optics, &options, bar)?.0
     };

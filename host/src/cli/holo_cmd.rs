@@ -37,9 +37,10 @@ pub struct HoloArgs {
     seed: Option<u64>,
     /// Tile-periodic random phases: each plane's phase is one random P x P (or PxQ) tile repeated over
     /// the frame (what lets a tile-shared encoder serve every copy; docs/TRAINING.md "Periodic phases");
-    /// default: every pixel its own phase. A period at least the frame's size changes nothing. Not with
-    /// --lae (LAE files are trained for per-pixel phases and do not record a period).
-    #[arg(long, value_name = "P|PxQ", value_parser = super::values::parse_period, conflicts_with = "lae")]
+    /// default: every pixel its own phase, or the period the --lae file was trained for (an LAE of
+    /// `rph train --period`; another period than the file's is refused). A period at least the frame's size
+    /// changes nothing.
+    #[arg(long, value_name = "P|PxQ", value_parser = super::values::parse_period)]
     phase_period: Option<Period>,
     /// Colours to compute: any of r, g, b.
     #[arg(long, default_value = "rgb", value_parser = super::values::parse_colours)]
@@ -136,22 +137,18 @@ pub fn run(args: &HoloArgs) -> Result<()> {
     let config = args.config.config.as_deref();
     let optics = crate::config::load_optics(config)?;
     let lae = args.lae.as_deref().map(LaeData::load).transpose()?;
-    let (frames, seed) = super::frames_and_seed(args.frames, args.seed, (1, 0), lae.as_ref(), &progress);
+    let (frames, seed, period) =
+        super::run_phases((args.frames, args.seed, args.phase_period), (1, 0), lae.as_ref(), &progress);
     let (w, h, n) = (optics.width() as u64, optics.height() as u64, optics.layer_count() as u64);
     let patterns = Estimate::of(4, &[args.colours.0.len() as u64, frames as u64, w, h]);
     let layers = Estimate::of(16, &[n, w, h]);
     budget::check(patterns.plus(layers), "this run's MPI and phase patterns", "--frames or --colours")?;
     let mpi = mpi_dir::load_mpi_for(&args.mpi_dir, &optics, config)?;
-    let options = HoloOptions {
-        colours: args.colours.0.clone(),
-        frames,
-        seed,
-        phase_period: args.phase_period,
-        levels: args.levels,
-    };
+    let options =
+        HoloOptions { colours: args.colours.0.clone(), frames, seed, phase_period: period, levels: args.levels };
     let lae = match lae {
         Some(lae) => {
-            if let Some(note) = lae.check_run(&optics, &options.colours, frames, seed)? {
+            if let Some(note) = lae.check_run(&optics, &options.colours, (frames, seed, period))? {
                 progress.warn(&note);
             }
             Some(Arc::new(lae))
@@ -183,7 +180,7 @@ pub fn run(args: &HoloArgs) -> Result<()> {
             skip: !args.no_skip,
             merge_gaps: args.merge_gaps,
             lae: lae.clone(),
-            phase_period: args.phase_period,
+            phase_period: period,
             ..EngineOptions::new(options.colours.clone(), frames, seed, options.levels)
         };
         let bar = progress.bar(0, "core holograms");

@@ -7,6 +7,7 @@ use clap::{CommandFactory, FromArgMatches, Subcommand};
 
 use crate::io::lae_file::LaeData;
 use progress::Progress;
+use rph_core::phase::Period;
 
 /// Writes a line to standard error. A closed or full stderr is ignored: the exit code still tells.
 macro_rules! say_err {
@@ -214,17 +215,18 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// The frames and phase seed of a run: the flags when given, else those an LAE file was trained for
-/// (said on stderr, so that `rph holo --lae FILE` of a fresh `rph train` just works), else `defaults`.
-pub(crate) fn frames_and_seed(
-    frames: Option<u32>,
-    seed: Option<u64>,
+/// The frames, phase seed and phase period of a run: the flags when given, else those an LAE file was
+/// trained for (said on stderr, so that `rph holo --lae FILE` of a fresh `rph train` just works), else
+/// `defaults` (and per-pixel phases).
+pub(crate) fn run_phases(
+    (frames, seed, period): (Option<u32>, Option<u64>, Option<Period>),
     defaults: (u32, u64),
     lae: Option<&LaeData>,
     progress: &Progress,
-) -> (u32, u64) {
+) -> (u32, u64, Option<Period>) {
     let lae_frames = lae.map(|l| l.header().frames).filter(|_| frames.is_none());
     let lae_seed = lae.and_then(LaeData::seed).filter(|_| seed.is_none());
+    let lae_period = lae.and_then(LaeData::period).filter(|_| period.is_none());
     if let Some(l) = lae {
         let mut taken = Vec::new();
         if let Some(t) = lae_frames {
@@ -232,6 +234,9 @@ pub(crate) fn frames_and_seed(
         }
         if let Some(s) = lae_seed {
             taken.push(format!("--seed {s}"));
+        }
+        if let Some(p) = lae_period {
+            taken.push(format!("--phase-period {}x{}", p.x(), p.y()));
         }
         if !taken.is_empty() {
             progress.warn(&format!(
@@ -241,7 +246,7 @@ pub(crate) fn frames_and_seed(
             ));
         }
     }
-    (frames.or(lae_frames).unwrap_or(defaults.0), seed.or(lae_seed).unwrap_or(defaults.1))
+    (frames.or(lae_frames).unwrap_or(defaults.0), seed.or(lae_seed).unwrap_or(defaults.1), period.or(lae_period))
 }
 
 /// Tells the user when Q4.12 samples saturated: the count, and what to do about it.

@@ -10,6 +10,7 @@ use super::progress::Progress;
 use super::values::ColourSet;
 use crate::train::schedule::Decay;
 use crate::train::trainer::{Mode, Sampling, Settings, Trainer, train};
+use rph_core::phase::Period;
 
 /// Arguments of `rph train`.
 #[derive(Args, Debug)]
@@ -45,6 +46,12 @@ pub struct TrainArgs {
     /// Seed of the random phases: the LAE is tied to it (use the same --seed in rph holo / demo).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Tile-periodic phases and one shared encoder cell: the phases repeat every P x P (or PxQ) pixels and
+    /// so do s and b, trained as one P x Q cell per layer and frame with the gradients of all its copies
+    /// summed (docs/TRAINING.md "Tile-shared encoders"). The LAE file stores the cell (format version 3)
+    /// and binds the period: use it with the same --phase-period (rph holo takes it from the file).
+    #[arg(long, value_name = "P|PxQ", value_parser = super::values::parse_period)]
+    period: Option<Period>,
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
     #[arg(long, default_value = "g", value_parser = super::values::parse_colours)]
     colours: ColourSet,
@@ -151,6 +158,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         weight_decay: args.weight_decay,
         train_density: args.train_density,
         average: args.average,
+        period: args.period.map(|p| (p.x(), p.y())),
     };
     settings.check()?;
     let ckpt = args.out.join("checkpoint.bin");

@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use num_complex::Complex32;
 use rph_core::crsd::F32;
-use rph_core::lae::{LaeHeader, Storage, write};
+use rph_core::lae::{LaeBinding, LaeHeader, Storage, write};
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::Period;
 
 use super::*;
 use crate::grid::Grid;
@@ -28,6 +29,18 @@ pub(crate) fn lae_with(
     storage: Storage,
     f: impl Fn(u32, u32, u32, u32, u32) -> (f32, f32),
 ) -> LaeData {
+    lae_of(optics, frames, storage, None, f)
+}
+
+/// [`lae_with`] with a binding (a version 2 file, or with a period a version 3 file of one 16 x 12 cell;
+/// `f` is then asked for the cell's pixels only).
+fn lae_of(
+    optics: &Optics,
+    frames: u32,
+    storage: Storage,
+    binding: Option<LaeBinding>,
+    f: impl Fn(u32, u32, u32, u32, u32) -> (f32, f32),
+) -> LaeData {
     let h = LaeHeader {
         storage,
         layers: optics.layer_count(),
@@ -37,7 +50,7 @@ pub(crate) fn lae_with(
         height: optics.height(),
         tile_width: 16,
         tile_height: 12,
-        binding: None,
+        binding,
     };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();
@@ -117,7 +130,7 @@ fn folded(mpi: &Mpi, lae: &LaeData, t: u32) -> Mpi {
             let colour = std::array::from_fn(|c| {
                 let mut g = Grid::new(w, h, 0.0f32);
                 for y in 0..h {
-                    LaeData::row(&file, (l as u32, t, c as u32), y as u32, &mut s, &mut b).unwrap();
+                    file.row((l as u32, t, c as u32), y as u32, &mut s, &mut b).unwrap();
                     for (x, v) in g.row_mut(y).iter_mut().enumerate() {
                         let a = layer.colour[c].row(y)[x].max(0.0).sqrt() as f64;
                         let e = s[x] as f64 * a + b[x] as f64;
@@ -190,5 +203,46 @@ fn the_reference_lae_from_the_file_matches_the_folded_mpi() {
         let err = crate::metrics::relative_l2(&a, &b).unwrap();
         assert!(err <= 1e-6, "{}: reference LAE vs folded MPI {err}", colour.name());
         assert!(crate::metrics::relative_l2(&a, &plain).unwrap() >= 1e-2, "{}", colour.name());
+    }
+}
+
+/// A version 3 file (one 16 x 12 cell, tile-periodic) against a version 1 file that spells the same
+/// encoder out over the whole 48 x 36 frame in 16 x 12 tiles: every tile of the latter holds the cell, so
+/// its quantisation steps and codes are the cell's, and the two paths (the cell's rows repeated by
+/// `LaeFile::row`, against plain tile lookups) must give the same rows and the same holograms bit for bit.
+#[test]
+fn a_periodic_lae_is_its_cell_spelled_out_over_the_frame() {
+    let optics =
+        crate::config::optics_from_str("[slm]\nwidth = 48\nheight = 36\n[volume]\nlayers = 5\n", "test").unwrap();
+    let mpi = SceneKind::Pillars.generate(&SceneParams::for_optics(3, &optics), &optics).unwrap();
+    let period = Period::new(16, 12);
+    let cell = |l: u32, t: u32, c: u32, x: u32, y: u32| {
+        let k = (l * 5 + t * 3 + c) as f32;
+        (0.8 + 0.01 * ((x * 7 + y * 3) % 11) as f32 + 0.01 * k, 0.02 * ((x + 2 * y) % 5) as f32)
+    };
+    let binding = LaeBinding { seed: 7, optics: 0, period };
+    let v3 = lae_of(&optics, 2, Storage::I8, Some(binding), cell);
+    let v2 = lae_of(&optics, 2, Storage::I8, None, |l, t, c, x, y| cell(l, t, c, x % 16, y % 12));
+    assert_eq!((v3.header().version(), v2.header().version()), (3, 1));
+    let bytes = |l: &LaeData| l.header().geometry().unwrap().1;
+    assert!(bytes(&v3) * 8 < bytes(&v2), "{} vs {} bytes", bytes(&v3), bytes(&v2));
+    let (f3, f2) = (v3.file().unwrap(), v2.file().unwrap());
+    let row = |f: &rph_core::lae::LaeFile<'_>, y| {
+        let (mut s, mut b) = (vec![0.0f32; 48], vec![0.0f32; 48]);
+        f.row((3, 1, 2), y, &mut s, &mut b).unwrap();
+        (s, b)
+    };
+    for y in 0..36 {
+        assert_eq!(row(&f3, y), row(&f2, y), "row {y}");
+    }
+    for arithmetic in [Arithmetic::Fixed, Arithmetic::F32] {
+        let run = |lae: &LaeData| {
+            let o = EngineOptions { phase_period: period, ..options(arithmetic, Some(lae.clone())) };
+            holograms(&mpi, &optics, &o).0
+        };
+        let (a, b) = (run(&v3), run(&v2));
+        for c in Colour::ALL {
+            assert_eq!(a.phases(c), b.phases(c), "{arithmetic:?} {}", c.name());
+        }
     }
 }

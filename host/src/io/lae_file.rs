@@ -6,8 +6,9 @@
 
 use std::path::Path;
 
-use rph_core::lae::{HEADER_LEN_V2, LaeError, LaeFile, LaeHeader, optics_fingerprint};
+use rph_core::lae::{HEADER_LEN_V3, LaeError, LaeFile, LaeHeader, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::Period;
 
 use crate::grid::Plane;
 use crate::io::read::ReadError;
@@ -120,6 +121,19 @@ pub enum LaeFileError {
         /// The run's.
         seed: u64,
     },
+    /// Trained for other phases: per-pixel against tile-periodic, or another period.
+    #[error(
+        "the LAE file {name} was trained for {trained} phases but this run uses {run} phases: an LAE only \
+         corrects the phases it was trained with (give --phase-period as the file's, or leave it out)"
+    )]
+    Period {
+        /// The file.
+        name: String,
+        /// The file's phases ("per-pixel" or "tile-periodic P x Q").
+        trained: String,
+        /// The run's.
+        run: String,
+    },
     /// Trained for other optics.
     #[error(
         "the LAE file {name} was trained for other optics (fingerprint {trained:016x}, this run's \
@@ -155,13 +169,18 @@ impl LaeData {
                 .map(|(_, total)| total as u64)
                 .map_err(|e| format!("not a valid LAE file: {e}"))
         };
-        let bytes = crate::io::read::read_sized(path, HEADER_LEN_V2, MAX_FILE_BYTES, "an LAE file", total)?;
+        let bytes = crate::io::read::read_sized(path, HEADER_LEN_V3, MAX_FILE_BYTES, "an LAE file", total)?;
         LaeData::from_bytes(&path.display().to_string(), bytes)
     }
 
-    /// The phase seed a version 2 file was trained for.
+    /// The phase seed a version 2 or 3 file was trained for.
     pub fn seed(&self) -> Option<u64> {
         self.header.binding.map(|b| b.seed)
+    }
+
+    /// The phase period a version 3 file was trained for.
+    pub fn period(&self) -> Option<Period> {
+        self.header.period()
     }
 
     /// Validates `bytes` as an LAE file reported as `name`.
@@ -209,23 +228,30 @@ impl LaeData {
         Ok(())
     }
 
-    /// [`LaeData::check`] plus, for a version 2 file, its binding: the phase seed and the optics
-    /// fingerprint must be the run's (an LAE only corrects the phases and optics it was trained for).
-    /// Returns a note for a version 1 file, whose seed and optics cannot be checked.
+    /// [`LaeData::check`] plus, for a version 2 or 3 file, its binding: the phase seed, the phase period
+    /// (none, or version 3's) and the optics fingerprint must be the run's (an LAE only corrects the phases
+    /// and optics it was trained for). Returns a note for a version 1 file, whose seed, phases and optics
+    /// cannot be checked.
     pub fn check_run(
         &self,
         optics: &Optics,
         colours: &[Colour],
-        frames: u32,
-        seed: u64,
+        (frames, seed, period): (u32, u64, Option<Period>),
     ) -> Result<Option<String>, LaeFileError> {
         self.check(optics, colours, frames)?;
         let name = self.name.clone();
         let Some(b) = self.header.binding else {
+            if period.is_some() {
+                let run = phases_name(period);
+                return Err(LaeFileError::Period { name, trained: phases_name(None), run });
+            }
             return Ok(Some(format!(
                 "note: the LAE file {name} is format version 1 (no seed or optics binding): seed and optics not checked"
             )));
         };
+        if b.period != period {
+            return Err(LaeFileError::Period { name, trained: phases_name(b.period), run: phases_name(period) });
+        }
         if self.header.frames != frames {
             return Err(LaeFileError::JointFrames { name, trained: self.header.frames, frames });
         }
@@ -237,30 +263,6 @@ impl LaeData {
             return Err(LaeFileError::Optics { name, trained: b.optics, ours });
         }
         Ok(None)
-    }
-
-    /// Fills `scale` and `bias` (each `width` long) with row `y` of (layer, frame, colour index).
-    pub fn row(
-        file: &LaeFile<'_>,
-        (layer, frame, colour): (u32, u32, u32),
-        y: u32,
-        scale: &mut [f32],
-        bias: &mut [f32],
-    ) -> Result<(), LaeError> {
-        let h = file.header();
-        let (ty, ly) = (y / h.tile_height, y % h.tile_height);
-        if scale.len() != h.width as usize || bias.len() != h.width as usize {
-            return Err(LaeError::BufferLength(rph_core::LengthError::exact("LAE row", h.width as usize, scale.len())));
-        }
-        for tx in 0..h.tiles_across() {
-            let tile = file.tile(layer, frame, colour, tx, ty)?;
-            let x0 = tile.origin().0 as usize;
-            for x in 0..tile.size().0 {
-                scale[x0 + x as usize] = tile.scale(x, ly);
-                bias[x0 + x as usize] = tile.bias(x, ly);
-            }
-        }
-        Ok(())
     }
 
     /// The f64 reference's [`Lae`]: every (layer, frame) of the file, colours past the file's identity.
@@ -278,7 +280,7 @@ impl LaeData {
                     let mut b = Plane::new(w, hh, 0.0);
                     if c < h.colours {
                         for y in 0..h.height {
-                            LaeData::row(&file, (l, t, c), y, &mut s_row, &mut b_row)
+                            file.row((l, t, c), y, &mut s_row, &mut b_row)
                                 .map_err(|error| LaeFileError::Tile { name: self.name.clone(), error })?;
                             for (d, &v) in s.row_mut(y as usize).iter_mut().zip(&s_row) {
                                 *d = v as f64;
@@ -295,5 +297,13 @@ impl LaeData {
         }
         Lae::new(h.layers as usize, h.frames as usize, scales, biases)
             .map_err(|error| LaeFileError::Reference { name: self.name.clone(), error })
+    }
+}
+
+/// How a report names a run's phases: per-pixel, or tile-periodic with its period.
+pub fn phases_name(period: Option<Period>) -> String {
+    match period {
+        None => "per-pixel".into(),
+        Some(p) => format!("tile-periodic {} x {}", p.x(), p.y()),
     }
 }

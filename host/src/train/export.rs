@@ -36,7 +36,8 @@ fn colour_params<'a>(colours: &[Colour], params: &'a [Params], c: usize) -> Opti
 }
 
 /// Encodes an LAE file (in memory) with all three colours, untrained ones as the identity (so that an RGB
-/// run can use it; those colours are plain amplitude discard).
+/// run can use it; those colours are plain amplitude discard). With a period in the binding the file holds
+/// each plane's top-left period cell (format version 3).
 pub fn lae_bytes(
     shape: Shape,
     colours: &[Colour],
@@ -45,6 +46,7 @@ pub fn lae_bytes(
     binding: Option<LaeBinding>,
 ) -> Result<Vec<u8>, TrainError> {
     let ncol = 3u32;
+    let (cell_w, cell_h) = binding.and_then(|b| b.period).map_or((shape.w as u32, shape.h as u32), |p| (p.x(), p.y()));
     let header = LaeHeader {
         storage,
         layers: shape.layers as u32,
@@ -52,8 +54,8 @@ pub fn lae_bytes(
         colours: ncol,
         width: shape.w as u32,
         height: shape.h as u32,
-        tile_width: TILE.min(shape.w as u32),
-        tile_height: TILE.min(shape.h as u32),
+        tile_width: TILE.min(cell_w),
+        tile_height: TILE.min(cell_h),
         binding,
     };
     let e = |e: rph_core::lae::LaeError| crate::failed::Failed { what: "encoding the LAE".into(), cause: e.into() };
@@ -67,9 +69,11 @@ pub fn lae_bytes(
                 let o = (l * shape.frames + t) * n;
                 for ty in 0..header.tiles_down() {
                     for tx in 0..header.tiles_across() {
-                        let (x0, y0) = ((tx * header.tile_width) as usize, (ty * header.tile_height) as usize);
-                        let x1 = (x0 + header.tile_width as usize).min(shape.w);
-                        let y1 = (y0 + header.tile_height as usize).min(shape.h);
+                        // Cut at the frame, or with a period at its cell (the top-left copy: `periodic::tie`
+                        // keeps every copy equal to it).
+                        let (x0, y0, tw, th) = header.tile_rect(tx, ty);
+                        let (x0, y0) = (x0 as usize, y0 as usize);
+                        let (x1, y1) = (x0 + tw as usize, y0 + th as usize);
                         let mut s = Vec::with_capacity((x1 - x0) * (y1 - y0));
                         let mut b = Vec::with_capacity(s.capacity());
                         for y in y0..y1 {

@@ -17,6 +17,7 @@ pub mod fft;
 pub mod loss;
 pub mod maps;
 pub mod model;
+pub mod periodic;
 pub mod schedule;
 pub mod step;
 pub mod trainer;

@@ -112,13 +112,14 @@ pub fn default_kernels(optics: &Optics, colour: Colour) -> Result<Vec<Kernel>, T
 }
 
 impl<T: Real> ColourModel<T> {
-    /// The model of `colour` with `frames` frames, phases of `seed`, the given gap kernels (index `l - 1`) and
-    /// focal planes at `planes_m` (metres from the SLM).
+    /// The model of `colour` with `frames` frames, the random phases of `phases` (the engine's, tile-periodic
+    /// with a period), the given gap kernels (index `l - 1`) and focal planes at `planes_m` (metres from the
+    /// SLM).
     pub fn new(
         optics: &Optics,
         colour: Colour,
         frames: usize,
-        seed: u64,
+        phases: RandomPhase,
         kernels: &[Kernel],
         planes_m: &[f64],
     ) -> Result<ColourModel<T>, TrainError> {
@@ -139,7 +140,7 @@ impl<T: Real> ColourModel<T> {
                     .with_context(|| format!("viewer at {z} m"))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let generator = RandomPhase::new(seed);
+        let generator = phases;
         let ptable = PhasorTable::new();
         let mut phasors = Vec::with_capacity(layers * frames);
         for l in 0..layers {
@@ -148,7 +149,8 @@ impl<T: Real> ColourModel<T> {
                 let mut p = Vec::with_capacity(w * h);
                 for y in 0..h {
                     for x in 0..w {
-                        let v = ptable.phasor(RandomPhase::index_in(key, x as u32, y as u32));
+                        let (x, y) = generator.wrap(x as u32, y as u32);
+                        let v = ptable.phasor(RandomPhase::index_in(key, x, y));
                         p.push(Complex64::new(v.re as f64, v.im as f64));
                     }
                 }

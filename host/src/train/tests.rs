@@ -7,6 +7,7 @@
 
 use num_complex::Complex64;
 use rph_core::optics::{Colour, Optics, OpticsParams};
+use rph_core::phase::RandomPhase;
 
 use super::fft::PaddedFft;
 use super::model::{ColourModel, Params, default_kernels, discard, discard_adjoint};
@@ -100,7 +101,7 @@ fn small_problem(separable: bool) -> (ColourModel<f64>, super::model::Sample, Pa
             .collect();
     }
     let planes: Vec<f64> = optics.layers().map(|l| l.distance_m).collect();
-    let model = ColourModel::new(&optics, colour, 2, 11, &kernels, &planes).unwrap();
+    let model = ColourModel::new(&optics, colour, 2, RandomPhase::new(11), &kernels, &planes).unwrap();
     let n = model.pixels();
     let mut r = SplitMix64::new(21);
     let layers = (0..3)
@@ -205,7 +206,7 @@ fn forward_model_matches_the_core_engine() {
     let lae = LaeData::from_bytes("test.rlae", bytes).unwrap();
     let p = params_from_lae(&lae, &[colour]).unwrap().remove(0);
     let kernels = default_kernels(&optics, colour).unwrap();
-    let model = ColourModel::<f64>::new(&optics, colour, frames, seed, &kernels, &[]).unwrap();
+    let model = ColourModel::<f64>::new(&optics, colour, frames, RandomPhase::new(seed), &kernels, &[]).unwrap();
     let sample = Sample { layers: layer_inputs(&mpi, colour), targets: Vec::new() };
     let bar = indicatif::ProgressBar::hidden();
     for (arith, bound) in [(Arithmetic::F32, 1e-5), (Arithmetic::Fixed, 3e-3)] {

@@ -8,6 +8,7 @@ use crate::budget::{self, Estimate};
 use indicatif::ProgressBar;
 use rph_core::lae::{LaeBinding, Storage, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
+use rph_core::phase::{Period, RandomPhase};
 use serde::{Deserialize, Serialize};
 
 use super::TrainError;
@@ -18,6 +19,7 @@ use super::error::refuse_unless;
 use super::export::{self, Shape};
 use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
+use super::periodic;
 use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
 use crate::failed::Context;
@@ -114,9 +116,18 @@ pub struct Settings {
     /// Shape-count multiplier of fresh training scenes (validation scenes are always the plain `random`).
     #[serde(default = "one")]
     pub train_density: f64,
+    /// Tile-periodic phases and a tile-shared encoder (`periodic`): the period (columns, rows); `None`:
+    /// per-pixel phases and parameters.
+    #[serde(default)]
+    pub period: Option<(u32, u32)>,
 }
 
 impl Settings {
+    /// The phases' period, if any.
+    pub fn phase_period(&self) -> Option<Period> {
+        self.period.and_then(|(x, y)| Period::new(x, y))
+    }
+
     /// The trained colours.
     pub fn colour_list(&self) -> Vec<Colour> {
         self.colours.iter().filter_map(|&c| Colour::from_index(c)).collect()
@@ -142,6 +153,14 @@ impl Settings {
                 self.width,
                 self.height,
                 rph_core::optics::MAX_SIDE
+            );
+        }
+        if let Some((px, py)) = self.period {
+            refuse_unless!(
+                (1..=self.width).contains(&px) && (1..=self.height).contains(&py),
+                "--period {px}x{py}: expected 1..={} columns and 1..={} rows (the --resolution)",
+                self.width,
+                self.height
             );
         }
         refuse_unless!(!self.colours.is_empty() && self.colours.iter().all(|&c| c < 3), "--colours: expected r, g, b");
@@ -240,13 +259,52 @@ pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics, TrainError> {
 }
 
 /// Per-plane validation PSNR (dB, linear intensity, least-squares scale, peak 1), averaged over samples and
-/// colours.
+/// colours; and the same over the frame's interior and its edge zone alone ([`Regions`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
     /// Mean over planes.
     pub mean_db: f64,
     /// Per plane.
     pub per_plane_db: Vec<f64>,
+    /// Mean over planes of the PSNR over the interior (its own least-squares scale); `None` when the
+    /// frame has no interior (every pixel within the long hop's spread of an edge).
+    #[serde(default)]
+    pub interior_db: Option<f64>,
+    /// The same over the edge zone.
+    #[serde(default)]
+    pub edge_db: Option<f64>,
+}
+
+/// Where a gain is measured apart from the whole frame: the *interior*, pixels farther than the long hop's
+/// spread (`Optics::long_hop_padding_px`) from every edge, where an encoder sees the frame as if it went on
+/// for ever; and the *edge zone*, the rest, where light spreads past the SLM's aperture and is lost.
+#[derive(Clone, Debug)]
+pub struct Regions {
+    interior: Vec<usize>,
+    edge: Vec<usize>,
+}
+
+impl Regions {
+    /// The regions of a `w x h` frame with an edge zone `margin` pixels deep.
+    pub fn new(w: usize, h: usize, margin: usize) -> Regions {
+        let inside = |x: usize, y: usize| x >= margin && y >= margin && x + margin < w && y + margin < h;
+        let (interior, edge) = (0..w * h).partition(|&i| inside(i % w, i / w));
+        Regions { interior, edge }
+    }
+
+    /// PSNR (least-squares scale over the region) of the interior and of the edge zone; `None` for an
+    /// empty region.
+    fn psnr(&self, recon: &[f64], target: &[f64]) -> Result<[Option<f64>; 2], TrainError> {
+        let mut out = [None, None];
+        for (o, idx) in out.iter_mut().zip([&self.interior, &self.edge]) {
+            if idx.is_empty() {
+                continue;
+            }
+            let pick = |v: &[f64]| maps::plane(idx.len(), 1, idx.iter().map(|&i| v[i]).collect());
+            *o = Some(psnr_least_squares(&pick(recon)?, &pick(target)?, 1.0).context("region PSNR")?.db.min(100.0));
+        }
+        Ok(out)
+    }
 }
 
 /// A prepared run.
@@ -275,11 +333,12 @@ impl Trainer {
         let optics = run_optics(base, &settings)?;
         let colours = settings.colour_list();
         let planes_m: Vec<f64> = optics.layers().map(|l| l.distance_m).collect();
+        let phases = RandomPhase::with_period(settings.seed, settings.phase_period());
         let models = colours
             .iter()
             .map(|&c| {
                 let k = default_kernels(&optics, c)?;
-                ColourModel::new(&optics, c, settings.frames as usize, settings.seed, &k, &planes_m)
+                ColourModel::new(&optics, c, settings.frames as usize, phases, &k, &planes_m)
             })
             .collect::<Result<Vec<_>, TrainError>>()?;
         let seeds = |(a, n): (u64, u64)| (a..a + n).collect::<Vec<u64>>();
@@ -329,7 +388,14 @@ impl Trainer {
 
     /// Parameters per colour (s and b).
     pub fn parameter_count(&self) -> usize {
-        self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum()
+        let all: usize = self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum();
+        // Tied copies are one parameter: a cell of P_x P_y per frame's W H.
+        match self.settings.phase_period() {
+            Some(p) => {
+                all / (self.settings.width as usize * self.settings.height as usize) * p.x() as usize * p.y() as usize
+            }
+            None => all,
+        }
     }
 
     /// The fresh training scene of the coming step (`None` with a pool).
@@ -375,7 +441,12 @@ impl Trainer {
         let mut loss = 0.0;
         for (ci, model) in self.models.iter().enumerate() {
             let st = &mut self.states[ci];
-            let e = evaluate(model, &sample[ci], &st.params, &planes);
+            let mut e = evaluate(model, &sample[ci], &st.params, &planes);
+            if let Some(p) = self.settings.phase_period() {
+                let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+                periodic::tie(&mut e.gs, w, h, p);
+                periodic::tie(&mut e.gb, w, h, p);
+            }
             st.adam_s.update(&mut st.params.s, &e.gs, self.step, &cfg_s, 1.0);
             st.adam_b.update(&mut st.params.b, &e.gb, self.step, &cfg_b, 0.0);
             if let Some(avg) = st.average.as_mut() {
@@ -390,12 +461,23 @@ impl Trainer {
     pub fn validate(&self, params: &[Params]) -> Result<Validation, TrainError> {
         let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
         let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let regions: Vec<Regions> = self
+            .settings
+            .colour_list()
+            .iter()
+            .map(|&c| Regions::new(w, h, self.optics.long_hop_padding_px(c) as usize))
+            .collect();
         let mut sum = vec![0.0; planes.len()];
-        let mut count = 0.0;
+        let (mut count, mut region_sum, mut region_n) = (0.0, [0.0; 2], [0.0; 2]);
         for scene in &self.val {
             for (ci, model) in self.models.iter().enumerate() {
                 let stack = model.focal_stack(&scene[ci], &params[ci], &planes);
                 for (j, i) in stack.into_iter().enumerate() {
+                    for (k, db) in regions[ci].psnr(&i, &scene[ci].targets[j])?.into_iter().enumerate() {
+                        if let Some(db) = db {
+                            (region_sum[k], region_n[k]) = (region_sum[k] + db, region_n[k] + 1.0);
+                        }
+                    }
                     let recon = maps::plane(w, h, i)?;
                     let target = maps::plane(w, h, scene[ci].targets[j].clone())?;
                     let p = psnr_least_squares(&recon, &target, 1.0).context("validation PSNR")?;
@@ -405,7 +487,13 @@ impl Trainer {
             }
         }
         let per_plane_db: Vec<f64> = sum.iter().map(|s| s / count).collect();
-        Ok(Validation { mean_db: per_plane_db.iter().sum::<f64>() / per_plane_db.len() as f64, per_plane_db })
+        let mean = |k: usize| (region_n[k] > 0.0).then(|| region_sum[k] / region_n[k]);
+        Ok(Validation {
+            mean_db: per_plane_db.iter().sum::<f64>() / per_plane_db.len() as f64,
+            per_plane_db,
+            interior_db: mean(0),
+            edge_db: mean(1),
+        })
     }
 
     /// The mean smooth / fine error split (`maps::split_error`) over validation scenes, planes and colours.
@@ -646,7 +734,9 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let trained = trainer.validate(&params)?;
     let mut exported = Vec::new();
     for (storage, name) in [(Storage::I16, "lae.rlae"), (Storage::I8, "lae_i8.rlae")] {
-        let binding = LaeBinding { seed: trainer.settings.seed, optics: optics_fingerprint(&trainer.optics) };
+        let (seed, optics, period) =
+            (trainer.settings.seed, optics_fingerprint(&trainer.optics), trainer.settings.phase_period());
+        let binding = LaeBinding { seed, optics, period };
         let bytes = export::lae_bytes(shape, &colours, &params, storage, Some(binding))?;
         crate::io::atomic::write_file(&out.join(name), &bytes).with_context(|| format!("writing {name}"))?;
         let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone()).context("reading the LAE back")?;
