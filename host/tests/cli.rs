@@ -299,8 +299,8 @@ fn a_fresh_clone_s_missing_out_folder_is_created_and_errors_on_a_closed_pipe_exi
 }
 
 /// `--phase-period`: a period as large as the frame gives the default holograms byte for byte, a small one
-/// other holograms (named in holo.json's description); 0, a malformed value and `--lae` beside it are
-/// refused when the flags are parsed (exit 2), before anything is written.
+/// other holograms (named in holo.json's description); 0 and a malformed value are refused when the flags
+/// are parsed (exit 2), before anything is written.
 #[test]
 fn holo_phase_period_runs_and_refuses_what_it_cannot_use() {
     let tmp = small_scene();
@@ -329,8 +329,10 @@ fn holo_phase_period_runs_and_refuses_what_it_cannot_use() {
         let e = String::from_utf8_lossy(&out.stderr);
         assert!(e.contains("--phase-period") && e.contains(why), "{bad}: {e}");
     }
+    // With --lae the period must be the file's (docs/LAE_FORMAT.md version 3; tests/train_cli.rs); a file
+    // that cannot be read is refused before anything is written.
     let out = holo("bad", &["--phase-period", "8", "--lae", "x.rlae"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("x.rlae"));
     assert!(!d.join("bad").exists(), "nothing is written for a refused run");
 }

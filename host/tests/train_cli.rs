@@ -21,15 +21,21 @@ fn failed(out: &Output) -> String {
 /// 32 x 24 px, 3 layers 4.5-5 mm from the SLM: a 64 x 64 long-hop grid, so a step takes milliseconds.
 const TINY: &str = "[slm]\nwidth = 32\nheight = 24\n[volume]\nlayers = 3\nfar_layer_mm = 4.5\nnear_layer_mm = 5.0\n";
 
+/// A temporary directory holding `tiny.toml` ([`TINY`]).
+fn tiny_dir() -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("tiny.toml"), TINY).unwrap();
+    tmp
+}
+
 fn report(d: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(d.join("run/report.json")).unwrap()).unwrap()
 }
 
 #[test]
 fn train_resume_export_and_holo_lae() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tiny_dir();
     let d = tmp.path();
-    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
     let train = |steps: &str, extra: &[&str]| {
         let mut a = vec![
             "train",
@@ -113,6 +119,8 @@ fn train_resume_export_and_holo_lae() {
     assert!(manifest.contains("\"frames\": 2"), "{manifest}");
     assert!(failed(&holo("h1", "run/optics.toml", &["--frames", "2", "--seed", "2"])).contains("seed"));
     assert!(failed(&holo("h2", "run/optics.toml", &["--frames", "1", "--seed", "1"])).contains("frames"));
+    let e = failed(&holo("h5", "run/optics.toml", &["--frames", "2", "--seed", "1", "--phase-period", "8"]));
+    assert!(e.contains("per-pixel") && e.contains("tile-periodic 8 x 8"), "{e}");
     std::fs::write(d.join("other.toml"), TINY.replace("near_layer_mm = 5.0", "near_layer_mm = 5.5")).unwrap();
     let e = failed(&holo("h3", "other.toml", &["--frames", "2", "--seed", "1"]));
     assert!(e.contains("other optics"), "{e}");
@@ -143,9 +151,8 @@ fn train_resume_export_and_holo_lae() {
 /// the file and refuses any other.
 #[test]
 fn train_period_shares_one_cell_and_binds_the_period() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tiny_dir();
     let d = tmp.path();
-    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
     let mut a = vec!["train", "--config", "tiny.toml", "--out", "run", "--resolution", "32x24", "--layers", "3"];
     a.extend(["--frames", "2", "--steps", "10", "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
     a.extend(["--lr", "0.05", "--validate-every", "5", "--period", "8x6"]);
