@@ -239,11 +239,9 @@ pub(crate) fn run_phases(
             taken.push(format!("--phase-period {}x{}", p.x(), p.y()));
         }
         if !taken.is_empty() {
-            progress.warn(&format!(
-                "note: {} from the LAE file {} (give the flags to override)",
-                taken.join(" and "),
-                l.name()
-            ));
+            let last = taken.pop().unwrap_or_default();
+            let list = if taken.is_empty() { last } else { format!("{} and {last}", taken.join(", ")) };
+            progress.warn(&format!("note: {list} from the LAE file {} (give the flags to override)", l.name()));
         }
     }
     (frames.or(lae_frames).unwrap_or(defaults.0), seed.or(lae_seed).unwrap_or(defaults.1), period.or(lae_period))

@@ -18,6 +18,7 @@ pub mod loss;
 pub mod maps;
 pub mod model;
 pub mod periodic;
+pub mod regions;
 pub mod schedule;
 pub mod step;
 pub mod trainer;

@@ -20,6 +20,7 @@ use super::export::{self, Shape};
 use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
 use super::periodic;
+use super::regions::Regions;
 use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
 use crate::failed::Context;
@@ -259,7 +260,7 @@ pub fn run_optics(base: &Optics, s: &Settings) -> Result<Optics, TrainError> {
 }
 
 /// Per-plane validation PSNR (dB, linear intensity, least-squares scale, peak 1), averaged over samples and
-/// colours; and the same over the frame's interior and its edge zone alone ([`Regions`]).
+/// colours; and the same over the frame's interior and its edge zone alone ([`super::regions`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
     /// Mean over planes.
@@ -273,38 +274,6 @@ pub struct Validation {
     /// The same over the edge zone.
     #[serde(default)]
     pub edge_db: Option<f64>,
-}
-
-/// Where a gain is measured apart from the whole frame: the *interior*, pixels farther than the long hop's
-/// spread (`Optics::long_hop_padding_px`) from every edge, where an encoder sees the frame as if it went on
-/// for ever; and the *edge zone*, the rest, where light spreads past the SLM's aperture and is lost.
-#[derive(Clone, Debug)]
-pub struct Regions {
-    interior: Vec<usize>,
-    edge: Vec<usize>,
-}
-
-impl Regions {
-    /// The regions of a `w x h` frame with an edge zone `margin` pixels deep.
-    pub fn new(w: usize, h: usize, margin: usize) -> Regions {
-        let inside = |x: usize, y: usize| x >= margin && y >= margin && x + margin < w && y + margin < h;
-        let (interior, edge) = (0..w * h).partition(|&i| inside(i % w, i / w));
-        Regions { interior, edge }
-    }
-
-    /// PSNR (least-squares scale over the region) of the interior and of the edge zone; `None` for an
-    /// empty region.
-    fn psnr(&self, recon: &[f64], target: &[f64]) -> Result<[Option<f64>; 2], TrainError> {
-        let mut out = [None, None];
-        for (o, idx) in out.iter_mut().zip([&self.interior, &self.edge]) {
-            if idx.is_empty() {
-                continue;
-            }
-            let pick = |v: &[f64]| maps::plane(idx.len(), 1, idx.iter().map(|&i| v[i]).collect());
-            *o = Some(psnr_least_squares(&pick(recon)?, &pick(target)?, 1.0).context("region PSNR")?.db.min(100.0));
-        }
-        Ok(out)
-    }
 }
 
 /// A prepared run.
