@@ -204,7 +204,15 @@ pub const DEFAULT_TAPER: f64 = 0.1;
 /// ", tile-periodic P x Q" for a hologram's description (nothing for per-pixel phases, so that the
 /// default description is unchanged).
 pub fn period_note(period: Option<Period>) -> String {
-    period.map_or(String::new(), |p| format!(", tile-periodic {} x {}", p.x(), p.y()))
+    period.map_or(String::new(), |_| format!(", {}", phases_name(period)))
+}
+
+/// How a report names a run's phases: per-pixel, or tile-periodic with its period.
+pub fn phases_name(period: Option<Period>) -> String {
+    match period {
+        None => "per-pixel".into(),
+        Some(p) => format!("tile-periodic {} x {}", p.x(), p.y()),
+    }
 }
 
 impl EngineOptions {

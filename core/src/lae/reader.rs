@@ -116,7 +116,7 @@ impl<'a> LaeFile<'a> {
             return Err(LaeError::OutOfRange);
         }
         let (cw, ch) = h.cell();
-        let cy = if ch < h.height { y % ch } else { y };
+        let cy = y % ch;
         let (ty, ly) = (cy / h.tile_height, cy % h.tile_height);
         for tx in 0..h.tiles_across() {
             let tile = self.tile(layer, frame, colour, tx, ty)?;

@@ -10,6 +10,8 @@ use rph_core::lae::{HEADER_LEN_V3, LaeError, LaeFile, LaeHeader, optics_fingerpr
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::Period;
 
+use crate::engine::phases_name;
+
 use crate::grid::Plane;
 use crate::io::read::ReadError;
 use crate::reference::ReferenceError;
@@ -297,13 +299,5 @@ impl LaeData {
         }
         Lae::new(h.layers as usize, h.frames as usize, scales, biases)
             .map_err(|error| LaeFileError::Reference { name: self.name.clone(), error })
-    }
-}
-
-/// How a report names a run's phases: per-pixel, or tile-periodic with its period.
-pub fn phases_name(period: Option<Period>) -> String {
-    match period {
-        None => "per-pixel".into(),
-        Some(p) => format!("tile-periodic {} x {}", p.x(), p.y()),
     }
 }

@@ -46,18 +46,20 @@ pub fn lae_bytes(
     binding: Option<LaeBinding>,
 ) -> Result<Vec<u8>, TrainError> {
     let ncol = 3u32;
-    let (cell_w, cell_h) = binding.and_then(|b| b.period).map_or((shape.w as u32, shape.h as u32), |p| (p.x(), p.y()));
-    let header = LaeHeader {
+    let mut header = LaeHeader {
         storage,
         layers: shape.layers as u32,
         frames: shape.frames as u32,
         colours: ncol,
         width: shape.w as u32,
         height: shape.h as u32,
-        tile_width: TILE.min(cell_w),
-        tile_height: TILE.min(cell_h),
+        tile_width: TILE,
+        tile_height: TILE,
         binding,
     };
+    // Tiles fit in the area the records cover: the frame, or with a period its cell.
+    let (cell_w, cell_h) = header.cell();
+    (header.tile_width, header.tile_height) = (TILE.min(cell_w), TILE.min(cell_h));
     let e = |e: rph_core::lae::LaeError| crate::failed::Failed { what: "encoding the LAE".into(), cause: e.into() };
     let mut buf = vec![0u8; write::file_len(&header).map_err(e)?];
     write::start(&header, &mut buf).map_err(e)?;

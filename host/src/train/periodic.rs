@@ -32,18 +32,18 @@ pub fn tie(g: &mut [f64], w: usize, h: usize, period: Period) {
     }
 }
 
-/// Whether every plane of `v` repeats its top-left cell exactly (what [`tie`] keeps true).
-pub fn is_periodic(v: &[f64], w: usize, h: usize, period: Period) -> bool {
-    let (px, py) = (period.x() as usize, period.y() as usize);
-    v.chunks_exact((w * h).max(1)).all(|plane| {
-        (0..h).all(|y| (0..w).all(|x| plane[y * w + x].to_bits() == plane[(y % py) * w + x % px].to_bits()))
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::SplitMix64;
+
+    /// Whether every plane of `v` repeats its top-left cell exactly (what [`tie`] keeps true).
+    fn is_periodic(v: &[f64], w: usize, h: usize, period: Period) -> bool {
+        let (px, py) = (period.x() as usize, period.y() as usize);
+        v.chunks_exact((w * h).max(1)).all(|plane| {
+            (0..h).all(|y| (0..w).all(|x| plane[y * w + x].to_bits() == plane[(y % py) * w + x % px].to_bits()))
+        })
+    }
 
     #[test]
     fn tied_gradients_are_the_cell_sums_on_every_copy() {
