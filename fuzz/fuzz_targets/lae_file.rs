@@ -1,13 +1,14 @@
 //! `LaeFile::parse` on arbitrary bytes (optionally with the CRC fixed up), then arbitrary tile queries,
 //! `scale`/`bias` at any coordinate and `apply` with right and wrong buffer lengths. Never panics; every
-//! decoded scale and bias is finite (steps are checked finite and codes are bounded). Version 1, 2 and 3
-//! headers (2: with the seed / optics binding, 3: and the phase period) re-encode to the bytes they were
-//! parsed from. Every queried row (`LaeFile::row`, the cell repeated along the row for version 3) equals
-//! the per-pixel lookup of the tile that holds the pixel's cell coordinates.
+//! decoded scale and bias is finite (steps are checked finite and codes are bounded). Version 1 to 4
+//! headers (2: with the seed / optics binding, 3: and the phase period, 4: and an edge gain map)
+//! re-encode to the bytes they were parsed from. Every queried row (`LaeFile::row`, the cell repeated
+//! along the row for version 3) equals the per-pixel lookup of the tile that holds the pixel's cell
+//! coordinates, and for version 4 that lookup times the map's bilinear gain (computed here in f64).
 #![no_main]
 use arbitrary::{Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
-use rph_core::lae::{LaeError, LaeFile, LaeHeader};
+use rph_core::lae::{LaeError, LaeFile, LaeHeader, gain_node};
 
 #[derive(Arbitrary, Debug)]
 struct Query {
@@ -104,10 +105,33 @@ fn check_row(lae: &LaeFile<'_>, q: &Query) {
                 let (tx, ty) = (cx % hd.tile_width, cy % hd.tile_height);
                 let want = (tile.scale(tx, ty), tile.bias(tx, ty));
                 let got = (s[x as usize], b[x as usize]);
-                assert!(
-                    got.0.to_bits() == want.0.to_bits() && got.1.to_bits() == want.1.to_bits(),
-                    "row {y} x {x}: {got:?} vs {want:?}"
-                );
+                match hd.gain_map {
+                    None => assert!(
+                        got.0.to_bits() == want.0.to_bits() && got.1.to_bits() == want.1.to_bits(),
+                        "row {y} x {x}: {got:?} vs {want:?}"
+                    ),
+                    Some((columns, rows)) => {
+                        // Version 4: the cell's values times the bilinear gain, here in f64 from the nodes.
+                        let (i, ri, di) = gain_node(x, hd.width, columns);
+                        let (j, rj, dj) = gain_node(y, hd.height, rows);
+                        let (fx, fy) = (ri as f64 / di as f64, rj as f64 / dj as f64);
+                        let n = |a, c| lae.gain(plane, (a, c)).unwrap() as f64;
+                        let corners = [n(i, j), n(i + 1, j), n(i, j + 1), n(i + 1, j + 1)];
+                        let g = corners[0] * (1.0 - fx) * (1.0 - fy)
+                            + corners[1] * fx * (1.0 - fy)
+                            + corners[2] * (1.0 - fx) * fy
+                            + corners[3] * fx * fy;
+                        // f32 interpolation of nodes up to gmax: errors of a few ulp of gmax.
+                        let gmax = corners.iter().fold(0.0f64, |m, &c| m.max(c));
+                        for (got, cell) in [(got.0, want.0), (got.1, want.1)] {
+                            let tol = 1e-6 * gmax * (cell as f64).abs() + 1e-30;
+                            assert!(
+                                got.is_finite() && (got as f64 - g * cell as f64).abs() <= tol,
+                                "row {y} x {x}: {got} vs {g} x {cell}"
+                            );
+                        }
+                    }
+                }
             }
         }
         Err(e) => assert!(

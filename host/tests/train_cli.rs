@@ -198,3 +198,73 @@ fn train_period_shares_one_cell_and_binds_the_period() {
     assert!(e.contains("tile-periodic 8 x 6") && e.contains("tile-periodic 16 x 16"), "{e}");
     assert!(!d.join("h_other").exists(), "a refused run left its output");
 }
+
+#[test]
+fn train_edge_map_multiplies_the_cell_and_resumes_exactly() {
+    let tmp = tiny_dir();
+    let d = tmp.path();
+    let train = |out: &str, steps: &str, extra: &[&str]| {
+        let mut a = vec!["train", "--config", "tiny.toml", "--out", out, "--resolution", "32x24", "--layers", "3"];
+        a.extend(["--frames", "2", "--steps", steps, "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
+        a.extend(["--lr", "0.05", "--validate-every", "5", "--checkpoint-every", "5", "--schedule-steps", "10"]);
+        a.extend(["--average", "0.5", "--period", "8x6", "--edge-map", "4x3"]);
+        a.extend(extra);
+        rph(&a, d)
+    };
+    ok(&train("run", "10", &[]));
+    let r = report(d);
+    // 3 layers x 2 frames x (one 8 x 6 cell x (s, b) + 4 x 3 gain nodes).
+    assert_eq!(r["parameters"], 3 * 2 * (8 * 6 * 2 + 4 * 3));
+    assert_eq!(r["settings"]["edge_map"], serde_json::json!([4, 3]));
+    let (t, e) = (r["trained"]["mean_db"].as_f64().unwrap(), r["exported_i16"]["mean_db"].as_f64().unwrap());
+    assert!((t - e).abs() < 0.05, "the file scores as the trainer's parameters: {t} vs {e}");
+    let lae = std::fs::read(d.join("run/lae.rlae")).unwrap();
+    assert_eq!(u16::from_le_bytes([lae[4], lae[5]]), 4);
+    assert_eq!((&lae[64..68], &lae[68..72]), (&4u32.to_le_bytes()[..], &3u32.to_le_bytes()[..]));
+    // scale.npy (what the model saw) is the file's rows: the cell times the bilinear gain, so it is no
+    // longer periodic, and the maps moved off 1.
+    let f = rph_core::lae::LaeFile::parse(&lae).unwrap();
+    let scale = rph_host::io::npy::read(&d.join("run/scale.npy")).unwrap();
+    let rph_host::io::npy::NpyData::F4(v) = scale.data else { panic!("scale.npy is not f32") };
+    let (w, h) = (32usize, 24usize);
+    let (mut s, mut b) = (vec![0.0f32; w], vec![0.0f32; w]);
+    let (mut periodic, mut map_moved) = (true, false);
+    for l in 0..3u32 {
+        for t in 0..2u32 {
+            // Planes of scale.npy are [L, T, C = 3, H, W]; green is colour 1.
+            let plane = &v[((l as usize * 2 + t as usize) * 3 + 1) * w * h..][..w * h];
+            for y in 0..h {
+                f.row((l, t, 1), y as u32, &mut s, &mut b).unwrap();
+                for x in 0..w {
+                    // i16 codes: within max|s - 1| / 65534 of the cell, times a gain near 1.
+                    assert!(
+                        (plane[y * w + x] - s[x]).abs() < 1e-4,
+                        "({l}, {t}) ({x}, {y}): {} vs {}",
+                        plane[y * w + x],
+                        s[x]
+                    );
+                    periodic &= plane[y * w + x] == plane[(y % 6) * w + x % 8];
+                }
+            }
+            map_moved |= (0..3).any(|j| (0..4).any(|i| f.gain((l, t, 1), (i, j)).unwrap() != 1.0));
+        }
+    }
+    assert!(!periodic && map_moved, "periodic {periodic}, map moved {map_moved}");
+    // Stopped at step 5 and resumed to 10: the same file, bit for bit (maps, moments and averages are in
+    // the checkpoint).
+    ok(&train("split", "5", &[]));
+    ok(&train("split", "10", &["--resume"]));
+    assert!(std::fs::read(d.join("split/lae.rlae")).unwrap() == lae, "the resumed run differs");
+    // rph holo applies it with the file's period.
+    ok(&rph(&["scene", "random", "--out", "mpi", "--config", "tiny.toml", "--seed", "4"], d));
+    let a = ["holo", "mpi", "--out", "h", "--config", "run/optics.toml", "--lae", "run/lae.rlae", "--quiet"];
+    ok(&rph(&a, d));
+    // Without a period the map is refused before anything is made.
+    let mut a = vec!["train", "--config", "tiny.toml", "--out", "nope", "--resolution", "32x24", "--edge-map", "4x3"];
+    a.extend(["--steps", "1"]);
+    let e = failed(&rph(&a, d));
+    assert!(e.contains("--edge-map 4x3") && e.contains("--period"), "{e}");
+    assert!(!d.join("nope").exists(), "a refused run left its output");
+    let e = failed(&rph(&["train", "--config", "tiny.toml", "--out", "nope", "--period", "8", "--edge-map", "4x1"], d));
+    assert!(e.contains("4x1"), "{e}");
+}

@@ -368,6 +368,7 @@ pub fn lae_header(optics: &Optics) -> LaeHeader {
         tile_width: FPERIOD.0,
         tile_height: FPERIOD.1,
         binding: Some(LaeBinding { seed: SEED, optics: optics_fingerprint(optics), period }),
+        gain_map: None,
     }
 }
 

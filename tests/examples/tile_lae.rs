@@ -27,6 +27,7 @@ fn main() {
         tile_width: p.min(32),
         tile_height: p.min(32),
         binding: Some(LaeBinding { seed: 1, optics: optics_fingerprint(&optics), period: Some(period) }),
+        gain_map: None,
     };
     let mut buf = vec![0u8; write::file_len(&header).expect("a valid header")];
     write::start(&header, &mut buf).expect("start");

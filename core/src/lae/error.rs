@@ -40,6 +40,13 @@ pub enum LaeError {
         /// Tile record index.
         tile: usize,
     },
+    /// A gain-map node is NaN, infinite, negative or above [`super::MAX_GAIN`] (version 4).
+    Gain {
+        /// Plane index in file order (layer, frame, colour).
+        plane: usize,
+        /// Node index in the plane's map (row-major).
+        node: usize,
+    },
     /// A (layer, frame, colour, tile) index past the file's dimensions.
     OutOfRange,
     /// A slice has the wrong length.
@@ -63,6 +70,9 @@ impl fmt::Display for LaeError {
                 write!(f, "LAE checksum mismatch: stored {stored:#010x}, computed {computed:#010x}")
             }
             LaeError::Step { tile } => write!(f, "LAE tile {tile} has a non-finite or negative step"),
+            LaeError::Gain { plane, node } => {
+                write!(f, "LAE gain map of plane {plane}: node {node} is non-finite, negative or above 1e3")
+            }
             LaeError::OutOfRange => write!(f, "LAE tile index out of range"),
             LaeError::BufferLength(e) => write!(f, "{e}"),
             LaeError::NotFinite => write!(f, "LAE values must be finite"),

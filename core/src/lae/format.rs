@@ -1,22 +1,28 @@
-//! The LAE file layout (versions 1 to 3): constants, the header and its geometry. See
+//! The LAE file layout (versions 1 to 4): constants, the header and its geometry. See
 //! `docs/LAE_FORMAT.md`. Version 2 adds a 16-byte binding (phase seed and optics fingerprint) after the
 //! 40 bytes of version 1, so that a run can refuse an LAE trained for other phases or other optics.
 //! Version 3 adds the phase period to the binding: its records then hold one period cell, repeated over
-//! the frame (a tile-periodic encoder for tile-periodic phases).
+//! the frame (a tile-periodic encoder for tile-periodic phases). Version 4 adds an edge gain map per
+//! plane after the records ([`super::gain_node`]): a coarse bilinear gain on the cell's `s` and `b`.
 
 use super::LaeError;
 use crate::phase::Period;
 
 /// The first four bytes.
 pub const MAGIC: [u8; 4] = *b"RLAE";
-/// The newest format version, written for a binding with a phase period (it reads 1, 2 and 3).
-pub const VERSION: u16 = 3;
+/// The newest format version, written for a phase period with an edge gain map (it reads 1 to 4).
+pub const VERSION: u16 = 4;
 /// Header bytes of version 1 (no binding).
 pub const HEADER_LEN: usize = 40;
 /// Header bytes of version 2 (version 1's plus the binding).
 pub const HEADER_LEN_V2: usize = 56;
 /// Header bytes of version 3 (version 2's plus the phase period).
 pub const HEADER_LEN_V3: usize = 64;
+/// Header bytes of version 4 (version 3's plus the gain map's node counts).
+pub const HEADER_LEN_V4: usize = 72;
+/// The largest gain a map may store: with [`super::MAX_STEP`] and i16 codes, `s` and `b` stay below
+/// 3.3e13, finite in f32 (a trained map is near 1; a few at the corners reach 2-3).
+pub const MAX_GAIN: f32 = 1.0e3;
 
 /// What an LAE was trained for besides its dimensions: the random-phase seed and a fingerprint of the
 /// optics ([`optics_fingerprint`]) (version 2), and the period of tile-periodic phases (version 3).
@@ -128,8 +134,11 @@ pub struct LaeHeader {
     pub tile_width: u32,
     /// Tile height, pixels.
     pub tile_height: u32,
-    /// The binding (versions 2 and 3); `None`: a version 1 file.
+    /// The binding (versions 2 to 4); `None`: a version 1 file.
     pub binding: Option<LaeBinding>,
+    /// The edge gain map's nodes (columns, rows), each 2 up to the frame's side (version 4, which
+    /// needs a phase period); `None`: no map (gain 1).
+    pub gain_map: Option<(u32, u32)>,
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -141,22 +150,43 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
 }
 
 impl LaeHeader {
-    /// Header bytes: [`HEADER_LEN`] (version 1), [`HEADER_LEN_V2`] (with a binding) or
-    /// [`HEADER_LEN_V3`] (with a period).
+    /// Header bytes: [`HEADER_LEN`] (version 1), [`HEADER_LEN_V2`] (with a binding),
+    /// [`HEADER_LEN_V3`] (with a period) or [`HEADER_LEN_V4`] (with a gain map).
     pub fn header_len(&self) -> usize {
         match self.version() {
             1 => HEADER_LEN,
             2 => HEADER_LEN_V2,
-            _ => HEADER_LEN_V3,
+            3 => HEADER_LEN_V3,
+            _ => HEADER_LEN_V4,
         }
     }
-    /// The file version: 1 without a binding, 2 with one, 3 with a phase period.
+    /// The file version: 1 without a binding, 2 with one, 3 with a phase period, 4 with a gain map.
     pub fn version(&self) -> u16 {
-        match self.binding {
-            None => 1,
-            Some(LaeBinding { period: None, .. }) => 2,
-            Some(_) => 3,
+        match (self.binding, self.gain_map) {
+            (_, Some(_)) => 4,
+            (None, None) => 1,
+            (Some(LaeBinding { period: None, .. }), None) => 2,
+            (Some(_), None) => 3,
         }
+    }
+    /// The index of plane (layer, frame, colour) in file order, the order of the records and of the
+    /// gain maps.
+    pub fn plane_index(&self, layer: u32, frame: u32, colour: u32) -> Result<usize, LaeError> {
+        if layer >= self.layers || frame >= self.frames || colour >= self.colours {
+            return Err(LaeError::OutOfRange);
+        }
+        Ok((layer as usize * self.frames as usize + frame as usize) * self.colours as usize + colour as usize)
+    }
+    /// Gain-map values per plane (`columns * rows`; 0 without a map).
+    pub fn gain_map_len(&self) -> usize {
+        self.gain_map.map_or(0, |(c, r)| c as usize * r as usize)
+    }
+    /// Byte offset of plane `index`'s gain map (after every tile record); only meaningful for a header
+    /// that passed [`LaeHeader::geometry`].
+    pub fn gain_map_offset(&self, index: usize) -> usize {
+        let planes = self.layers as usize * self.frames as usize * self.colours as usize;
+        let records = planes * self.tiles_across() as usize * self.tiles_down() as usize;
+        self.header_len() + records * self.tile_record_len() + index * self.gain_map_len() * 4
     }
     /// The phase period, if any.
     pub fn period(&self) -> Option<Period> {
@@ -227,6 +257,14 @@ impl LaeHeader {
         {
             return Err(LaeError::Header("the phase period must fit in the frame"));
         }
+        if let Some((columns, rows)) = self.gain_map {
+            if self.period().is_none() {
+                return Err(LaeError::Header("a gain map needs a phase period (version 4)"));
+            }
+            if !(2..=self.width).contains(&columns) || !(2..=self.height).contains(&rows) {
+                return Err(LaeError::Header("the gain map needs 2 up to the frame's side of nodes on each axis"));
+            }
+        }
         let (cw, ch) = self.cell();
         if self.tile_width > cw || self.tile_height > ch {
             return Err(LaeError::Header("a tile must fit in the frame (the period cell of version 3)"));
@@ -243,8 +281,12 @@ impl LaeHeader {
             .and_then(|v| v.checked_mul(self.tiles_across() as u64))
             .and_then(|v| v.checked_mul(self.tiles_down() as u64))
             .ok_or(too_big)?;
+        let maps = (self.layers as u64 * self.frames as u64 * self.colours as u64)
+            .checked_mul(self.gain_map_len() as u64 * 4)
+            .ok_or(too_big)?;
         let total = tiles
             .checked_mul(record)
+            .and_then(|v| v.checked_add(maps))
             .and_then(|v| v.checked_add((self.header_len() + TRAILER_LEN) as u64))
             .filter(|&v| v <= usize::MAX as u64)
             .ok_or(too_big)?;
@@ -253,21 +295,16 @@ impl LaeHeader {
 
     /// The record index of a tile, in file order (layer, frame, colour, tile row, tile column).
     pub fn tile_index(&self, layer: u32, frame: u32, colour: u32, tx: u32, ty: u32) -> Result<usize, LaeError> {
-        if layer >= self.layers
-            || frame >= self.frames
-            || colour >= self.colours
-            || tx >= self.tiles_across()
-            || ty >= self.tiles_down()
-        {
+        let plane = self.plane_index(layer, frame, colour)?;
+        if tx >= self.tiles_across() || ty >= self.tiles_down() {
             return Err(LaeError::OutOfRange);
         }
-        let plane = (layer as usize * self.frames as usize + frame as usize) * self.colours as usize + colour as usize;
         Ok((plane * self.tiles_down() as usize + ty as usize) * self.tiles_across() as usize + tx as usize)
     }
 
     /// Writes the header bytes (the first [`LaeHeader::header_len`] of the array are used).
-    pub fn encode(&self) -> [u8; HEADER_LEN_V3] {
-        let mut h = [0u8; HEADER_LEN_V3];
+    pub fn encode(&self) -> [u8; HEADER_LEN_V4] {
+        let mut h = [0u8; HEADER_LEN_V4];
         h[0..4].copy_from_slice(&MAGIC);
         h[4..6].copy_from_slice(&self.version().to_le_bytes());
         if let Some(b) = self.binding {
@@ -277,6 +314,10 @@ impl LaeHeader {
                 h[56..60].copy_from_slice(&p.x().to_le_bytes());
                 h[60..64].copy_from_slice(&p.y().to_le_bytes());
             }
+        }
+        if let Some((columns, rows)) = self.gain_map {
+            h[64..68].copy_from_slice(&columns.to_le_bytes());
+            h[68..72].copy_from_slice(&rows.to_le_bytes());
         }
         h[6] = self.storage.code();
         for (i, v) in
@@ -300,8 +341,8 @@ impl LaeHeader {
         let version = u16::from_le_bytes([bytes[4], bytes[5]]);
         let binding = match version {
             1 => None,
-            2 | 3 => {
-                let need = if version == 2 { HEADER_LEN_V2 } else { HEADER_LEN_V3 };
+            2..=4 => {
+                let need = [HEADER_LEN_V2, HEADER_LEN_V3, HEADER_LEN_V4][version as usize - 2];
                 if bytes.len() < need {
                     return Err(LaeError::Truncated { got: bytes.len(), expected: need });
                 }
@@ -335,6 +376,7 @@ impl LaeHeader {
             tile_width: u32_at(bytes, 28),
             tile_height: u32_at(bytes, 32),
             binding,
+            gain_map: (version == 4).then(|| (u32_at(bytes, 64), u32_at(bytes, 68))),
         };
         header.geometry()?;
         Ok(header)

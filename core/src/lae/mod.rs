@@ -9,6 +9,7 @@
 mod apply;
 mod error;
 mod format;
+mod gain;
 mod reader;
 pub mod write;
 
@@ -16,9 +17,10 @@ pub use crate::crc::crc32;
 pub use apply::{apply, apply_identity};
 pub use error::LaeError;
 pub use format::{
-    HEADER_LEN, HEADER_LEN_V2, HEADER_LEN_V3, LaeBinding, LaeHeader, MAGIC, Storage, TRAILER_LEN, VERSION,
-    optics_fingerprint,
+    HEADER_LEN, HEADER_LEN_V2, HEADER_LEN_V3, HEADER_LEN_V4, LaeBinding, LaeHeader, MAGIC, MAX_GAIN, Storage,
+    TRAILER_LEN, VERSION, optics_fingerprint,
 };
+pub use gain::gain_node;
 pub use reader::{LaeFile, LaeTile, MAX_STEP};
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The validating, zero-copy reader.
 
-use super::format::TILE_PREFIX_LEN;
-use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use super::format::{MAX_GAIN, TILE_PREFIX_LEN};
+use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32, gain_node};
 use crate::error::LengthError;
 
 /// The largest quantisation step a tile may store: codes reach 32768, so scales and biases stay below
@@ -65,6 +65,16 @@ impl<'a> LaeFile<'a> {
                 }
             }
         }
+        let planes = header.layers as usize * header.frames as usize * header.colours as usize;
+        let per_plane = header.gain_map_len();
+        let maps = header.gain_map_offset(0);
+        for node in 0..planes * per_plane {
+            // Bounded like the steps, so that `g * s * A + g * b` stays finite.
+            let g = f32_at(data, maps + 4 * node);
+            if !(g.is_finite() && (0.0..=MAX_GAIN).contains(&g)) {
+                return Err(LaeError::Gain { plane: node / per_plane, node: node % per_plane });
+            }
+        }
         Ok(LaeFile { header, data })
     }
 
@@ -94,10 +104,28 @@ impl<'a> LaeFile<'a> {
         })
     }
 
+    /// The gain of node (column `i`, row `j`) of plane (layer, frame, colour index)'s edge gain map
+    /// (version 4); 1 for a file without a map.
+    pub fn gain(&self, (layer, frame, colour): (u32, u32, u32), (i, j): (u32, u32)) -> Result<f32, LaeError> {
+        let plane = self.header.plane_index(layer, frame, colour)?;
+        match self.header.gain_map {
+            None => Ok(1.0),
+            Some((columns, rows)) if i < columns && j < rows => Ok(self.gain_at(plane, columns, i, j)),
+            Some(_) => Err(LaeError::OutOfRange),
+        }
+    }
+
+    fn gain_at(&self, plane: usize, columns: u32, i: u32, j: u32) -> f32 {
+        let at = self.header.gain_map_offset(plane) + 4 * (j as usize * columns as usize + i as usize);
+        f32_at(self.data, at)
+    }
+
     /// Row `y` of the scale and bias of plane (layer, frame, colour index) over the whole frame, into
     /// `scale` and `bias` (each the frame's width long): what a row source hands the pipeline. With a
     /// phase period (version 3) the period cell's row `y mod P_y` is decoded once into the first `P_x`
     /// samples and copied along the row, so the row costs one division and no per-pixel index arithmetic.
+    /// With a gain map (version 4) both are then multiplied by the map's bilinear gain at `(x, y)`,
+    /// stepped along the row with one multiply-add per pixel and no division.
     pub fn row(
         &self,
         (layer, frame, colour): (u32, u32, u32),
@@ -131,6 +159,31 @@ impl<'a> LaeFile<'a> {
             let n = cw.min(w - start);
             scale.copy_within(..n, start);
             bias.copy_within(..n, start);
+        }
+        if let Some((columns, rows)) = h.gain_map {
+            let plane = h.plane_index(layer, frame, colour)?;
+            let (j, ry, dy) = gain_node(y, h.height, rows);
+            let ty = ry as f32 / dy as f32;
+            // The map's row at y, node by node (two nodes live at a time: no buffer).
+            let node = |i: u32| {
+                let (a, b) = (self.gain_at(plane, columns, i, j), self.gain_at(plane, columns, i, j + 1));
+                a + (b - a) * ty
+            };
+            // Pixel x lies at node i plus rem / den of the way to i + 1 (`gain_node`), stepped: rem grows by
+            // columns - 1 per pixel and carries into i at den.
+            let den = (w - 1) as u64;
+            let inv = 1.0 / den as f32;
+            let (mut i, mut rem) = (0u32, 0u64);
+            let (mut g0, mut g1) = (node(0), node(1));
+            for (s, b) in scale.iter_mut().zip(bias.iter_mut()) {
+                let g = g0 + (g1 - g0) * (rem as f32 * inv);
+                (*s, *b) = (*s * g, *b * g);
+                rem += u64::from(columns - 1);
+                while rem >= den && i + 2 < columns {
+                    (rem, i) = (rem - den, i + 1);
+                    (g0, g1) = (g1, node(i + 1));
+                }
+            }
         }
         Ok(())
     }

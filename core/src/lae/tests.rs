@@ -15,6 +15,7 @@ fn header(storage: Storage) -> LaeHeader {
         tile_width: 4,
         tile_height: 4,
         binding: None,
+        gain_map: None,
     }
 }
 
@@ -120,10 +121,10 @@ fn the_reader_refuses_every_kind_of_bad_file_without_panicking() {
     bad[0] = b'X';
     assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Magic));
     let mut bad = good.clone();
-    bad[4] = 4;
-    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(4)));
-    // A v1 file relabelled v2 or v3 is refused: its length no longer fits the longer header (or its CRC).
-    for version in [2, 3] {
+    bad[4] = 5;
+    assert_eq!(LaeFile::parse(&bad).err(), Some(LaeError::Version(5)));
+    // A v1 file relabelled v2, v3 or v4 is refused: its length no longer fits the longer header (or its CRC).
+    for version in [2, 3, 4] {
         let mut bad = good.clone();
         bad[4] = version;
         assert!(LaeFile::parse(&bad).is_err());
@@ -291,4 +292,129 @@ fn version_3_refuses_periods_and_tiles_that_do_not_fit() {
     let h = LaeHeader { binding: Some(whole), ..header(Storage::I8) };
     let v2 = LaeHeader { binding: Some(LaeBinding { period: None, ..whole }), ..h };
     assert_eq!(h.geometry().unwrap().0, v2.geometry().unwrap().0);
+}
+
+/// A version 4 header: the version 3 one with a 4 x 3 gain map on the 10 x 7 frame.
+fn with_gain(storage: Storage) -> LaeHeader {
+    LaeHeader { gain_map: Some((4, 3)), ..periodic(storage) }
+}
+
+/// Gain of node (i, j) of plane (l, t, c) written by [`build_with_gain`].
+fn node_gain(l: u32, t: u32, c: u32, i: u32, j: u32) -> f32 {
+    0.75 + 0.1 * i as f32 + 0.05 * j as f32 + 0.01 * (l + 2 * t + 3 * c) as f32
+}
+
+fn build_with_gain(h: &LaeHeader) -> Vec<u8> {
+    let mut buf = build(h);
+    let (columns, rows) = h.gain_map.unwrap();
+    for ((l, t, c), (tx, ty)) in h.records() {
+        if (tx, ty) == (0, 0) {
+            let g: Vec<f32> = (0..rows).flat_map(|j| (0..columns).map(move |i| node_gain(l, t, c, i, j))).collect();
+            write::put_gain(h, &mut buf, (l, t, c), &g).unwrap();
+        }
+    }
+    write::finish(h, &mut buf).unwrap();
+    buf
+}
+
+#[test]
+fn version_4_rows_are_the_cell_times_the_bilinear_gain() {
+    use super::HEADER_LEN_V4;
+    let h = with_gain(Storage::I16);
+    assert_eq!((h.version(), h.header_len(), h.gain_map_len()), (4, HEADER_LEN_V4, 12));
+    let planes = 2 * 3 * 3;
+    assert_eq!(write::file_len(&h).unwrap(), HEADER_LEN_V4 + planes * 4 * (8 + 32) + planes * 12 * 4 + TRAILER_LEN);
+    // A freshly started file is the identity, gains included.
+    let mut fresh = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut fresh).unwrap();
+    write::finish(&h, &mut fresh).unwrap();
+    let f = LaeFile::parse(&fresh).unwrap();
+    assert_eq!(f.gain((1, 2, 2), (3, 2)), Ok(1.0));
+    let buf = build_with_gain(&h);
+    assert_eq!(u16::from_le_bytes([buf[4], buf[5]]), 4);
+    let f = LaeFile::parse(&buf).unwrap();
+    assert_eq!(*f.header(), h);
+    assert_eq!(LaeHeader::decode(&buf[..HEADER_LEN_V4]), Ok(h));
+    assert_eq!(f.gain((1, 2, 1), (2, 1)), Ok(node_gain(1, 2, 1, 2, 1)));
+    assert_eq!(f.gain((0, 0, 0), (4, 0)), Err(LaeError::OutOfRange));
+    // Reference: nodes at x = i 9 / 3 = 3 i and y = j 6 / 2 = 3 j, bilinear in f64, times the cell value.
+    let (mut s, mut b) = (vec![0.0f32; 10], vec![0.0f32; 10]);
+    for (l, t, c) in [(0, 0, 0), (1, 2, 2), (0, 1, 1)] {
+        for y in 0..7u32 {
+            f.row((l, t, c), y, &mut s, &mut b).unwrap();
+            for x in 0..10u32 {
+                let (u, v) = (x as f64 / 3.0, y as f64 / 3.0);
+                let (i, j) = ((u.floor() as u32).min(2), (v.floor() as u32).min(1));
+                let (fx, fy) = (u - i as f64, v - j as f64);
+                let n = |i, j| node_gain(l, t, c, i, j) as f64;
+                let g = n(i, j) * (1.0 - fx) * (1.0 - fy)
+                    + n(i + 1, j) * fx * (1.0 - fy)
+                    + n(i, j + 1) * (1.0 - fx) * fy
+                    + n(i + 1, j + 1) * fx * fy;
+                let tile = f.tile(l, t, c, (x % 5) / 4, (y % 3) / 2).unwrap();
+                let (cs, cb) =
+                    (tile.scale((x % 5) % 4, (y % 3) % 2) as f64, tile.bias((x % 5) % 4, (y % 3) % 2) as f64);
+                // f32 arithmetic of a few operations on values near 1: within 1e-6 relative.
+                for (got, want) in [(s[x as usize] as f64, g * cs), (b[x as usize] as f64, g * cb)] {
+                    assert!((got - want).abs() <= 1e-6 * want.abs().max(1.0), "({x}, {y}): {got} vs {want}");
+                }
+            }
+        }
+    }
+    // A version 3 file (the same cell, no map) gives the rows without the gain.
+    let v3 = build(&periodic(Storage::I16));
+    let f3 = LaeFile::parse(&v3).unwrap();
+    let (mut s3, mut b3) = (vec![0.0f32; 10], vec![0.0f32; 10]);
+    // (Row 5: its gains 0.883 + x / 30 are 1 at no pixel.)
+    f3.row((0, 1, 1), 5, &mut s3, &mut b3).unwrap();
+    f.row((0, 1, 1), 5, &mut s, &mut b).unwrap();
+    assert!(s.iter().zip(&s3).all(|(a, b)| a != b), "the map changed every pixel of this row");
+}
+
+#[test]
+fn version_4_refuses_bad_maps_and_bad_gains() {
+    let h = with_gain(Storage::I8);
+    // A map needs a period, and 2..=side nodes.
+    let no_period = LaeHeader { binding: Some(LaeBinding { period: None, ..h.binding.unwrap() }), ..h };
+    assert!(matches!(no_period.geometry(), Err(LaeError::Header(_))));
+    for nodes in [(1, 3), (4, 1), (11, 3), (4, 8)] {
+        assert!(matches!(LaeHeader { gain_map: Some(nodes), ..h }.geometry(), Err(LaeError::Header(_))), "{nodes:?}");
+    }
+    let mut buf = build_with_gain(&h);
+    assert!(LaeFile::parse(&buf).is_ok());
+    // Truncated inside the map's node counts.
+    assert_eq!(LaeHeader::decode(&buf[..68]), Err(LaeError::Truncated { got: 68, expected: 72 }));
+    // A NaN, a negative and a too-large gain, each with a valid checksum: refused, naming plane and node.
+    let at = h.gain_map_offset(5) + 4 * 7;
+    for bad in [f32::NAN, -0.5, 2.0e3] {
+        buf[at..at + 4].copy_from_slice(&bad.to_le_bytes());
+        write::finish(&h, &mut buf).unwrap();
+        assert_eq!(LaeFile::parse(&buf), Err(LaeError::Gain { plane: 5, node: 7 }), "{bad}");
+    }
+    // The writer refuses them too, and a map for a header without one.
+    let mut fresh = vec![0u8; write::file_len(&h).unwrap()];
+    write::start(&h, &mut fresh).unwrap();
+    assert_eq!(
+        write::put_gain(&h, &mut fresh, (0, 0, 0), &[f32::INFINITY; 12]),
+        Err(LaeError::Gain { plane: 0, node: 0 })
+    );
+    assert!(matches!(write::put_gain(&h, &mut fresh, (0, 0, 0), &[1.0; 11]), Err(LaeError::BufferLength(_))));
+    let v3 = periodic(Storage::I8);
+    let mut b3 = vec![0u8; write::file_len(&v3).unwrap()];
+    assert!(matches!(write::put_gain(&v3, &mut b3, (0, 0, 0), &[]), Err(LaeError::Header(_))));
+}
+
+#[test]
+fn gain_nodes_split_an_axis_evenly() {
+    // 10 pixels, 4 nodes at 0, 3, 6, 9.
+    assert_eq!(gain_node(0, 10, 4), (0, 0, 9));
+    assert_eq!(gain_node(3, 10, 4), (1, 0, 9));
+    assert_eq!(gain_node(4, 10, 4), (1, 3, 9));
+    assert_eq!(gain_node(9, 10, 4), (2, 9, 9));
+    assert_eq!(gain_node(50, 10, 4), (2, 9, 9));
+    // 1280 pixels, 9 nodes: node i at 1279 i / 8; pixel 640 is 0.5 px past node 4 (at 639.5), 0.5 of
+    // the 159.875 px to node 5: 4 / 1279.
+    assert_eq!(gain_node(640, 1280, 9), (4, 4, 1279));
+    assert_eq!(gain_node(5, 1, 4), (0, 0, 1));
+    assert_eq!(gain_node(5, 10, 1), (0, 0, 1));
 }

@@ -1,11 +1,12 @@
-//! Writing the LAE format into a caller's buffer: [`start`], one [`put_tile`] per tile, [`finish`].
+//! Writing the LAE format into a caller's buffer: [`start`], one [`put_tile`] per tile (and with a gain
+//! map one [`put_gain`] per plane), [`finish`].
 //!
 //! Quantisation: per tile and plane, `step = max |v - v0| / max_code` (v0 = 1 for scale, 0 for bias) and
 //! `code = round((v - v0) / step)`, so the decoded value is within `step / 2` of the input (plus f32
 //! rounding): `max|s - 1| / 254` for i8 and `/ 65534` for i16. Identity tiles (s = 1, b = 0) are exact.
 
 use super::format::TILE_PREFIX_LEN;
-use super::{LaeError, LaeHeader, Storage, TRAILER_LEN, crc32};
+use super::{LaeError, LaeHeader, MAX_GAIN, Storage, TRAILER_LEN, crc32};
 use crate::error::LengthError;
 
 /// Total bytes of a file with this header.
@@ -22,12 +23,43 @@ fn check_len(header: &LaeHeader, buf: &[u8]) -> Result<(), LaeError> {
 }
 
 /// Writes the header and zeroes the rest of `buf` (exactly [`file_len`] bytes): every tile starts as the
-/// identity (steps 0, codes 0).
+/// identity (steps 0, codes 0), and every gain-map node as 1.
 pub fn start(header: &LaeHeader, buf: &mut [u8]) -> Result<(), LaeError> {
     check_len(header, buf)?;
     buf.fill(0);
     let n = header.header_len();
     buf[..n].copy_from_slice(&header.encode()[..n]);
+    let (maps, end) = (header.gain_map_offset(0), buf.len() - TRAILER_LEN);
+    for node in buf[maps..end].chunks_exact_mut(4) {
+        node.copy_from_slice(&1.0f32.to_le_bytes());
+    }
+    Ok(())
+}
+
+/// Writes plane (layer, frame, colour)'s gain map: `columns * rows` nodes, row-major
+/// ([`super::gain_node`] places them), each finite and in `[0, MAX_GAIN]`; stored as f32, exactly.
+pub fn put_gain(
+    header: &LaeHeader,
+    buf: &mut [u8],
+    (layer, frame, colour): (u32, u32, u32),
+    gains: &[f32],
+) -> Result<(), LaeError> {
+    check_len(header, buf)?;
+    let plane = header.plane_index(layer, frame, colour)?;
+    let n = header.gain_map_len();
+    if header.gain_map.is_none() {
+        return Err(LaeError::Header("this header has no gain map (version 4)"));
+    }
+    if gains.len() != n {
+        return Err(LaeError::BufferLength(LengthError::exact("LAE gain map", n, gains.len())));
+    }
+    if let Some(node) = gains.iter().position(|g| !(g.is_finite() && (0.0..=MAX_GAIN).contains(g))) {
+        return Err(LaeError::Gain { plane, node });
+    }
+    let at = header.gain_map_offset(plane);
+    for (out, g) in buf[at..at + 4 * n].chunks_exact_mut(4).zip(gains) {
+        out.copy_from_slice(&g.to_le_bytes());
+    }
     Ok(())
 }
 

@@ -52,6 +52,12 @@ pub struct TrainArgs {
     /// and binds the period: use it with the same --phase-period (rph holo takes it from the file).
     #[arg(long, value_name = "P|PxQ", value_parser = super::values::parse_period)]
     period: Option<Period>,
+    /// With --period: an edge gain map per layer and frame, COLUMNSxROWS nodes (bilinear between them)
+    /// multiplying the shared cell, so that the frame's edge zone (where light spread past the SLM is
+    /// lost) gets its own brightness while the cell keeps the speckle correction. The LAE file is then
+    /// format version 4. About one node per long-hop spread, e.g. 9x6 at 1280x800 and 100 mm.
+    #[arg(long, value_name = "COLUMNSxROWS", value_parser = parse_nodes)]
+    edge_map: Option<(u32, u32)>,
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
     #[arg(long, default_value = "g", value_parser = super::values::parse_colours)]
     colours: ColourSet,
@@ -159,6 +165,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         train_density: args.train_density,
         average: args.average,
         period: args.period.map(|p| (p.x(), p.y())),
+        edge_map: args.edge_map,
     };
     settings.check()?;
     let ckpt = args.out.join("checkpoint.bin");
@@ -184,14 +191,19 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         trainer.resume(&ckpt)?;
         progress.note(&format!("resumed at step {}", trainer.step));
     }
+    let sh = trainer.shape();
+    let (l, t, c) = (sh.layers, sh.frames, trainer.states.len());
+    let area = match trainer.settings.period {
+        Some((px, py)) => format!("one {px}x{py} cell"),
+        None => format!("{}x{}", sh.w, sh.h),
+    };
+    let map = match trainer.settings.edge_map {
+        Some((mx, my)) => format!(" + {l} x {t} x {c} edge gain maps of {mx}x{my} nodes"),
+        None => String::new(),
+    };
     progress.note(&format!(
-        "{} parameters ({} layers x {} frames x {} colours x {}x{} x 2)",
-        trainer.parameter_count(),
-        trainer.shape().layers,
-        trainer.shape().frames,
-        trainer.states.len(),
-        trainer.shape().w,
-        trainer.shape().h
+        "{} parameters ({l} layers x {t} frames x {c} colours x {area} x 2{map})",
+        trainer.parameter_count()
     ));
     let grids: Vec<String> = trainer.grids().iter().map(|(w, h)| format!("{w}x{h}")).collect();
     progress.note(&format!("long-hop / viewer FFT grid per colour: {}", grids.join(", ")));
@@ -236,4 +248,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         args.out.display()
     )?;
     Ok(())
+}
+
+/// `--edge-map`: COLUMNSxROWS, each at least 2 (the upper bound, the frame's side, is checked with the
+/// resolution).
+fn parse_nodes(s: &str) -> Result<(u32, u32), String> {
+    super::values::parse_wxh(s, 2..=rph_core::optics::MAX_SIDE, "9x6")
 }

@@ -51,6 +51,7 @@ fn lae_of(
         tile_width: 16,
         tile_height: 12,
         binding,
+        gain_map: None,
     };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use rph_core::lae::{HEADER_LEN_V3, LaeError, LaeFile, LaeHeader, optics_fingerprint};
+use rph_core::lae::{HEADER_LEN_V4, LaeError, LaeFile, LaeHeader, optics_fingerprint};
 use rph_core::optics::{Colour, Optics};
 use rph_core::phase::Period;
 
@@ -171,16 +171,16 @@ impl LaeData {
                 .map(|(_, total)| total as u64)
                 .map_err(|e| format!("not a valid LAE file: {e}"))
         };
-        let bytes = crate::io::read::read_sized(path, HEADER_LEN_V3, MAX_FILE_BYTES, "an LAE file", total)?;
+        let bytes = crate::io::read::read_sized(path, HEADER_LEN_V4, MAX_FILE_BYTES, "an LAE file", total)?;
         LaeData::from_bytes(&path.display().to_string(), bytes)
     }
 
-    /// The phase seed a version 2 or 3 file was trained for.
+    /// The phase seed a version 2 to 4 file was trained for.
     pub fn seed(&self) -> Option<u64> {
         self.header.binding.map(|b| b.seed)
     }
 
-    /// The phase period a version 3 file was trained for.
+    /// The phase period a version 3 or 4 file was trained for.
     pub fn period(&self) -> Option<Period> {
         self.header.period()
     }

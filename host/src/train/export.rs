@@ -35,15 +35,27 @@ fn colour_params<'a>(colours: &[Colour], params: &'a [Params], c: usize) -> Opti
     colours.iter().position(|k| k.index() == c).map(|i| &params[i])
 }
 
+/// The edge gain maps to export (`--edge-map`): nodes (columns, rows) and per trained colour every
+/// (layer, frame) plane's nodes, back to back.
+#[derive(Clone, Copy, Debug)]
+pub struct Gains<'a> {
+    /// Nodes per plane, (columns, rows).
+    pub nodes: (u32, u32),
+    /// Per trained colour (the order of `colours`).
+    pub maps: &'a [Vec<f64>],
+}
+
 /// Encodes an LAE file (in memory) with all three colours, untrained ones as the identity (so that an RGB
 /// run can use it; those colours are plain amplitude discard). With a period in the binding the file holds
-/// each plane's top-left period cell (format version 3).
+/// each plane's top-left period cell (format version 3), and with `gains` also the edge gain maps
+/// (version 4; untrained colours' maps are 1).
 pub fn lae_bytes(
     shape: Shape,
     colours: &[Colour],
     params: &[Params],
     storage: Storage,
     binding: Option<LaeBinding>,
+    gains: Option<Gains>,
 ) -> Result<Vec<u8>, TrainError> {
     let ncol = 3u32;
     let mut header = LaeHeader {
@@ -56,6 +68,7 @@ pub fn lae_bytes(
         tile_width: TILE,
         tile_height: TILE,
         binding,
+        gain_map: gains.map(|g| g.nodes),
     };
     // Tiles fit in the area the records cover: the frame, or with a period its cell.
     let (cell_w, cell_h) = header.cell();
@@ -69,6 +82,13 @@ pub fn lae_bytes(
             for c in 0..ncol as usize {
                 let Some(p) = colour_params(colours, params, c) else { continue };
                 let o = (l * shape.frames + t) * n;
+                if let Some(g) = gains {
+                    let k = colours.iter().position(|k| k.index() == c).unwrap_or(0);
+                    let per = header.gain_map_len();
+                    let at = (l * shape.frames + t) * per;
+                    let nodes: Vec<f32> = g.maps[k][at..at + per].iter().map(|&v| v as f32).collect();
+                    write::put_gain(&header, &mut buf, (l as u32, t as u32, c as u32), &nodes).map_err(e)?;
+                }
                 for ty in 0..header.tiles_down() {
                     for tx in 0..header.tiles_across() {
                         // Cut at the frame, or with a period at its cell (the top-left copy: `periodic::tie`

@@ -14,6 +14,7 @@ pub mod data;
 mod error;
 pub mod export;
 pub mod fft;
+pub mod gain;
 pub mod loss;
 pub mod maps;
 pub mod model;

@@ -202,7 +202,7 @@ fn forward_model_matches_the_core_engine() {
     let mut p = Params::identity(21, frames, 64 * 40);
     p.s.iter_mut().for_each(|v| *v += 0.2 * r.range(-1.0, 1.0));
     p.b.iter_mut().for_each(|v| *v = 0.1 * r.range(-1.0, 1.0));
-    let bytes = lae_bytes(shape, &[colour], std::slice::from_ref(&p), rph_core::lae::Storage::I16, None).unwrap();
+    let bytes = lae_bytes(shape, &[colour], std::slice::from_ref(&p), rph_core::lae::Storage::I16, None, None).unwrap();
     let lae = LaeData::from_bytes("test.rlae", bytes).unwrap();
     let p = params_from_lae(&lae, &[colour]).unwrap().remove(0);
     let kernels = default_kernels(&optics, colour).unwrap();
@@ -246,19 +246,25 @@ fn the_parameter_average_is_the_running_mean_then_an_exponential_window() {
 }
 
 #[test]
-fn checkpoints_keep_the_parameter_average() {
+fn checkpoints_keep_the_parameter_average_and_the_gain_maps() {
     use super::adam::Adam;
-    use super::checkpoint::{ColourState, Meta, load, save};
+    use super::checkpoint::{ColourState, GainState, Meta, load, save};
     let tmp = tempfile::tempdir().unwrap();
     let p = tmp.path().join("c.bin");
     let arr = |k: f64| (0..6).map(|i| k + i as f64 * 0.25).collect::<Vec<f64>>();
-    let state = |avg: bool| ColourState {
+    let maps = |k: f64| (0..4).map(|i| k - i as f64 * 0.125).collect::<Vec<f64>>();
+    let state = |avg: bool, gain: bool| ColourState {
         params: Params { s: arr(1.0), b: arr(2.0) },
         adam_s: Adam { m: arr(3.0), v: arr(4.0) },
         adam_b: Adam { m: arr(5.0), v: arr(6.0) },
         average: avg.then(|| Params { s: arr(7.0), b: arr(8.0) }),
+        gain: gain.then(|| GainState {
+            maps: maps(9.0),
+            adam: Adam { m: maps(10.0), v: maps(11.0) },
+            average: avg.then(|| maps(12.0)),
+        }),
     };
-    for averaged in [false, true] {
+    for (averaged, gain) in [(false, false), (true, false), (false, true), (true, true)] {
         let meta = Meta {
             settings: serde_json::json!({}),
             step: 9,
@@ -267,8 +273,9 @@ fn checkpoints_keep_the_parameter_average() {
             colours: 2,
             baseline: None,
             averaged,
+            gain_len: if gain { 4 } else { 0 },
         };
-        let states = vec![state(averaged), state(averaged)];
+        let states = vec![state(averaged, gain), state(averaged, gain)];
         save(&p, &meta, &states).unwrap();
         let (m, s) = load(&p).unwrap();
         assert_eq!((m, s), (meta, states));

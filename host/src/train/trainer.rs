@@ -13,10 +13,11 @@ use serde::{Deserialize, Serialize};
 
 use super::TrainError;
 use super::adam::{Adam, AdamConfig};
-use super::checkpoint::{self, ColourState, LogPoint, Meta};
+use super::checkpoint::{self, ColourState, GainState, LogPoint, Meta};
 use super::data::{self, Scene};
 use super::error::refuse_unless;
 use super::export::{self, Shape};
+use super::gain::GainGrid;
 use super::maps::{self, ErrorSplit, Tile};
 use super::model::{ColourModel, Params, default_kernels};
 use super::periodic;
@@ -121,6 +122,10 @@ pub struct Settings {
     /// per-pixel phases and parameters.
     #[serde(default)]
     pub period: Option<(u32, u32)>,
+    /// Edge gain maps (`super::gain`) on the tile-shared cell: nodes (columns, rows) per (layer, frame);
+    /// `None`: none (gain 1). Needs a period.
+    #[serde(default)]
+    pub edge_map: Option<(u32, u32)>,
 }
 
 impl Settings {
@@ -160,6 +165,18 @@ impl Settings {
             refuse_unless!(
                 (1..=self.width).contains(&px) && (1..=self.height).contains(&py),
                 "--period {px}x{py}: expected 1..={} columns and 1..={} rows (the --resolution)",
+                self.width,
+                self.height
+            );
+        }
+        if let Some((c, r)) = self.edge_map {
+            refuse_unless!(
+                self.period.is_some(),
+                "--edge-map {c}x{r}: expected --period too (the map multiplies the tile-shared cell)"
+            );
+            refuse_unless!(
+                (2..=self.width).contains(&c) && (2..=self.height).contains(&r),
+                "--edge-map {c}x{r}: expected 2..={} columns and 2..={} rows of nodes (the --resolution)",
                 self.width,
                 self.height
             );
@@ -293,6 +310,8 @@ pub struct Trainer {
     pub history: Vec<LogPoint>,
     /// Validation of plain amplitude discard (computed once, kept in checkpoints).
     pub baseline: Option<Validation>,
+    /// Where pixels lie between the edge gain maps' nodes (`--edge-map`).
+    gain_grid: Option<GainGrid>,
 }
 
 impl Trainer {
@@ -328,16 +347,34 @@ impl Trainer {
             }
         };
         let n = models.first().map_or(0, |m| m.layers * m.frames * m.pixels());
+        let gain_grid =
+            settings.edge_map.map(|nodes| GainGrid::new(settings.width as usize, settings.height as usize, nodes));
+        let averaged = settings.average > 0.0;
         let states = models
             .iter()
             .map(|m| ColourState {
                 params: Params::identity(m.layers, m.frames, m.pixels()),
                 adam_s: Adam::new(n),
                 adam_b: Adam::new(n),
-                average: (settings.average > 0.0).then(|| Params::identity(m.layers, m.frames, m.pixels())),
+                average: averaged.then(|| Params::identity(m.layers, m.frames, m.pixels())),
+                gain: gain_grid.as_ref().map(|g| {
+                    let k = m.layers * m.frames * g.nodes();
+                    GainState { maps: vec![1.0; k], adam: Adam::new(k), average: averaged.then(|| vec![1.0; k]) }
+                }),
             })
             .collect();
-        Ok(Trainer { settings, optics, models, train, val, states, step: 0, history: Vec::new(), baseline: None })
+        Ok(Trainer {
+            settings,
+            optics,
+            models,
+            train,
+            val,
+            states,
+            step: 0,
+            history: Vec::new(),
+            baseline: None,
+            gain_grid,
+        })
     }
 
     /// The parameter shape.
@@ -358,8 +395,9 @@ impl Trainer {
     /// Parameters per colour (s and b).
     pub fn parameter_count(&self) -> usize {
         let all: usize = self.states.iter().map(|s| s.params.s.len() + s.params.b.len()).sum();
+        let maps: usize = self.states.iter().filter_map(|s| s.gain.as_ref()).map(|g| g.maps.len()).sum();
         // Tied copies are one parameter: a cell of P_x P_y per frame's W H.
-        match self.settings.phase_period() {
+        maps + match self.settings.phase_period() {
             Some(p) => {
                 all / (self.settings.width as usize * self.settings.height as usize) * p.x() as usize * p.y() as usize
             }
@@ -410,7 +448,21 @@ impl Trainer {
         let mut loss = 0.0;
         for (ci, model) in self.models.iter().enumerate() {
             let st = &mut self.states[ci];
-            let mut e = evaluate(model, &sample[ci], &st.params, &planes);
+            let (mut e, gain_grad) = match (&self.gain_grid, &st.gain) {
+                (Some(grid), Some(g)) => {
+                    let mut e = evaluate(model, &sample[ci], &grid.apply(&g.maps, &st.params), &planes);
+                    let grad = grid.backward(&g.maps, &st.params, &mut e.gs, &mut e.gb);
+                    (e, Some(grad))
+                }
+                _ => (evaluate(model, &sample[ci], &st.params, &planes), None),
+            };
+            if let (Some(g), Some(grad)) = (st.gain.as_mut(), gain_grad) {
+                g.adam.update(&mut g.maps, &grad, self.step, &cfg_s, 1.0);
+                if let Some(avg) = g.average.as_mut() {
+                    let wgt = average_weight(self.settings.average, self.step);
+                    avg.iter_mut().zip(&g.maps).for_each(|(a, c)| *a += wgt * (c - *a));
+                }
+            }
             if let Some(p) = self.settings.phase_period() {
                 let (w, h) = (self.settings.width as usize, self.settings.height as usize);
                 periodic::tie(&mut e.gs, w, h, p);
@@ -548,10 +600,28 @@ impl Trainer {
         Ok(())
     }
 
-    /// The parameters per colour that validation and export use: the moving average when kept, otherwise
-    /// the current ones.
+    /// The per-pixel parameters per colour that validation uses (the cell times the edge gain map when
+    /// trained): the moving average when kept, otherwise the current ones.
     pub fn params(&self) -> Vec<Params> {
-        self.states.iter().map(|s| s.average.as_ref().unwrap_or(&s.params).clone()).collect()
+        let (cells, maps) = self.factors();
+        match (&self.gain_grid, maps) {
+            (Some(grid), Some(maps)) => cells.iter().zip(&maps).map(|(c, m)| grid.apply(m, c)).collect(),
+            _ => cells,
+        }
+    }
+
+    /// What the export writes: per colour the tied full-frame cell parameters and, with `--edge-map`,
+    /// the gain maps (each the moving average when kept).
+    pub fn factors(&self) -> (Vec<Params>, Option<Vec<Vec<f64>>>) {
+        let cells = self.states.iter().map(|s| s.average.as_ref().unwrap_or(&s.params).clone()).collect();
+        let maps = self.gain_grid.as_ref().map(|_| {
+            self.states
+                .iter()
+                .filter_map(|s| s.gain.as_ref())
+                .map(|g| g.average.as_ref().unwrap_or(&g.maps).clone())
+                .collect()
+        });
+        (cells, maps)
     }
 
     /// Identity parameters (plain amplitude discard with the same phases).
@@ -568,6 +638,7 @@ impl Trainer {
             colours: self.states.len(),
             baseline: self.baseline.clone(),
             averaged: self.states.iter().all(|s| s.average.is_some()) && !self.states.is_empty(),
+            gain_len: self.states.first().and_then(|s| s.gain.as_ref()).map_or(0, |g| g.maps.len()),
         })
     }
 
@@ -595,7 +666,8 @@ impl Trainer {
             )));
         }
         let n = self.states.first().map_or(0, |s| s.params.s.len());
-        if meta.len != n || states.len() != self.states.len() {
+        let gn = self.states.first().and_then(|s| s.gain.as_ref()).map_or(0, |g| g.maps.len());
+        if meta.len != n || meta.gain_len != gn || states.len() != self.states.len() {
             return Err(TrainError::Mismatch(format!(
                 "--resume: the checkpoint {} holds {} colours of {} values, this run {} of {n}",
                 path.display(),
@@ -701,12 +773,14 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     let colours = trainer.settings.colour_list();
     let params = trainer.params();
     let trained = trainer.validate(&params)?;
+    let (cells, maps) = trainer.factors();
+    let gains = trainer.settings.edge_map.zip(maps.as_deref()).map(|(nodes, maps)| export::Gains { nodes, maps });
     let mut exported = Vec::new();
     for (storage, name) in [(Storage::I16, "lae.rlae"), (Storage::I8, "lae_i8.rlae")] {
         let (seed, optics, period) =
             (trainer.settings.seed, optics_fingerprint(&trainer.optics), trainer.settings.phase_period());
         let binding = LaeBinding { seed, optics, period };
-        let bytes = export::lae_bytes(shape, &colours, &params, storage, Some(binding))?;
+        let bytes = export::lae_bytes(shape, &colours, &cells, storage, Some(binding), gains)?;
         crate::io::atomic::write_file(&out.join(name), &bytes).with_context(|| format!("writing {name}"))?;
         let data = crate::io::lae_file::LaeData::from_bytes(name, bytes.clone()).context("reading the LAE back")?;
         let back = export::params_from_lae(&data, &colours)?;

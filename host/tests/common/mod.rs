@@ -53,6 +53,7 @@ pub fn lae_bytes(
         tile_width: tw,
         tile_height: th,
         binding: None,
+        gain_map: None,
     };
     let mut buf = vec![0u8; write::file_len(&h).unwrap()];
     write::start(&h, &mut buf).unwrap();
