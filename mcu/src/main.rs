@@ -426,7 +426,8 @@ fn main() -> ! {
     let pipe_ok = gen_st.is_some() && gen_st == dsp_st && gen_res == dsp_res;
     let mut res = res;
     (res.frame_crc, res.frame_sat, res.frame_steps) = (dsp_res.frame_crc, dsp_res.frame_sat, dsp_res.frame_steps);
-    // The same frame with the tile LAE (format version 3, periodic phases): what applying it costs.
+    // The same frame with the tile LAE (format version 4: cell and edge gain map, periodic phases): what
+    // applying it costs.
     #[allow(static_mut_refs)]
     let lae_buf = unsafe { &mut LAE_FILE };
     let written = workload::frame_optics().map(|o| workload::write_lae(&o, lae_buf));
@@ -436,11 +437,13 @@ fn main() -> ! {
     if let Some(st) = lae_st {
         let sd = st.step_done.max(1);
         hprintln!(
-            "whole frame with the tile LAE (version 3, {} bytes, {}x{} cell, written {:?}): pipeline DSP {} \
-             instructions ({} per step pixel-layer; {:+} against no LAE, {:+.1} %); long hop {}; quantise {}",
+            "whole frame with the tile LAE (version 4, {} bytes, {}x{} cell, {}x{} gain map, written {:?}): \
+             pipeline DSP {} instructions ({} per step pixel-layer; {:+} against no LAE, {:+.1} %); long hop {}; quantise {}",
             workload::FLAE_LEN,
             workload::FPERIOD.0,
             workload::FPERIOD.1,
+            workload::FGAIN.0,
+            workload::FGAIN.1,
             written.map(|w| w.is_ok()),
             lae_n[0],
             lae_n[0] / sd,

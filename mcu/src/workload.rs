@@ -20,7 +20,7 @@ use rph_core::crsd::{CrsdArith, CrsdError, Q12, Q12Sample, StepStats, TapsQ15};
 use rph_core::hologram::{BandWork, FrameError, FrameWork, FullFrameHop, Output, Plan, Quantiser, Runner};
 use rph_core::kernel::{Kernel, KernelSpec, format::MAX_LEN};
 use rph_core::lae::write as lae_write;
-use rph_core::lae::{HEADER_LEN_V3, LaeBinding, LaeError, LaeFile, LaeHeader, Storage, optics_fingerprint};
+use rph_core::lae::{HEADER_LEN_V4, LaeBinding, LaeError, LaeFile, LaeHeader, Storage, optics_fingerprint};
 use rph_core::longhop::{FullFrame, HopWork};
 use rph_core::optics::{Colour, Optics, OpticsParams};
 use rph_core::phase::{Period, PhasorTable, RandomPhase};
@@ -351,11 +351,14 @@ impl MpiSource for Synthetic<'_> {
 
 /// The period of the whole frame's tile LAE and of its phases: 32 x 20, a fifth of the frame each way.
 pub const FPERIOD: (u32, u32) = (32, 20);
-/// Bytes of that LAE file: version 3, 21 layers x 1 frame x 2 colours (red, green), one 32 x 20 i8 tile each.
-pub const FLAE_LEN: usize = HEADER_LEN_V3 + FLAYERS * 2 * (8 + 2 * 32 * 20) + 4;
+/// The nodes of its edge gain maps: 5 x 4 over the 160 x 100 frame.
+pub const FGAIN: (u32, u32) = (5, 4);
+/// Bytes of that LAE file: version 4, 21 layers x 1 frame x 2 colours (red, green), one 32 x 20 i8 tile and
+/// one 5 x 4 f32 gain map each.
+pub const FLAE_LEN: usize = HEADER_LEN_V4 + FLAYERS * 2 * (8 + 2 * 32 * 20 + 4 * 5 * 4) + 4;
 
-/// The whole frame's tile LAE header: one period cell per layer, bound to [`SEED`], the frame optics and
-/// [`FPERIOD`].
+/// The whole frame's tile LAE header: one period cell and one edge gain map per layer, bound to [`SEED`],
+/// the frame optics and [`FPERIOD`].
 pub fn lae_header(optics: &Optics) -> LaeHeader {
     let period = Period::new(FPERIOD.0, FPERIOD.1);
     LaeHeader {
@@ -368,12 +371,13 @@ pub fn lae_header(optics: &Optics) -> LaeHeader {
         tile_width: FPERIOD.0,
         tile_height: FPERIOD.1,
         binding: Some(LaeBinding { seed: SEED, optics: optics_fingerprint(optics), period }),
-        gain_map: None,
+        gain_map: Some(FGAIN),
     }
 }
 
 /// Writes the whole frame's tile LAE into `buf` ([`FLAE_LEN`] bytes): per layer and colour, scale 0.75..1
-/// and bias 0..0.05 in patterns over the cell. Returns the file length.
+/// and bias 0..0.05 in patterns over the cell, and gains 1 inside rising to 1.3 at the frame's edges.
+/// Returns the file length.
 pub fn write_lae(optics: &Optics, buf: &mut [u8]) -> Result<usize, LaeError> {
     let h = lae_header(optics);
     lae_write::start(&h, buf)?;
@@ -386,6 +390,16 @@ pub fn write_lae(optics: &Optics, buf: &mut [u8]) -> Result<usize, LaeError> {
             *b = ((x + 7 * y + 2 * l) % 6) as f32 / 100.0;
         }
         lae_write::put_tile(&h, buf, (l, t, c), tile, &scale, &bias)?;
+        if tile == (0, 0) {
+            const G: usize = (FGAIN.0 * FGAIN.1) as usize;
+            let mut gains = [0.0f32; G];
+            for (k, g) in gains.iter_mut().enumerate() {
+                let (i, j) = (k as u32 % FGAIN.0, k as u32 / FGAIN.0);
+                let edge = u32::from(i == 0 || i == FGAIN.0 - 1) + u32::from(j == 0 || j == FGAIN.1 - 1);
+                *g = 1.0 + 0.15 * edge as f32 + 0.01 * ((l + c) % 3) as f32;
+            }
+            lae_write::put_gain(&h, buf, (l, t, c), &gains)?;
+        }
     }
     lae_write::finish(&h, buf)
 }

@@ -32,7 +32,10 @@ fn host_lines() -> String {
     let mut lae_bytes = vec![0u8; workload::FLAE_LEN];
     assert_eq!(workload::write_lae(&optics, &mut lae_bytes), Ok(workload::FLAE_LEN));
     let lae = rph_core::lae::LaeFile::parse(&lae_bytes).unwrap();
-    assert_eq!((lae.header().version(), lae.header().cell()), (3, workload::FPERIOD));
+    assert_eq!(
+        (lae.header().version(), lae.header().cell(), lae.header().gain_map),
+        (4, workload::FPERIOD, Some(workload::FGAIN))
+    );
     let mut plain_levels = Vec::new();
     for lae in [None, Some(lae)] {
         let bufs = workload::FrameBufs {

@@ -23,6 +23,9 @@ pub const HEADER_LEN_V4: usize = 72;
 /// The largest gain a map may store: with [`super::MAX_STEP`] and i16 codes, `s` and `b` stay below
 /// 3.3e13, finite in f32 (a trained map is near 1; a few at the corners reach 2-3).
 pub const MAX_GAIN: f32 = 1.0e3;
+/// The longest frame side a gain map may span (2^24 px): the reader's per-pixel interpolation weights are
+/// then exact in f32 and its counters fit u32.
+pub const MAX_MAP_SIDE: u32 = 1 << 24;
 
 /// What an LAE was trained for besides its dimensions: the random-phase seed and a fingerprint of the
 /// optics ([`optics_fingerprint`]) (version 2), and the period of tile-periodic phases (version 3).
@@ -263,6 +266,9 @@ impl LaeHeader {
             }
             if !(2..=self.width).contains(&columns) || !(2..=self.height).contains(&rows) {
                 return Err(LaeError::Header("the gain map needs 2 up to the frame's side of nodes on each axis"));
+            }
+            if self.width > MAX_MAP_SIDE || self.height > MAX_MAP_SIDE {
+                return Err(LaeError::Header("a gain map spans at most 2^24 px per side"));
             }
         }
         let (cw, ch) = self.cell();

@@ -169,20 +169,23 @@ impl<'a> LaeFile<'a> {
                 let (a, b) = (self.gain_at(plane, columns, i, j), self.gain_at(plane, columns, i, j + 1));
                 a + (b - a) * ty
             };
-            // Pixel x lies at node i plus rem / den of the way to i + 1 (`gain_node`), stepped: rem grows by
-            // columns - 1 per pixel and carries into i at den.
-            let den = (w - 1) as u64;
+            // Interval i holds the pixels from ceil(i den / (columns - 1)) (one division per interval);
+            // pixel x lies rem / den of the way from node i to i + 1, rem growing by columns - 1 per pixel.
+            // rem stays at most den = W - 1 <= 2^24 (MAX_MAP_SIDE): a u32, exact in f32.
+            let (den, step) = (w as u64 - 1, u64::from(columns - 1));
             let inv = 1.0 / den as f32;
-            let (mut i, mut rem) = (0u32, 0u64);
-            let (mut g0, mut g1) = (node(0), node(1));
-            for (s, b) in scale.iter_mut().zip(bias.iter_mut()) {
-                let g = g0 + (g1 - g0) * (rem as f32 * inv);
-                (*s, *b) = (*s * g, *b * g);
-                rem += u64::from(columns - 1);
-                while rem >= den && i + 2 < columns {
-                    (rem, i) = (rem - den, i + 1);
-                    (g0, g1) = (g1, node(i + 1));
+            let mut x = 0usize;
+            for i in 0..columns - 1 {
+                let end = if i + 2 == columns { w } else { ((u64::from(i) + 1) * den).div_ceil(step) as usize };
+                let (g0, g1) = (node(i), node(i + 1));
+                let slope = (g1 - g0) * inv;
+                let mut rem = (x as u64 * step - u64::from(i) * den) as u32;
+                for (s, b) in scale[x..end].iter_mut().zip(&mut bias[x..end]) {
+                    let g = g0 + slope * rem as f32;
+                    (*s, *b) = (*s * g, *b * g);
+                    rem += step as u32;
                 }
+                x = end;
             }
         }
         Ok(())

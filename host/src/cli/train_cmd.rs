@@ -240,6 +240,23 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         2 * crate::train::maps::SMOOTH_RADIUS + 1,
         2 * crate::train::maps::SMOOTH_RADIUS + 1
     )?;
+    if let (Some(i), Some(e)) = (report.trained.interior_db, report.trained.edge_db) {
+        let (bi, be) = (report.baseline.interior_db.unwrap_or(f64::NAN), report.baseline.edge_db.unwrap_or(f64::NAN));
+        say_out!(
+            "interior (farther than the long hop's spread from every edge): {bi:.2} -> {i:.2} dB ({:+.2}); \
+             edge zone {be:.2} -> {e:.2} dB ({:+.2})",
+            i - bi,
+            e - be
+        )?;
+    }
+    if let Some(x) = report.harmonic_excess_db {
+        say_out!(
+            "harmonic excess of the error at the phase period (0 dB: nothing repeats): amplitude discard {:.2} dB, \
+             LAE {:.2} dB",
+            x.baseline,
+            x.trained
+        )?;
+    }
     say_out!(
         "{} steps in {:.1} s ({:.3} it/s); wrote {}",
         report.steps,

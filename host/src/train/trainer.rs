@@ -25,6 +25,7 @@ use super::regions::Regions;
 use super::schedule::{Decay, Schedule};
 use super::step::evaluate;
 use crate::failed::Context;
+use crate::metrics::periodicity::harmonic_excess_db;
 use crate::metrics::psnr::psnr_least_squares;
 use crate::rng::SplitMix64;
 
@@ -533,6 +534,31 @@ impl Trainer {
         ErrorSplit { total_db: t / n, smooth_db: sm / n, fine_db: f / n }
     }
 
+    /// With a phase period: the mean over validation scenes, planes and colours of the harmonic excess of
+    /// the error (`metrics::periodicity::harmonic_excess_db`: its power at the period's harmonics over
+    /// the power half-way between them, 0 dB when nothing repeats), after the least-squares scale, at
+    /// T = the run's frames; `None` without a period or with fewer than two periods across the frame.
+    pub fn harmonic_excess(&self, params: &[Params]) -> Result<Option<f64>, TrainError> {
+        let (w, h) = (self.settings.width as usize, self.settings.height as usize);
+        let Some(p) = self.settings.phase_period() else { return Ok(None) };
+        let (px, py) = (p.x() as usize, p.y() as usize);
+        if w / px < 2 || h / py < 2 {
+            return Ok(None);
+        }
+        let planes: Vec<usize> = (0..self.models[0].planes_m.len()).collect();
+        let (mut sum, mut n) = (0.0, 0.0f64);
+        for scene in &self.val {
+            for (ci, model) in self.models.iter().enumerate() {
+                for (j, i) in model.focal_stack(&scene[ci], &params[ci], &planes).iter().enumerate() {
+                    let e = maps::plane(w, h, maps::scaled_error(i, &scene[ci].targets[j]))?;
+                    sum += harmonic_excess_db(&e, (px, py)).context("the harmonic excess")?;
+                    n += 1.0;
+                }
+            }
+        }
+        Ok(Some(sum / n.max(1.0)))
+    }
+
     /// Mean PSNR (dB) over validation scenes, planes and colours of each target blurred by the SLM
     /// aperture's intensity PSF (`maps::incoherent_blur`): the level that averaging random-phase frames
     /// approaches without discard error, a resolution limit of the frame size.
@@ -726,6 +752,18 @@ pub struct Report {
     pub split_trained: ErrorSplit,
     /// Validation PSNR of the targets blurred by the SLM aperture (`Trainer::incoherent_limit`).
     pub incoherent_limit_db: f64,
+    /// With a period: the harmonic excess of the validation error (`Trainer::harmonic_excess`) with
+    /// amplitude discard and with the trained LAE (does the tile print into the image?).
+    pub harmonic_excess_db: Option<Excess>,
+}
+
+/// The harmonic excess (dB) of amplitude discard and of the trained LAE, both with the run's phases.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Excess {
+    /// Amplitude discard.
+    pub baseline: f64,
+    /// The trained LAE.
+    pub trained: f64,
 }
 
 /// Runs `steps` total steps (counting those already done), validating, checkpointing into `out` and
@@ -789,6 +827,10 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
     export::write_npy(out, shape, &colours, &params)?;
     let toml = crate::config::ConfigFile::from_params(trainer.optics.params()).to_toml();
     crate::io::atomic::write_file(&out.join("optics.toml"), toml.as_bytes()).context("writing optics.toml")?;
+    let harmonic_excess_db = match (trainer.harmonic_excess(&trainer.identity())?, trainer.harmonic_excess(&params)?) {
+        (Some(baseline), Some(trained)) => Some(Excess { baseline, trained }),
+        _ => None,
+    };
     let split_baseline = trainer.error_split(&trainer.identity());
     let split_trained = trainer.error_split(&params);
     trainer.write_maps(&params, out)?;
@@ -812,5 +854,6 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         split_baseline,
         split_trained,
         incoherent_limit_db: trainer.incoherent_limit()?,
+        harmonic_excess_db,
     })
 }
