@@ -190,8 +190,9 @@ impl Settings {
             "--lr-final, --average and --weight-decay: expected finite numbers"
         );
         // Parameters, Adam's two moments, their gradients and an average (8 bytes each, s and b), and
-        // the forward model's saved fields (complex f64) per pixel, layer, frame and colour.
-        let per_sample = 2 * 8 * 5 + 32;
+        // the forward model's saved fields (complex f64) per pixel, layer, frame and colour; with an edge
+        // map also the product the model sees (s and b).
+        let per_sample = 2 * 8 * 5 + 32 + if self.edge_map.is_some() { 2 * 8 } else { 0 };
         let (l, t, c) = (self.layers as u64, self.frames as u64, self.colours.len() as u64);
         let need = Estimate::of(per_sample, &[l, t, c, self.width as u64, self.height as u64]);
         budget::check(need, "training these encoders", "--resolution, --layers, --frames or --colours")?;
