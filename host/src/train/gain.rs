@@ -15,13 +15,11 @@ use super::model::Params;
 /// Where each pixel of a `w x h` frame lies between the nodes of a `columns x rows` map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GainGrid {
-    w: usize,
-    h: usize,
-    columns: usize,
-    rows: usize,
-    /// Per column: the node before it and the weight of the node after it.
+    /// Nodes per plane, (columns, rows).
+    nodes: (usize, usize),
+    /// Per pixel column (the frame's width of them): the node before it and the weight of the next.
     x: Vec<(usize, f64)>,
-    /// Per row: the same.
+    /// Per pixel row: the same.
     y: Vec<(usize, f64)>,
 }
 
@@ -38,18 +36,23 @@ impl GainGrid {
     /// The grid of a `w x h` frame with `(columns, rows)` nodes (each at least 2, at most the side).
     pub fn new(w: usize, h: usize, (columns, rows): (u32, u32)) -> GainGrid {
         let (columns, rows) = (columns as usize, rows as usize);
-        GainGrid { w, h, columns, rows, x: axis(w, columns), y: axis(h, rows) }
+        GainGrid { nodes: (columns, rows), x: axis(w, columns), y: axis(h, rows) }
     }
 
     /// Nodes per plane.
     pub fn nodes(&self) -> usize {
-        self.columns * self.rows
+        self.nodes.0 * self.nodes.1
+    }
+
+    /// Pixels per plane.
+    fn pixels(&self) -> usize {
+        self.x.len() * self.y.len()
     }
 
     /// Per-pixel gains of one plane (`w * h`) from its nodes (`columns * rows`, row-major).
     pub fn expand(&self, nodes: &[f64]) -> Vec<f64> {
-        let c = self.columns;
-        let mut out = Vec::with_capacity(self.w * self.h);
+        let c = self.nodes.0;
+        let mut out = Vec::with_capacity(self.pixels());
         for &(j, ty) in &self.y {
             let row: Vec<f64> = (0..c).map(|i| nodes[j * c + i] * (1.0 - ty) + nodes[(j + 1) * c + i] * ty).collect();
             out.extend(self.x.iter().map(|&(i, tx)| row[i] * (1.0 - tx) + row[i + 1] * tx));
@@ -59,12 +62,12 @@ impl GainGrid {
 
     /// The adjoint of [`GainGrid::expand`]: the gradient of each node from a per-pixel gradient.
     pub fn gather(&self, pixels: &[f64]) -> Vec<f64> {
-        let c = self.columns;
+        let (c, w) = (self.nodes.0, self.x.len());
         let mut out = vec![0.0; self.nodes()];
         let mut row = vec![0.0; c];
-        for (py, &(j, ty)) in self.y.iter().enumerate() {
+        for (&(j, ty), line) in self.y.iter().zip(pixels.chunks_exact(w.max(1))) {
             row.fill(0.0);
-            for (&(i, tx), &g) in self.x.iter().zip(&pixels[py * self.w..(py + 1) * self.w]) {
+            for (&(i, tx), &g) in self.x.iter().zip(line) {
                 row[i] += g * (1.0 - tx);
                 row[i + 1] += g * tx;
             }
@@ -78,7 +81,7 @@ impl GainGrid {
 
     /// The per-pixel parameters the model sees: every plane of `cell` times its plane's map in `maps`.
     pub fn apply(&self, maps: &[f64], cell: &Params) -> Params {
-        let n = self.w * self.h;
+        let n = self.pixels();
         let mut out = cell.clone();
         for (k, nodes) in maps.chunks_exact(self.nodes()).enumerate() {
             let g = self.expand(nodes);
@@ -95,7 +98,7 @@ impl GainGrid {
     /// (`g * gs`, `g * gb`), and returns the maps' (`sum over each node's pixels of its weight times
     /// gs s_cell + gb b_cell`).
     pub fn backward(&self, maps: &[f64], cell: &Params, gs: &mut [f64], gb: &mut [f64]) -> Vec<f64> {
-        let n = self.w * self.h;
+        let n = self.pixels();
         let mut out = Vec::with_capacity(maps.len());
         for (k, nodes) in maps.chunks_exact(self.nodes()).enumerate() {
             let g = self.expand(nodes);
