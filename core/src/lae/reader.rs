@@ -170,8 +170,8 @@ impl<'a> LaeFile<'a> {
                 a + (b - a) * ty
             };
             // Interval i holds the pixels from ceil(i den / (columns - 1)) (one division per interval);
-            // pixel x lies rem / den of the way from node i to i + 1, rem growing by columns - 1 per pixel.
-            // rem stays at most den = W - 1 <= 2^24 (MAX_MAP_SIDE): a u32, exact in f32.
+            // pixel x lies rem / den of the way from node i to i + 1, rem growing by columns - 1 per pixel
+            // and at most den = W - 1 < 2^24 (MAX_MAP_SIDE), so every count below is exact in f32.
             let (den, step) = (w as u64 - 1, u64::from(columns - 1));
             let inv = 1.0 / den as f32;
             let mut x = 0usize;
@@ -179,11 +179,13 @@ impl<'a> LaeFile<'a> {
                 let end = if i + 2 == columns { w } else { ((u64::from(i) + 1) * den).div_ceil(step) as usize };
                 let (g0, g1) = (node(i), node(i + 1));
                 let slope = (g1 - g0) * inv;
-                let mut rem = (x as u64 * step - u64::from(i) * den) as u32;
-                for (s, b) in scale[x..end].iter_mut().zip(&mut bias[x..end]) {
-                    let g = g0 + slope * rem as f32;
+                // g = g0 + slope (rem0 + k step) at the interval's k-th pixel, as base + k d: an i32
+                // counter (exact in f32) and a multiply-add per pixel, which vectorises.
+                let rem0 = (x as u64 * step - u64::from(i) * den) as f32;
+                let (base, d) = (g0 + slope * rem0, slope * step as f32);
+                for ((s, b), k) in scale[x..end].iter_mut().zip(&mut bias[x..end]).zip(0i32..) {
+                    let g = base + d * k as f32;
                     (*s, *b) = (*s * g, *b * g);
-                    rem += step as u32;
                 }
                 x = end;
             }

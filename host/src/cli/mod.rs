@@ -252,8 +252,9 @@ pub(crate) fn warn_saturation(progress: &Progress, saturated: u64, remedy: &str)
     if saturated > 0 {
         progress.warn(&format!(
             "warning: {saturated} fixed-point (Q4.12) samples saturated at +-8 and were clipped (report.json \
-             \"saturated\"); the holograms are computed but less exact there: an MPI colour or alpha above 1, or \
-             a kernel with gain above 1 (--kernel-design crop), causes it; rerun with {remedy} to avoid clipping"
+             \"saturated\"); the holograms are computed but less exact there: an MPI colour or alpha above 1, a \
+             kernel with gain above 1 (--kernel-design crop), or an LAE that scales amplitudes far above 1 causes \
+             it; rerun with {remedy} to avoid clipping"
         ));
     }
 }

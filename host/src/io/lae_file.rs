@@ -230,8 +230,8 @@ impl LaeData {
         Ok(())
     }
 
-    /// [`LaeData::check`] plus, for a version 2 or 3 file, its binding: the phase seed, the phase period
-    /// (none, or version 3's) and the optics fingerprint must be the run's (an LAE only corrects the phases
+    /// [`LaeData::check`] plus, for a version 2 to 4 file, its binding: the phase seed, the phase period
+    /// (none, or that of version 3 or 4) and the optics fingerprint must be the run's (an LAE only corrects the phases
     /// and optics it was trained for). Returns a note for a version 1 file, whose seed, phases and optics
     /// cannot be checked.
     pub fn check_run(
