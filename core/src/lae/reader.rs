@@ -174,10 +174,11 @@ impl<'a> LaeFile<'a> {
             // and at most den = W - 1 < 2^24 (MAX_MAP_SIDE), so every count below is exact in f32.
             let (den, step) = (w as u64 - 1, u64::from(columns - 1));
             let inv = 1.0 / den as f32;
-            let mut x = 0usize;
+            let (mut x, mut g1) = (0usize, node(0));
             for i in 0..columns - 1 {
                 let end = if i + 2 == columns { w } else { ((u64::from(i) + 1) * den).div_ceil(step) as usize };
-                let (g0, g1) = (node(i), node(i + 1));
+                let g0 = g1;
+                g1 = node(i + 1);
                 let slope = (g1 - g0) * inv;
                 // g = g0 + slope (rem0 + k step) at the interval's k-th pixel, as base + k d: an i32
                 // counter (exact in f32) and a multiply-add per pixel, which vectorises.

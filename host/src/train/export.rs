@@ -32,7 +32,12 @@ pub struct Shape {
 /// Parameters of `colours[i]` in `params[i]`; a colour below the last trained one that was not trained is
 /// stored as the identity.
 fn colour_params<'a>(colours: &[Colour], params: &'a [Params], c: usize) -> Option<&'a Params> {
-    colours.iter().position(|k| k.index() == c).map(|i| &params[i])
+    trained_slot(colours, c).map(|i| &params[i])
+}
+
+/// Where channel `c` sits in the trained `colours` (and so in their parameters and maps), if trained.
+fn trained_slot(colours: &[Colour], c: usize) -> Option<usize> {
+    colours.iter().position(|k| k.index() == c)
 }
 
 /// The edge gain maps to export (`--edge-map`): nodes (columns, rows) and per trained colour every
@@ -80,10 +85,10 @@ pub fn lae_bytes(
     for l in 0..shape.layers {
         for t in 0..shape.frames {
             for c in 0..ncol as usize {
-                let Some(p) = colour_params(colours, params, c) else { continue };
+                let Some(k) = trained_slot(colours, c) else { continue };
+                let p = &params[k];
                 let o = (l * shape.frames + t) * n;
                 if let Some(g) = gains {
-                    let k = colours.iter().position(|k| k.index() == c).unwrap_or(0);
                     let per = header.gain_map_len();
                     let at = (l * shape.frames + t) * per;
                     let nodes: Vec<f32> = g.maps[k][at..at + per].iter().map(|&v| v as f32).collect();

@@ -64,9 +64,16 @@ impl Params {
 
     /// Moves `self` a fraction `weight` of the way to `current` (one step of an exponential moving average).
     pub fn follow(&mut self, current: &Params, weight: f64) {
-        for (a, c) in self.s.iter_mut().zip(&current.s).chain(self.b.iter_mut().zip(&current.b)) {
-            *a += weight * (c - *a);
-        }
+        follow(&mut self.s, &current.s, weight);
+        follow(&mut self.b, &current.b, weight);
+    }
+}
+
+/// Moves every value of `average` a fraction `weight` of the way to `current` (one step of an exponential
+/// moving average; also the edge gain maps').
+pub fn follow(average: &mut [f64], current: &[f64], weight: f64) {
+    for (a, c) in average.iter_mut().zip(current) {
+        *a += weight * (c - *a);
     }
 }
 

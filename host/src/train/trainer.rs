@@ -461,8 +461,7 @@ impl Trainer {
             if let (Some(g), Some(grad)) = (st.gain.as_mut(), gain_grad) {
                 g.adam.update(&mut g.maps, &grad, self.step, &cfg_s, 1.0);
                 if let Some(avg) = g.average.as_mut() {
-                    let wgt = average_weight(self.settings.average, self.step);
-                    avg.iter_mut().zip(&g.maps).for_each(|(a, c)| *a += wgt * (c - *a));
+                    super::model::follow(avg, &g.maps, average_weight(self.settings.average, self.step));
                 }
             }
             if let Some(p) = self.settings.phase_period() {
