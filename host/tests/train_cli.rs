@@ -267,4 +267,28 @@ fn train_edge_map_multiplies_the_cell_and_resumes_exactly() {
     assert!(!d.join("nope").exists(), "a refused run left its output");
     let e = failed(&rph(&["train", "--config", "tiny.toml", "--out", "nope", "--period", "8", "--edge-map", "4x1"], d));
     assert!(e.contains("4x1"), "{e}");
+    // Carried to a frame twice as wide and tall: the cell records unchanged, a map at the window's node
+    // spacing or finer (10.33 x 11.5 px: 8 x 6 nodes over 64 x 48), bound to the larger optics, and rph holo runs it there.
+    let carry = ["transfer", "--lae", "run/lae.rlae", "--config", "run/optics.toml", "--resolution", "64x48"];
+    let said = ok(&rph(&[&carry[..], &["--out", "big.rlae"]].concat(), d));
+    assert!(said.contains("32 x 24 -> 64 x 48") && said.contains("8 x 6 edge gain map"), "{said}");
+    let big = std::fs::read(d.join("big.rlae")).unwrap();
+    let g = rph_core::lae::LaeFile::parse(&big).unwrap();
+    assert_eq!((g.header().width, g.header().height, g.header().gain_map), (64, 48, Some((8, 6))));
+    let records = |bytes: &[u8], h: &rph_core::lae::LaeHeader| bytes[h.header_len()..h.gain_map_offset(0)].to_vec();
+    assert!(records(&big, g.header()) == records(&lae, f.header()), "the cell records changed");
+    let big_toml = std::fs::read_to_string(d.join("run/optics.toml")).unwrap().replace("width = 32", "width = 64");
+    std::fs::write(d.join("big.toml"), big_toml.replace("height = 24", "height = 48")).unwrap();
+    ok(&rph(&["scene", "random", "--out", "mpi_big", "--config", "big.toml", "--seed", "4"], d));
+    let a = ["holo", "mpi_big", "--out", "h_big", "--config", "big.toml", "--lae", "big.rlae", "--quiet"];
+    ok(&rph(&a, d));
+    // The window's file is refused at the larger size, an existing output without --force, and a
+    // configuration the LAE was not trained for (its layers 0.5 mm farther).
+    let a = ["holo", "mpi_big", "--out", "h_no", "--config", "big.toml", "--lae", "run/lae.rlae", "--quiet"];
+    assert!(failed(&rph(&a, d)).contains("width"));
+    assert!(failed(&rph(&[&carry[..], &["--out", "big.rlae"]].concat(), d)).contains("--force"));
+    std::fs::write(d.join("other.toml"), TINY.replace("near_layer_mm = 5.0", "near_layer_mm = 5.5")).unwrap();
+    let a = ["transfer", "--lae", "run/lae.rlae", "--config", "other.toml", "--resolution", "64x48", "--out", "x.rlae"];
+    assert!(failed(&rph(&a, d)).contains("other optics"));
+    assert!(!d.join("x.rlae").exists(), "a refused transfer left its output");
 }

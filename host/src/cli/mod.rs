@@ -50,6 +50,7 @@ mod sim_cmd;
 pub(crate) mod slm_frames;
 mod stream_cmd;
 mod train_cmd;
+mod transfer_cmd;
 mod values;
 
 /// rph: Instant Random Phase Holography. Turns a multiplane image (MPI) of a 3D scene into random-phase
@@ -172,6 +173,15 @@ pub enum Command {
     /// compositing, long hop), with a hand-written reverse pass. Checkpoints every --checkpoint-every
     /// steps; --resume continues. Exports lae.rlae for `rph holo --lae` / `rph demo --lae` and .npy.
     Train(train_cmd::TrainArgs),
+    /// Carry a tile-periodic LAE trained in a window over to a larger frame of the same optics.
+    ///
+    /// With tile-periodic phases (`rph train --period`) the shared cell does not depend on the frame's
+    /// size, so a window's cell serves the display as it is; its edge gain map is carried by distance to
+    /// each edge: a full-frame pixel takes the window's gain at the pixel equally far from the same edge,
+    /// and the frame's interior the window's middle (docs/TRAINING.md "Training in a window"). The window
+    /// should be wider and taller than two long-hop spreads (rph config prints them); 512 x 512 at the
+    /// default optics. Check the result with `rph demo --lae OUT`.
+    Transfer(transfer_cmd::TransferArgs),
 }
 
 /// What `rph --help` says about exit codes (README.md says the same).
@@ -205,6 +215,7 @@ pub fn main() -> ExitCode {
         Command::Show(a) => show_cmd::run(&a),
         Command::Stream(a) => stream_cmd::run(&a),
         Command::Train(a) => train_cmd::run(&a),
+        Command::Transfer(a) => transfer_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -56,7 +56,7 @@ pub struct TrainArgs {
     /// multiplying the shared cell, so that the frame's edge zone (where light spread past the SLM is
     /// lost) gets its own brightness while the cell keeps the speckle correction. The LAE file is then
     /// format version 4. About one node per long-hop spread, e.g. 9x6 at 1280x800 and 100 mm.
-    #[arg(long, value_name = "COLUMNSxROWS", value_parser = parse_nodes)]
+    #[arg(long, value_name = "COLUMNSxROWS", value_parser = super::values::parse_nodes)]
     edge_map: Option<(u32, u32)>,
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
     #[arg(long, default_value = "g", value_parser = super::values::parse_colours)]
@@ -265,10 +265,4 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         args.out.display()
     )?;
     Ok(())
-}
-
-/// `--edge-map`: COLUMNSxROWS, each at least 2 (the upper bound, the frame's side, is checked with the
-/// resolution).
-fn parse_nodes(s: &str) -> Result<(u32, u32), String> {
-    super::values::parse_wxh(s, 2..=rph_core::optics::MAX_SIDE, "9x6")
 }

@@ -45,6 +45,11 @@ pub fn parse_wxh(s: &str, sides: std::ops::RangeInclusive<u32>, example: &str) -
     Ok((side(w)?, side(h)?))
 }
 
+/// `--edge-map COLUMNSxROWS`: gain-map nodes per axis, each 2..=the largest frame side.
+pub fn parse_nodes(s: &str) -> Result<(u32, u32), String> {
+    parse_wxh(s, 2..=rph_core::optics::MAX_SIDE, "9x6")
+}
+
 /// The longest phase period, per side (the largest frame side: a longer one changes nothing).
 pub const MAX_PERIOD: u32 = rph_core::optics::MAX_SIDE;
 

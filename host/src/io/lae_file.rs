@@ -199,6 +199,11 @@ impl LaeData {
         &self.name
     }
 
+    /// The file's bytes, as read.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
     /// The header.
     pub fn header(&self) -> &LaeHeader {
         &self.header

@@ -6,7 +6,7 @@
 //! [`model`], [`loss`]) and checked against central finite differences (`tests`). [`step`] evaluates the
 //! loss and gradient of a sample with the frames in parallel, [`adam`] updates, [`data`] makes samples,
 //! [`trainer`] runs the loop with validation, [`checkpoint`] saves and resumes it, [`export`] writes the
-//! core's LAE format and `.npy`.
+//! core's LAE format and `.npy`, [`transfer`] carries a tile LAE trained in a window to the full frame.
 
 pub mod adam;
 pub mod checkpoint;
@@ -23,6 +23,7 @@ pub mod regions;
 pub mod schedule;
 pub mod step;
 pub mod trainer;
+pub mod transfer;
 
 pub use error::TrainError;
 
