@@ -55,7 +55,9 @@ pub struct TrainArgs {
     /// With --period: an edge gain map per layer and frame, COLUMNSxROWS nodes (bilinear between them)
     /// multiplying the shared cell, so that the frame's edge zone (where light spread past the SLM is
     /// lost) gets its own brightness while the cell keeps the speckle correction. The LAE file is then
-    /// format version 4. About one node per long-hop spread, e.g. 9x6 at 1280x800 and 100 mm.
+    /// format version 4. About one node per long-hop spread, e.g. 9x6 at 1280x800 and 100 mm. For a frame
+    /// too large to train (3D at display size), train a window wider and taller than two long-hop spreads
+    /// and carry its file to the full frame with `rph transfer`.
     #[arg(long, value_name = "COLUMNSxROWS", value_parser = super::values::parse_nodes)]
     edge_map: Option<(u32, u32)>,
     /// Colours to train: any of r, g, b (e.g. "g" or "rgb").
