@@ -4,6 +4,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use rph_core::lae::LaeFile;
 use rph_core::optics::Colour;
 
 use super::{ConfigOpt, OutputOpt};
@@ -36,22 +37,20 @@ pub struct TransferArgs {
 
 /// Whether colour `c` of the file is plain amplitude discard (every tile's steps 0, every gain 1): an
 /// untrained colour, whose window size does not matter.
-fn is_identity(lae: &LaeData, c: Colour) -> bool {
-    let Ok(file) = lae.file() else { return false };
+fn is_identity(file: &LaeFile, c: Colour) -> bool {
     let h = *file.header();
     let c = c.index() as u32;
     if c >= h.colours {
         return true;
     }
     let (nc, nr) = h.gain_map.unwrap_or((0, 0));
-    (0..h.layers).all(|l| {
-        (0..h.frames).all(|t| {
-            let tiles = (0..h.tiles_down()).all(|ty| {
-                (0..h.tiles_across()).all(|tx| file.tile(l, t, c, tx, ty).is_ok_and(|tile| tile.steps() == (0.0, 0.0)))
-            });
-            tiles && (0..nr).all(|j| (0..nc).all(|i| file.gain((l, t, c), (i, j)).is_ok_and(|g| g == 1.0)))
-        })
-    })
+    let plane_is_identity = |l: u32, t: u32| {
+        let tiles = (0..h.tiles_down()).all(|ty| {
+            (0..h.tiles_across()).all(|tx| file.tile(l, t, c, tx, ty).is_ok_and(|tile| tile.steps() == (0.0, 0.0)))
+        });
+        tiles && (0..nr).all(|j| (0..nc).all(|i| file.gain((l, t, c), (i, j)).is_ok_and(|g| g == 1.0)))
+    };
+    (0..h.layers).all(|l| (0..h.frames).all(|t| plane_is_identity(l, t)))
 }
 
 fn parse_frame(s: &str) -> Result<(u32, u32), String> {
@@ -68,11 +67,12 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let output = OutputFile::create(&args.out, Existing::from_force(args.force.force))?;
     let source = LaeData::load(&args.lae)?;
     let bytes = crate::train::transfer::transfer(&source, &optics, args.edge_map)?;
-    let carried = LaeData::from_bytes(&args.out.display().to_string(), bytes.clone())
-        .context("reading the carried-over LAE back")?;
+    let carried =
+        LaeData::from_bytes(&args.out.display().to_string(), bytes).context("reading the carried-over LAE back")?;
     let (h, t) = (source.header(), carried.header());
     // The window must hold each edge's whole profile (one long-hop spread) and something between them.
-    for colour in Colour::ALL.into_iter().filter(|&c| !is_identity(&source, c)) {
+    let file = source.file().map_err(|e| anyhow::anyhow!("{}: {e}", args.lae.display()))?;
+    for colour in Colour::ALL.into_iter().filter(|&c| !is_identity(&file, c)) {
         let spread = optics.long_hop_padding_px(colour);
         if h.width <= 2 * spread || h.height <= 2 * spread {
             say_err!(
@@ -86,7 +86,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
             break;
         }
     }
-    output.commit_with(|w| w.write_all(&bytes)).with_context(|| format!("writing {}", args.out.display()))?;
+    output.commit_with(|w| w.write_all(carried.bytes())).with_context(|| format!("writing {}", args.out.display()))?;
     let map =
         |m: Option<(u32, u32)>| m.map_or("no edge gain map".to_string(), |(c, r)| format!("a {c} x {r} edge gain map"));
     say_out!(
@@ -102,7 +102,7 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         crate::engine::phases_name(t.period()),
         map(h.gain_map),
         map(t.gain_map),
-        bytes.len()
+        carried.bytes().len()
     )?;
     Ok(())
 }

@@ -11,7 +11,7 @@
 //! middle for the full frame's interior. The full frame's map is that function sampled at its own nodes
 //! (bilinear between them, as the format decodes it).
 
-use rph_core::lae::{LaeBinding, LaeFile, LaeHeader, MAX_GAIN, optics_fingerprint, write};
+use rph_core::lae::{LaeBinding, LaeHeader, MAX_GAIN, optics_fingerprint, write};
 use rph_core::optics::Optics;
 
 use super::TrainError;
@@ -81,6 +81,14 @@ pub fn transfer(source: &LaeData, optics: &Optics, nodes: Option<(u32, u32)>) ->
         )));
     }
     let (width, height) = (optics.width(), optics.height());
+    if let Some(p) = binding.period {
+        refuse_unless!(
+            p.x() <= width && p.y() <= height,
+            "--resolution {width}x{height}: smaller than {name}'s phase period {} x {}",
+            p.x(),
+            p.y()
+        );
+    }
     let map = match (h.gain_map, nodes) {
         (Some(_), Some((nc, nr))) => {
             refuse_unless!(
@@ -114,7 +122,7 @@ pub fn transfer(source: &LaeData, optics: &Optics, nodes: Option<(u32, u32)>) ->
     let (from, to) = (h.header_len(), h.gain_map_offset(0));
     out[target.header_len()..target.gain_map_offset(0)].copy_from_slice(&bytes[from..to]);
     if let (Some(src_nodes), Some(dst_nodes)) = (h.gain_map, map) {
-        let file = LaeFile::parse(bytes).map_err(|e| fail("reading", e))?;
+        let file = source.file().map_err(|e| fail("reading", e))?;
         let (sc, sr) = src_nodes;
         // Each target node's position in the window, once for every plane.
         let xs: Vec<f64> =
@@ -154,7 +162,7 @@ fn node_position(i: u32, pixels: u32, nodes: u32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rph_core::lae::Storage;
+    use rph_core::lae::{LaeFile, Storage};
     use rph_core::optics::OpticsParams;
     use rph_core::phase::Period;
 
@@ -274,16 +282,17 @@ mod tests {
         assert_eq!((h.width, h.height), (129, 65));
         assert_eq!(h.binding.unwrap().optics, optics_fingerprint(&optics(129, 65)));
         // A per-pixel (version 2) file.
-        let mut bytes = no_map.bytes().to_vec();
-        let mut header = LaeHeader::decode(&bytes).unwrap();
+        let mut header = *no_map.header();
         header.binding = Some(LaeBinding { period: None, ..header.binding.unwrap() });
         (header.tile_width, header.tile_height) = (8, 4);
         let mut v2 = vec![0u8; write::file_len(&header).unwrap()];
         write::start(&header, &mut v2).unwrap();
         write::finish(&header, &mut v2).unwrap();
-        bytes.clear();
         let per_pixel = LaeData::from_bytes("v2.rlae", v2).unwrap();
         let e = transfer(&per_pixel, &optics(129, 65), None).unwrap_err().to_string();
         assert!(e.contains("per-pixel"), "{e}");
+        // A frame smaller than the period.
+        let e = transfer(&src, &optics(4, 4), None).unwrap_err().to_string();
+        assert!(e.contains("--resolution 4x4") && e.contains("period 8 x 4"), "{e}");
     }
 }
