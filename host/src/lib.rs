@@ -8,6 +8,7 @@
 pub mod baseline;
 pub mod bench;
 pub mod budget;
+pub mod builtin;
 pub mod cli;
 pub mod config;
 pub mod display;

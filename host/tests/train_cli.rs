@@ -292,3 +292,113 @@ fn train_edge_map_multiplies_the_cell_and_resumes_exactly() {
     assert!(failed(&rph(&a, d)).contains("other optics"));
     assert!(!d.join("x.rlae").exists(), "a refused transfer left its output");
 }
+
+#[test]
+fn train_init_starts_from_the_file_and_refuses_what_does_not_fit() {
+    let tmp = tiny_dir();
+    let d = tmp.path();
+    let train = |out: &str, steps: &str, extra: &[&str]| {
+        let mut a = vec!["train", "--config", "tiny.toml", "--out", out, "--layers", "3", "--frames", "2"];
+        a.extend(["--steps", steps, "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
+        a.extend(["--lr", "0.05", "--validate-every", "5", "--checkpoint-every", "5", "--period", "8x6"]);
+        a.extend(extra);
+        rph(&a, d)
+    };
+    let at_32 = ["--resolution", "32x24", "--edge-map", "4x3"];
+    ok(&train("run", "10", &at_32));
+    let first = report(d);
+    // Started from the run's own i16 file: before its first step it scores what the file scored when it
+    // was written (read back by the reference's row decoder; here the cell and map are read apart and
+    // multiplied in f64, so the two differ by f32 rounding of the product, < 1e-6 relative).
+    let said = ok(&train("again", "2", &[&at_32[..], &["--init", "run/lae.rlae"]].concat()));
+    assert!(said.contains("starting from run/lae.rlae") && said.contains("before the first step"), "{said}");
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("again/report.json")).unwrap()).unwrap();
+    let (start, file) =
+        (again["start"]["mean_db"].as_f64().unwrap(), first["exported_i16"]["mean_db"].as_f64().unwrap());
+    assert!((start - file).abs() < 1e-4, "--init starts at {start} dB, the file scores {file} dB");
+    assert_ne!(start, again["baseline"]["mean_db"].as_f64().unwrap(), "the start is not the identity");
+    assert_eq!(again["settings"]["init"], "run/lae.rlae");
+    // A run started from a file resumes without naming it again.
+    ok(&train("again", "4", &[&at_32[..], &["--resume"]].concat()));
+    // Carried to 64 x 48 with a 6 x 5 map, it starts a run of that size and map.
+    let carry = ["transfer", "--lae", "run/lae.rlae", "--config", "run/optics.toml", "--resolution", "64x48"];
+    ok(&rph(&[&carry[..], &["--edge-map", "6x5", "--out", "big.rlae"]].concat(), d));
+    let at_64 = ["--resolution", "64x48", "--edge-map", "6x5"];
+    ok(&train("big", "1", &[&at_64[..], &["--init", "big.rlae"]].concat()));
+    // Refused before anything is written: the window's file at the larger size (names rph transfer), a
+    // map of other nodes, a map the run does not train, another seed, and --init with --resume.
+    let refusals: [(&[&str], &str); 5] = [
+        (
+            &["--init", "run/lae.rlae", "--resolution", "64x48", "--edge-map", "6x5"],
+            "rph transfer --resolution 64x48 --edge-map 6x5",
+        ),
+        (&["--init", "big.rlae", "--resolution", "64x48", "--edge-map", "4x3"], "--edge-map 4x3"),
+        (&["--init", "big.rlae", "--resolution", "64x48"], "train with --edge-map 6x5"),
+        (&["--init", "big.rlae", "--resolution", "64x48", "--edge-map", "6x5", "--seed", "2"], "seed"),
+        (&["--init", "big.rlae", "--resume"], "cannot be used with"),
+    ];
+    for (extra, expected) in refusals {
+        let e = failed(&train("nope", "1", extra));
+        assert!(e.contains(expected), "{extra:?}: expected {expected:?} in\n{e}");
+        assert!(!d.join("nope").exists(), "{extra:?}: a refused run left its output");
+    }
+}
+
+/// Mean `psnr_linear_ls_db` of `colour` over the planes of a `metrics.json`.
+fn colour_mean(metrics: &Path, colour: &str) -> f64 {
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(metrics).unwrap()).unwrap();
+    let v: Vec<f64> = m["planes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["scores"][colour]["psnr_linear_ls_db"].as_f64().unwrap())
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn demo_shows_a_trained_lae_beside_amplitude_discard() {
+    let tmp = tiny_dir();
+    let d = tmp.path();
+    let mut a = vec!["train", "--config", "tiny.toml", "--out", "run", "--resolution", "32x24", "--layers", "3"];
+    a.extend(["--frames", "2", "--steps", "6", "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
+    a.extend(["--lr", "0.05", "--validate-every", "6", "--period", "8x6", "--edge-map", "4x3", "--quiet"]);
+    ok(&rph(&a, d));
+    let demo = |out: &str, lae: &[&str]| {
+        let mut a = vec!["demo", "--config", "run/optics.toml", "--scene", "random", "--scene-seed", "3", "--out", out];
+        a.extend(["--levels", "none", "--quiet"]);
+        a.extend(lae);
+        rph(&a, d)
+    };
+    ok(&demo("with", &["--lae", "run/lae.rlae"]));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("with/report.json")).unwrap()).unwrap();
+    // Frames, seed and period came from the file; the per-colour means are those of the two simulations'
+    // metrics; red and blue, untrained, score as amplitude discard.
+    assert_eq!(
+        (r["frames"].as_u64(), r["command"].as_str().map(|c| c.contains("--lae run/lae.rlae"))),
+        (Some(2), Some(true))
+    );
+    let per_colour = r["lae"]["per_colour"].as_array().unwrap();
+    assert_eq!(per_colour.len(), 3);
+    for c in per_colour {
+        let name = c["colour"].as_str().unwrap();
+        let (ad, lae) = (c["discard_db"].as_f64().unwrap(), c["lae_db"].as_f64().unwrap());
+        assert!((ad - colour_mean(&d.join("with/sim/metrics.json"), name)).abs() < 1e-9, "{name}");
+        assert!((lae - colour_mean(&d.join("with/sim_lae/metrics.json"), name)).abs() < 1e-9, "{name}");
+        assert_eq!(ad == lae, name != "green", "{name}: {ad} vs {lae}");
+    }
+    let html = std::fs::read_to_string(d.join("with/index.html")).unwrap();
+    let (lae_at, sweep_at) = (html.find("Learned amplitude encoder").unwrap(), html.find("<h2>Focal sweep").unwrap());
+    assert!(lae_at < sweep_at, "the comparison comes right under the focal stack");
+    // --lae none: amplitude discard alone, and the command to reproduce says so. Without --lae the
+    // built-in encoder (1280 x 800) does not fit these optics: a note, and amplitude discard alone.
+    ok(&demo("none", &["--lae", "none"]));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("none/report.json")).unwrap()).unwrap();
+    assert!(r["lae"].is_null() && r["command"].as_str().unwrap().contains("--lae none"), "{r}");
+    let said = ok(&demo("default", &[]));
+    assert!(said.contains("built-in encoder") && said.contains("does not fit"), "{said}");
+    assert!(!d.join("default/sim_lae").exists());
+}

@@ -41,13 +41,18 @@ pub struct DemoArgs {
     /// Reduced size (320 x 200, same optics otherwise): finishes in seconds.
     #[arg(long)]
     quick: bool,
-    /// Time-multiplexed frames per colour, 1..=1024 (more frames, less speckle) [default: 2, or the --lae
-    /// file's frames].
+    /// Time-multiplexed frames per colour, 1..=1024 (more frames, less speckle) [default: the LAE's
+    /// frames (8 for the built-in encoder), or 2 without one].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=crate::io::holo_dir::MAX_FRAMES as i64))]
     frames: Option<u32>,
-    /// Seed of the scene and of the random phases [default: 0, or the seed the --lae file was trained for].
+    /// Seed of the random phases [default: the seed the LAE was trained for (1 for the built-in encoder),
+    /// or 0 without one].
     #[arg(long)]
     seed: Option<u64>,
+    /// Seed of a generated --scene (random, planes, ...) [default: --seed]: other scenes under the same
+    /// phases, which an LAE is bound to.
+    #[arg(long)]
+    scene_seed: Option<u64>,
     /// SLM phase levels: none, plm (TI PLM 16 levels) or uniform:BITS.
     #[arg(long, default_value = "plm")]
     levels: Levels,
@@ -58,10 +63,13 @@ pub struct DemoArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
-    /// A trained LAE (rph train's lae.rlae): the report then shows target / amplitude discard / LAE side by
-    /// side. It must fit the run: size, layers, frames, --seed and optics (use the optics.toml beside it).
-    #[arg(long, value_name = "PATH")]
-    lae: Option<PathBuf>,
+    /// A trained LAE (rph train's lae.rlae), or none: the report shows target / amplitude discard / LAE
+    /// side by side. A file must fit the run: size, layers, frames, --seed and optics (use the optics.toml
+    /// beside it). [default: the built-in 3D encoder (assets/lae/3d-green-t8-p64-window512: green, 8
+    /// frames, seed 1, period 64) where it fits: the default optics at 1280 x 800 without --quick, and no
+    /// other --frames or --seed; otherwise none]
+    #[arg(long, value_name = "PATH|none", value_parser = super::demo_lae::parse_choice)]
+    lae: Option<super::demo_lae::LaeChoice>,
     #[command(flatten)]
     config: ConfigOpt,
     #[command(flatten)]
@@ -80,15 +88,16 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     if args.quick {
         optics = OpticsParams { width: 320, height: 200, ..*optics.params() }.validate()?;
     }
-    let lae_data = args.lae.as_deref().map(crate::io::lae_file::LaeData::load).transpose()?;
-    let (frames, seed, period) =
-        super::run_phases((args.frames, args.seed, None), (2, 0), lae_data.as_ref(), &progress);
-    let lae = lae_data.map(|l| super::demo_lae::check(l, &optics, (frames, seed, period), &progress)).transpose()?;
+    let (lae, (frames, seed, period)) =
+        super::demo_lae::choose(args.lae.as_ref(), &optics, (args.frames, args.seed), &progress)?;
     let mut seconds = Vec::new();
 
     let t = Instant::now();
     let (mpi, scene_name) = match args.scene.parse::<SceneKind>() {
-        Ok(kind) => (kind.generate(&SceneParams::for_optics(seed, &optics), &optics)?, kind.name().to_string()),
+        Ok(kind) => {
+            let params = SceneParams::for_optics(args.scene_seed.unwrap_or(seed), &optics);
+            (kind.generate(&params, &optics)?, kind.name().to_string())
+        }
         Err(_) if Path::new(&args.scene).is_dir() => {
             (mpi_dir::load_mpi_for(Path::new(&args.scene), &optics, config)?, args.scene.clone())
         }
@@ -136,7 +145,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     if let Some(why) = &result.views_skipped {
         progress.warn(&format!("note: {why}"));
     }
-    let source = json!({ "scene": scene_name, "frames": frames, "seed": seed });
+    let source =
+        json!({ "scene": scene_name, "frames": frames, "seed": seed, "scene_seed": args.scene_seed.unwrap_or(seed) });
     let sim_dir = sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
     let t = Instant::now();
     let focal: Vec<PathBuf> =
@@ -146,12 +156,14 @@ pub fn run(args: &DemoArgs) -> Result<()> {
 
     let mut lae_section = (String::new(), serde_json::Value::Null);
     if let Some(lae) = &lae {
+        let t = Instant::now();
         let bar = progress.bar(0, "LAE holograms + simulation");
         let run = (frames, seed, period, args.levels);
         lae_section = super::demo_lae::compare(&dir, &mpi, &optics, lae, &args.engine, run, &result, &bar)?;
         bar.finish_and_clear();
+        seconds.push(("LAE holograms and their viewer simulation", t.elapsed().as_secs_f64()));
     }
-    let command = reproduce_command(args, frames, seed);
+    let command = reproduce_command(args, frames, seed, lae.is_some());
     let report = json!({
         "lae": lae_section.1,
         "command": command,
@@ -167,7 +179,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     });
     atomic::write_file(&dir.join("report.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     let html = html_report(&optics, &result, &scene_name, (args, frames), &seconds, &command, &report["engine_report"])
-        .replace("</body>", &format!("{}</body>", lae_section.0))
+        // The comparison goes right under the focal stack it compares with.
+        .replacen("</div><h2>Focal sweep", &format!("</div>{}<h2>Focal sweep", lae_section.0), 1)
         .replacen("<h2>Focal stack", RENDER_ROW, 1);
     atomic::write_file(&dir.join("index.html"), html.as_bytes())?;
     let out = dir.commit().context("moving the demo into place")?;
@@ -188,7 +201,7 @@ fn engine_name(engine: &str) -> &'static str {
     }
 }
 
-fn reproduce_command(args: &DemoArgs, frames: u32, seed: u64) -> String {
+fn reproduce_command(args: &DemoArgs, frames: u32, seed: u64, with_lae: bool) -> String {
     let mut c = format!(
         "rph demo --out {} --scene {} --frames {} --seed {} --levels {} --engine {}",
         args.out.display(),
@@ -198,8 +211,14 @@ fn reproduce_command(args: &DemoArgs, frames: u32, seed: u64) -> String {
         args.levels,
         args.engine
     );
-    if let Some(l) = &args.lae {
-        c.push_str(&format!(" --lae {}", l.display()));
+    match (&args.lae, with_lae) {
+        (Some(super::demo_lae::LaeChoice::File(l)), _) => c.push_str(&format!(" --lae {}", l.display())),
+        // The built-in encoder is the default; a run without one says so (it might fit the rerun).
+        (_, false) => c.push_str(" --lae none"),
+        (_, true) => {}
+    }
+    if let Some(s) = args.scene_seed {
+        c.push_str(&format!(" --scene-seed {s}"));
     }
     if let Some(d) = &args.depth {
         c.push_str(&format!(" --depth {}", d.display()));

@@ -36,6 +36,13 @@ pub struct TrainArgs {
     /// Continue from OUT/checkpoint.bin (same settings; --steps may grow).
     #[arg(long)]
     resume: bool,
+    /// Start from this LAE file instead of the identity: one trained for the same phases (--seed,
+    /// --period, --frames), optics and --resolution, with the same --edge-map nodes if it has a map (a
+    /// file without one starts the maps at 1). To fine-tune an encoder trained in a smaller window, carry
+    /// it to this run's size first with `rph transfer --resolution WxH --edge-map CxR`. The report gives
+    /// its validation before the first step.
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    init: Option<PathBuf>,
     /// 2d: one opaque layer and one focal plane; 3d: every layer, the focal stack at every layer.
     #[arg(long, default_value = "3d", value_enum)]
     mode: Mode,
@@ -168,6 +175,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         average: args.average,
         period: args.period.map(|p| (p.x(), p.y())),
         edge_map: args.edge_map,
+        init: args.init.clone(),
     };
     settings.check()?;
     let ckpt = args.out.join("checkpoint.bin");
@@ -187,6 +195,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     progress.note("preparing scenes, targets and models ...");
     // Everything that can refuse the run does so before the output directory is made.
     let mut trainer = Trainer::new(&base, settings)?;
+    if let Some(path) = &args.init {
+        let lae = crate::io::lae_file::LaeData::load(path)?;
+        crate::train::init::start_from(&mut trainer, &lae)?;
+        progress.note(&format!("starting from {}", path.display()));
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create the directory", args.out.display()))?;
     if args.resume {
@@ -227,6 +240,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         report.exported_i16.mean_db,
         report.exported_i8.mean_db
     )?;
+    if let Some(s) = &report.start {
+        say_out!(
+            "the --init file before the first step: {:.2} dB (gain {:+.2} dB)",
+            s.mean_db,
+            s.mean_db - report.baseline.mean_db
+        )?;
+    }
     let (a, b) = (report.split_baseline, report.split_trained);
     say_out!(
         "targets blurred by the SLM aperture's intensity PSF (the many-frame limit of random phases): {:.2} dB",

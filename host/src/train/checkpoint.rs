@@ -53,6 +53,9 @@ pub struct Meta {
     /// Edge gain-map values per colour (`--edge-map`: L * T * columns * rows; 0 without).
     #[serde(default)]
     pub gain_len: usize,
+    /// Validation of the parameters a run started from with `--init`, once computed.
+    #[serde(default)]
+    pub start: Option<super::trainer::Validation>,
 }
 
 /// Parameters and optimiser state of one colour.

@@ -6,7 +6,7 @@
 //! [`model`], [`loss`]) and checked against central finite differences (`tests`). [`step`] evaluates the
 //! loss and gradient of a sample with the frames in parallel, [`adam`] updates, [`data`] makes samples,
 //! [`trainer`] runs the loop with validation, [`checkpoint`] saves and resumes it, [`export`] writes the
-//! core's LAE format and `.npy`, [`transfer`] carries a tile LAE trained in a window to the full frame.
+//! core's LAE format and `.npy`, [`init`] starts a run from an LAE file, [`transfer`] carries a tile LAE trained in a window to the full frame.
 
 pub mod adam;
 pub mod checkpoint;
@@ -15,6 +15,7 @@ mod error;
 pub mod export;
 pub mod fft;
 pub mod gain;
+pub mod init;
 pub mod loss;
 pub mod maps;
 pub mod model;

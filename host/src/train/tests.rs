@@ -272,6 +272,7 @@ fn checkpoints_keep_the_parameter_average_and_the_gain_maps() {
             len: 6,
             colours: 2,
             baseline: None,
+            start: None,
             averaged,
             gain_len: if gain { 4 } else { 0 },
         };

@@ -127,6 +127,10 @@ pub struct Settings {
     /// `None`: none (gain 1). Needs a period.
     #[serde(default)]
     pub edge_map: Option<(u32, u32)>,
+    /// The LAE file the run started from (`--init`, `super::init`) instead of the identity; `None`: the
+    /// identity.
+    #[serde(default)]
+    pub init: Option<PathBuf>,
 }
 
 impl Settings {
@@ -312,6 +316,8 @@ pub struct Trainer {
     pub history: Vec<LogPoint>,
     /// Validation of plain amplitude discard (computed once, kept in checkpoints).
     pub baseline: Option<Validation>,
+    /// Validation of the parameters a run started from with `--init` (computed once, kept in checkpoints).
+    pub start: Option<Validation>,
     /// Where pixels lie between the edge gain maps' nodes (`--edge-map`).
     gain_grid: Option<GainGrid>,
 }
@@ -375,6 +381,7 @@ impl Trainer {
             step: 0,
             history: Vec::new(),
             baseline: None,
+            start: None,
             gain_grid,
         })
     }
@@ -663,6 +670,7 @@ impl Trainer {
             len: self.states.first().map_or(0, |s| s.params.s.len()),
             colours: self.states.len(),
             baseline: self.baseline.clone(),
+            start: self.start.clone(),
             averaged: self.states.iter().all(|s| s.average.is_some()) && !self.states.is_empty(),
             gain_len: self.states.first().and_then(|s| s.gain.as_ref()).map_or(0, |g| g.maps.len()),
         })
@@ -680,6 +688,8 @@ impl Trainer {
             serde_json::from_value(meta.settings.clone()).context("the checkpoint's settings")?;
         theirs.checkpoint_every = self.settings.checkpoint_every;
         theirs.validate_every = self.settings.validate_every;
+        // A resumed run continues from the checkpoint, whatever file its first part started from.
+        self.settings.init.clone_from(&theirs.init);
         // The schedule's length is the original plan's: a resume that extends or cuts the run keeps it.
         self.settings.schedule_steps = theirs.schedule_steps;
         if theirs != self.settings {
@@ -706,6 +716,7 @@ impl Trainer {
         self.step = meta.step;
         self.history = meta.history;
         self.baseline = meta.baseline;
+        self.start = meta.start;
         Ok(())
     }
 }
@@ -732,6 +743,8 @@ pub struct Report {
     pub parameters: usize,
     /// Amplitude discard with the same phases.
     pub baseline: Validation,
+    /// With `--init`: the parameters the run started from, before its first step.
+    pub start: Option<Validation>,
     /// The trained f64 parameters.
     pub trained: Validation,
     /// Read back from the exported i16 file.
@@ -775,6 +788,10 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         None => trainer.validate(&trainer.identity())?,
     };
     trainer.baseline = Some(baseline.clone());
+    if trainer.settings.init.is_some() && trainer.start.is_none() {
+        // Where a fine-tune starts: the carried file's score at this size, before any step.
+        trainer.start = Some(trainer.validate(&trainer.params())?);
+    }
     bar.set_length(steps);
     bar.set_position(trainer.step.min(steps));
     let start = Instant::now();
@@ -844,6 +861,7 @@ pub fn train(trainer: &mut Trainer, steps: u64, out: &Path, bar: &ProgressBar) -
         it_per_s: done as f64 / train_seconds.max(1e-9),
         parameters,
         baseline,
+        start: trainer.start.clone(),
         trained,
         exported_i16: e16,
         exported_i8: e8,
