@@ -38,6 +38,9 @@ pub fn parse_choice(s: &str) -> Result<LaeChoice, String> {
     }
 }
 
+/// A run's phases: (frames, seed, phase period).
+pub type Phases = (u32, u64, Option<Period>);
+
 /// The demo's phases without an LAE: 2 frames, seed 0, free phases.
 pub const DEFAULT_PHASES: (u32, u64) = (2, 0);
 
@@ -50,7 +53,7 @@ pub fn choose(
     optics: &Optics,
     (frames, seed): (Option<u32>, Option<u64>),
     progress: &Progress,
-) -> Result<(Option<Arc<LaeData>>, (u32, u64, Option<Period>))> {
+) -> Result<(Option<Arc<LaeData>>, Phases)> {
     let lae = match choice {
         Some(LaeChoice::File(path)) => LaeData::load(path)?,
         Some(LaeChoice::None) => {
@@ -90,12 +93,7 @@ pub fn choose(
 }
 
 /// Refuses an LAE unless it fits the demo's run (size, layers, frames, seed, phase period, optics).
-pub fn check(
-    lae: LaeData,
-    optics: &Optics,
-    phases: (u32, u64, Option<Period>),
-    progress: &Progress,
-) -> Result<Arc<LaeData>> {
+pub fn check(lae: LaeData, optics: &Optics, phases: Phases, progress: &Progress) -> Result<Arc<LaeData>> {
     if let Some(note) = lae.check_run(optics, &Colour::ALL, phases)? {
         progress.warn(&note);
     }
