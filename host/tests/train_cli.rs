@@ -319,8 +319,25 @@ fn train_init_starts_from_the_file_and_refuses_what_does_not_fit() {
     assert!((start - file).abs() < 1e-4, "--init starts at {start} dB, the file scores {file} dB");
     assert_ne!(start, again["baseline"]["mean_db"].as_f64().unwrap(), "the start is not the identity");
     assert_eq!(again["settings"]["init"], "run/lae.rlae");
-    // A run started from a file resumes without naming it again.
+    // A run started from a file resumes without naming it again, and keeps its start.
     ok(&train("again", "4", &[&at_32[..], &["--resume"]].concat()));
+    let resumed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("again/report.json")).unwrap()).unwrap();
+    assert_eq!(resumed["start"], again["start"]);
+    // Red trained in its own run merges with the green one into one file carried to 64 x 48 (one
+    // colour from each), which rph holo runs.
+    ok(&train("red", "2", &[&at_32[..], &["--colours", "r"]].concat()));
+    let merge = ["transfer", "--lae", "run/lae.rlae", "--lae", "red/lae.rlae", "--config", "run/optics.toml"];
+    let said = ok(&rph(&[&merge[..], &["--resolution", "64x48", "--out", "rgb.rlae"]].concat(), d));
+    assert!(said.contains("green from run/lae.rlae") && said.contains("red from red/lae.rlae"), "{said}");
+    let big_toml = std::fs::read_to_string(d.join("run/optics.toml")).unwrap().replace("width = 32", "width = 64");
+    std::fs::write(d.join("big.toml"), big_toml.replace("height = 24", "height = 48")).unwrap();
+    ok(&rph(&["scene", "random", "--out", "mpi_big", "--config", "big.toml", "--seed", "4"], d));
+    ok(&rph(&["holo", "mpi_big", "--out", "h_rgb", "--config", "big.toml", "--lae", "rgb.rlae", "--quiet"], d));
+    let e =
+        failed(&rph(&[&merge[..], &["--lae", "run/lae.rlae", "--resolution", "64x48", "--out", "x.rlae"]].concat(), d));
+    assert!(e.contains("green is trained in both"), "{e}");
+    assert!(!d.join("x.rlae").exists(), "a refused merge left its output");
     // Carried to 64 x 48 with a 6 x 5 map, it starts a run of that size and map.
     let carry = ["transfer", "--lae", "run/lae.rlae", "--config", "run/optics.toml", "--resolution", "64x48"];
     ok(&rph(&[&carry[..], &["--edge-map", "6x5", "--out", "big.rlae"]].concat(), d));
@@ -328,10 +345,31 @@ fn train_init_starts_from_the_file_and_refuses_what_does_not_fit() {
     ok(&train("big", "1", &[&at_64[..], &["--init", "big.rlae"]].concat()));
     // Refused before anything is written: the window's file at the larger size (names rph transfer), a
     // map of other nodes, a map the run does not train, another seed, and --init with --resume.
-    let refusals: [(&[&str], &str); 5] = [
+    // A format version 1 file (no binding) of the run's size: identity planes.
+    let h = rph_core::lae::LaeHeader {
+        storage: rph_core::lae::Storage::I16,
+        layers: 3,
+        frames: 2,
+        colours: 3,
+        width: 32,
+        height: 24,
+        tile_width: 32,
+        tile_height: 24,
+        binding: None,
+        gain_map: None,
+    };
+    let mut v1 = vec![0u8; rph_core::lae::write::file_len(&h).unwrap()];
+    rph_core::lae::write::start(&h, &mut v1).unwrap();
+    for (l, t, c) in (0..3).flat_map(|l| (0..2).flat_map(move |t| (0..3).map(move |c| (l, t, c)))) {
+        rph_core::lae::write::put_tile(&h, &mut v1, (l, t, c), (0, 0), &[1.0; 32 * 24], &[0.0; 32 * 24]).unwrap();
+    }
+    rph_core::lae::write::finish(&h, &mut v1).unwrap();
+    std::fs::write(d.join("v1.rlae"), &v1).unwrap();
+    let refusals: [(&[&str], &str); 6] = [
+        (&["--init", "v1.rlae", "--resolution", "32x24"], "format version 1"),
         (
             &["--init", "run/lae.rlae", "--resolution", "64x48", "--edge-map", "6x5"],
-            "rph transfer --resolution 64x48 --edge-map 6x5",
+            "--resolution 64x48 --edge-map 6x5 --out FILE",
         ),
         (&["--init", "big.rlae", "--resolution", "64x48", "--edge-map", "4x3"], "--edge-map 4x3"),
         (&["--init", "big.rlae", "--resolution", "64x48"], "train with --edge-map 6x5"),
@@ -367,19 +405,18 @@ fn demo_shows_a_trained_lae_beside_amplitude_discard() {
     ok(&rph(&a, d));
     let demo = |out: &str, lae: &[&str]| {
         let mut a = vec!["demo", "--config", "run/optics.toml", "--scene", "random", "--scene-seed", "3", "--out", out];
-        a.extend(["--levels", "none", "--quiet"]);
+        a.extend(["--levels", "none"]);
         a.extend(lae);
         rph(&a, d)
     };
-    ok(&demo("with", &["--lae", "run/lae.rlae"]));
+    ok(&demo("with", &["--lae", "run/lae.rlae", "--quiet"]));
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("with/report.json")).unwrap()).unwrap();
     // Frames, seed and period came from the file; the per-colour means are those of the two simulations'
     // metrics; red and blue, untrained, score as amplitude discard.
-    assert_eq!(
-        (r["frames"].as_u64(), r["command"].as_str().map(|c| c.contains("--lae run/lae.rlae"))),
-        (Some(2), Some(true))
-    );
+    let command = r["command"].as_str().unwrap();
+    assert!(command.contains("--lae run/lae.rlae") && command.contains("--scene-seed 3"), "{command}");
+    assert_eq!((r["frames"].as_u64(), r["seed"].as_u64(), r["scene_seed"].as_u64()), (Some(2), Some(1), Some(3)));
     let per_colour = r["lae"]["per_colour"].as_array().unwrap();
     assert_eq!(per_colour.len(), 3);
     for c in per_colour {
@@ -394,11 +431,14 @@ fn demo_shows_a_trained_lae_beside_amplitude_discard() {
     assert!(lae_at < sweep_at, "the comparison comes right under the focal stack");
     // --lae none: amplitude discard alone, and the command to reproduce says so. Without --lae the
     // built-in encoder (1280 x 800) does not fit these optics: a note, and amplitude discard alone.
-    ok(&demo("none", &["--lae", "none"]));
+    ok(&demo("none", &["--lae", "none", "--quiet"]));
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("none/report.json")).unwrap()).unwrap();
     assert!(r["lae"].is_null() && r["command"].as_str().unwrap().contains("--lae none"), "{r}");
     let said = ok(&demo("default", &[]));
     assert!(said.contains("built-in encoder") && said.contains("does not fit"), "{said}");
     assert!(!d.join("default/sim_lae").exists());
+    // --quiet silences that note (the encoder was not asked for).
+    let out = demo("quiet", &["--quiet"]);
+    assert!(out.status.success() && out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }

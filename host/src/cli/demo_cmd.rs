@@ -164,8 +164,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         seconds.push(("LAE holograms and their viewer simulation", t.elapsed().as_secs_f64()));
     }
     let command = reproduce_command(args, frames, seed, lae.is_some());
+    let generated = args.scene.parse::<SceneKind>().is_ok();
     let report = json!({
         "lae": lae_section.1,
+        "seed": seed,
+        "scene_seed": generated.then(|| args.scene_seed.unwrap_or(seed)),
+        "phase_period": period.map(|p| [p.x(), p.y()]),
         "command": command,
         "scene": scene_name,
         "width": optics.width(), "height": optics.height(), "layers": optics.layer_count(),

@@ -79,9 +79,10 @@ pub fn choose(
             Ok((Some(Arc::new(lae)), phases))
         }
         Err(why) => {
-            progress.warn(&format!(
-                "note: amplitude discard alone: the built-in encoder ({} x {}, {} frames, seed {}, the default \
-                 optics) does not fit this run: {why} (--lae FILE for an encoder of your own)",
+            // A note, not a warning: the encoder was not asked for (--quiet silences it).
+            progress.note(&format!(
+                "LAE: none, amplitude discard alone (the built-in encoder, for {} x {}, {} frames, seed {} and the \
+                 default optics, does not fit this run: {why}; --lae FILE for an encoder of your own)",
                 h.width,
                 h.height,
                 h.frames,

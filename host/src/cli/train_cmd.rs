@@ -40,7 +40,8 @@ pub struct TrainArgs {
     /// --period, --frames), optics and --resolution, with the same --edge-map nodes if it has a map (a
     /// file without one starts the maps at 1). To fine-tune an encoder trained in a smaller window, carry
     /// it to this run's size first with `rph transfer --resolution WxH --edge-map CxR`. The report gives
-    /// its validation before the first step.
+    /// its validation before the first step. (--weight-decay still pulls towards the identity, not
+    /// towards this file.)
     #[arg(long, value_name = "FILE", conflicts_with = "resume")]
     init: Option<PathBuf>,
     /// 2d: one opaque layer and one focal plane; 3d: every layer, the focal stack at every layer.

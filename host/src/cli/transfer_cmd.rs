@@ -10,13 +10,18 @@ use rph_core::optics::Colour;
 use super::{ConfigOpt, OutputOpt};
 use crate::io::atomic::{Existing, OutputFile};
 use crate::io::lae_file::LaeData;
+use crate::train::transfer::{ColourSource, merge_colours, nodes_at_spacing};
 
 /// Arguments of `rph transfer`.
 #[derive(clap::Args, Debug)]
 pub struct TransferArgs {
     /// The window's LAE: a tile-periodic file (format version 3 or 4) that `rph train --period` wrote.
-    #[arg(long, value_name = "FILE")]
-    lae: PathBuf,
+    /// Give it once per file to merge colours trained in separate runs (each in its own window, e.g. red
+    /// in a wider one than blue): each colour comes from the file that trained it (the others hold it as
+    /// the identity), all carried to the same frame and map nodes; the files must share seed, period,
+    /// frames, layers, storage (i8 or i16) and optics.
+    #[arg(long, value_name = "FILE", required = true)]
+    lae: Vec<PathBuf>,
     /// The optics the LAE was trained for (the run's optics.toml); the output is for these optics at
     /// --resolution.
     #[command(flatten)]
@@ -65,28 +70,45 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let optics =
         params.validate().map_err(|e| anyhow::anyhow!("--resolution {}x{}: {e}", params.width, params.height))?;
     let output = OutputFile::create(&args.out, Existing::from_force(args.force.force))?;
-    let source = LaeData::load(&args.lae)?;
-    let bytes = crate::train::transfer::transfer(&source, &optics, args.edge_map)?;
+    let sources = args.lae.iter().map(|p| LaeData::load(p)).collect::<Result<Vec<_>, _>>()?;
+    let mut trained = Vec::new();
+    for (source, path) in sources.iter().zip(&args.lae) {
+        let file = source.file().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let colours: Vec<Colour> = Colour::ALL.into_iter().filter(|&c| !is_identity(&file, c)).collect();
+        warn_small_window(source, &colours, &optics);
+        trained.push(colours);
+    }
+    // Merged files need one map: the finest of the files' own defaults unless --edge-map says.
+    let nodes = match (args.edge_map, sources.len()) {
+        (None, n) if n > 1 => sources
+            .iter()
+            .filter_map(|s| {
+                let (c, r) = s.header().gain_map?;
+                let h = s.header();
+                Some((nodes_at_spacing(optics.width(), h.width, c), nodes_at_spacing(optics.height(), h.height, r)))
+            })
+            .reduce(|a, b| (a.0.max(b.0), a.1.max(b.1))),
+        (given, _) => given,
+    };
+    let carried =
+        sources.iter().map(|s| crate::train::transfer::transfer(s, &optics, nodes)).collect::<Result<Vec<_>, _>>()?;
+    let names: Vec<String> = args.lae.iter().map(|p| p.display().to_string()).collect();
+    let bytes = match carried.as_slice() {
+        [one] => one.clone(),
+        many => {
+            let parts: Vec<ColourSource> = many
+                .iter()
+                .zip(&names)
+                .zip(&trained)
+                .map(|((bytes, name), colours)| ColourSource { name, bytes, colours })
+                .collect();
+            merge_colours(&parts)?
+        }
+    };
     let carried =
         LaeData::from_bytes(&args.out.display().to_string(), bytes).context("reading the carried-over LAE back")?;
-    let (h, t) = (source.header(), carried.header());
-    // The window must hold each edge's whole profile (one long-hop spread) and something between them.
-    let file = source.file().map_err(|e| anyhow::anyhow!("{}: {e}", args.lae.display()))?;
-    for colour in Colour::ALL.into_iter().filter(|&c| !is_identity(&file, c)) {
-        let spread = optics.long_hop_padding_px(colour);
-        if h.width <= 2 * spread || h.height <= 2 * spread {
-            say_err!(
-                "warning: {}: the window {} x {} is not wider and taller than two long-hop spreads in {} \
-                 ({spread} px each): its edge zones overlap, so its edge gains are not the full frame's",
-                args.lae.display(),
-                h.width,
-                h.height,
-                colour.name()
-            );
-            break;
-        }
-    }
     output.commit_with(|w| w.write_all(carried.bytes())).with_context(|| format!("writing {}", args.out.display()))?;
+    let (h, t) = (sources[0].header(), carried.header());
     let map =
         |m: Option<(u32, u32)>| m.map_or("no edge gain map".to_string(), |(c, r)| format!("a {c} x {r} edge gain map"));
     say_out!(
@@ -104,5 +126,33 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         map(t.gain_map),
         carried.bytes().len()
     )?;
+    if sources.len() > 1 {
+        for ((name, colours), source) in names.iter().zip(&trained).zip(&sources) {
+            let list: Vec<&str> = colours.iter().map(|c| c.name()).collect();
+            let (w, h) = (source.header().width, source.header().height);
+            let list = if list.is_empty() { "nothing (every colour the identity)".into() } else { list.join(", ") };
+            say_out!("  {list} from {name} ({w} x {h})")?;
+        }
+    }
     Ok(())
+}
+
+/// Warns when a trained colour's window is not wider and taller than two of its long-hop spreads: its
+/// edge zones overlap, so its edge gains are not the full frame's.
+fn warn_small_window(source: &LaeData, trained: &[Colour], optics: &rph_core::optics::Optics) {
+    let h = source.header();
+    for &colour in trained {
+        let spread = optics.long_hop_padding_px(colour);
+        if h.width <= 2 * spread || h.height <= 2 * spread {
+            say_err!(
+                "warning: {}: the window {} x {} is not wider and taller than two long-hop spreads in {} \
+                 ({spread} px each): its edge zones overlap, so its edge gains are not the full frame's",
+                source.name(),
+                h.width,
+                h.height,
+                colour.name()
+            );
+            return;
+        }
+    }
 }

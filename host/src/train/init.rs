@@ -4,7 +4,7 @@
 //!
 //! The file must be bound to the run's phases (seed, period, frames) and optics at the run's own frame
 //! size, and hold an edge gain map of the run's `--edge-map` nodes if it holds one at all (a file without
-//! one starts the run's maps at 1). Its cell (or, without a period, its frame) of every (layer, frame) of
+//! one starts the run's maps at 1); a version 1 file (no binding) is refused. Its cell (or, without a period, its frame) of every (layer, frame) of
 //! each trained colour becomes that colour's parameters at every copy, its map nodes the run's maps;
 //! Adam's moments start at zero, so the run warms up as a new one does.
 
@@ -27,20 +27,46 @@ pub fn start_from(trainer: &mut Trainer, lae: &LaeData) -> Result<(), TrainError
     }
     let h = *lae.header();
     let s = &trainer.settings;
-    if (h.width, h.height) != (s.width, s.height) {
+    let Some(binding) = h.binding else {
         return Err(refuse(
             &name,
-            format!(
-                "made for {} x {}, this run is {} x {}: carry it to the run's size first with `rph transfer \
-                 --resolution {}x{}{}`",
-                h.width,
-                h.height,
-                s.width,
-                s.height,
-                s.width,
-                s.height,
-                s.edge_map.map_or(String::new(), |(c, r)| format!(" --edge-map {c}x{r}"))
-            ),
+            "a format version 1 LAE has no phase or optics binding: --init needs a file rph train wrote (version 2 \
+             to 4)"
+                .into(),
+        ));
+    };
+    let phases =
+        |p: Option<rph_core::phase::Period>| p.map_or("per-pixel".into(), |p| format!("--period {}x{}", p.x(), p.y()));
+    if binding.period != s.phase_period() {
+        return Err(refuse(
+            &name,
+            format!("trained for {} phases, this run has {}", phases(binding.period), phases(s.phase_period())),
+        ));
+    }
+    // Layers, frames, colours, seed and optics first, each at the file's own size (what a carried window
+    // file is bound to), so that a file of another size is only told to be carried when that would work.
+    let mut at_file = *trainer.optics.params();
+    (at_file.width, at_file.height) = (h.width, h.height);
+    let optics_at_file = at_file.validate().map_err(|e| refuse(&name, e.to_string()))?;
+    let colours = s.colour_list();
+    lae.check_run(&optics_at_file, &colours, (s.frames, s.seed, s.phase_period()))
+        .map_err(|e| refuse(&name, e.to_string()))?;
+    let carry = |map: Option<(u32, u32)>| {
+        format!(
+            "rph transfer --lae {name} --config OPTICS.toml --resolution {}x{}{} --out FILE",
+            s.width,
+            s.height,
+            map.map_or(String::new(), |(c, r)| format!(" --edge-map {c}x{r}"))
+        )
+    };
+    if (h.width, h.height) != (s.width, s.height) {
+        let why = match binding.period {
+            None => "a per-pixel LAE fits only its own size".to_string(),
+            Some(_) => format!("carry it to the run's size first with `{}`", carry(s.edge_map)),
+        };
+        return Err(refuse(
+            &name,
+            format!("made for {} x {}, this run is {} x {}: {why}", h.width, h.height, s.width, s.height),
         ));
     }
     match (h.gain_map, s.edge_map) {
@@ -48,9 +74,12 @@ pub fn start_from(trainer: &mut Trainer, lae: &LaeData) -> Result<(), TrainError
             return Err(refuse(
                 &name,
                 format!(
-                    "its edge gain map has {}x{} nodes, this run's --edge-map {}x{}: rewrite it with `rph transfer \
-                     --edge-map {}x{}`",
-                    file.0, file.1, run.0, run.1, run.0, run.1
+                    "its edge gain map has {}x{} nodes, this run's --edge-map {}x{}: rewrite it with `{}`",
+                    file.0,
+                    file.1,
+                    run.0,
+                    run.1,
+                    carry(Some(run))
                 ),
             ));
         }
@@ -62,7 +91,7 @@ pub fn start_from(trainer: &mut Trainer, lae: &LaeData) -> Result<(), TrainError
         }
         _ => {}
     }
-    let colours = s.colour_list();
+    // The same file at the run's own size: its optics fingerprint must be the run's.
     lae.check_run(&trainer.optics, &colours, (s.frames, s.seed, s.phase_period()))
         .map_err(|e| refuse(&name, e.to_string()))?;
     let file = lae.file().map_err(|e| refuse(&name, e.to_string()))?;

@@ -153,6 +153,92 @@ pub fn transfer(source: &LaeData, optics: &Optics, nodes: Option<(u32, u32)>) ->
     Ok(out)
 }
 
+/// One LAE file of a [`merge_colours`]: its name (for messages), its bytes, and the colours to take from it.
+pub struct ColourSource<'a> {
+    /// The file as given.
+    pub name: &'a str,
+    /// The whole file.
+    pub bytes: &'a [u8],
+    /// The colours this file provides.
+    pub colours: &'a [rph_core::optics::Colour],
+}
+
+/// One file of several of the same frame, phases and optics (each colour trained in its own run and
+/// window, then carried to the same frame and map nodes): the first file's bytes with each listed
+/// colour's planes (records and gain maps) copied from the file that lists it. Why not one run: the
+/// trainer's state grows with the colours, and red needs a wider window than blue (its spread is longer),
+/// so each colour trains on its own window. Refused unless every header is the first one's (storage,
+/// layers, frames, colours, size, tiles, seed, period, optics, map nodes) and each colour is listed once.
+pub fn merge_colours(sources: &[ColourSource]) -> Result<Vec<u8>, TrainError> {
+    let Some(first) = sources.first() else {
+        return Err(TrainError::Setting("--lae: expected at least one file".into()));
+    };
+    let parse = |s: &ColourSource| {
+        rph_core::lae::LaeHeader::decode(s.bytes).map_err(|e| TrainError::Mismatch(format!("{}: {e}", s.name)))
+    };
+    let h = parse(first)?;
+    let mut out = first.bytes.to_vec();
+    let mut taken: Vec<(rph_core::optics::Colour, &str)> = Vec::new();
+    for source in sources {
+        let theirs = parse(source)?;
+        if theirs != h {
+            return Err(TrainError::Mismatch(format!(
+                "{}: its header differs from {}'s ({}): only files of the same phases, optics, frame, storage \
+                 and map nodes merge (carry each with `rph transfer` to the same --resolution and --edge-map)",
+                source.name,
+                first.name,
+                header_difference(&theirs, &h)
+            )));
+        }
+        for &colour in source.colours {
+            if let Some((_, other)) = taken.iter().find(|(c, _)| *c == colour) {
+                return Err(TrainError::Mismatch(format!(
+                    "{} is trained in both {other} and {}: keep one of them",
+                    colour.name(),
+                    source.name
+                )));
+            }
+            taken.push((colour, source.name));
+            let c = colour.index() as u32;
+            if c >= h.colours {
+                continue;
+            }
+            let record = h.tile_record_len() * h.tiles_across() as usize * h.tiles_down() as usize;
+            let map = h.gain_map_len() * 4;
+            for l in 0..h.layers {
+                for t in 0..h.frames {
+                    let plane =
+                        h.plane_index(l, t, c).map_err(|e| TrainError::Mismatch(format!("{}: {e}", source.name)))?;
+                    let at = h.header_len() + plane * record;
+                    out[at..at + record].copy_from_slice(&source.bytes[at..at + record]);
+                    let at = h.gain_map_offset(plane);
+                    out[at..at + map].copy_from_slice(&source.bytes[at..at + map]);
+                }
+            }
+        }
+    }
+    write::finish(&h, &mut out).map_err(|e| TrainError::Mismatch(format!("finishing the merged file: {e}")))?;
+    Ok(out)
+}
+
+/// The first field in which two LAE headers differ, as "field: a vs b".
+fn header_difference(a: &LaeHeader, b: &LaeHeader) -> String {
+    let fields: [(&str, String, String); 8] = [
+        ("storage", format!("{:?}", a.storage), format!("{:?}", b.storage)),
+        ("layers", a.layers.to_string(), b.layers.to_string()),
+        ("frames", a.frames.to_string(), b.frames.to_string()),
+        ("colours", a.colours.to_string(), b.colours.to_string()),
+        ("size", format!("{} x {}", a.width, a.height), format!("{} x {}", b.width, b.height)),
+        ("tiles", format!("{} x {}", a.tile_width, a.tile_height), format!("{} x {}", b.tile_width, b.tile_height)),
+        ("edge gain map", format!("{:?}", a.gain_map), format!("{:?}", b.gain_map)),
+        ("binding (seed, period, optics)", format!("{:?}", a.binding), format!("{:?}", b.binding)),
+    ];
+    fields
+        .iter()
+        .find(|(_, x, y)| x != y)
+        .map_or("the same header".into(), |(what, x, y)| format!("{what}: {x} vs {y}"))
+}
+
 /// Where node `i` of `nodes` lies along an axis of `pixels` (as [`rph_core::lae::gain_node`] places it): pixel
 /// `i (pixels - 1) / (nodes - 1)`, not necessarily whole.
 fn node_position(i: u32, pixels: u32, nodes: u32) -> f64 {
@@ -259,6 +345,74 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A 3-colour window LAE for `optics(w, h)` (seed 7, period 8 x 4) in which only colour `trained` has
+    /// a cell and a map (the others the identity, as `rph train` writes untrained colours).
+    fn window_rgb(w: u32, h: u32, nodes: (u32, u32), trained: u32) -> LaeData {
+        let binding = LaeBinding { seed: 7, optics: optics_fingerprint(&optics(w, h)), period: Period::new(8, 4) };
+        let header = LaeHeader {
+            storage: Storage::I16,
+            layers: 2,
+            frames: 1,
+            colours: 3,
+            width: w,
+            height: h,
+            tile_width: 8,
+            tile_height: 4,
+            binding: Some(binding),
+            gain_map: Some(nodes),
+        };
+        let mut buf = vec![0u8; write::file_len(&header).unwrap()];
+        write::start(&header, &mut buf).unwrap();
+        for l in 0..2 {
+            let s: Vec<f32> = (0..32).map(|i| 1.0 + 0.01 * (i + trained) as f32 - 0.1 * l as f32).collect();
+            let b: Vec<f32> = (0..32).map(|i| 0.002 * (i * (trained + 1)) as f32).collect();
+            write::put_tile(&header, &mut buf, (l, 0, trained), (0, 0), &s, &b).unwrap();
+            let g: Vec<f32> =
+                (0..nodes.0 * nodes.1).map(|k| 0.6 + 0.3 * ((k * 5 + l + trained) % 7) as f32 / 7.0).collect();
+            write::put_gain(&header, &mut buf, (l, 0, trained), &g).unwrap();
+        }
+        write::finish(&header, &mut buf).unwrap();
+        LaeData::from_bytes(&format!("window{trained}.rlae"), buf).unwrap()
+    }
+
+    /// Green trained in a 65 x 33 window and red in an 81 x 41 one, both carried to 129 x 65 with the same
+    /// nodes: the merged file's green rows are the green file's, its red rows the red file's, blue the
+    /// identity; a colour given twice and files of other nodes are refused.
+    #[test]
+    fn colours_trained_apart_merge_into_one_file() {
+        use rph_core::optics::Colour;
+        let target = optics(129, 65);
+        let green = transfer(&window_rgb(65, 33, (9, 5), 1), &target, Some((17, 9))).unwrap();
+        let red = transfer(&window_rgb(81, 41, (11, 6), 0), &target, Some((17, 9))).unwrap();
+        let part = |name, bytes, colours| ColourSource { name, bytes, colours };
+        let merged = merge_colours(&[
+            part("green", &green[..], &[Colour::Green][..]),
+            part("red", &red[..], &[Colour::Red][..]),
+        ])
+        .unwrap();
+        assert!(LaeFile::parse(&merged).is_ok(), "the merged file's checksum and layout hold");
+        for l in 0..2 {
+            for y in [0, 17, 40, 64] {
+                assert_eq!(rows(&merged, (l, 0, 1), y), rows(&green, (l, 0, 1), y), "green layer {l} row {y}");
+                assert_eq!(rows(&merged, (l, 0, 0), y), rows(&red, (l, 0, 0), y), "red layer {l} row {y}");
+                assert_ne!(rows(&red, (l, 0, 0), y), rows(&green, (l, 0, 0), y), "the two files differ in red");
+                let (s, b) = rows(&merged, (l, 0, 2), y);
+                assert!(s.iter().all(|&v| v == 1.0) && b.iter().all(|&v| v == 0.0), "blue stays the identity");
+            }
+        }
+        let e =
+            merge_colours(&[part("a", &green[..], &[Colour::Green][..]), part("b", &green[..], &[Colour::Green][..])])
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("green is trained in both a and b"), "{e}");
+        let coarse = transfer(&window_rgb(81, 41, (11, 6), 0), &target, Some((9, 5))).unwrap();
+        let e =
+            merge_colours(&[part("g", &green[..], &[Colour::Green][..]), part("r", &coarse[..], &[Colour::Red][..])])
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("edge gain map: Some((9, 5)) vs Some((17, 9))"), "{e}");
     }
 
     #[test]
