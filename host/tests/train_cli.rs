@@ -28,6 +28,15 @@ fn tiny_dir() -> tempfile::TempDir {
     tmp
 }
 
+/// `rph train` on [`TINY`] into `out` for `steps`: 3 layers, 2 frames, one pooled training scene, one
+/// validation scene, lr 0.05, validation and checkpoints every 5 steps.
+fn tiny_train<'a>(out: &'a str, steps: &'a str) -> Vec<&'a str> {
+    let mut a = vec!["train", "--config", "tiny.toml", "--out", out, "--layers", "3", "--frames", "2"];
+    a.extend(["--steps", steps, "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
+    a.extend(["--lr", "0.05", "--validate-every", "5", "--checkpoint-every", "5"]);
+    a
+}
+
 fn report(d: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(d.join("run/report.json")).unwrap()).unwrap()
 }
@@ -204,10 +213,9 @@ fn train_edge_map_multiplies_the_cell_and_resumes_exactly() {
     let tmp = tiny_dir();
     let d = tmp.path();
     let train = |out: &str, steps: &str, extra: &[&str]| {
-        let mut a = vec!["train", "--config", "tiny.toml", "--out", out, "--resolution", "32x24", "--layers", "3"];
-        a.extend(["--frames", "2", "--steps", steps, "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
-        a.extend(["--lr", "0.05", "--validate-every", "5", "--checkpoint-every", "5", "--schedule-steps", "10"]);
-        a.extend(["--average", "0.5", "--period", "8x6", "--edge-map", "4x3"]);
+        let mut a = tiny_train(out, steps);
+        a.extend(["--resolution", "32x24", "--schedule-steps", "10", "--average", "0.5", "--period", "8x6"]);
+        a.extend(["--edge-map", "4x3"]);
         a.extend(extra);
         rph(&a, d)
     };
@@ -298,9 +306,8 @@ fn train_init_starts_from_the_file_and_refuses_what_does_not_fit() {
     let tmp = tiny_dir();
     let d = tmp.path();
     let train = |out: &str, steps: &str, extra: &[&str]| {
-        let mut a = vec!["train", "--config", "tiny.toml", "--out", out, "--layers", "3", "--frames", "2"];
-        a.extend(["--steps", steps, "--sampling", "pool", "--train-count", "1", "--val-count", "1"]);
-        a.extend(["--lr", "0.05", "--validate-every", "5", "--checkpoint-every", "5", "--period", "8x6"]);
+        let mut a = tiny_train(out, steps);
+        a.extend(["--period", "8x6"]);
         a.extend(extra);
         rph(&a, d)
     };

@@ -256,22 +256,27 @@ mod tests {
         OpticsParams { width, height, ..OpticsParams::default() }.validate().unwrap()
     }
 
-    /// A window LAE for `optics(w, h)`: period 8 x 4, one colour, a smooth cell and a gain map of `nodes`
-    /// whose every node has its own value.
-    fn window(w: u32, h: u32, nodes: Option<(u32, u32)>) -> LaeData {
+    /// The header of a test window for `optics(w, h)`: 2 layers, 1 frame, seed 7, period and tiles 8 x 4.
+    fn window_header(w: u32, h: u32, colours: u32, nodes: Option<(u32, u32)>) -> LaeHeader {
         let binding = LaeBinding { seed: 7, optics: optics_fingerprint(&optics(w, h)), period: Period::new(8, 4) };
-        let header = LaeHeader {
+        LaeHeader {
             storage: Storage::I16,
             layers: 2,
             frames: 1,
-            colours: 1,
+            colours,
             width: w,
             height: h,
             tile_width: 8,
             tile_height: 4,
             binding: Some(binding),
             gain_map: nodes,
-        };
+        }
+    }
+
+    /// A window LAE for `optics(w, h)`: period 8 x 4, one colour, a smooth cell and a gain map of `nodes`
+    /// whose every node has its own value.
+    fn window(w: u32, h: u32, nodes: Option<(u32, u32)>) -> LaeData {
+        let header = window_header(w, h, 1, nodes);
         let mut buf = vec![0u8; write::file_len(&header).unwrap()];
         write::start(&header, &mut buf).unwrap();
         for ((l, t, c), (tx, ty)) in header.records() {
@@ -350,19 +355,7 @@ mod tests {
     /// A 3-colour window LAE for `optics(w, h)` (seed 7, period 8 x 4) in which only colour `trained` has
     /// a cell and a map (the others the identity, as `rph train` writes untrained colours).
     fn window_rgb(w: u32, h: u32, nodes: (u32, u32), trained: u32) -> LaeData {
-        let binding = LaeBinding { seed: 7, optics: optics_fingerprint(&optics(w, h)), period: Period::new(8, 4) };
-        let header = LaeHeader {
-            storage: Storage::I16,
-            layers: 2,
-            frames: 1,
-            colours: 3,
-            width: w,
-            height: h,
-            tile_width: 8,
-            tile_height: 4,
-            binding: Some(binding),
-            gain_map: Some(nodes),
-        };
+        let header = window_header(w, h, 3, Some(nodes));
         let mut buf = vec![0u8; write::file_len(&header).unwrap()];
         write::start(&header, &mut buf).unwrap();
         for l in 0..2 {
