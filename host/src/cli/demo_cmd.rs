@@ -57,7 +57,8 @@ pub struct DemoArgs {
     #[arg(long, default_value = "plm")]
     levels: Levels,
     /// Which engine makes the holograms: core (rph-core: Q4.12 C-RSD, separable band-fit K = 9, f32 long
-    /// hop) or reference (float64, an exact angular-spectrum hop for every gap; slow).
+    /// hop) or reference (float64, an exact angular-spectrum hop for every gap; slow, and with the
+    /// built-in encoder twice at 8 frames: add --lae none --frames 2 for a quicker look).
     #[arg(long, default_value = "core", value_parser = ["core", "reference"])]
     engine: String,
     /// No progress bars.

@@ -75,7 +75,9 @@ pub enum Command {
     /// Builds the scene MPI (or reads --scene DIR), computes RGB random-phase holograms, simulates the
     /// focal stack at every layer, left / centre / right pupil views and a red-cyan parallax overlay, scores
     /// them against the target focal stack, and writes mpi/, holo/, sim/, index.html (open it from disk)
-    /// and report.json into --out. --quick runs at 320 x 200 in seconds.
+    /// and report.json into --out. By default it does so with plain amplitude discard and with the built-in
+    /// 3D learned amplitude encoder, side by side (sim_lae/; --lae none for amplitude discard alone).
+    /// --quick runs at 320 x 200 in seconds (without the encoder, which is for 1280 x 800).
     Demo(demo_cmd::DemoArgs),
     /// Measure seconds per RGB frame against error, over the engine's configurations and baselines.
     ///
