@@ -94,9 +94,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let mut seconds = Vec::new();
 
     let t = Instant::now();
-    let (mpi, scene_name) = match args.scene.parse::<SceneKind>() {
+    let generated = args.scene.parse::<SceneKind>();
+    // The seed a generated scene is drawn with (none for an MPI directory or a file).
+    let scene_seed = generated.is_ok().then_some(args.scene_seed.unwrap_or(seed));
+    let (mpi, scene_name) = match generated {
         Ok(kind) => {
-            let params = SceneParams::for_optics(args.scene_seed.unwrap_or(seed), &optics);
+            let params = SceneParams::for_optics(scene_seed.unwrap_or(seed), &optics);
             (kind.generate(&params, &optics)?, kind.name().to_string())
         }
         Err(_) if Path::new(&args.scene).is_dir() => {
@@ -146,8 +149,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     if let Some(why) = &result.views_skipped {
         progress.warn(&format!("note: {why}"));
     }
-    let source =
-        json!({ "scene": scene_name, "frames": frames, "seed": seed, "scene_seed": args.scene_seed.unwrap_or(seed) });
+    let source = json!({ "scene": scene_name, "frames": frames, "seed": seed, "scene_seed": scene_seed });
     let sim_dir = sim::report::write(&dir.join("sim"), &result, source, Existing::Refuse)?;
     let t = Instant::now();
     let focal: Vec<PathBuf> =
@@ -165,11 +167,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         seconds.push(("LAE holograms and their viewer simulation", t.elapsed().as_secs_f64()));
     }
     let command = reproduce_command(args, frames, seed, lae.is_some());
-    let generated = args.scene.parse::<SceneKind>().is_ok();
     let report = json!({
         "lae": lae_section.1,
         "seed": seed,
-        "scene_seed": generated.then(|| args.scene_seed.unwrap_or(seed)),
+        "scene_seed": scene_seed,
         "phase_period": period.map(|p| [p.x(), p.y()]),
         "command": command,
         "scene": scene_name,

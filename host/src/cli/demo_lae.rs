@@ -103,16 +103,18 @@ pub fn check(lae: LaeData, optics: &Optics, phases: Phases, progress: &Progress)
 
 /// Mean least-squares PSNR over planes and present colours.
 fn mean_psnr(r: &SimResult) -> Option<f64> {
-    let v: Vec<f64> = r.planes.iter().flat_map(|p| p.scores.iter().flatten().map(|s| s.psnr_ls.db)).collect();
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    mean(r.planes.iter().flat_map(|p| p.scores.iter().flatten().map(|s| s.psnr_ls.db)))
 }
 
 /// Mean least-squares PSNR over planes of each colour (`None` where the colour is absent).
 fn colour_psnr(r: &SimResult) -> [Option<f64>; 3] {
-    std::array::from_fn(|c| {
-        let v: Vec<f64> = r.planes.iter().filter_map(|p| p.scores.get(c)?.as_ref().map(|s| s.psnr_ls.db)).collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-    })
+    std::array::from_fn(|c| mean(r.planes.iter().filter_map(|p| p.scores.get(c)?.as_ref().map(|s| s.psnr_ls.db))))
+}
+
+/// The mean of some values, `None` for none.
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| sum / n as f64)
 }
 
 fn plane_psnr(r: &SimResult, i: usize) -> f64 {

@@ -72,8 +72,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     let output = OutputFile::create(&args.out, Existing::from_force(args.force.force))?;
     let sources = args.lae.iter().map(|p| LaeData::load(p)).collect::<Result<Vec<_>, _>>()?;
     let mut trained = Vec::new();
-    for (source, path) in sources.iter().zip(&args.lae) {
-        let file = source.file().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    for source in &sources {
+        let file = source.file().map_err(|e| anyhow::anyhow!("{}: {e}", source.name()))?;
         let colours: Vec<Colour> = Colour::ALL.into_iter().filter(|&c| !is_identity(&file, c)).collect();
         warn_small_window(source, &colours, &optics);
         trained.push(colours);
@@ -83,8 +83,8 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         (None, n) if n > 1 => sources
             .iter()
             .filter_map(|s| {
-                let (c, r) = s.header().gain_map?;
                 let h = s.header();
+                let (c, r) = h.gain_map?;
                 Some((nodes_at_spacing(optics.width(), h.width, c), nodes_at_spacing(optics.height(), h.height, r)))
             })
             .reduce(|a, b| (a.0.max(b.0), a.1.max(b.1))),
@@ -92,18 +92,16 @@ pub fn run(args: &TransferArgs) -> Result<()> {
     };
     let carried =
         sources.iter().map(|s| crate::train::transfer::transfer(s, &optics, nodes)).collect::<Result<Vec<_>, _>>()?;
-    let names: Vec<String> = args.lae.iter().map(|p| p.display().to_string()).collect();
-    let bytes = match carried.as_slice() {
-        [one] => one.clone(),
-        many => {
-            let parts: Vec<ColourSource> = many
-                .iter()
-                .zip(&names)
-                .zip(&trained)
-                .map(|((bytes, name), colours)| ColourSource { name, bytes, colours })
-                .collect();
-            merge_colours(&parts)?
-        }
+    let bytes = if carried.len() > 1 {
+        let parts: Vec<ColourSource> = carried
+            .iter()
+            .zip(&sources)
+            .zip(&trained)
+            .map(|((bytes, source), colours)| ColourSource { name: source.name(), bytes, colours })
+            .collect();
+        merge_colours(&parts)?
+    } else {
+        carried.into_iter().next().unwrap_or_default()
     };
     let carried =
         LaeData::from_bytes(&args.out.display().to_string(), bytes).context("reading the carried-over LAE back")?;
@@ -127,11 +125,11 @@ pub fn run(args: &TransferArgs) -> Result<()> {
         carried.bytes().len()
     )?;
     if sources.len() > 1 {
-        for ((name, colours), source) in names.iter().zip(&trained).zip(&sources) {
+        for (colours, source) in trained.iter().zip(&sources) {
             let list: Vec<&str> = colours.iter().map(|c| c.name()).collect();
             let (w, h) = (source.header().width, source.header().height);
             let list = if list.is_empty() { "nothing (every colour the identity)".into() } else { list.join(", ") };
-            say_out!("  {list} from {name} ({w} x {h})")?;
+            say_out!("  {list} from {} ({w} x {h})", source.name())?;
         }
     }
     Ok(())

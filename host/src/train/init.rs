@@ -44,7 +44,8 @@ pub fn start_from(trainer: &mut Trainer, lae: &LaeData) -> Result<(), TrainError
         ));
     }
     // Layers, frames, colours, seed and optics first, each at the file's own size (what a carried window
-    // file is bound to), so that a file of another size is only told to be carried when that would work.
+    // file is bound to), so that a file of another size is only told to be carried when that would work;
+    // once the sizes agree below, this was the check at the run's own optics.
     let mut at_file = *trainer.optics.params();
     (at_file.width, at_file.height) = (h.width, h.height);
     let optics_at_file = at_file.validate().map_err(|e| refuse(&name, e.to_string()))?;
@@ -91,9 +92,6 @@ pub fn start_from(trainer: &mut Trainer, lae: &LaeData) -> Result<(), TrainError
         }
         _ => {}
     }
-    // The same file at the run's own size: its optics fingerprint must be the run's.
-    lae.check_run(&trainer.optics, &colours, (s.frames, s.seed, s.phase_period()))
-        .map_err(|e| refuse(&name, e.to_string()))?;
     let file = lae.file().map_err(|e| refuse(&name, e.to_string()))?;
     let (layers, frames) = (h.layers, h.frames);
     let (w, hh) = (s.width as usize, s.height as usize);
